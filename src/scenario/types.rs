@@ -1,0 +1,313 @@
+//! In-memory scenario and catalog, in SI units.
+//!
+//! These are what the physics sees. The file formats (with unit-suffixed keys such as
+//! `mass_kg` or `inductance_mh`) live in `scenario::file`; conversion to the types here
+//! happens exactly once, at load, and nowhere else.
+
+use std::path::PathBuf;
+
+/// A fully validated scenario: the robot, its powertrains, the task and the search settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    /// File it came from; `None` for the embedded default.
+    pub source: Option<PathBuf>,
+    /// Hex SHA-256 of the scenario file's bytes, used to tie exports and checkpoints to it.
+    pub hash: String,
+    /// Catalog reference as written: an embedded catalog name or a path relative to the file.
+    pub catalog: String,
+    pub robot: Robot,
+    /// One per actuated coordinate, in the order of `robot.coupling.actuated`.
+    pub actuators: Vec<Actuator>,
+    pub motor_body: MotorBody,
+    pub task: Task,
+    pub electrical: ElectricalLimits,
+    pub gains: GainBounds,
+    pub optimizer: OptimizerSettings,
+    pub simulation: SimulationSettings,
+    pub plant: PlantMismatch,
+}
+
+/// The mechanism as a kinematic tree plus the linear coupling Psi of eqs. (7)-(10).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Gravity acceleration in the world frame, m/s^2 (g_0 of eq. 68).
+    pub gravity: [f64; 3],
+    /// Topologically ordered: a link's parent always has a smaller index. Link 0's parent is the world.
+    pub links: Vec<Link>,
+    pub coupling: Coupling,
+    pub tcp: Tcp,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    /// Index into `Robot::links`; `None` means the link is attached to the world.
+    pub parent: Option<usize>,
+    /// The joint that connects this link to its parent.
+    pub joint: Joint,
+    pub inertial: Inertial,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Fixed,
+    Revolute,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Joint frame origin in the parent link frame, m.
+    pub origin_xyz: [f64; 3],
+    /// Joint frame orientation in the parent frame, roll-pitch-yaw (URDF convention: R = Rz(y) Ry(p) Rx(r)), rad.
+    pub origin_rpy: [f64; 3],
+    /// Unit rotation axis in the joint frame (ignored for fixed joints).
+    pub axis: [f64; 3],
+}
+
+/// Inertial parameters of a rigid body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertial {
+    /// kg
+    pub mass: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: [f64; 3],
+    /// Inertia tensor about the centre of mass, in the link frame's axes, kg m^2 (I_i^i of eq. 67).
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// q = Psi q_a + offset (eqs. 7-10). Rows follow the order of the revolute joints in `Robot::links`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coupling {
+    /// Names of the actuated coordinates q_a.
+    pub actuated: Vec<String>,
+    /// n x n_a, row-major: `psi[i][j]` = dQ_i/dq_a,j.
+    pub psi: Vec<Vec<f64>>,
+    /// rad, one per revolute joint.
+    pub offset: Vec<f64>,
+}
+
+/// The tool centre point, rigidly attached to a link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tcp {
+    pub link: usize,
+    /// m, in that link's frame.
+    pub offset: [f64; 3],
+}
+
+/// The powertrain of one actuated coordinate (Fig. 2, eqs. 2-6) and where its motor sits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Actuator {
+    pub name: String,
+    /// Index into `Coupling::actuated`.
+    pub coordinate: usize,
+    pub reducer: Reducer,
+    pub mount: Mount,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reducer {
+    /// n_r, motor turns per output turn (dimensionless, > 0).
+    pub ratio: f64,
+    /// eta in (0, 1].
+    pub efficiency: f64,
+    /// J_reducer at the motor side, kg m^2 (eq. 3).
+    pub inertia: f64,
+    /// b_reducer at the motor side, N m s/rad (eq. 4).
+    pub viscous_friction: f64,
+    /// b_motor, N m s/rad (eq. 4). Not a catalog value, hence here.
+    pub motor_viscous_friction: f64,
+    /// T_G,max, N m at the output (eq. 64).
+    pub max_output_torque: f64,
+    /// omega_G,max, rad/s at the input (eq. 65).
+    pub max_input_speed: f64,
+}
+
+/// Where a mounted motor's body rides (eqs. 69-72).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    /// Index into `Robot::links`.
+    pub link: usize,
+    /// Motor body centre in that link's frame, m.
+    pub position: [f64; 3],
+    /// Unit vector along the motor's length, in that link's frame.
+    pub axis: [f64; 3],
+}
+
+/// How a catalog motor's mass and size become an inertia tensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MotorBody {
+    /// Uniform box of the catalog size (length along the mount axis).
+    Box,
+    /// Uniform solid cylinder: length along the axis, diameter = mean of base and height.
+    Cylinder,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    /// TCP start and goal in the world frame, m (eqs. 90-91).
+    pub p1: [f64; 3],
+    pub p2: [f64; 3],
+    /// t_f, s.
+    pub final_time: f64,
+    /// t_e, s: from here on every joint must stay inside the band.
+    pub settling_time: f64,
+    /// Band half-width as a fraction of each joint's travel |q_a(P2) - q_a(P1)| (0.02 = 2 %).
+    pub settling_band: f64,
+    pub reference: Reference,
+    /// Seed configurations (actuated coordinates, rad) that fix the IK branch for P1 and P2.
+    pub ik_seed_p1: Vec<f64>,
+    pub ik_seed_p2: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reference {
+    /// Start at rest at IK(P1) and regulate to IK(P2) with zero desired velocity (model notes section 4).
+    Step,
+    /// Quintic point-to-point from IK(P1) to IK(P2) over `duration` seconds, then hold.
+    Quintic { duration: f64 },
+}
+
+/// Catalog rating conventions and the limits the catalog does not print (eqs. 60-63).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElectricalLimits {
+    /// Factor turning catalog I_N and I_max into dq-amplitude limits: sqrt(2) when the catalog is RMS.
+    pub current_to_amplitude: f64,
+    /// V_max = this * V_bus (phase amplitude).
+    pub max_voltage_per_bus: f64,
+    /// V_N = this * V_bus.
+    pub continuous_voltage_per_bus: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Search bounds of the 6 gain families (same for every joint), in SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GainBounds {
+    /// Search in log10 of the gain.
+    pub log_scale: bool,
+    /// V/A
+    pub kp_q: Bounds,
+    pub kp_d: Bounds,
+    /// V/(A s)
+    pub ki_q: Bounds,
+    pub ki_d: Bounds,
+    /// 1/s^2
+    pub k1: Bounds,
+    /// 1/s
+    pub k2: Bounds,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OptimizerSettings {
+    pub population: usize,
+    pub generations: usize,
+    pub crossover_probability: f64,
+    pub crossover_eta: f64,
+    /// `None` means 1/n with n the number of decision variables.
+    pub mutation_probability: Option<f64>,
+    pub mutation_eta: f64,
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulationSettings {
+    /// Relative tolerance of the fast integrator's step control.
+    pub rtol: f64,
+    /// Relative tolerance of the reference integrator.
+    pub reference_rtol: f64,
+    /// A run stops as diverged once any |i_dq| exceeds this many times I_max (amplitude),
+    /// or any motor speed exceeds this many times omega_max.
+    pub divergence_factor: f64,
+    /// Sample interval for exported time series, s.
+    pub output_interval: f64,
+}
+
+/// The simulated plant may differ from the controller's nominal model (robustness studies).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantMismatch {
+    /// Multiplies the payload link's mass and inertia in the plant only.
+    pub payload_scale: f64,
+    /// Multiplies every viscous friction coefficient in the plant only.
+    pub friction_scale: f64,
+}
+
+/// A motor catalog, in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Catalog {
+    pub name: String,
+    pub source: String,
+    pub hash: String,
+    pub motors: Vec<Motor>,
+}
+
+/// One catalog PMSM (Tables 4-7), in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motor {
+    /// Stable identifier, e.g. `abb-bsm100n-1250`.
+    pub id: String,
+    /// The paper's index (1-based).
+    pub index: usize,
+    pub brand: String,
+    pub model: String,
+    /// T_M,N, N m
+    pub rated_torque: f64,
+    /// T_M,max, N m
+    pub max_torque: f64,
+    /// omega_M,N, rad/s
+    pub rated_speed: f64,
+    /// omega_M,max, rad/s
+    pub max_speed: f64,
+    /// P_N, W
+    pub rated_power: f64,
+    /// V_bus, V
+    pub bus_voltage: f64,
+    /// I_N, A as printed (see `ElectricalLimits::current_to_amplitude`)
+    pub rated_current: f64,
+    /// I_max, A as printed
+    pub max_current: f64,
+    /// J_motor, kg m^2
+    pub rotor_inertia: f64,
+    /// Length, base, height, m.
+    pub size: [f64; 3],
+    /// The d_m column of Table 6, m (shaft diameter).
+    pub shaft_diameter: f64,
+    /// m_m, kg
+    pub mass: f64,
+    /// L_q, H
+    pub inductance_q: f64,
+    /// L_d, H
+    pub inductance_d: f64,
+    /// lambda_af, Wb (peak flux linkage per phase)
+    pub flux_linkage: f64,
+    /// R_s, ohm
+    pub resistance: f64,
+    /// n_P = poles / 2
+    pub pole_pairs: u32,
+    /// K_e, V s/rad (line-line peak per mechanical rad/s)
+    pub back_emf_constant: f64,
+}
+
+impl Catalog {
+    pub fn by_id(&self, id: &str) -> Option<(usize, &Motor)> {
+        self.motors.iter().enumerate().find(|(_, m)| m.id == id)
+    }
+}
+
+impl Robot {
+    /// Number of revolute joints, n.
+    pub fn dof(&self) -> usize {
+        self.links.iter().filter(|l| l.joint.kind == JointKind::Revolute).count()
+    }
+    /// Number of actuated coordinates, n_a.
+    pub fn actuated_dof(&self) -> usize {
+        self.coupling.actuated.len()
+    }
+}
