@@ -38,6 +38,20 @@ pub struct Robot {
     pub links: Vec<Link>,
     pub coupling: Coupling,
     pub tcp: Tcp,
+    /// Points that the mechanism's closed loops keep together. The dynamics use Psi; these
+    /// let `check` and the tests verify that Psi really keeps every loop closed.
+    pub loop_closures: Vec<LoopClosure>,
+}
+
+/// Two points, on two links, that coincide for every q_a (a cut joint of a closed chain).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopClosure {
+    pub link_a: usize,
+    /// m, in link_a's frame.
+    pub point_a: [f64; 3],
+    pub link_b: usize,
+    /// m, in link_b's frame.
+    pub point_b: [f64; 3],
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -233,6 +247,8 @@ pub struct SimulationSettings {
 /// The simulated plant may differ from the controller's nominal model (robustness studies).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantMismatch {
+    /// The link that carries the payload (index into `Robot::links`).
+    pub payload_link: Option<usize>,
     /// Multiplies the payload link's mass and inertia in the plant only.
     pub payload_scale: f64,
     /// Multiplies every viscous friction coefficient in the plant only.
