@@ -9,4 +9,6 @@
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
+pub mod model;
 pub mod scenario;
+pub mod sim;

@@ -320,7 +320,10 @@ impl Catalog {
 impl Robot {
     /// Number of revolute joints, n.
     pub fn dof(&self) -> usize {
-        self.links.iter().filter(|l| l.joint.kind == JointKind::Revolute).count()
+        self.links
+            .iter()
+            .filter(|l| l.joint.kind == JointKind::Revolute)
+            .count()
     }
     /// Number of actuated coordinates, n_a.
     pub fn actuated_dof(&self) -> usize {

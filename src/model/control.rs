@@ -1,0 +1,47 @@
+//! Field-oriented control: PI current loops (38)-(41) and the computed-torque outer loop (44).
+
+/// The six gains of one joint (one column of the paper's x_c, Section IV.B).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointGains {
+    /// K_p,q, V/A
+    pub kp_q: f64,
+    /// K_p,d, V/A
+    pub kp_d: f64,
+    /// K_I,q, V/(A s)
+    pub ki_q: f64,
+    /// K_I,d, V/(A s)
+    pub ki_d: f64,
+    /// K_1, 1/s^2
+    pub k1: f64,
+    /// K_2, 1/s
+    pub k2: f64,
+}
+
+/// Desired motor torques, eq. (44) with the notes' correction K_2 P -> K_2 edot:
+/// T_m* = H (qdd* + K_1 e + K_2 edot) + D qdot + F_R qdot + G, where `bias` holds the last three.
+/// Under T_m = T_m* the closed loop is (45): edd = -K_1 e - K_2 edot.
+pub fn computed_torque(
+    h: &[f64],
+    bias: &[f64],
+    ddq_ref: &[f64],
+    e: &[f64],
+    de: &[f64],
+    gains: &[JointGains],
+    out: &mut [f64],
+) {
+    let n = gains.len();
+    for i in 0..n {
+        let mut t = bias[i];
+        for j in 0..n {
+            let a = ddq_ref[j] + gains[j].k1 * e[j] + gains[j].k2 * de[j];
+            t += h[i * n + j] * a;
+        }
+        out[i] = t;
+    }
+}
+
+/// PI voltage command of one current loop, eqs. (38)-(39): v* = K_p (i* - i) + K_I z, with z
+/// the running integral of (i* - i).
+pub fn pi_voltage(kp: f64, ki: f64, i_ref: f64, i: f64, integral: f64) -> f64 {
+    kp * (i_ref - i) + ki * integral
+}

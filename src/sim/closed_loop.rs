@@ -1,0 +1,437 @@
+//! The closed-loop mechatronic model (46)-(49) as a first-order ODE, with its signals.
+//!
+//! State layout, n = n_a joints, each block n long:
+//! `[q_a, qdot_a, i_q, i_d, z_q, z_d | quadratures]`, where z are the PI integrator states of
+//! (38)-(39). The quadratures are running integrals of what the objectives and the RMS
+//! constraints need (50)-(52), (57), (60), (62), (76), (77); they ride along as ODE states so
+//! that both integrators integrate them to their own order, and they never feed back.
+
+use crate::model::control::{computed_torque, pi_voltage, JointGains};
+use crate::model::pmsm::Pmsm;
+use crate::model::powertrain::{motor_side, Powertrain};
+use crate::sim::integrate::{OdeSystem, StiffSystem};
+use crate::sim::motion::Motion;
+
+/// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
+pub trait Mechanics {
+    fn n_actuated(&self) -> usize;
+    /// M_A (n x n, row-major) and h_A = C_A qdot_a + g_A.
+    fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]);
+}
+
+/// One actuated joint's drive: motor, gains and powertrain as the plant has it and as the
+/// controller believes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    pub motor: Pmsm,
+    pub gains: JointGains,
+    pub plant: Powertrain,
+    pub nominal: Powertrain,
+}
+
+/// Index arithmetic of the state vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    pub n: usize,
+}
+
+impl Layout {
+    pub fn q(self, k: usize) -> usize {
+        k
+    }
+    pub fn w(self, k: usize) -> usize {
+        self.n + k
+    }
+    pub fn iq(self, k: usize) -> usize {
+        2 * self.n + k
+    }
+    pub fn id(self, k: usize) -> usize {
+        3 * self.n + k
+    }
+    pub fn zq(self, k: usize) -> usize {
+        4 * self.n + k
+    }
+    pub fn zd(self, k: usize) -> usize {
+        5 * self.n + k
+    }
+    /// Number of dynamic (non-quadrature) states.
+    pub fn core(self) -> usize {
+        6 * self.n
+    }
+    /// Integral of T_m^2, per joint.
+    pub fn torque_sq(self, k: usize) -> usize {
+        6 * self.n + k
+    }
+    /// Integral of i_q^2 + i_d^2, per joint.
+    pub fn current_sq(self, k: usize) -> usize {
+        7 * self.n + k
+    }
+    /// Integral of v_q^2 + v_d^2, per joint.
+    pub fn voltage_sq(self, k: usize) -> usize {
+        8 * self.n + k
+    }
+    /// f_1 so far, eq. (76).
+    pub fn energy(self) -> usize {
+        9 * self.n
+    }
+    /// f_2 so far, eq. (77).
+    pub fn tracking(self) -> usize {
+        9 * self.n + 1
+    }
+    pub fn dim(self) -> usize {
+        9 * self.n + 2
+    }
+}
+
+/// Algebraic signals at one evaluation point, per joint.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Signals {
+    /// e = q_a* - q_a, eq. (42)
+    pub e: Vec<f64>,
+    /// edot, eq. (43)
+    pub de: Vec<f64>,
+    pub qdd: Vec<f64>,
+    /// I_q*, eq. (40)
+    pub iq_ref: Vec<f64>,
+    pub vq: Vec<f64>,
+    pub vd: Vec<f64>,
+    /// Shaft torque T_m, eq. (47)
+    pub tm: Vec<f64>,
+    /// T_m*, eq. (44)
+    pub tm_ref: Vec<f64>,
+    /// Load torque tau_a at the reducer output, eq. (12)
+    pub tau: Vec<f64>,
+    /// Motor speed n_r qdot_a, rad/s
+    pub motor_speed: Vec<f64>,
+    /// Electrical angle theta_e = n_P n_r q_a, eq. (22)
+    pub theta_e: Vec<f64>,
+    /// P_M = W_E + W_M per joint, eq. (75)
+    pub power: Vec<f64>,
+}
+
+impl Signals {
+    fn new(n: usize) -> Self {
+        let z = vec![0.0; n];
+        Signals {
+            e: z.clone(),
+            de: z.clone(),
+            qdd: z.clone(),
+            iq_ref: z.clone(),
+            vq: z.clone(),
+            vd: z.clone(),
+            tm: z.clone(),
+            tm_ref: z.clone(),
+            tau: z.clone(),
+            motor_speed: z.clone(),
+            theta_e: z.clone(),
+            power: z,
+        }
+    }
+}
+
+/// Buffers reused by every evaluation, so that the hot loop never allocates.
+#[derive(Debug, Clone)]
+struct Workspace {
+    m_a: Vec<f64>,
+    h_a: Vec<f64>,
+    h_plant: Vec<f64>,
+    bias_plant: Vec<f64>,
+    h_nom: Vec<f64>,
+    bias_nom: Vec<f64>,
+    lu: Vec<f64>,
+    piv: Vec<usize>,
+    qref: Vec<f64>,
+    dqref: Vec<f64>,
+    ddqref: Vec<f64>,
+}
+
+/// The closed loop (46)-(49): plant mechanics, PMSMs, FOC, and the controller's nominal model.
+pub struct ClosedLoop<M: Mechanics> {
+    layout: Layout,
+    plant: M,
+    /// The controller's model of the mechanism; `None` when it is exactly the plant.
+    nominal: Option<M>,
+    drives: Vec<Drive>,
+    // Split out of `drives` once, because the hot loop wants them as slices.
+    gains: Vec<JointGains>,
+    plant_pt: Vec<Powertrain>,
+    nominal_pt: Vec<Powertrain>,
+    motion: Motion,
+    ws: Workspace,
+    sig: Signals,
+    /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
+    scales: Vec<f64>,
+}
+
+impl<M: Mechanics> ClosedLoop<M> {
+    /// `current_scale` and `speed_scale` give, per joint, the magnitudes (A and rad/s at the
+    /// joint) that error control measures currents and velocities against.
+    pub fn new(
+        plant: M,
+        nominal: Option<M>,
+        drives: Vec<Drive>,
+        motion: Motion,
+        current_scale: &[f64],
+        speed_scale: &[f64],
+    ) -> Self {
+        let n = drives.len();
+        let z = |len: usize| vec![0.0; len];
+        let layout = Layout { n };
+        let mut scales = vec![0.0; layout.core()];
+        for k in 0..n {
+            let travel = (motion.goal[k] - motion.start[k]).abs().max(1e-3);
+            scales[layout.q(k)] = travel;
+            scales[layout.w(k)] = speed_scale[k];
+            scales[layout.iq(k)] = current_scale[k];
+            scales[layout.id(k)] = current_scale[k];
+            // z is an integral of current error: a current times the electrical time scale
+            scales[layout.zq(k)] = 1e-3 * current_scale[k];
+            scales[layout.zd(k)] = 1e-3 * current_scale[k];
+        }
+        ClosedLoop {
+            layout,
+            plant,
+            nominal,
+            gains: drives.iter().map(|d| d.gains).collect(),
+            plant_pt: drives.iter().map(|d| d.plant).collect(),
+            nominal_pt: drives.iter().map(|d| d.nominal).collect(),
+            drives,
+            motion,
+            scales,
+            ws: Workspace {
+                m_a: z(n * n),
+                h_a: z(n),
+                h_plant: z(n * n),
+                bias_plant: z(n),
+                h_nom: z(n * n),
+                bias_nom: z(n),
+                lu: z(n * n),
+                piv: vec![0; n],
+                qref: z(n),
+                dqref: z(n),
+                ddqref: z(n),
+            },
+            sig: Signals::new(n),
+        }
+    }
+
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    pub fn drives(&self) -> &[Drive] {
+        &self.drives
+    }
+
+    pub fn motion(&self) -> &Motion {
+        &self.motion
+    }
+
+    /// Signals of the most recent evaluation.
+    pub fn signals(&self) -> &Signals {
+        &self.sig
+    }
+
+    /// Initial state: at rest at the motion's start, currents and integrators zero.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.layout.dim()];
+        x[..self.layout.n].copy_from_slice(&self.motion.start);
+        x
+    }
+
+    /// Evaluates the mechanism for plant and controller, filling H and bias for both.
+    fn mechanics(&mut self, q: &[f64], w: &[f64]) {
+        let ws = &mut self.ws;
+        self.plant.mass_and_bias(q, w, &mut ws.m_a, &mut ws.h_a);
+        motor_side(
+            &self.plant_pt,
+            &ws.m_a,
+            &ws.h_a,
+            w,
+            &mut ws.h_plant,
+            &mut ws.bias_plant,
+        );
+        match self.nominal.as_mut() {
+            Some(nom) => {
+                nom.mass_and_bias(q, w, &mut ws.m_a, &mut ws.h_a);
+                motor_side(
+                    &self.nominal_pt,
+                    &ws.m_a,
+                    &ws.h_a,
+                    w,
+                    &mut ws.h_nom,
+                    &mut ws.bias_nom,
+                );
+            }
+            None => {
+                ws.h_nom.copy_from_slice(&ws.h_plant);
+                ws.bias_nom.copy_from_slice(&ws.bias_plant);
+            }
+        }
+    }
+
+    /// The right-hand side and all signals at (t, x). Returns false when H is singular or the
+    /// state is not finite, in which case `dx` is filled with NaN so the integrator rejects it.
+    fn evaluate(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool {
+        let l = self.layout;
+        let n = l.n;
+        let (q, w) = (&x[..n], &x[n..2 * n]);
+        self.mechanics(q, w);
+        self.motion.at(
+            t,
+            &mut self.ws.qref,
+            &mut self.ws.dqref,
+            &mut self.ws.ddqref,
+        );
+        let sig = &mut self.sig;
+        for k in 0..n {
+            sig.e[k] = self.ws.qref[k] - q[k];
+            sig.de[k] = self.ws.dqref[k] - w[k];
+        }
+        computed_torque(
+            &self.ws.h_nom,
+            &self.ws.bias_nom,
+            &self.ws.ddqref,
+            &sig.e,
+            &sig.de,
+            &self.gains,
+            &mut sig.tm_ref,
+        );
+        for (k, d) in self.drives.iter().enumerate() {
+            let (iq, id) = (x[l.iq(k)], x[l.id(k)]);
+            let gk = d.gains;
+            sig.iq_ref[k] = d.motor.iq_for_torque(sig.tm_ref[k]);
+            sig.vq[k] = pi_voltage(gk.kp_q, gk.ki_q, sig.iq_ref[k], iq, x[l.zq(k)]);
+            sig.vd[k] = pi_voltage(gk.kp_d, gk.ki_d, 0.0, id, x[l.zd(k)]);
+            let ratio = d.plant.ratio;
+            sig.motor_speed[k] = ratio * w[k];
+            sig.theta_e[k] = d.motor.pole_pairs * ratio * q[k];
+            let omega_e = d.motor.pole_pairs * sig.motor_speed[k];
+            let (diq, did) = d
+                .motor
+                .current_derivatives(sig.vq[k], sig.vd[k], iq, id, omega_e);
+            dx[l.iq(k)] = diq;
+            dx[l.id(k)] = did;
+            dx[l.zq(k)] = sig.iq_ref[k] - iq;
+            dx[l.zd(k)] = -id;
+            sig.tm[k] = d.motor.torque(iq, id);
+            // (75) with the copper loss of three phases under the amplitude-invariant transform
+            sig.power[k] =
+                1.5 * d.motor.resistance * (iq * iq + id * id) + sig.tm[k] * sig.motor_speed[k];
+        }
+        // (46): qdd = H^{-1} (T_m - D qdot - F qdot - G)
+        let ws = &mut self.ws;
+        ws.lu.copy_from_slice(&ws.h_plant);
+        if !crate::sim::linalg::lu_factor(&mut ws.lu, n, &mut ws.piv) {
+            dx.fill(f64::NAN);
+            return false;
+        }
+        for k in 0..n {
+            sig.qdd[k] = sig.tm[k] - ws.bias_plant[k];
+        }
+        crate::sim::linalg::lu_solve(&ws.lu, n, &ws.piv, &mut sig.qdd);
+        for (k, d) in self.drives.iter().enumerate() {
+            dx[l.q(k)] = w[k];
+            dx[l.w(k)] = sig.qdd[k];
+            sig.tau[k] = d.plant.load_torque(sig.tm[k], w[k], sig.qdd[k]);
+            let i_sq = x[l.iq(k)].powi(2) + x[l.id(k)].powi(2);
+            dx[l.torque_sq(k)] = sig.tm[k] * sig.tm[k];
+            dx[l.current_sq(k)] = i_sq;
+            dx[l.voltage_sq(k)] = sig.vq[k] * sig.vq[k] + sig.vd[k] * sig.vd[k];
+        }
+        dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
+        dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
+        dx.iter().all(|v| v.is_finite())
+    }
+}
+
+impl<M: Mechanics> OdeSystem for ClosedLoop<M> {
+    fn dim(&self) -> usize {
+        self.layout.dim()
+    }
+
+    fn core_dim(&self) -> usize {
+        self.layout.core()
+    }
+
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool {
+        self.evaluate(t, x, dx)
+    }
+
+    fn scale(&self, i: usize) -> f64 {
+        self.scales[i]
+    }
+}
+
+impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
+    /// An approximate Jacobian of the core states, exact in the stiff electrical and control
+    /// couplings and without the slow terms (dH/dq, Coriolis, gravity stiffness). A W-method
+    /// keeps its order with any approximation; only its stability leans on the stiff part.
+    fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
+        let l = self.layout;
+        let (n, nc) = (l.n, l.core());
+        let mut dx = vec![0.0; l.dim()];
+        jac.fill(0.0);
+        if !self.evaluate(t, x, &mut dx) {
+            return;
+        }
+        let h_inv = plant_inverse(&self.ws.lu, &self.ws.piv, n);
+        let at = |r: usize, c: usize| r * nc + c;
+        for i in 0..n {
+            let d = &self.drives[i];
+            let (m, g) = (d.motor, d.gains);
+            let (iq, id) = (x[l.iq(i)], x[l.id(i)]);
+            let omega_e = m.pole_pairs * self.sig.motor_speed[i];
+            let back_emf = m.pole_pairs * d.plant.ratio;
+            jac[at(l.q(i), l.w(i))] = 1.0;
+            for j in 0..n {
+                let dj = &self.drives[j];
+                let (xiq, xid) = (x[l.iq(j)], x[l.id(j)]);
+                jac[at(l.w(i), l.iq(j))] = h_inv[i * n + j] * dj.motor.torque_per_iq(xid);
+                jac[at(l.w(i), l.id(j))] = h_inv[i * n + j]
+                    * 1.5
+                    * dj.motor.pole_pairs
+                    * (dj.motor.ld - dj.motor.lq)
+                    * xiq;
+                jac[at(l.w(i), l.w(j))] = -h_inv[i * n + j] * dj.plant.friction * dj.plant.ratio;
+                // I_q* = T_m*/k_t with T_m* from (44): its pull on q and qdot is -H K_1, -H K_2 (+F)
+                let c = 1.0 / m.torque_per_iq(0.0);
+                let hij = self.ws.h_nom[i * n + j];
+                let diq_dq = -c * hij * dj.gains.k1;
+                let mut diq_dw = -c * hij * dj.gains.k2;
+                if i == j {
+                    diq_dw += c * d.nominal.friction * d.nominal.ratio;
+                }
+                jac[at(l.iq(i), l.q(j))] = g.kp_q * diq_dq / m.lq;
+                jac[at(l.iq(i), l.w(j))] = g.kp_q * diq_dw / m.lq;
+                jac[at(l.zq(i), l.q(j))] = diq_dq;
+                jac[at(l.zq(i), l.w(j))] = diq_dw;
+            }
+            jac[at(l.iq(i), l.w(i))] -= back_emf * (m.ld * id + m.flux) / m.lq;
+            jac[at(l.iq(i), l.iq(i))] = -(g.kp_q + m.resistance) / m.lq;
+            jac[at(l.iq(i), l.id(i))] = -omega_e * m.ld / m.lq;
+            jac[at(l.iq(i), l.zq(i))] = g.ki_q / m.lq;
+            jac[at(l.id(i), l.id(i))] = -(g.kp_d + m.resistance) / m.ld;
+            jac[at(l.id(i), l.iq(i))] = omega_e * m.lq / m.ld;
+            jac[at(l.id(i), l.w(i))] = back_emf * m.lq * iq / m.ld;
+            jac[at(l.id(i), l.zd(i))] = g.ki_d / m.ld;
+            jac[at(l.zq(i), l.iq(i))] = -1.0;
+            jac[at(l.zd(i), l.id(i))] = -1.0;
+        }
+    }
+}
+
+/// H^{-1} from its LU factors, column by column.
+fn plant_inverse(lu: &[f64], piv: &[usize], n: usize) -> Vec<f64> {
+    let mut inv = vec![0.0; n * n];
+    let mut col = vec![0.0; n];
+    for j in 0..n {
+        col.fill(0.0);
+        col[j] = 1.0;
+        crate::sim::linalg::lu_solve(lu, n, piv, &mut col);
+        for i in 0..n {
+            inv[i * n + j] = col[i];
+        }
+    }
+    inv
+}

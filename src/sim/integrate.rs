@@ -1,0 +1,244 @@
+//! Adaptive time stepping shared by both integrators: error norm, step-size control,
+//! breakpoints and a per-step observer.
+//!
+//! The steppers ([`crate::sim::rosenbrock`], [`crate::sim::dopri`]) only take one step and
+//! estimate its local error; everything about accepting, rejecting and reporting is here, so
+//! the two modes differ in the method alone.
+
+/// A first-order system x' = f(t, x). The first `core_dim` components are dynamic states;
+/// the rest are quadratures that never feed back and are left out of error control.
+pub trait OdeSystem {
+    fn dim(&self) -> usize;
+    fn core_dim(&self) -> usize;
+    /// Writes f(t, x) into `dx`; returns false when f is undefined there (non-finite values).
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool;
+    /// The magnitude that core state `i` is measured against: the step's error on it must stay
+    /// under rtol * (scale + |x_i|).
+    fn scale(&self, i: usize) -> f64;
+}
+
+/// A system that can also give (an approximation of) its Jacobian over the core states.
+pub trait StiffSystem: OdeSystem {
+    /// Row-major core_dim x core_dim.
+    fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]);
+}
+
+/// One method: takes a step of size h from (t, x) with f(t, x) = fx, writes the new state and
+/// the local error estimate.
+pub trait Stepper<S: OdeSystem> {
+    /// Order of the embedded (lower-order) solution: the step-size exponent is 1/(order + 1).
+    fn embedded_order(&self) -> f64;
+    /// `new_point` is true for the first attempt from a point (a Jacobian may be formed then).
+    fn step(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        fx: &[f64],
+        new_point: bool,
+        x_new: &mut [f64],
+        err: &mut [f64],
+    ) -> bool;
+}
+
+/// Step-size control settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Control {
+    pub rtol: f64,
+    pub h_init: f64,
+    pub h_max: f64,
+    pub h_min: f64,
+    pub max_steps: usize,
+}
+
+/// One accepted step, with the derivatives at both ends (for cubic Hermite interpolation).
+pub struct StepView<'a> {
+    pub t0: f64,
+    pub x0: &'a [f64],
+    pub f0: &'a [f64],
+    pub t1: f64,
+    pub x1: &'a [f64],
+    pub f1: &'a [f64],
+}
+
+impl StepView<'_> {
+    /// Cubic Hermite interpolation of component i at t in [t0, t1].
+    pub fn interpolate(&self, t: f64, out: &mut [f64]) {
+        let h = self.t1 - self.t0;
+        let s = if h > 0.0 { (t - self.t0) / h } else { 1.0 };
+        let (s2, s3) = (s * s, s * s * s);
+        let (h00, h10, h01, h11) = (
+            2.0 * s3 - 3.0 * s2 + 1.0,
+            s3 - 2.0 * s2 + s,
+            -2.0 * s3 + 3.0 * s2,
+            s3 - s2,
+        );
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = h00 * self.x0[i] + h10 * h * self.f0[i] + h01 * self.x1[i] + h11 * h * self.f1[i];
+        }
+    }
+}
+
+/// What the observer wants after a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    Stop,
+}
+
+/// Why an integration ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    Reached,
+    /// The observer stopped it (e.g. divergence detected).
+    Stopped,
+    /// The step size fell below h_min, or f was undefined: the solution blew up.
+    StepTooSmall,
+    TooManySteps,
+}
+
+/// Counters of one integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub accepted: usize,
+    pub rejected: usize,
+}
+
+/// The integrator's moving parts between calls, so that one run can be split at breakpoints
+/// (t_e, the end of a quintic) without losing its step size.
+pub struct Integration {
+    pub t: f64,
+    pub x: Vec<f64>,
+    pub fx: Vec<f64>,
+    pub h: f64,
+    pub stats: Stats,
+    x_new: Vec<f64>,
+    f_new: Vec<f64>,
+    err: Vec<f64>,
+}
+
+impl Integration {
+    /// Starts at (t, x); evaluates f there. Returns `None` when f is undefined at the start.
+    pub fn start<S: OdeSystem>(sys: &mut S, t: f64, x: Vec<f64>, h: f64) -> Option<Self> {
+        let dim = sys.dim();
+        let mut fx = vec![0.0; dim];
+        if !sys.rhs(t, &x, &mut fx) {
+            return None;
+        }
+        Some(Integration {
+            t,
+            x,
+            fx,
+            h,
+            stats: Stats::default(),
+            x_new: vec![0.0; dim],
+            f_new: vec![0.0; dim],
+            err: vec![0.0; dim],
+        })
+    }
+
+    /// Advances to `t_end` exactly. After each accepted step the system's last evaluation is
+    /// at the new point, so the observer can read its signals there.
+    pub fn advance<S, St, O>(
+        &mut self,
+        sys: &mut S,
+        stepper: &mut St,
+        ctl: &Control,
+        t_end: f64,
+        observe: &mut O,
+    ) -> Ending
+    where
+        S: OdeSystem,
+        St: Stepper<S>,
+        O: FnMut(&mut S, &StepView) -> Flow,
+    {
+        let mut new_point = true;
+        while self.t < t_end {
+            if self.stats.accepted + self.stats.rejected >= ctl.max_steps {
+                return Ending::TooManySteps;
+            }
+            let last = t_end - self.t <= self.h * (1.0 + 1e-9);
+            let h = if last {
+                t_end - self.t
+            } else {
+                self.h.min(ctl.h_max)
+            };
+            let ok = stepper.step(
+                sys,
+                self.t,
+                h,
+                &self.x,
+                &self.fx,
+                new_point,
+                &mut self.x_new,
+                &mut self.err,
+            );
+            new_point = false;
+            let e = if ok {
+                error_norm(sys, &self.x, &self.x_new, &self.err, ctl.rtol)
+            } else {
+                f64::INFINITY
+            };
+            let t1 = if last { t_end } else { self.t + h };
+            if e <= 1.0 && sys.rhs(t1, &self.x_new, &mut self.f_new) {
+                self.stats.accepted += 1;
+                let view = StepView {
+                    t0: self.t,
+                    x0: &self.x,
+                    f0: &self.fx,
+                    t1,
+                    x1: &self.x_new,
+                    f1: &self.f_new,
+                };
+                let flow = observe(sys, &view);
+                std::mem::swap(&mut self.x, &mut self.x_new);
+                std::mem::swap(&mut self.fx, &mut self.f_new);
+                self.t = t1;
+                self.h = next_step(h, e, stepper.embedded_order(), ctl.h_max);
+                new_point = true;
+                if flow == Flow::Stop {
+                    return Ending::Stopped;
+                }
+            } else {
+                self.stats.rejected += 1;
+                self.h = if e.is_finite() {
+                    next_step(h, e, stepper.embedded_order(), ctl.h_max)
+                } else {
+                    0.1 * h
+                };
+                if self.h < ctl.h_min {
+                    return Ending::StepTooSmall;
+                }
+            }
+        }
+        Ending::Reached
+    }
+}
+
+/// RMS over the core states of err_i / (rtol (scale_i + max|x_i|)), Hairer-Norsett-Wanner I, II.4.
+fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol: f64) -> f64 {
+    let nc = sys.core_dim();
+    let mut sum = 0.0;
+    for i in 0..nc {
+        let sc = rtol * (sys.scale(i) + x[i].abs().max(x_new[i].abs()));
+        let r = err[i] / sc;
+        sum += r * r;
+    }
+    let e = (sum / nc as f64).sqrt();
+    if e.is_finite() {
+        e
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The classical controller h_new = h * 0.9 * err^(-1/(q+1)), limited to [0.2, 5] h.
+fn next_step(h: f64, err: f64, order: f64, h_max: f64) -> f64 {
+    let fac = if err > 0.0 {
+        0.9 * err.powf(-1.0 / (order + 1.0))
+    } else {
+        5.0
+    };
+    (h * fac.clamp(0.2, 5.0)).min(h_max)
+}

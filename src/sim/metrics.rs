@@ -1,0 +1,122 @@
+//! What a run measured: the quantities of (50)-(65) per joint and the objectives (76)-(77).
+
+use crate::sim::closed_loop::{Layout, Signals};
+
+/// Peaks tracked over the accepted step points of a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Peaks {
+    /// ||T_m||_inf, eq. (53)
+    pub torque: Vec<f64>,
+    /// ||omega_m||_inf, eq. (54): also the reducer input speed of (65)
+    pub motor_speed: Vec<f64>,
+    /// ||I_m||_inf, eq. (56)
+    pub current: Vec<f64>,
+    /// ||V_m||_inf, eq. (55)
+    pub voltage: Vec<f64>,
+    /// max |tau_a|, eq. (64)
+    pub load_torque: Vec<f64>,
+    /// max |e| over [t_e, t_f]: the settling band's test
+    pub settling_error: Vec<f64>,
+}
+
+impl Peaks {
+    pub fn new(n: usize) -> Self {
+        let z = vec![0.0; n];
+        Peaks {
+            torque: z.clone(),
+            motor_speed: z.clone(),
+            current: z.clone(),
+            voltage: z.clone(),
+            load_torque: z.clone(),
+            settling_error: z,
+        }
+    }
+
+    /// Folds in the signals at one point; `in_band` is true from t_e on.
+    pub fn record(&mut self, sig: &Signals, x: &[f64], layout: Layout, in_band: bool) {
+        for k in 0..layout.n {
+            let current = x[layout.iq(k)].hypot(x[layout.id(k)]);
+            up(&mut self.torque[k], sig.tm[k]);
+            up(&mut self.motor_speed[k], sig.motor_speed[k]);
+            up(&mut self.current[k], current);
+            up(&mut self.voltage[k], sig.vq[k].hypot(sig.vd[k]));
+            up(&mut self.load_torque[k], sig.tau[k]);
+            if in_band {
+                up(&mut self.settling_error[k], sig.e[k]);
+            }
+        }
+    }
+}
+
+fn up(peak: &mut f64, v: f64) {
+    // NaN must not hide: a poisoned value makes the peak infinite
+    let a = if v.is_nan() { f64::INFINITY } else { v.abs() };
+    if a > *peak {
+        *peak = a;
+    }
+}
+
+/// Per-joint results of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointMetrics {
+    /// T_m,rms, eq. (50)
+    pub rms_torque: f64,
+    pub peak_torque: f64,
+    pub peak_motor_speed: f64,
+    /// I_rms, eq. (52)
+    pub rms_current: f64,
+    pub peak_current: f64,
+    /// V_rms, eq. (51)
+    pub rms_voltage: f64,
+    pub peak_voltage: f64,
+    pub peak_load_torque: f64,
+    pub settling_error: f64,
+    /// |e| at the end of the run
+    pub final_error: f64,
+}
+
+/// Everything one simulation measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
+    pub joints: Vec<JointMetrics>,
+    /// f_1 = int P_M^T P_M dt, W^2 s, eq. (76)
+    pub energy: f64,
+    /// f_2 = int e^T e dt, rad^2 s, eq. (77)
+    pub tracking: f64,
+    /// Where the run ended (t_f unless it diverged).
+    pub t_end: f64,
+}
+
+impl Metrics {
+    /// RMS values divide by t_f, as (50)-(52) do, whatever time the run reached.
+    pub fn from_run(
+        x: &[f64],
+        layout: Layout,
+        peaks: &Peaks,
+        final_time: f64,
+        t_end: f64,
+        final_error: &[f64],
+    ) -> Self {
+        let rms = |v: f64| (v.max(0.0) / final_time).sqrt();
+        let joints = (0..layout.n)
+            .map(|k| JointMetrics {
+                rms_torque: rms(x[layout.torque_sq(k)]),
+                peak_torque: peaks.torque[k],
+                peak_motor_speed: peaks.motor_speed[k],
+                rms_current: rms(x[layout.current_sq(k)]),
+                peak_current: peaks.current[k],
+                rms_voltage: rms(x[layout.voltage_sq(k)]),
+                peak_voltage: peaks.voltage[k],
+                peak_load_torque: peaks.load_torque[k],
+                settling_error: peaks.settling_error[k],
+                final_error: final_error[k].abs(),
+            })
+            .collect();
+        Metrics {
+            joints,
+            energy: x[layout.energy()],
+            tracking: x[layout.tracking()],
+            t_end,
+        }
+    }
+}

@@ -1,0 +1,226 @@
+//! The fast integrator: ROS34PW2, a Rosenbrock-W method of order 3 with an embedded order-2
+//! solution (J. Rang and L. Angermann, "New Rosenbrock W-methods of order 3 for partial
+//! differential algebraic equations of index 1", BIT Numer. Math. 45 (2005) 761-787).
+//!
+//! Why this method for the closed loop (model notes §6):
+//! - the current loops are stiff (L/(R + K_p) down to microseconds) while the task lasts 8 s,
+//!   so an explicit method would be bound by stability, not accuracy, to 10^5+ steps;
+//! - it is L-stable and stiffly accurate, so the fast electrical modes are damped, not rung;
+//! - it is linearly implicit: one LU of (I/(gamma h) - J) per step and no Newton iteration,
+//!   which matters when each evaluation must cost well under a millisecond;
+//! - as a W-method it keeps order 3 with an *approximate* Jacobian, so J can leave out the
+//!   slow mechanical terms (dH/dq, Coriolis, gravity stiffness) that are expensive to form.
+//!
+//! Implemented in the transformed variables u_i = sum_j gamma_ij k_j of Hairer & Wanner,
+//! Solving ODEs II, §IV.7 (7.24)-(7.25), so that J is never multiplied by a vector:
+//! (I/(gamma h) - J) u_i = f(t + alpha_i h, x + sum_j a'_ij u_j) + sum_j (c'_ij / h) u_j,
+//! x_new = x + sum_i m_i u_i, with A' = A Gamma^-1, C' = -Gamma^-1 (below the diagonal) and
+//! m = b Gamma^-1.
+
+use crate::sim::integrate::{Stepper, StiffSystem};
+use crate::sim::linalg::{lu_factor, lu_solve};
+
+const S: usize = 4;
+const GAMMA: f64 = 4.3586652150845900e-1;
+/// Stage coefficients a_ij, Rang & Angermann (2005), Table 2 (ROS34PW2).
+const A: [[f64; S]; S] = [
+    [0.0, 0.0, 0.0, 0.0],
+    [8.7173304301691801e-1, 0.0, 0.0, 0.0],
+    [8.4457060015369423e-1, -1.1299064236484185e-1, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+];
+/// gamma_ij below the diagonal (gamma_ii = GAMMA).
+const G: [[f64; S]; S] = [
+    [0.0, 0.0, 0.0, 0.0],
+    [-8.7173304301691801e-1, 0.0, 0.0, 0.0],
+    [-9.0338057013044082e-1, 5.4180672388095326e-2, 0.0, 0.0],
+    [
+        2.4212380706095346e-1,
+        -1.2232505839045147,
+        5.4526025533510214e-1,
+        0.0,
+    ],
+];
+const B: [f64; S] = [
+    2.4212380706095346e-1,
+    -1.2232505839045147,
+    1.5452602553351020,
+    4.3586652150845900e-1,
+];
+const B_HAT: [f64; S] = [
+    3.7810903145819369e-1,
+    -9.6042292212423178e-2,
+    0.5,
+    2.1793326075422950e-1,
+];
+
+/// The tableau in the transformed variables.
+struct Transformed {
+    a: [[f64; S]; S],
+    c: [[f64; S]; S],
+    alpha: [f64; S],
+    m: [f64; S],
+    m_hat: [f64; S],
+}
+
+fn transform() -> Transformed {
+    // Gamma is lower triangular with GAMMA on the diagonal: invert by forward substitution.
+    let mut gam = G;
+    for (i, row) in gam.iter_mut().enumerate() {
+        row[i] = GAMMA;
+    }
+    let mut inv = [[0.0; S]; S];
+    for col in 0..S {
+        for i in 0..S {
+            let mut s = if i == col { 1.0 } else { 0.0 };
+            for k in 0..i {
+                s -= gam[i][k] * inv[k][col];
+            }
+            inv[i][col] = s / gam[i][i];
+        }
+    }
+    let mut t = Transformed {
+        a: [[0.0; S]; S],
+        c: [[0.0; S]; S],
+        alpha: [0.0; S],
+        m: [0.0; S],
+        m_hat: [0.0; S],
+    };
+    for i in 0..S {
+        t.alpha[i] = A[i].iter().sum();
+        for j in 0..S {
+            t.a[i][j] = (0..S).map(|k| A[i][k] * inv[k][j]).sum();
+            if j < i {
+                t.c[i][j] = -inv[i][j];
+            }
+        }
+        t.m[i] = (0..S).map(|k| B[k] * inv[k][i]).sum();
+        t.m_hat[i] = (0..S).map(|k| B_HAT[k] * inv[k][i]).sum();
+    }
+    t
+}
+
+/// ROS34PW2 with its work buffers.
+pub struct Rosenbrock {
+    tab: Transformed,
+    jac: Vec<f64>,
+    w: Vec<f64>,
+    piv: Vec<usize>,
+    u: Vec<Vec<f64>>,
+    stage: Vec<f64>,
+    f: Vec<f64>,
+    /// Step size that `w` was factored for (NaN when it must be refactored).
+    h_factored: f64,
+}
+
+impl Rosenbrock {
+    pub fn new(dim: usize, core: usize) -> Self {
+        Rosenbrock {
+            tab: transform(),
+            jac: vec![0.0; core * core],
+            w: vec![0.0; core * core],
+            piv: vec![0; core],
+            u: vec![vec![0.0; dim]; S],
+            stage: vec![0.0; dim],
+            f: vec![0.0; dim],
+            h_factored: f64::NAN,
+        }
+    }
+
+    fn factor(&mut self, h: f64, nc: usize) -> bool {
+        self.w.iter_mut().zip(&self.jac).for_each(|(w, j)| *w = -j);
+        for i in 0..nc {
+            self.w[i * nc + i] += 1.0 / (GAMMA * h);
+        }
+        self.h_factored = h;
+        lu_factor(&mut self.w, nc, &mut self.piv)
+    }
+}
+
+impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
+    fn embedded_order(&self) -> f64 {
+        2.0
+    }
+
+    fn step(
+        &mut self,
+        sys: &mut Sys,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        fx: &[f64],
+        new_point: bool,
+        x_new: &mut [f64],
+        err: &mut [f64],
+    ) -> bool {
+        let (dim, nc) = (sys.dim(), sys.core_dim());
+        if new_point {
+            sys.jacobian(t, x, &mut self.jac);
+            self.h_factored = f64::NAN;
+        }
+        if self.h_factored != h && !self.factor(h, nc) {
+            return false;
+        }
+        for i in 0..S {
+            // right-hand side of stage i
+            if i == 0 {
+                self.f.copy_from_slice(fx);
+            } else {
+                self.stage.copy_from_slice(x);
+                for j in 0..i {
+                    let a = self.tab.a[i][j];
+                    if a != 0.0 {
+                        self.stage
+                            .iter_mut()
+                            .zip(&self.u[j])
+                            .for_each(|(s, u)| *s += a * u);
+                    }
+                }
+                if !sys.rhs(t + self.tab.alpha[i] * h, &self.stage, &mut self.f) {
+                    return false;
+                }
+            }
+            for j in 0..i {
+                let c = self.tab.c[i][j] / h;
+                self.f
+                    .iter_mut()
+                    .zip(&self.u[j])
+                    .for_each(|(f, u)| *f += c * u);
+            }
+            // core: solve with W; quadratures: W is 1/(gamma h) there (zero Jacobian rows)
+            let (core, quad) = self.f.split_at_mut(nc);
+            lu_solve(&self.w, nc, &self.piv, core);
+            quad.iter_mut().for_each(|q| *q *= GAMMA * h);
+            self.u[i].copy_from_slice(&self.f);
+        }
+        for k in 0..dim {
+            let (mut xn, mut e) = (x[k], 0.0);
+            for i in 0..S {
+                xn += self.tab.m[i] * self.u[i][k];
+                e += (self.tab.m[i] - self.tab.m_hat[i]) * self.u[i][k];
+            }
+            x_new[k] = xn;
+            err[k] = e;
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transformed_tableau_is_consistent() {
+        let t = transform();
+        // order 1: sum b_i = 1, and the embedded one too
+        assert!((B.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!((B_HAT.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // stiff accuracy: b_i = a_4i + gamma_4i (with gamma_44 = GAMMA)
+        for i in 0..S {
+            let g = if i == 3 { GAMMA } else { G[3][i] };
+            assert!((B[i] - (A[3][i] + g)).abs() < 1e-12, "i={i}");
+        }
+        assert!(t.m.iter().all(|v| v.is_finite()));
+    }
+}
