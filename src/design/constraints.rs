@@ -1,0 +1,146 @@
+//! Feasibility as margins: (limit - value) / limit per constraint and joint, positive when
+//! met. Constraints (57)-(65) of the paper plus the settling band of Section V.
+
+use crate::scenario::{Motor, Scenario};
+use crate::sim::metrics::JointMetrics;
+use serde::{Deserialize, Serialize};
+
+/// One kind of constraint, applied per joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Constraint {
+    /// T_M,N >= T_m,rms, eq. (57)
+    ContinuousTorque,
+    /// omega_M,max >= max |n_r qdot_a|, eq. (58)
+    MaxSpeed,
+    /// T_M,max >= max |T_m|, eq. (59)
+    MaxTorque,
+    /// I_N >= I_rms, eq. (60)
+    ContinuousCurrent,
+    /// I_max >= max |i_dq|, eq. (61)
+    MaxCurrent,
+    /// V_N >= V_rms, eq. (62)
+    ContinuousVoltage,
+    /// V_max >= max |v_dq|, eq. (63)
+    MaxVoltage,
+    /// T_G,max >= max |tau_a|, eq. (64)
+    ReducerTorque,
+    /// omega_G,max >= max |n_r qdot_a|, eq. (65)
+    ReducerSpeed,
+    /// band >= max |e| over [t_e, t_f] (Section V: within 2 % from t_e on)
+    Settling,
+}
+
+impl Constraint {
+    pub const ALL: [Constraint; 10] = [
+        Constraint::ContinuousTorque,
+        Constraint::MaxSpeed,
+        Constraint::MaxTorque,
+        Constraint::ContinuousCurrent,
+        Constraint::MaxCurrent,
+        Constraint::ContinuousVoltage,
+        Constraint::MaxVoltage,
+        Constraint::ReducerTorque,
+        Constraint::ReducerSpeed,
+        Constraint::Settling,
+    ];
+
+    /// The name used in files and tables.
+    pub fn key(self) -> &'static str {
+        match self {
+            Constraint::ContinuousTorque => "continuous_torque",
+            Constraint::MaxSpeed => "max_speed",
+            Constraint::MaxTorque => "max_torque",
+            Constraint::ContinuousCurrent => "continuous_current",
+            Constraint::MaxCurrent => "max_current",
+            Constraint::ContinuousVoltage => "continuous_voltage",
+            Constraint::MaxVoltage => "max_voltage",
+            Constraint::ReducerTorque => "reducer_torque",
+            Constraint::ReducerSpeed => "reducer_speed",
+            Constraint::Settling => "settling",
+        }
+    }
+
+    /// The paper's equation number.
+    pub fn equation(self) -> &'static str {
+        match self {
+            Constraint::ContinuousTorque => "(57)",
+            Constraint::MaxSpeed => "(58)",
+            Constraint::MaxTorque => "(59)",
+            Constraint::ContinuousCurrent => "(60)",
+            Constraint::MaxCurrent => "(61)",
+            Constraint::ContinuousVoltage => "(62)",
+            Constraint::MaxVoltage => "(63)",
+            Constraint::ReducerTorque => "(64)",
+            Constraint::ReducerSpeed => "(65)",
+            Constraint::Settling => "t_e",
+        }
+    }
+
+    /// Unit of value and limit (display units: rpm for speeds).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Constraint::ContinuousTorque | Constraint::MaxTorque | Constraint::ReducerTorque => "N m",
+            Constraint::MaxSpeed | Constraint::ReducerSpeed => "rpm",
+            Constraint::ContinuousCurrent | Constraint::MaxCurrent => "A",
+            Constraint::ContinuousVoltage | Constraint::MaxVoltage => "V",
+            Constraint::Settling => "rad",
+        }
+    }
+}
+
+/// One constraint on one joint, in display units (see [`Constraint::unit`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Margin {
+    pub constraint: Constraint,
+    /// 0-based joint index.
+    pub joint: usize,
+    pub value: f64,
+    pub limit: f64,
+    /// (limit - value) / limit: positive when met, negative when violated.
+    pub margin: f64,
+}
+
+/// The worst margin a constraint may report: keeps violations finite when a run blew up.
+pub const MARGIN_FLOOR: f64 = -1e6;
+
+/// Builds all margins of one run. `travel` is |q_a(P2) - q_a(P1)| per joint.
+pub fn margins(joints: &[JointMetrics], motors: &[&Motor], scenario: &Scenario, travel: &[f64]) -> Vec<Margin> {
+    let el = &scenario.electrical;
+    let rpm = 60.0 / (2.0 * std::f64::consts::PI);
+    let mut out = Vec::with_capacity(joints.len() * Constraint::ALL.len());
+    for (k, (m, motor)) in joints.iter().zip(motors).enumerate() {
+        let red = &scenario.actuators[k].reducer;
+        let band = scenario.task.settling_band * travel[k].max(1e-9);
+        for c in Constraint::ALL {
+            let (value, limit) = match c {
+                Constraint::ContinuousTorque => (m.rms_torque, motor.rated_torque),
+                Constraint::MaxSpeed => (m.peak_motor_speed * rpm, motor.max_speed * rpm),
+                Constraint::MaxTorque => (m.peak_torque, motor.max_torque),
+                Constraint::ContinuousCurrent => (m.rms_current, el.current_to_amplitude * motor.rated_current),
+                Constraint::MaxCurrent => (m.peak_current, el.current_to_amplitude * motor.max_current),
+                Constraint::ContinuousVoltage => (m.rms_voltage, el.continuous_voltage_per_bus * motor.bus_voltage),
+                Constraint::MaxVoltage => (m.peak_voltage, el.max_voltage_per_bus * motor.bus_voltage),
+                Constraint::ReducerTorque => (m.peak_load_torque, red.max_output_torque),
+                Constraint::ReducerSpeed => (m.peak_motor_speed * rpm, red.max_input_speed * rpm),
+                Constraint::Settling => (m.settling_error, band),
+            };
+            out.push(Margin { constraint: c, joint: k, value, limit, margin: margin(value, limit) });
+        }
+    }
+    out
+}
+
+fn margin(value: f64, limit: f64) -> f64 {
+    let m = (limit - value) / limit;
+    if m.is_nan() {
+        MARGIN_FLOOR
+    } else {
+        m.max(MARGIN_FLOOR)
+    }
+}
+
+/// Sum of the violations, the quantity constrained domination compares.
+pub fn total_violation(margins: &[Margin]) -> f64 {
+    margins.iter().map(|m| (-m.margin).max(0.0)).sum()
+}

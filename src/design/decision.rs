@@ -1,0 +1,54 @@
+//! The decision vector X = [z_m, x_c] of Section IV.B: one catalog motor per actuated joint
+//! and six gains per joint.
+
+use crate::model::control::JointGains;
+use crate::scenario::{Bounds, Catalog, Scenario};
+
+/// One candidate design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// Positions in the catalog (0-based), one per actuated joint.
+    pub motors: Vec<usize>,
+    pub gains: Vec<JointGains>,
+}
+
+/// The six gain families in the paper's order of x_c:
+/// [K_p,q; K_p,d; K_I,q; K_I,d; K_1; K_2], each a block of n_a values.
+pub const GAIN_FAMILIES: [&str; 6] = ["kp_q", "kp_d", "ki_q", "ki_d", "k1", "k2"];
+
+impl Design {
+    /// Reads X = [z_1..z_n, kp_q(1..n), kp_d(..), ki_q(..), ki_d(..), k1(..), k2(..)]; the motor
+    /// entries are catalog positions (already rounded).
+    pub fn from_vector(x: &[f64], n: usize) -> Self {
+        let motors = x[..n].iter().map(|z| z.round().max(0.0) as usize).collect();
+        let g = |family: usize, k: usize| x[n + family * n + k];
+        let gains = (0..n)
+            .map(|k| JointGains { kp_q: g(0, k), kp_d: g(1, k), ki_q: g(2, k), ki_d: g(3, k), k1: g(4, k), k2: g(5, k) })
+            .collect();
+        Design { motors, gains }
+    }
+
+    pub fn to_vector(&self) -> Vec<f64> {
+        let mut x: Vec<f64> = self.motors.iter().map(|&m| m as f64).collect();
+        for family in 0..GAIN_FAMILIES.len() {
+            x.extend(self.gains.iter().map(|g| gain(g, family)));
+        }
+        x
+    }
+
+    /// f_3, eq. (78): the mass of the chosen motors, kg.
+    pub fn weight(&self, catalog: &Catalog) -> f64 {
+        self.motors.iter().map(|&m| catalog.motors[m].mass).sum()
+    }
+}
+
+/// Gain `family` (index into [`GAIN_FAMILIES`]) of one joint.
+pub fn gain(g: &JointGains, family: usize) -> f64 {
+    [g.kp_q, g.kp_d, g.ki_q, g.ki_d, g.k1, g.k2][family]
+}
+
+/// The search bounds of gain `family`.
+pub fn gain_bounds(s: &Scenario, family: usize) -> Bounds {
+    let b = &s.gains;
+    [b.kp_q, b.kp_d, b.ki_q, b.ki_d, b.k1, b.k2][family]
+}

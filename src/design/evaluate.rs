@@ -1,0 +1,208 @@
+//! Evaluating one design: mount its motors (69)-(72), build the closed loop (46)-(49),
+//! simulate the task and turn the run into objectives (76)-(78) and margins (57)-(65).
+
+use crate::design::constraints::{margins, total_violation, Margin};
+use crate::design::decision::Design;
+use crate::model::pmsm::Pmsm;
+use crate::model::powertrain::Powertrain;
+use crate::model::{motor_inertial, solve_ik, ActuatedModel, ModelError};
+use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario};
+use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics};
+use crate::sim::metrics::Metrics;
+use crate::sim::motion::Motion;
+use crate::sim::trace::Trace;
+use crate::sim::{run, Mode, RunEnd, RunSettings};
+
+/// Inverse kinematics must land this close to P1 and P2, m.
+const IK_TOLERANCE: f64 = 1e-9;
+
+/// Errors that stop a design from being evaluated at all (as opposed to being infeasible).
+#[derive(Debug, thiserror::Error)]
+pub enum DesignError {
+    #[error("inverse kinematics of {point}: {source}")]
+    Ik { point: &'static str, source: ModelError },
+    #[error("joint {joint}: {source}")]
+    Model { joint: usize, source: ModelError },
+    #[error("the mechanism model: {0}")]
+    Mechanism(ModelError),
+    #[error("design has {got} motors but the scenario has {expected} actuated joints")]
+    Arity { expected: usize, got: usize },
+    #[error("design names catalog position {index}, but the catalog has {len} motors")]
+    UnknownMotor { index: usize, len: usize },
+}
+
+/// The three objectives of (80).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Objectives {
+    /// f_1, W^2 s, eq. (76)
+    pub energy: f64,
+    /// f_2, rad^2 s, eq. (77)
+    pub tracking: f64,
+    /// f_3, kg, eq. (78)
+    pub weight: f64,
+}
+
+impl Objectives {
+    pub fn as_array(&self) -> [f64; 3] {
+        [self.energy, self.tracking, self.weight]
+    }
+}
+
+/// What evaluating a design found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    pub objectives: Objectives,
+    pub margins: Vec<Margin>,
+    /// 0 when the run reached t_f; a large negative number when it diverged, scaled by how
+    /// early, so that among unstable designs the longer-lived ones rank better.
+    pub completion: f64,
+    pub end: RunEnd,
+    pub metrics: Metrics,
+    pub steps: usize,
+}
+
+impl Outcome {
+    pub fn violation(&self) -> f64 {
+        total_violation(&self.margins) + (-self.completion).max(0.0)
+    }
+    pub fn feasible(&self) -> bool {
+        self.violation() == 0.0
+    }
+    /// The smallest margin, or the completion penalty when the run did not complete.
+    pub fn worst_margin(&self) -> f64 {
+        self.margins.iter().map(|m| m.margin).fold(self.completion, f64::min)
+    }
+}
+
+/// A scenario and catalog prepared for many evaluations: IK of P1 and P2 done once.
+pub struct Evaluator<'a> {
+    pub scenario: &'a Scenario,
+    pub catalog: &'a Catalog,
+    pub start: Vec<f64>,
+    pub goal: Vec<f64>,
+    /// IK residuals at P1 and P2, m.
+    pub ik_residuals: [f64; 2],
+}
+
+impl<'a> Evaluator<'a> {
+    pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
+        let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
+        let t = &scenario.task;
+        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE).map_err(|source| DesignError::Ik { point: "P1", source })?;
+        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE).map_err(|source| DesignError::Ik { point: "P2", source })?;
+        Ok(Evaluator { scenario, catalog, ik_residuals: [p1.residual, p2.residual], start: p1.qa, goal: p2.qa })
+    }
+
+    pub fn n_joints(&self) -> usize {
+        self.scenario.actuators.len()
+    }
+
+    /// Evaluates a design with the given integrator; `trace` records time series if given.
+    pub fn evaluate(&self, design: &Design, mode: Mode, trace: Option<&mut Trace>) -> Result<Outcome, DesignError> {
+        let motors = self.motors(design)?;
+        let mut cl = self.closed_loop(design, &motors)?;
+        let settings = self.run_settings(mode, &motors);
+        let r = run(&mut cl, &settings, trace);
+        let travel: Vec<f64> = self.start.iter().zip(&self.goal).map(|(a, b)| (b - a).abs()).collect();
+        let margins = margins(&r.metrics.joints, &motors, self.scenario, &travel);
+        let completion = completion_margin(&r.end, self.scenario.task.final_time);
+        let objectives = Objectives { energy: finite(r.metrics.energy), tracking: finite(r.metrics.tracking), weight: design.weight(self.catalog) };
+        Ok(Outcome { objectives, margins, completion, end: r.end, metrics: r.metrics, steps: r.steps })
+    }
+
+    fn motors(&self, design: &Design) -> Result<Vec<&'a Motor>, DesignError> {
+        if design.motors.len() != self.n_joints() || design.gains.len() != self.n_joints() {
+            return Err(DesignError::Arity { expected: self.n_joints(), got: design.motors.len() });
+        }
+        let len = self.catalog.motors.len();
+        design.motors.iter().map(|&i| self.catalog.motors.get(i).ok_or(DesignError::UnknownMotor { index: i, len })).collect()
+    }
+
+    /// The mounted-motor bodies of (69)-(72), one per actuator.
+    fn motor_bodies(&self, motors: &[&Motor]) -> Result<Vec<(usize, Inertial)>, DesignError> {
+        let s = self.scenario;
+        s.actuators
+            .iter()
+            .zip(motors)
+            .enumerate()
+            .map(|(k, (a, m))| motor_inertial(m, &a.mount, s.motor_body).map_err(|source| DesignError::Model { joint: k, source }))
+            .collect()
+    }
+
+    fn closed_loop(&self, design: &Design, motors: &[&Motor]) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
+        let s = self.scenario;
+        let bodies = self.motor_bodies(motors)?;
+        let plant_robot = plant_robot(s);
+        let plant = ActuatedModel::new(&plant_robot, &bodies).map_err(DesignError::Mechanism)?;
+        let nominal = if plant_robot == s.robot { None } else { Some(ActuatedModel::new(&s.robot, &bodies).map_err(DesignError::Mechanism)?) };
+        let drives: Vec<Drive> = (0..self.n_joints())
+            .map(|k| {
+                let (a, m) = (&s.actuators[k], motors[k]);
+                Drive {
+                    motor: Pmsm::from_motor(m),
+                    gains: design.gains[k],
+                    plant: Powertrain::new(a, m, s.plant.friction_scale),
+                    nominal: Powertrain::new(a, m, 1.0),
+                }
+            })
+            .collect();
+        let motion = Motion { start: self.start.clone(), goal: self.goal.clone(), kind: s.task.reference };
+        let current: Vec<f64> = motors.iter().map(|m| s.electrical.current_to_amplitude * m.max_current).collect();
+        let speed: Vec<f64> = motors.iter().zip(&s.actuators).map(|(m, a)| m.max_speed / a.reducer.ratio).collect();
+        Ok(ClosedLoop::new(plant, nominal, drives, motion, &current, &speed))
+    }
+
+    fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {
+        let s = self.scenario;
+        let f = s.simulation.divergence_factor;
+        RunSettings {
+            mode,
+            rtol: match mode {
+                Mode::Fast => s.simulation.rtol,
+                Mode::Reference => s.simulation.reference_rtol,
+            },
+            final_time: s.task.final_time,
+            settling_time: s.task.settling_time,
+            current_limit: motors.iter().map(|m| f * s.electrical.current_to_amplitude * m.max_current).collect(),
+            speed_limit: motors.iter().map(|m| f * m.max_speed).collect(),
+        }
+    }
+}
+
+impl Mechanics for ActuatedModel {
+    fn n_actuated(&self) -> usize {
+        ActuatedModel::n_actuated(self)
+    }
+    fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
+        ActuatedModel::mass_and_bias(self, qa, dqa, m_a, h_a)
+    }
+}
+
+/// The robot as the plant has it: the payload scaled by the scenario's mismatch.
+fn plant_robot(s: &Scenario) -> Robot {
+    let mut robot = s.robot.clone();
+    if let Some(link) = s.plant.payload_link {
+        let scale = s.plant.payload_scale;
+        let inertial = &mut robot.links[link].inertial;
+        inertial.mass *= scale;
+        inertial.inertia.iter_mut().flatten().for_each(|v| *v *= scale);
+    }
+    robot
+}
+
+fn completion_margin(end: &RunEnd, final_time: f64) -> f64 {
+    const PENALTY: f64 = 1e3;
+    match *end {
+        RunEnd::Completed => 0.0,
+        RunEnd::Diverged { t } | RunEnd::StepLimit { t } => -PENALTY * (1.0 + (final_time - t).max(0.0) / final_time),
+    }
+}
+
+/// Objectives must stay finite for sorting; a blown-up run reports a huge finite value.
+fn finite(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        1e30
+    }
+}

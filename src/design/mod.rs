@@ -1,0 +1,9 @@
+//! The design layer: decision vector, objectives, constraints and margins.
+
+pub mod constraints;
+pub mod decision;
+pub mod evaluate;
+
+pub use constraints::{Constraint, Margin};
+pub use decision::Design;
+pub use evaluate::{DesignError, Evaluator, Objectives, Outcome};
