@@ -1,0 +1,102 @@
+//! Errors of model construction, inverse kinematics and URDF import.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Why a model could not be built or solved. Every variant carries the values that failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ModelError {
+    #[error(
+        "link {index} ('{name}') has parent {parent}, but parents must come before their children"
+    )]
+    LinkOrder {
+        index: usize,
+        name: String,
+        parent: usize,
+    },
+    #[error("{what} refers to link {index}, but the robot has {links} links")]
+    LinkIndex {
+        what: String,
+        index: usize,
+        links: usize,
+    },
+    #[error("joint '{joint}' has axis {axis:?} of length {norm}, expected a unit vector")]
+    Axis {
+        joint: String,
+        axis: [f64; 3],
+        norm: f64,
+    },
+    #[error("link '{link}': {reason} (mass {mass} kg, com {com:?} m, inertia {inertia:?} kg m^2)")]
+    Inertial {
+        link: String,
+        reason: &'static str,
+        mass: f64,
+        com: [f64; 3],
+        inertia: [[f64; 3]; 3],
+    },
+    #[error("coupling: {what} is {got}, expected {expected}")]
+    CouplingShape {
+        what: String,
+        got: usize,
+        expected: usize,
+    },
+    #[error("{what} = {value} is not finite")]
+    NotFinite { what: String, value: f64 },
+    #[error("motor '{motor}': {reason} (mass {mass} kg, size {size:?} m)")]
+    Motor {
+        motor: String,
+        reason: &'static str,
+        mass: f64,
+        size: [f64; 3],
+    },
+    #[error("motor '{motor}': mount axis {axis:?} has length {norm}, expected a unit vector")]
+    MountAxis {
+        motor: String,
+        axis: [f64; 3],
+        norm: f64,
+    },
+    #[error("{what}: expected {expected} values, got {got}")]
+    Length {
+        what: String,
+        expected: usize,
+        got: usize,
+    },
+    #[error(
+        "inverse kinematics did not reach {target:?} m within tolerance {tol} m: residual {residual} m \
+         after {iterations} iterations, at q_a = {qa:?} rad"
+    )]
+    IkNotConverged {
+        target: [f64; 3],
+        tol: f64,
+        residual: f64,
+        iterations: usize,
+        qa: Vec<f64>,
+    },
+    #[error("inverse kinematics tolerance {tol} m must be finite and positive")]
+    IkTolerance { tol: f64 },
+    #[error("URDF {file}: {message}")]
+    UrdfParse { file: PathBuf, message: String },
+    #[error(
+        "URDF joint '{joint}' is {kind}; only revolute, continuous and fixed joints are supported"
+    )]
+    UrdfJointKind { joint: String, kind: String },
+    #[error("URDF joint '{joint}' refers to link '{link}', which is not defined")]
+    UrdfUnknownLink { joint: String, link: String },
+    #[error("URDF link '{link}' is defined twice")]
+    UrdfDuplicateLink { link: String },
+    #[error("URDF link '{link}' has two parents, through joints '{first}' and '{second}'")]
+    UrdfTwoParents {
+        link: String,
+        first: String,
+        second: String,
+    },
+    #[error("URDF links {links:?} have no parent; a robot has exactly one root")]
+    UrdfRoots { links: Vec<String> },
+    #[error("URDF link '{link}' lies on a closed kinematic loop, which a tree cannot represent")]
+    UrdfLoop { link: String },
+    #[error(
+        "URDF link '{link}' is moved by joint '{joint}' but has no <inertial> (or an all-zero one)"
+    )]
+    UrdfMissingInertial { link: String, joint: String },
+}

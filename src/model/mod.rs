@@ -1,0 +1,22 @@
+//! Rigid-body mechanics of the manipulator: the joint-space model of eq. (1), its reduction
+//! to the actuated coordinates (eqs. 7-16), mounted motor bodies (eqs. 69-72), inverse
+//! kinematics of the tool centre point and URDF import.
+//!
+//! The hot path is [`ActuatedModel::mass_and_bias`], which the closed-loop simulator calls at
+//! every right-hand-side evaluation.
+
+pub mod actuated;
+pub mod coupling;
+pub mod error;
+pub mod ik;
+pub mod mounting;
+pub mod spatial;
+pub mod tree;
+pub mod urdf;
+
+pub use actuated::ActuatedModel;
+pub use coupling::{AffineCoupling, CouplingMap};
+pub use error::ModelError;
+pub use ik::{solve_ik, IkSolution};
+pub use mounting::{combine_inertials, motor_inertial};
+pub use tree::{Pose, TreeModel};
