@@ -10,3 +10,4 @@
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
 pub mod scenario;
+pub mod util;

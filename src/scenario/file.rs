@@ -1,0 +1,299 @@
+//! The scenario and catalog file formats, exactly as written on disk.
+//!
+//! Every key carries its unit (`mass_kg`, `rated_speed_rpm`, `inductance_qd_mh`), so a file
+//! reads without a manual. Unknown keys are refused (`deny_unknown_fields`) so a typo cannot
+//! silently fall back to a default. These structs are only a transport: `scenario::convert`
+//! turns them into the SI types of `scenario::types` once, at load, and back for export.
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file (`scenarios/*.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub scenario: Header,
+    pub robot: RobotFile,
+    pub motor_body: MotorBodyFile,
+    pub actuators: Vec<ActuatorFile>,
+    pub task: TaskFile,
+    pub electrical: ElectricalFile,
+    pub gains: GainsFile,
+    pub optimizer: OptimizerFile,
+    pub simulation: SimulationFile,
+    pub plant: PlantFile,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// An embedded catalog name (`paper-pmsm`) or a path relative to the scenario file.
+    pub catalog: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    pub gravity_m_s2: [f64; 3],
+    pub links: Vec<LinkFile>,
+    pub coupling: CouplingFile,
+    pub tcp: TcpFile,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loop_closures: Vec<LoopClosureFile>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkFile {
+    pub name: String,
+    /// A link listed earlier in the file, or `"world"`.
+    pub parent: String,
+    pub mass_kg: f64,
+    pub com_m: [f64; 3],
+    /// About the centre of mass, in the link frame (eqs. 81-89).
+    pub inertia_kg_m2: [[f64; 3]; 3],
+    pub joint: JointFile,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKindFile {
+    Fixed,
+    Revolute,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointFile {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: JointKindFile,
+    pub origin_xyz_m: [f64; 3],
+    #[serde(default)]
+    pub origin_rpy_rad: [f64; 3],
+    /// Required for revolute joints; fixed joints default to +z.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingFile {
+    pub actuated: Vec<String>,
+    /// One row of Psi (eq. 10) per revolute joint, in any order.
+    pub rows: Vec<CouplingRowFile>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingRowFile {
+    pub joint: String,
+    pub psi: Vec<f64>,
+    #[serde(default)]
+    pub offset_rad: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TcpFile {
+    pub link: String,
+    pub offset_m: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopClosureFile {
+    pub link_a: String,
+    pub point_a_m: [f64; 3],
+    pub link_b: String,
+    pub point_b_m: [f64; 3],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MotorBodyModel {
+    Box,
+    Cylinder,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorBodyFile {
+    pub model: MotorBodyModel,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorFile {
+    pub name: String,
+    /// Name of the actuated coordinate this powertrain drives.
+    pub coordinate: String,
+    pub reducer: ReducerFile,
+    pub mount: MountFile,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReducerFile {
+    pub ratio: f64,
+    pub efficiency: f64,
+    pub inertia_kg_m2: f64,
+    pub viscous_friction_nm_s_per_rad: f64,
+    pub motor_viscous_friction_nm_s_per_rad: f64,
+    pub max_output_torque_nm: f64,
+    pub max_input_speed_rpm: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountFile {
+    pub link: String,
+    pub position_m: [f64; 3],
+    pub axis: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskFile {
+    pub p1_m: [f64; 3],
+    pub p2_m: [f64; 3],
+    pub final_time_s: f64,
+    pub settling_time_s: f64,
+    pub settling_band_fraction: f64,
+    pub reference: ReferenceFile,
+    pub ik_seed_p1_rad: Vec<f64>,
+    pub ik_seed_p2_rad: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferenceKind {
+    Step,
+    Quintic,
+}
+
+/// `{ kind = "step" }` or `{ kind = "quintic", duration_s = 4.0 }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceFile {
+    pub kind: ReferenceKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CurrentConvention {
+    Rms,
+    Peak,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElectricalFile {
+    pub catalog_current: CurrentConvention,
+    pub max_voltage_per_bus: f64,
+    pub continuous_voltage_per_bus: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsFile {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainsFile {
+    pub log_scale: bool,
+    pub kp_q_v_per_a: BoundsFile,
+    pub kp_d_v_per_a: BoundsFile,
+    pub ki_q_v_per_a_s: BoundsFile,
+    pub ki_d_v_per_a_s: BoundsFile,
+    pub k1_per_s2: BoundsFile,
+    pub k2_per_s: BoundsFile,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizerFile {
+    pub population: usize,
+    pub generations: usize,
+    pub crossover_probability: f64,
+    pub crossover_eta: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mutation_probability: Option<f64>,
+    pub mutation_eta: f64,
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationFile {
+    pub rtol: f64,
+    pub reference_rtol: f64,
+    pub divergence_factor: f64,
+    pub output_interval_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload_link: Option<String>,
+    pub payload_scale: f64,
+    pub friction_scale: f64,
+}
+
+/// A whole catalog file (`catalog/*.toml`, Tables 4-7 of the Appendix).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CatalogFile {
+    pub catalog: CatalogHeader,
+    pub motors: Vec<MotorFile>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CatalogHeader {
+    pub name: String,
+    #[serde(default)]
+    pub source: String,
+}
+
+/// One motor as printed in the catalog's units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorFile {
+    pub id: String,
+    pub index: usize,
+    pub brand: String,
+    pub model: String,
+    pub rated_torque_nm: f64,
+    pub max_torque_nm: f64,
+    pub rated_speed_rpm: f64,
+    pub max_speed_rpm: f64,
+    pub rated_power_kw: f64,
+    pub bus_voltage_v: f64,
+    pub rated_current_a: f64,
+    pub max_current_a: f64,
+    pub rotor_inertia_kg_m2: f64,
+    /// Length, base, height.
+    pub size_m: [f64; 3],
+    pub d_m_m: f64,
+    pub mass_kg: f64,
+    /// L_q = L_d (the single L_q,d column of Table 7). Give this, or both of the next two.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inductance_qd_mh: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inductance_q_mh: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inductance_d_mh: Option<f64>,
+    pub flux_linkage_wb: f64,
+    pub resistance_ohm: f64,
+    pub poles: u32,
+    pub back_emf_v_per_krpm: f64,
+}
