@@ -9,7 +9,8 @@
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
+pub mod design;
 pub mod model;
 pub mod scenario;
 pub mod sim;
-pub mod design;
+pub mod util;
