@@ -9,4 +9,5 @@
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
+pub mod moo;
 pub mod scenario;

@@ -1,0 +1,160 @@
+//! The space the variation operators work in, and the way back to the problem's units.
+//!
+//! SBX and polynomial mutation (Deb et al. 2002, Section V) are defined on bounded reals.
+//! A `log_scale` variable is searched as log10(x), so a step is a ratio. An integer is
+//! searched as a relaxed real on `[lo - 0.5 + EPS, hi + 0.5 - EPS]` and rounded at decode:
+//! every integer, the end values included, then owns an interval of the same width, so a
+//! uniform initial draw and the operators treat all of them alike.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::error::MooError;
+use super::problem::{VarKind, Variable};
+
+/// Keeps the relaxed bounds of an integer off the rounding boundary `k +- 0.5`.
+const EPS: f64 = 1e-6;
+
+/// Bounds of one gene in the encoded space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Interval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Gene {
+    interval: Interval,
+    variable: Variable,
+}
+
+/// Maps genomes (encoded space) to decision vectors (problem units).
+#[derive(Debug, Clone)]
+pub(crate) struct Codec {
+    genes: Vec<Gene>,
+    intervals: Vec<Interval>,
+}
+
+impl Codec {
+    pub fn new(variables: &[Variable]) -> Result<Self, MooError> {
+        let genes = variables
+            .iter()
+            .map(|v| {
+                Ok(Gene {
+                    interval: encoded_interval(v)?,
+                    variable: v.clone(),
+                })
+            })
+            .collect::<Result<Vec<_>, MooError>>()?;
+        let intervals = genes.iter().map(|g| g.interval).collect();
+        Ok(Self { genes, intervals })
+    }
+
+    pub fn intervals(&self) -> &[Interval] {
+        &self.intervals
+    }
+
+    pub fn len(&self) -> usize {
+        self.genes.len()
+    }
+
+    /// Whether every gene of `genome` lies inside its encoded interval.
+    pub fn contains(&self, genome: &[f64]) -> bool {
+        genome.len() == self.len()
+            && genome
+                .iter()
+                .zip(&self.intervals)
+                .all(|(y, b)| (b.lo..=b.hi).contains(y))
+    }
+
+    pub fn decode(&self, genome: &[f64]) -> Vec<f64> {
+        genome
+            .iter()
+            .zip(&self.genes)
+            .map(|(&y, g)| decode_gene(y, &g.variable))
+            .collect()
+    }
+
+    /// A genome drawn uniformly in the encoded space.
+    pub fn random_genome(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        self.intervals
+            .iter()
+            .map(|b| b.lo + rng.random::<f64>() * (b.hi - b.lo))
+            .collect()
+    }
+}
+
+fn decode_gene(y: f64, v: &Variable) -> f64 {
+    let x = if v.log_scale { 10f64.powf(y) } else { y };
+    let x = match v.kind {
+        VarKind::Real => x,
+        VarKind::Integer => x.round(),
+    };
+    x.clamp(v.lo, v.hi)
+}
+
+fn encoded_interval(v: &Variable) -> Result<Interval, MooError> {
+    let fail = |reason: &str| MooError::Variable {
+        name: v.name.clone(),
+        reason: reason.to_string(),
+    };
+    if !(v.lo.is_finite() && v.hi.is_finite()) {
+        return Err(fail("bounds must be finite"));
+    }
+    if v.lo > v.hi {
+        return Err(fail("lo must not exceed hi"));
+    }
+    if v.log_scale && v.lo <= 0.0 {
+        return Err(fail("a log-scale variable needs lo > 0"));
+    }
+    let (lo, hi) = match v.kind {
+        VarKind::Real => (v.lo, v.hi),
+        VarKind::Integer if v.lo.fract() != 0.0 || v.hi.fract() != 0.0 => {
+            return Err(fail("an integer variable needs whole-valued bounds"))
+        }
+        VarKind::Integer => (v.lo - 0.5 + EPS, v.hi + 0.5 - EPS),
+    };
+    if v.log_scale {
+        Ok(Interval {
+            lo: lo.log10(),
+            hi: hi.log10(),
+        })
+    } else {
+        Ok(Interval { lo, hi })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integers_round_within_bounds_and_log_decodes() {
+        let vars = [
+            Variable::integer("n", 1.0, 5.0),
+            Variable::real("k", 1e-3, 1e3).log(),
+            Variable::integer("g", 1.0, 100.0).log(),
+        ];
+        let codec = Codec::new(&vars).expect("valid variables");
+        let b = codec.intervals();
+        assert_eq!(codec.decode(&[b[0].lo, 0.0, b[2].lo]), vec![1.0, 1.0, 1.0]);
+        assert_eq!(
+            codec.decode(&[b[0].hi, 3.0, b[2].hi]),
+            vec![5.0, 1e3, 100.0]
+        );
+        assert_eq!(codec.decode(&[2.4999, -1.0, 1.0]), vec![2.0, 0.1, 10.0]);
+    }
+
+    #[test]
+    fn rejects_bad_variables() {
+        let bad = [
+            Variable::real("a", 1.0, 0.0),
+            Variable::real("b", 0.0, f64::INFINITY),
+            Variable::real("c", 0.0, 1.0).log(),
+            Variable::integer("d", 0.5, 3.0),
+        ];
+        for v in bad {
+            assert!(Codec::new(std::slice::from_ref(&v)).is_err(), "{}", v.name);
+        }
+    }
+}

@@ -1,0 +1,558 @@
+//! The NSGA-II driver (Deb et al. 2002, Section III-C and Fig. 2): crowded binary tournament,
+//! SBX and polynomial mutation, evaluation, and elitist survival of parents plus offspring.
+//!
+//! Determinism: every random number is drawn on the calling thread from one ChaCha8 stream,
+//! and only the evaluations run in parallel, collected in order; a seed therefore gives the
+//! same run bit for bit whatever the thread count.
+
+use std::collections::HashSet;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+use std::time::Instant;
+
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::checkpoint::{setup_hash, Checkpoint, RngState};
+use super::config::Config;
+use super::encoding::Codec;
+use super::error::MooError;
+use super::hypervolume::normalized_volume;
+use super::operators::{mutate, mutate_one, sbx};
+use super::problem::{Evaluation, Problem};
+use super::ranking::{rank, survivors, Ranking};
+
+/// What a non-finite objective or constraint adds to a design's violation: large enough to
+/// lose to any plausible finite violation, small enough that sums stay finite.
+pub const NON_FINITE_PENALTY: f64 = 1e100;
+
+/// How many designs the report shows when none is feasible.
+pub const LEAST_INFEASIBLE_SHOWN: usize = 10;
+
+/// Tries to push a duplicate child away by mutating one more gene before resampling it.
+const REMUTATIONS: usize = 10;
+/// Uniform resamples of a duplicate child after that, before accepting the duplicate.
+const RESAMPLES: usize = 10;
+
+/// One evaluated design, in the problem's units. Non-finite objectives are stored as
+/// `f64::MAX` and non-finite constraints as `-NON_FINITE_PENALTY`, with the penalty counted
+/// in `violation`, so every stored value is finite (and serializable).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Design {
+    pub x: Vec<f64>,
+    pub objectives: Vec<f64>,
+    pub constraints: Vec<f64>,
+    /// Sum of `max(0, -c_j)` plus penalties; 0 means feasible.
+    pub violation: f64,
+}
+
+impl Design {
+    pub fn is_feasible(&self) -> bool {
+        self.violation == 0.0
+    }
+}
+
+/// A population member: its design plus the encoded genome the operators work on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Individual {
+    genome: Vec<f64>,
+    design: Design,
+}
+
+impl Individual {
+    pub fn design(&self) -> &Design {
+        &self.design
+    }
+}
+
+/// What one generation produced.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GenerationReport {
+    /// 0 is the initial population; each `step` adds one.
+    pub generation: usize,
+    /// Problem evaluations so far, the initial population included.
+    pub evaluations: usize,
+    /// Feasible members of the population.
+    pub feasible: usize,
+    /// No member is feasible: `front` then holds the least-infeasible designs instead.
+    pub no_feasible: bool,
+    /// The population's first non-dominated front, or up to [`LEAST_INFEASIBLE_SHOWN`]
+    /// designs of lowest violation when `no_feasible`.
+    pub front: Vec<Design>,
+    /// Exact hypervolume of the normalized front (see [`super::hypervolume`]); 0 when
+    /// `no_feasible`.
+    pub hypervolume: f64,
+    /// Wall time spent in the problem's `evaluate`, seconds.
+    pub eval_seconds: f64,
+    /// Wall time of the generation outside evaluation, seconds.
+    pub engine_seconds: f64,
+}
+
+/// Called after each generation of [`Nsga2::run`].
+pub trait Observer {
+    fn observe(&mut self, report: &GenerationReport);
+}
+
+impl<F: FnMut(&GenerationReport)> Observer for F {
+    fn observe(&mut self, report: &GenerationReport) {
+        self(report)
+    }
+}
+
+/// Why [`Nsga2::run`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// `config.generations` reached.
+    Completed,
+    /// The cancel flag was set; the last generation was completed.
+    Cancelled,
+}
+
+/// The NSGA-II solver for one problem.
+pub struct Nsga2<'a, P: Problem + ?Sized> {
+    problem: &'a P,
+    config: Config,
+    codec: Codec,
+    pool: rayon::ThreadPool,
+    rng: ChaCha8Rng,
+    population: Vec<Individual>,
+    /// Ranks and crowding of `population`, for the tournament and the report.
+    ranking: Ranking,
+    generation: usize,
+    evaluations: usize,
+    hash: String,
+    eval_seconds: f64,
+    engine_seconds: f64,
+}
+
+impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
+    /// Validates the settings, then draws and evaluates the initial population.
+    pub fn new(problem: &'a P, config: Config) -> Result<Self, MooError> {
+        let rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut engine = Self::empty(problem, config, rng)?;
+        let start = Instant::now();
+        let mut seen = HashSet::new();
+        let children: Vec<(Vec<f64>, Vec<f64>)> = (0..engine.config.population)
+            .map(|_| {
+                let genome = engine.codec.random_genome(&mut engine.rng);
+                engine.unique(genome, &mut seen)
+            })
+            .collect();
+        engine.population = engine.evaluate(children)?;
+        engine.evaluations = engine.population.len();
+        engine.refresh_ranking();
+        engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
+        Ok(engine)
+    }
+
+    /// Continues a run from `checkpoint`. `config` may differ from the saved one only in
+    /// settings that do not change the search (threads, generations, hypervolume bounds);
+    /// anything else, or another problem, is refused with [`MooError::CheckpointMismatch`].
+    pub fn resume(
+        problem: &'a P,
+        config: Config,
+        checkpoint: Checkpoint,
+    ) -> Result<Self, MooError> {
+        let mut engine = Self::empty(problem, config, checkpoint.rng.restore()?)?;
+        if checkpoint.hash != engine.hash {
+            return Err(MooError::CheckpointMismatch {
+                expected: engine.hash,
+                found: checkpoint.hash,
+            });
+        }
+        engine.check_saved(&checkpoint.population)?;
+        engine.population = checkpoint.population;
+        engine.generation = checkpoint.generation;
+        engine.evaluations = checkpoint.evaluations;
+        engine.refresh_ranking();
+        Ok(engine)
+    }
+
+    fn empty(problem: &'a P, config: Config, rng: ChaCha8Rng) -> Result<Self, MooError> {
+        if problem.n_objectives() == 0 {
+            return Err(MooError::Problem("no objectives".into()));
+        }
+        config.validate(problem.variables().len(), problem.n_objectives())?;
+        let codec = Codec::new(problem.variables())?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(config.threads)
+            .build()
+            .map_err(|e| MooError::ThreadPool(e.to_string()))?;
+        let hash = setup_hash(problem, &config)?;
+        Ok(Self {
+            problem,
+            config,
+            codec,
+            pool,
+            rng,
+            population: Vec::new(),
+            ranking: Ranking::default(),
+            generation: 0,
+            evaluations: 0,
+            hash,
+            eval_seconds: 0.0,
+            engine_seconds: 0.0,
+        })
+    }
+
+    /// Runs one generation and reports on the new population.
+    pub fn step(&mut self) -> Result<GenerationReport, MooError> {
+        let start = Instant::now();
+        let children = self.breed();
+        let offspring = self.evaluate(children)?;
+        self.evaluations += offspring.len();
+        self.survive(offspring);
+        self.refresh_ranking();
+        self.generation += 1;
+        self.engine_seconds = start.elapsed().as_secs_f64() - self.eval_seconds;
+        Ok(self.report())
+    }
+
+    /// Steps until `config.generations`, calling `observer` after each generation. Checks
+    /// `cancel` between generations, so a cancelled run ends on a complete generation.
+    pub fn run<O: Observer + ?Sized>(
+        &mut self,
+        observer: &mut O,
+        cancel: &AtomicBool,
+    ) -> Result<Stop, MooError> {
+        while self.generation < self.config.generations {
+            if cancel.load(AtomicOrdering::Relaxed) {
+                return Ok(Stop::Cancelled);
+            }
+            let report = self.step()?;
+            observer.observe(&report);
+        }
+        Ok(Stop::Completed)
+    }
+
+    /// The report for the current population, with the timings of the last generation.
+    pub fn report(&self) -> GenerationReport {
+        let feasible = self
+            .population
+            .iter()
+            .filter(|i| i.design.is_feasible())
+            .count();
+        let no_feasible = feasible == 0;
+        let front: Vec<Design> = if no_feasible {
+            self.ranking
+                .fronts
+                .iter()
+                .flatten()
+                .take(LEAST_INFEASIBLE_SHOWN)
+                .map(|&i| self.population[i].design.clone())
+                .collect()
+        } else {
+            self.ranking.fronts[0]
+                .iter()
+                .map(|&i| self.population[i].design.clone())
+                .collect()
+        };
+        let hypervolume = if no_feasible {
+            0.0
+        } else {
+            let points: Vec<&[f64]> = front.iter().map(|d| d.objectives.as_slice()).collect();
+            normalized_volume(
+                &points,
+                self.config.hv_bounds.as_ref(),
+                self.problem.n_objectives(),
+            )
+        };
+        GenerationReport {
+            generation: self.generation,
+            evaluations: self.evaluations,
+            feasible,
+            no_feasible,
+            front,
+            hypervolume,
+            eval_seconds: self.eval_seconds,
+            engine_seconds: self.engine_seconds,
+        }
+    }
+
+    /// The full state, for [`Checkpoint::save`] and [`Nsga2::resume`].
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            format: Checkpoint::FORMAT,
+            hash: self.hash.clone(),
+            config: self.config.clone(),
+            generation: self.generation,
+            evaluations: self.evaluations,
+            rng: RngState::save(&self.rng),
+            population: self.population.clone(),
+        }
+    }
+
+    pub fn population(&self) -> &[Individual] {
+        &self.population
+    }
+
+    pub fn generation(&self) -> usize {
+        self.generation
+    }
+
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Hex SHA-256 of the search settings and the problem's variables (see [`Checkpoint`]).
+    pub fn hash(&self) -> &str {
+        &self.hash
+    }
+
+    /// N children by crowded tournament, SBX and mutation, made unique.
+    fn breed(&mut self) -> Vec<(Vec<f64>, Vec<f64>)> {
+        let n = self.config.population;
+        let mut seen: HashSet<Vec<u64>> =
+            self.population.iter().map(|i| key(&i.design.x)).collect();
+        let mut contestants = Contestants::new(n);
+        let mut children = Vec::with_capacity(n);
+        while children.len() < n {
+            let a = self.tournament(&mut contestants);
+            let b = self.tournament(&mut contestants);
+            let (pa, pb) = (&self.population[a].genome, &self.population[b].genome);
+            let (c1, c2) = if self.rng.random::<f64>() < self.config.crossover_probability {
+                sbx(
+                    pa,
+                    pb,
+                    self.codec.intervals(),
+                    self.config.eta_c,
+                    &mut self.rng,
+                )
+            } else {
+                (pa.to_vec(), pb.to_vec())
+            };
+            for mut child in [c1, c2] {
+                if children.len() == n {
+                    break;
+                }
+                let rate = self.config.mutation_rate(self.codec.len());
+                mutate(
+                    &mut child,
+                    self.codec.intervals(),
+                    rate,
+                    self.config.eta_m,
+                    &mut self.rng,
+                );
+                children.push(self.unique(child, &mut seen));
+            }
+        }
+        children
+    }
+
+    /// Binary tournament under the crowded-comparison operator with constrained domination
+    /// (Deb et al. 2002, Sections III-C and VI-B); ties go to a coin flip.
+    fn tournament(&mut self, contestants: &mut Contestants) -> usize {
+        let a = contestants.next(&mut self.rng);
+        let b = contestants.next(&mut self.rng);
+        let (da, db) = (&self.population[a].design, &self.population[b].design);
+        let order = da
+            .violation
+            .total_cmp(&db.violation)
+            .then(self.ranking.rank[a].cmp(&self.ranking.rank[b]))
+            .then(self.ranking.crowding[b].total_cmp(&self.ranking.crowding[a]));
+        match order {
+            std::cmp::Ordering::Less => a,
+            std::cmp::Ordering::Greater => b,
+            std::cmp::Ordering::Equal => {
+                if self.rng.random::<bool>() {
+                    a
+                } else {
+                    b
+                }
+            }
+        }
+    }
+
+    /// Returns `genome` with its decoded vector, altered if needed so that the decoded
+    /// vector is not in `seen`: first by mutating one more gene at a time, then by uniform
+    /// resampling. A duplicate survives only when those fail (a tiny or exhausted space).
+    fn unique(
+        &mut self,
+        mut genome: Vec<f64>,
+        seen: &mut HashSet<Vec<u64>>,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let mut x = self.codec.decode(&genome);
+        for attempt in 0..REMUTATIONS + RESAMPLES {
+            if seen.insert(key(&x)) {
+                return (genome, x);
+            }
+            if attempt < REMUTATIONS {
+                mutate_one(
+                    &mut genome,
+                    self.codec.intervals(),
+                    self.config.eta_m,
+                    &mut self.rng,
+                );
+            } else {
+                genome = self.codec.random_genome(&mut self.rng);
+            }
+            x = self.codec.decode(&genome);
+        }
+        seen.insert(key(&x));
+        (genome, x)
+    }
+
+    /// Evaluates in parallel, in order, then checks and sanitizes the results.
+    fn evaluate(
+        &mut self,
+        children: Vec<(Vec<f64>, Vec<f64>)>,
+    ) -> Result<Vec<Individual>, MooError> {
+        let start = Instant::now();
+        let problem = self.problem;
+        let evaluations: Vec<Evaluation> = self.pool.install(|| {
+            children
+                .par_iter()
+                .map(|(_, x)| problem.evaluate(x))
+                .collect()
+        });
+        self.eval_seconds = start.elapsed().as_secs_f64();
+        children
+            .into_iter()
+            .zip(evaluations)
+            .map(|((genome, x), e)| {
+                let design = self.design(x, e)?;
+                Ok(Individual { genome, design })
+            })
+            .collect()
+    }
+
+    fn design(&self, x: Vec<f64>, e: Evaluation) -> Result<Design, MooError> {
+        self.check_shape(&e.objectives, &e.constraints)?;
+        let non_finite_objectives = e.objectives.iter().filter(|f| !f.is_finite()).count();
+        let objectives: Vec<f64> = e
+            .objectives
+            .iter()
+            .map(|&f| if f.is_finite() { f } else { f64::MAX })
+            .collect();
+        let constraints: Vec<f64> = e
+            .constraints
+            .iter()
+            .map(|&c| {
+                if c.is_finite() {
+                    c
+                } else {
+                    -NON_FINITE_PENALTY
+                }
+            })
+            .collect();
+        let shortfall: f64 = constraints.iter().map(|&c| (-c).max(0.0)).sum();
+        let penalty = NON_FINITE_PENALTY * non_finite_objectives as f64;
+        let violation = (shortfall + penalty).min(f64::MAX);
+        Ok(Design {
+            x,
+            objectives,
+            constraints,
+            violation,
+        })
+    }
+
+    fn check_shape(&self, objectives: &[f64], constraints: &[f64]) -> Result<(), MooError> {
+        let (m, c) = (self.problem.n_objectives(), self.problem.n_constraints());
+        if objectives.len() == m && constraints.len() == c {
+            Ok(())
+        } else {
+            Err(MooError::EvaluationShape {
+                objectives: objectives.len(),
+                constraints: constraints.len(),
+                expected_objectives: m,
+                expected_constraints: c,
+            })
+        }
+    }
+
+    /// Keeps the best N of parents and offspring (Deb et al. 2002, Fig. 2).
+    fn survive(&mut self, offspring: Vec<Individual>) {
+        let mut merged = std::mem::take(&mut self.population);
+        merged.extend(offspring);
+        let (objectives, violation) = flatten(&merged, self.problem.n_objectives());
+        let keep = survivors(
+            &objectives,
+            self.problem.n_objectives(),
+            &violation,
+            self.config.population,
+        );
+        let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
+        self.population = keep.iter().filter_map(|&i| slots[i].take()).collect();
+    }
+
+    fn refresh_ranking(&mut self) {
+        let m = self.problem.n_objectives();
+        let (objectives, violation) = flatten(&self.population, m);
+        self.ranking = rank(&objectives, m, &violation);
+    }
+
+    fn check_saved(&self, population: &[Individual]) -> Result<(), MooError> {
+        if population.len() != self.config.population {
+            return Err(MooError::CheckpointCorrupt(format!(
+                "{} members, the population is {}",
+                population.len(),
+                self.config.population
+            )));
+        }
+        for member in population {
+            let d = &member.design;
+            self.check_shape(&d.objectives, &d.constraints)
+                .map_err(|e| MooError::CheckpointCorrupt(e.to_string()))?;
+            let consistent = self.codec.contains(&member.genome)
+                && key(&self.codec.decode(&member.genome)) == key(&d.x)
+                && d.violation >= 0.0
+                && d.objectives
+                    .iter()
+                    .chain(&d.constraints)
+                    .all(|v| v.is_finite());
+            if !consistent {
+                return Err(MooError::CheckpointCorrupt(
+                    "a member's genome, decision vector or evaluation is out of range".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Row-major objectives and the violations of `members`.
+fn flatten(members: &[Individual], m: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut objectives = Vec::with_capacity(members.len() * m);
+    let mut violation = Vec::with_capacity(members.len());
+    for member in members {
+        objectives.extend_from_slice(&member.design.objectives);
+        violation.push(member.design.violation);
+    }
+    (objectives, violation)
+}
+
+/// Bit pattern of a decision vector, for exact duplicate detection (-0 counts as 0).
+fn key(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| (v + 0.0).to_bits()).collect()
+}
+
+/// Tournament entrants drawn from successive shuffles of the population, as in Deb's code:
+/// each member enters the same number of tournaments, give or take one.
+struct Contestants {
+    order: Vec<usize>,
+    next: usize,
+}
+
+impl Contestants {
+    fn new(n: usize) -> Self {
+        Self {
+            order: (0..n).collect(),
+            next: n,
+        }
+    }
+
+    fn next(&mut self, rng: &mut ChaCha8Rng) -> usize {
+        if self.next == self.order.len() {
+            self.order.shuffle(rng);
+            self.next = 0;
+        }
+        self.next += 1;
+        self.order[self.next - 1]
+    }
+}

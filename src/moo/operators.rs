@@ -1,0 +1,145 @@
+//! Variation operators on the encoded space, following Deb's reference NSGA-II code
+//! (nsga2-v1.1, `crossover.c` and `mutation.c`), which Deb et al. (2002) used for their results.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::encoding::Interval;
+
+/// Parents closer than this in one gene are copied rather than crossed: SBX's spread
+/// factor divides by their distance.
+const SBX_MIN_GAP: f64 = 1e-14;
+
+/// Bounded simulated binary crossover (Deb and Agrawal 1995) applied gene by gene. As in
+/// Deb's code, each gene is crossed with probability 0.5 and the two children then swap it
+/// with probability 0.5, so that a child is not biased towards the smaller parent value.
+pub(crate) fn sbx(
+    p1: &[f64],
+    p2: &[f64],
+    bounds: &[Interval],
+    eta: f64,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut c1 = p1.to_vec();
+    let mut c2 = p2.to_vec();
+    for (i, b) in bounds.iter().enumerate() {
+        if rng.random::<f64>() > 0.5 || (p1[i] - p2[i]).abs() <= SBX_MIN_GAP {
+            continue;
+        }
+        let (lo_child, hi_child) = sbx_gene(p1[i].min(p2[i]), p1[i].max(p2[i]), *b, eta, rng);
+        if rng.random::<f64>() <= 0.5 {
+            (c1[i], c2[i]) = (hi_child, lo_child);
+        } else {
+            (c1[i], c2[i]) = (lo_child, hi_child);
+        }
+    }
+    (c1, c2)
+}
+
+/// The two children of parent values `y1 < y2`, with the spread distribution truncated so
+/// that children stay inside `b` (bounded SBX, one random number for both children).
+fn sbx_gene(y1: f64, y2: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    let u = rng.random::<f64>();
+    let gap = y2 - y1;
+    let spread = |beta: f64| {
+        let alpha = 2.0 - beta.powf(-(eta + 1.0));
+        if u <= 1.0 / alpha {
+            (u * alpha).powf(1.0 / (eta + 1.0))
+        } else {
+            (1.0 / (2.0 - u * alpha)).powf(1.0 / (eta + 1.0))
+        }
+    };
+    let beta_lo = spread(1.0 + 2.0 * (y1 - b.lo) / gap);
+    let beta_hi = spread(1.0 + 2.0 * (b.hi - y2) / gap);
+    let c1 = 0.5 * ((y1 + y2) - beta_lo * gap);
+    let c2 = 0.5 * ((y1 + y2) + beta_hi * gap);
+    (clamp(c1, b), clamp(c2, b))
+}
+
+/// Polynomial mutation of each gene with probability `probability`. Returns whether any
+/// gene was mutated.
+pub(crate) fn mutate(
+    genome: &mut [f64],
+    bounds: &[Interval],
+    probability: f64,
+    eta: f64,
+    rng: &mut ChaCha8Rng,
+) -> bool {
+    let mut changed = false;
+    for (y, b) in genome.iter_mut().zip(bounds) {
+        if rng.random::<f64>() < probability {
+            *y = mutate_gene(*y, *b, eta, rng);
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// Mutates one gene chosen uniformly at random: used to push a duplicate child away.
+pub(crate) fn mutate_one(genome: &mut [f64], bounds: &[Interval], eta: f64, rng: &mut ChaCha8Rng) {
+    let i = rng.random_range(0..genome.len());
+    genome[i] = mutate_gene(genome[i], bounds[i], eta, rng);
+}
+
+/// Bounded polynomial mutation (Deb's code): the perturbation's distribution is scaled to
+/// each side's distance to the bound, so the result never needs clipping in exact arithmetic.
+fn mutate_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
+    let width = b.hi - b.lo;
+    if width <= 0.0 {
+        return y;
+    }
+    let u = rng.random::<f64>();
+    let power = 1.0 / (eta + 1.0);
+    let delta = if u <= 0.5 {
+        let rest = 1.0 - (y - b.lo) / width;
+        let val = 2.0 * u + (1.0 - 2.0 * u) * rest.powf(eta + 1.0);
+        val.powf(power) - 1.0
+    } else {
+        let rest = 1.0 - (b.hi - y) / width;
+        let val = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * rest.powf(eta + 1.0);
+        1.0 - val.powf(power)
+    };
+    clamp(y + delta * width, b)
+}
+
+fn clamp(y: f64, b: Interval) -> f64 {
+    y.clamp(b.lo, b.hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn unit(n: usize) -> Vec<Interval> {
+        vec![Interval { lo: 0.0, hi: 1.0 }; n]
+    }
+
+    #[test]
+    fn operators_stay_in_bounds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let b = unit(3);
+        for _ in 0..10_000 {
+            let (mut c1, c2) = sbx(&[0.0, 1.0, 0.3], &[1.0, 0.0, 0.99], &b, 2.0, &mut rng);
+            mutate(&mut c1, &b, 1.0, 0.5, &mut rng);
+            assert!(c1.iter().chain(&c2).all(|y| (0.0..=1.0).contains(y)));
+        }
+    }
+
+    #[test]
+    fn sbx_children_centre_on_parents() {
+        // SBX preserves the parents' mean in expectation when bounds are far.
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let b = vec![Interval {
+            lo: -100.0,
+            hi: 100.0,
+        }];
+        let mut sum = 0.0;
+        let trials = 20_000;
+        for _ in 0..trials {
+            let (c1, c2) = sbx(&[1.0], &[2.0], &b, 20.0, &mut rng);
+            sum += c1[0] + c2[0];
+        }
+        assert!((sum / trials as f64 - 3.0).abs() < 0.01);
+    }
+}
