@@ -88,7 +88,8 @@ fn decode_gene(y: f64, v: &Variable) -> f64 {
     let x = if v.log_scale { 10f64.powf(y) } else { y };
     let x = match v.kind {
         VarKind::Real => x,
-        VarKind::Integer => x.round(),
+        // + 0.0 turns a rounded -0 into 0.
+        VarKind::Integer => x.round() + 0.0,
     };
     x.clamp(v.lo, v.hi)
 }

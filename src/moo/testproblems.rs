@@ -268,7 +268,7 @@ impl MixedZdt {
             .zip(Self::INTEGERS)
             .map(|(k, t)| (k - t).powi(2))
             .sum();
-        let log_real = (x[5].log10() - Self::LOG_REAL.log10()).powi(2);
+        let log_real = 10.0 * (x[5].log10() - Self::LOG_REAL.log10()).powi(2);
         let log_integer = 100.0 * (x[6] / Self::LOG_INTEGER).ln().powi(2);
         1.0 + integers + log_real + log_integer + 9.0 * mean(&x[7..])
     }
