@@ -11,6 +11,7 @@
 
 pub mod design;
 pub mod model;
+pub mod moo;
 pub mod scenario;
 pub mod sim;
 pub mod util;
