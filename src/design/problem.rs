@@ -1,0 +1,72 @@
+//! The paper's optimization problem (80) as a generic [`moo::Problem`]: the engine sees
+//! numbers only, this adapter knows they are motors and gains.
+
+use crate::design::constraints::{Constraint, MARGIN_FLOOR};
+use crate::design::decision::{gain_bounds, Design, GAIN_FAMILIES};
+use crate::design::evaluate::{Evaluator, Outcome};
+use crate::moo::{Evaluation, Problem, Variable};
+use crate::sim::Mode;
+
+/// Objective names and units, in the order of (80): f_1, f_2, f_3.
+pub const OBJECTIVES: [(&str, &str); 3] = [("energy", "W^2 s"), ("tracking", "rad^2 s"), ("weight", "kg")];
+
+/// Mixed-integer design problem: n_a motor indexes and 6 n_a gains (Section IV.B).
+pub struct DesignProblem<'a> {
+    pub evaluator: Evaluator<'a>,
+    variables: Vec<Variable>,
+    mode: Mode,
+}
+
+impl<'a> DesignProblem<'a> {
+    pub fn new(evaluator: Evaluator<'a>, mode: Mode) -> Self {
+        let s = evaluator.scenario;
+        let n = evaluator.n_joints();
+        let last = (evaluator.catalog.motors.len() - 1) as f64;
+        let mut variables: Vec<Variable> = (0..n).map(|k| Variable::integer(&format!("motor_{}", k + 1), 0.0, last)).collect();
+        for (family, name) in GAIN_FAMILIES.iter().enumerate() {
+            let b = gain_bounds(s, family);
+            for k in 0..n {
+                let v = Variable::real(&format!("{name}_{}", k + 1), b.lo, b.hi);
+                variables.push(if s.gains.log_scale { v.log() } else { v });
+            }
+        }
+        DesignProblem { evaluator, variables, mode }
+    }
+
+    /// Decision vector to design.
+    pub fn design(&self, x: &[f64]) -> Design {
+        Design::from_vector(x, self.evaluator.n_joints())
+    }
+
+    /// Number of margins per design: every constraint on every joint, plus completion.
+    fn constraint_count(&self) -> usize {
+        self.evaluator.n_joints() * Constraint::ALL.len() + 1
+    }
+}
+
+/// The engine's constraint vector of an outcome: its margins, then the completion margin.
+pub fn constraint_vector(o: &Outcome) -> Vec<f64> {
+    o.margins.iter().map(|m| m.margin).chain(std::iter::once(o.completion)).collect()
+}
+
+impl Problem for DesignProblem<'_> {
+    fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    fn n_objectives(&self) -> usize {
+        3
+    }
+
+    fn n_constraints(&self) -> usize {
+        self.constraint_count()
+    }
+
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        match self.evaluator.evaluate(&self.design(x), self.mode, None) {
+            Ok(o) => Evaluation { objectives: o.objectives.as_array().to_vec(), constraints: constraint_vector(&o) },
+            // A design the model refuses (e.g. a motor body it cannot mount) is as bad as it gets.
+            Err(_) => Evaluation { objectives: vec![f64::MAX; 3], constraints: vec![MARGIN_FLOOR; self.constraint_count()] },
+        }
+    }
+}
