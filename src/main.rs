@@ -1,3 +1,3 @@
-fn main() {
-    println!("servopt");
+fn main() -> std::process::ExitCode {
+    servopt::cli::main()
 }

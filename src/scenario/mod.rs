@@ -13,6 +13,7 @@ mod checker;
 pub mod convert;
 pub mod error;
 pub mod file;
+pub mod lint;
 mod locate;
 pub mod types;
 

@@ -1,0 +1,91 @@
+//! `servopt check`: validate a scenario and its catalog, summarise them, lint the catalog.
+//!
+//! Exit status 0 when both files are valid (lint warnings allowed), 1 on any error; errors go
+//! to stderr as `file:line:col: key: expected ..., found ...`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::process::ExitCode;
+
+use crate::scenario::lint::{self, Warning};
+use crate::scenario::{JointKind, Loaded, Scenario, DEFAULT_SCENARIO_FILE};
+
+use super::ScenarioArgs;
+
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let loaded = args.scenario.load()?;
+    let warnings = lint::lint_catalog(&loaded.catalog, &loaded.scenario.electrical);
+    print!("{}", summary(&loaded));
+    print!("{}", lint_report(&warnings));
+    println!("ok: scenario and catalog are valid ({} warnings)", warnings.len());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What was loaded, in the order a reader checks it.
+pub fn summary(loaded: &Loaded) -> String {
+    let Loaded { scenario: s, catalog } = loaded;
+    let mut out = String::new();
+    let file = s.source.as_ref().map_or_else(|| DEFAULT_SCENARIO_FILE.to_string(), |p| p.display().to_string());
+    let _ = writeln!(out, "scenario  {} ({file})", s.name);
+    let _ = writeln!(out, "          {}", s.description);
+    let _ = writeln!(out, "hash      sha256 {}", s.hash);
+    out.push_str(&links(s));
+    let revolute: Vec<&str> = revolute_joints(s).collect();
+    let _ = writeln!(out, "revolute joints (n = {}): {}", revolute.len(), revolute.join(", "));
+    let actuated = &s.robot.coupling.actuated;
+    let _ = writeln!(out, "actuated coordinates (n_a = {}): {}", actuated.len(), actuated.join(", "));
+    out.push_str(&actuators(s));
+    let _ = writeln!(out, "catalog   {}: {} motors (sha256 {})", catalog.name, catalog.motors.len(), catalog.hash);
+    out
+}
+
+fn revolute_joints(s: &Scenario) -> impl Iterator<Item = &str> {
+    s.robot.links.iter().filter(|l| l.joint.kind == JointKind::Revolute).map(|l| l.joint.name.as_str())
+}
+
+fn links(s: &Scenario) -> String {
+    let links = &s.robot.links;
+    let total: f64 = links.iter().map(|l| l.inertial.mass).sum();
+    let mut out = format!("links     {}, {total:.3} kg in total\n", links.len());
+    let _ = writeln!(out, "  {:<10} {:<10} {:<12} {:<9} {:>10}", "link", "parent", "joint", "type", "mass [kg]");
+    for l in links {
+        let parent = l.parent.and_then(|p| links.get(p)).map_or("world", |p| p.name.as_str());
+        let kind = match l.joint.kind {
+            JointKind::Fixed => "fixed",
+            JointKind::Revolute => "revolute",
+        };
+        let _ = writeln!(out, "  {:<10} {:<10} {:<12} {:<9} {:>10.4}", l.name, parent, l.joint.name, kind, l.inertial.mass);
+    }
+    out
+}
+
+fn actuators(s: &Scenario) -> String {
+    let mut out = String::from("actuators\n");
+    for a in &s.actuators {
+        let coordinate = s.robot.coupling.actuated.get(a.coordinate).map_or("?", String::as_str);
+        let mount = s.robot.links.get(a.mount.link).map_or("?", |l| l.name.as_str());
+        let r = &a.reducer;
+        let _ = writeln!(out, "  {:<4} {:<8} ratio {:<6} efficiency {:<5} motor on {mount}", a.name, coordinate, r.ratio, r.efficiency);
+    }
+    out
+}
+
+/// A count per kind, then one line per warning.
+pub fn lint_report(warnings: &[Warning]) -> String {
+    let mut counts = BTreeMap::new();
+    for w in warnings {
+        *counts.entry(w.kind).or_insert(0usize) += 1;
+    }
+    let parts: Vec<String> = counts.iter().map(|(kind, n)| format!("{n} {}", kind.label())).collect();
+    let mut out = format!("\nlint: {} warnings ({})\n", warnings.len(), parts.join(", "));
+    for w in warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    out
+}

@@ -1,0 +1,103 @@
+//! The `servopt` command line: a thin dispatcher, one file per subcommand.
+//!
+//! With no subcommand, `servopt [SCENARIO]` opens the explorer on the scenario (the embedded
+//! default when none is given).
+
+pub mod check;
+pub mod explore;
+pub mod optimize;
+pub mod report;
+pub mod robot;
+pub mod simulate;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::scenario::{self, Loaded, ScenarioError};
+
+/// Exit status of a subcommand that this build does not provide yet.
+const NOT_AVAILABLE: u8 = 2;
+
+#[derive(Debug, Parser)]
+#[command(name = "servopt", version, about, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Options of the explorer, used when no subcommand is given.
+    #[command(flatten)]
+    pub explore: explore::Args,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the optimizer live and browse the Pareto front in the terminal (the default).
+    Explore(explore::Args),
+    /// Run NSGA-II headless and write the front, with checkpoints, to a directory.
+    Optimize(optimize::Args),
+    /// Simulate one design (motors and gains) through the task.
+    Simulate(simulate::Args),
+    /// Evaluate the robot's kinematics and dynamics at given coordinates.
+    Robot(robot::Args),
+    /// Validate a scenario and its catalog, summarise them and lint the catalog.
+    Check(check::Args),
+    /// Write plots and tables of a front and a chosen design.
+    Report(report::Args),
+}
+
+/// The scenario file and catalog override that most subcommands take.
+#[derive(Debug, Clone, Default, Args)]
+pub struct ScenarioArgs {
+    /// Scenario file; the embedded default (scenarios/nachi-major-axes.toml) when omitted.
+    pub scenario: Option<PathBuf>,
+    /// Catalog file to use instead of the one the scenario names.
+    #[arg(long, value_name = "FILE")]
+    pub catalog: Option<PathBuf>,
+}
+
+impl ScenarioArgs {
+    pub fn load(&self) -> Result<Loaded, ScenarioError> {
+        scenario::load(self.scenario.as_deref(), self.catalog.as_deref())
+    }
+}
+
+/// Parse the command line, run the subcommand and print any error.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => explore::run(&cli.explore),
+        Some(command) => run(&command),
+    };
+    result.unwrap_or_else(|err| {
+        print_error(&err);
+        ExitCode::FAILURE
+    })
+}
+
+pub fn run(command: &Command) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::Explore(args) => explore::run(args),
+        Command::Optimize(args) => optimize::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Robot(args) => robot::run(args),
+        Command::Check(args) => check::run(args),
+        Command::Report(args) => report::run(args),
+    }
+}
+
+/// Scenario errors are printed bare, one `file:line:col: key: message` per line, so editors
+/// can jump to them; anything else as `servopt: error: ...` with its causes.
+pub fn print_error(err: &anyhow::Error) {
+    match err.downcast_ref::<ScenarioError>() {
+        Some(e) => eprintln!("{e}"),
+        None => eprintln!("servopt: error: {err:#}"),
+    }
+}
+
+/// What a subcommand that has not landed yet does.
+fn not_available(command: &str) -> anyhow::Result<ExitCode> {
+    eprintln!("servopt {command}: not available in this build yet");
+    Ok(ExitCode::from(NOT_AVAILABLE))
+}
+
