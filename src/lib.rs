@@ -9,6 +9,7 @@
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
+pub mod cli;
 pub mod design;
 pub mod model;
 pub mod moo;

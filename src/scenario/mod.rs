@@ -13,7 +13,8 @@ mod checker;
 pub mod convert;
 pub mod error;
 pub mod file;
-mod locate;
+pub mod lint;
+pub(crate) mod locate;
 pub mod types;
 
 use std::path::{Path, PathBuf};
