@@ -80,7 +80,9 @@ impl Constraint {
     /// Unit of value and limit (display units: rpm for speeds).
     pub fn unit(self) -> &'static str {
         match self {
-            Constraint::ContinuousTorque | Constraint::MaxTorque | Constraint::ReducerTorque => "N m",
+            Constraint::ContinuousTorque | Constraint::MaxTorque | Constraint::ReducerTorque => {
+                "N m"
+            }
             Constraint::MaxSpeed | Constraint::ReducerSpeed => "rpm",
             Constraint::ContinuousCurrent | Constraint::MaxCurrent => "A",
             Constraint::ContinuousVoltage | Constraint::MaxVoltage => "V",
@@ -105,7 +107,12 @@ pub struct Margin {
 pub const MARGIN_FLOOR: f64 = -1e6;
 
 /// Builds all margins of one run. `travel` is |q_a(P2) - q_a(P1)| per joint.
-pub fn margins(joints: &[JointMetrics], motors: &[&Motor], scenario: &Scenario, travel: &[f64]) -> Vec<Margin> {
+pub fn margins(
+    joints: &[JointMetrics],
+    motors: &[&Motor],
+    scenario: &Scenario,
+    travel: &[f64],
+) -> Vec<Margin> {
     let el = &scenario.electrical;
     let rpm = 60.0 / (2.0 * std::f64::consts::PI);
     let mut out = Vec::with_capacity(joints.len() * Constraint::ALL.len());
@@ -117,15 +124,30 @@ pub fn margins(joints: &[JointMetrics], motors: &[&Motor], scenario: &Scenario, 
                 Constraint::ContinuousTorque => (m.rms_torque, motor.rated_torque),
                 Constraint::MaxSpeed => (m.peak_motor_speed * rpm, motor.max_speed * rpm),
                 Constraint::MaxTorque => (m.peak_torque, motor.max_torque),
-                Constraint::ContinuousCurrent => (m.rms_current, el.current_to_amplitude * motor.rated_current),
-                Constraint::MaxCurrent => (m.peak_current, el.current_to_amplitude * motor.max_current),
-                Constraint::ContinuousVoltage => (m.rms_voltage, el.continuous_voltage_per_bus * motor.bus_voltage),
-                Constraint::MaxVoltage => (m.peak_voltage, el.max_voltage_per_bus * motor.bus_voltage),
+                Constraint::ContinuousCurrent => {
+                    (m.rms_current, el.current_to_amplitude * motor.rated_current)
+                }
+                Constraint::MaxCurrent => {
+                    (m.peak_current, el.current_to_amplitude * motor.max_current)
+                }
+                Constraint::ContinuousVoltage => (
+                    m.rms_voltage,
+                    el.continuous_voltage_per_bus * motor.bus_voltage,
+                ),
+                Constraint::MaxVoltage => {
+                    (m.peak_voltage, el.max_voltage_per_bus * motor.bus_voltage)
+                }
                 Constraint::ReducerTorque => (m.peak_load_torque, red.max_output_torque),
                 Constraint::ReducerSpeed => (m.peak_motor_speed * rpm, red.max_input_speed * rpm),
                 Constraint::Settling => (m.settling_error, band),
             };
-            out.push(Margin { constraint: c, joint: k, value, limit, margin: margin(value, limit) });
+            out.push(Margin {
+                constraint: c,
+                joint: k,
+                value,
+                limit,
+                margin: margin(value, limit),
+            });
         }
     }
     out

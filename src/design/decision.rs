@@ -23,7 +23,14 @@ impl Design {
         let motors = x[..n].iter().map(|z| z.round().max(0.0) as usize).collect();
         let g = |family: usize, k: usize| x[n + family * n + k];
         let gains = (0..n)
-            .map(|k| JointGains { kp_q: g(0, k), kp_d: g(1, k), ki_q: g(2, k), ki_d: g(3, k), k1: g(4, k), k2: g(5, k) })
+            .map(|k| JointGains {
+                kp_q: g(0, k),
+                kp_d: g(1, k),
+                ki_q: g(2, k),
+                ki_d: g(3, k),
+                k1: g(4, k),
+                k2: g(5, k),
+            })
             .collect();
         Design { motors, gains }
     }

@@ -20,7 +20,10 @@ const IK_TOLERANCE: f64 = 1e-9;
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
     #[error("inverse kinematics of {point}: {source}")]
-    Ik { point: &'static str, source: ModelError },
+    Ik {
+        point: &'static str,
+        source: ModelError,
+    },
     #[error("joint {joint}: {source}")]
     Model { joint: usize, source: ModelError },
     #[error("the mechanism model: {0}")]
@@ -70,7 +73,10 @@ impl Outcome {
     }
     /// The smallest margin, or the completion penalty when the run did not complete.
     pub fn worst_margin(&self) -> f64 {
-        self.margins.iter().map(|m| m.margin).fold(self.completion, f64::min)
+        self.margins
+            .iter()
+            .map(|m| m.margin)
+            .fold(self.completion, f64::min)
     }
 }
 
@@ -88,9 +94,25 @@ impl<'a> Evaluator<'a> {
     pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
         let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
         let t = &scenario.task;
-        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE).map_err(|source| DesignError::Ik { point: "P1", source })?;
-        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE).map_err(|source| DesignError::Ik { point: "P2", source })?;
-        Ok(Evaluator { scenario, catalog, ik_residuals: [p1.residual, p2.residual], start: p1.qa, goal: p2.qa })
+        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE).map_err(|source| {
+            DesignError::Ik {
+                point: "P1",
+                source,
+            }
+        })?;
+        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE).map_err(|source| {
+            DesignError::Ik {
+                point: "P2",
+                source,
+            }
+        })?;
+        Ok(Evaluator {
+            scenario,
+            catalog,
+            ik_residuals: [p1.residual, p2.residual],
+            start: p1.qa,
+            goal: p2.qa,
+        })
     }
 
     pub fn n_joints(&self) -> usize {
@@ -98,24 +120,57 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Evaluates a design with the given integrator; `trace` records time series if given.
-    pub fn evaluate(&self, design: &Design, mode: Mode, trace: Option<&mut Trace>) -> Result<Outcome, DesignError> {
+    pub fn evaluate(
+        &self,
+        design: &Design,
+        mode: Mode,
+        trace: Option<&mut Trace>,
+    ) -> Result<Outcome, DesignError> {
         let motors = self.motors(design)?;
         let mut cl = self.closed_loop(design, &motors)?;
         let settings = self.run_settings(mode, &motors);
         let r = run(&mut cl, &settings, trace);
-        let travel: Vec<f64> = self.start.iter().zip(&self.goal).map(|(a, b)| (b - a).abs()).collect();
+        let travel: Vec<f64> = self
+            .start
+            .iter()
+            .zip(&self.goal)
+            .map(|(a, b)| (b - a).abs())
+            .collect();
         let margins = margins(&r.metrics.joints, &motors, self.scenario, &travel);
         let completion = completion_margin(&r.end, self.scenario.task.final_time);
-        let objectives = Objectives { energy: finite(r.metrics.energy), tracking: finite(r.metrics.tracking), weight: design.weight(self.catalog) };
-        Ok(Outcome { objectives, margins, completion, end: r.end, metrics: r.metrics, steps: r.steps })
+        let objectives = Objectives {
+            energy: finite(r.metrics.energy),
+            tracking: finite(r.metrics.tracking),
+            weight: design.weight(self.catalog),
+        };
+        Ok(Outcome {
+            objectives,
+            margins,
+            completion,
+            end: r.end,
+            metrics: r.metrics,
+            steps: r.steps,
+        })
     }
 
     fn motors(&self, design: &Design) -> Result<Vec<&'a Motor>, DesignError> {
         if design.motors.len() != self.n_joints() || design.gains.len() != self.n_joints() {
-            return Err(DesignError::Arity { expected: self.n_joints(), got: design.motors.len() });
+            return Err(DesignError::Arity {
+                expected: self.n_joints(),
+                got: design.motors.len(),
+            });
         }
         let len = self.catalog.motors.len();
-        design.motors.iter().map(|&i| self.catalog.motors.get(i).ok_or(DesignError::UnknownMotor { index: i, len })).collect()
+        design
+            .motors
+            .iter()
+            .map(|&i| {
+                self.catalog
+                    .motors
+                    .get(i)
+                    .ok_or(DesignError::UnknownMotor { index: i, len })
+            })
+            .collect()
     }
 
     /// The mounted-motor bodies of (69)-(72), one per actuator.
@@ -125,16 +180,27 @@ impl<'a> Evaluator<'a> {
             .iter()
             .zip(motors)
             .enumerate()
-            .map(|(k, (a, m))| motor_inertial(m, &a.mount, s.motor_body).map_err(|source| DesignError::Model { joint: k, source }))
+            .map(|(k, (a, m))| {
+                motor_inertial(m, &a.mount, s.motor_body)
+                    .map_err(|source| DesignError::Model { joint: k, source })
+            })
             .collect()
     }
 
-    fn closed_loop(&self, design: &Design, motors: &[&Motor]) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
+    fn closed_loop(
+        &self,
+        design: &Design,
+        motors: &[&Motor],
+    ) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
         let s = self.scenario;
         let bodies = self.motor_bodies(motors)?;
         let plant_robot = plant_robot(s);
         let plant = ActuatedModel::new(&plant_robot, &bodies).map_err(DesignError::Mechanism)?;
-        let nominal = if plant_robot == s.robot { None } else { Some(ActuatedModel::new(&s.robot, &bodies).map_err(DesignError::Mechanism)?) };
+        let nominal = if plant_robot == s.robot {
+            None
+        } else {
+            Some(ActuatedModel::new(&s.robot, &bodies).map_err(DesignError::Mechanism)?)
+        };
         let drives: Vec<Drive> = (0..self.n_joints())
             .map(|k| {
                 let (a, m) = (&s.actuators[k], motors[k]);
@@ -146,10 +212,23 @@ impl<'a> Evaluator<'a> {
                 }
             })
             .collect();
-        let motion = Motion { start: self.start.clone(), goal: self.goal.clone(), kind: s.task.reference };
-        let current: Vec<f64> = motors.iter().map(|m| s.electrical.current_to_amplitude * m.max_current).collect();
-        let speed: Vec<f64> = motors.iter().zip(&s.actuators).map(|(m, a)| m.max_speed / a.reducer.ratio).collect();
-        Ok(ClosedLoop::new(plant, nominal, drives, motion, &current, &speed))
+        let motion = Motion {
+            start: self.start.clone(),
+            goal: self.goal.clone(),
+            kind: s.task.reference,
+        };
+        let current: Vec<f64> = motors
+            .iter()
+            .map(|m| s.electrical.current_to_amplitude * m.max_current)
+            .collect();
+        let speed: Vec<f64> = motors
+            .iter()
+            .zip(&s.actuators)
+            .map(|(m, a)| m.max_speed / a.reducer.ratio)
+            .collect();
+        Ok(ClosedLoop::new(
+            plant, nominal, drives, motion, &current, &speed,
+        ))
     }
 
     fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {
@@ -163,7 +242,10 @@ impl<'a> Evaluator<'a> {
             },
             final_time: s.task.final_time,
             settling_time: s.task.settling_time,
-            current_limit: motors.iter().map(|m| f * s.electrical.current_to_amplitude * m.max_current).collect(),
+            current_limit: motors
+                .iter()
+                .map(|m| f * s.electrical.current_to_amplitude * m.max_current)
+                .collect(),
             speed_limit: motors.iter().map(|m| f * m.max_speed).collect(),
         }
     }
@@ -185,7 +267,11 @@ fn plant_robot(s: &Scenario) -> Robot {
         let scale = s.plant.payload_scale;
         let inertial = &mut robot.links[link].inertial;
         inertial.mass *= scale;
-        inertial.inertia.iter_mut().flatten().for_each(|v| *v *= scale);
+        inertial
+            .inertia
+            .iter_mut()
+            .flatten()
+            .for_each(|v| *v *= scale);
     }
     robot
 }
@@ -194,7 +280,9 @@ fn completion_margin(end: &RunEnd, final_time: f64) -> f64 {
     const PENALTY: f64 = 1e3;
     match *end {
         RunEnd::Completed => 0.0,
-        RunEnd::Diverged { t } | RunEnd::StepLimit { t } => -PENALTY * (1.0 + (final_time - t).max(0.0) / final_time),
+        RunEnd::Diverged { t } | RunEnd::StepLimit { t } => {
+            -PENALTY * (1.0 + (final_time - t).max(0.0) / final_time)
+        }
     }
 }
 

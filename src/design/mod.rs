@@ -3,6 +3,8 @@
 pub mod constraints;
 pub mod decision;
 pub mod evaluate;
+pub mod file;
+pub mod problem;
 
 pub use constraints::{Constraint, Margin};
 pub use decision::Design;

@@ -8,7 +8,11 @@ use crate::moo::{Evaluation, Problem, Variable};
 use crate::sim::Mode;
 
 /// Objective names and units, in the order of (80): f_1, f_2, f_3.
-pub const OBJECTIVES: [(&str, &str); 3] = [("energy", "W^2 s"), ("tracking", "rad^2 s"), ("weight", "kg")];
+pub const OBJECTIVES: [(&str, &str); 3] = [
+    ("energy", "W^2 s"),
+    ("tracking", "rad^2 s"),
+    ("weight", "kg"),
+];
 
 /// Mixed-integer design problem: n_a motor indexes and 6 n_a gains (Section IV.B).
 pub struct DesignProblem<'a> {
@@ -22,7 +26,9 @@ impl<'a> DesignProblem<'a> {
         let s = evaluator.scenario;
         let n = evaluator.n_joints();
         let last = (evaluator.catalog.motors.len() - 1) as f64;
-        let mut variables: Vec<Variable> = (0..n).map(|k| Variable::integer(&format!("motor_{}", k + 1), 0.0, last)).collect();
+        let mut variables: Vec<Variable> = (0..n)
+            .map(|k| Variable::integer(&format!("motor_{}", k + 1), 0.0, last))
+            .collect();
         for (family, name) in GAIN_FAMILIES.iter().enumerate() {
             let b = gain_bounds(s, family);
             for k in 0..n {
@@ -30,7 +36,11 @@ impl<'a> DesignProblem<'a> {
                 variables.push(if s.gains.log_scale { v.log() } else { v });
             }
         }
-        DesignProblem { evaluator, variables, mode }
+        DesignProblem {
+            evaluator,
+            variables,
+            mode,
+        }
     }
 
     /// Decision vector to design.
@@ -46,7 +56,11 @@ impl<'a> DesignProblem<'a> {
 
 /// The engine's constraint vector of an outcome: its margins, then the completion margin.
 pub fn constraint_vector(o: &Outcome) -> Vec<f64> {
-    o.margins.iter().map(|m| m.margin).chain(std::iter::once(o.completion)).collect()
+    o.margins
+        .iter()
+        .map(|m| m.margin)
+        .chain(std::iter::once(o.completion))
+        .collect()
 }
 
 impl Problem for DesignProblem<'_> {
@@ -64,9 +78,15 @@ impl Problem for DesignProblem<'_> {
 
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         match self.evaluator.evaluate(&self.design(x), self.mode, None) {
-            Ok(o) => Evaluation { objectives: o.objectives.as_array().to_vec(), constraints: constraint_vector(&o) },
+            Ok(o) => Evaluation {
+                objectives: o.objectives.as_array().to_vec(),
+                constraints: constraint_vector(&o),
+            },
             // A design the model refuses (e.g. a motor body it cannot mount) is as bad as it gets.
-            Err(_) => Evaluation { objectives: vec![f64::MAX; 3], constraints: vec![MARGIN_FLOOR; self.constraint_count()] },
+            Err(_) => Evaluation {
+                objectives: vec![f64::MAX; 3],
+                constraints: vec![MARGIN_FLOOR; self.constraint_count()],
+            },
         }
     }
 }

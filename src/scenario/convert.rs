@@ -27,7 +27,11 @@ pub(crate) struct Provenance {
     pub hash: String,
 }
 
-pub(crate) fn scenario_from_file(f: &ScenarioFile, origin: Provenance, c: &mut Checker) -> Scenario {
+pub(crate) fn scenario_from_file(
+    f: &ScenarioFile,
+    origin: Provenance,
+    c: &mut Checker,
+) -> Scenario {
     c.non_empty("scenario.name", &f.scenario.name);
     c.non_empty("scenario.catalog", &f.scenario.catalog);
     let robot = robot(&f.robot, c);
@@ -79,13 +83,24 @@ fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
         .enumerate()
         .map(|(i, l)| loop_closure(l, &format!("robot.loop_closures[{i}]"), &links, c))
         .collect();
-    Robot { gravity: c.finite3("robot.gravity_m_s2", f.gravity_m_s2), links, coupling, tcp, loop_closures }
+    Robot {
+        gravity: c.finite3("robot.gravity_m_s2", f.gravity_m_s2),
+        links,
+        coupling,
+        tcp,
+        loop_closures,
+    }
 }
 
 fn loop_closure(f: &LoopClosureFile, key: &str, links: &[Link], c: &mut Checker) -> LoopClosure {
     let link_a = link_ref(links, &format!("{key}.link_a"), &f.link_a, c);
     let link_b = link_ref(links, &format!("{key}.link_b"), &f.link_b, c);
-    c.require(f.link_a != f.link_b, &format!("{key}.link_b"), "a link other than link_a", format!("\"{}\"", f.link_b));
+    c.require(
+        f.link_a != f.link_b,
+        &format!("{key}.link_b"),
+        "a link other than link_a",
+        format!("\"{}\"", f.link_b),
+    );
     LoopClosure {
         link_a,
         point_a: c.finite3(&format!("{key}.point_a_m"), f.point_a_m),
@@ -95,17 +110,43 @@ fn loop_closure(f: &LoopClosureFile, key: &str, links: &[Link], c: &mut Checker)
 }
 
 fn links(files: &[LinkFile], c: &mut Checker) -> Vec<Link> {
-    c.require(!files.is_empty(), "robot.links", "at least one link", "none");
+    c.require(
+        !files.is_empty(),
+        "robot.links",
+        "at least one link",
+        "none",
+    );
     let mut links: Vec<Link> = Vec::with_capacity(files.len());
     for (i, f) in files.iter().enumerate() {
         let key = format!("robot.links[{i}]");
         c.non_empty(&format!("{key}.name"), &f.name);
-        c.require(f.name != WORLD, &format!("{key}.name"), "a name other than \"world\" (reserved for the ground)", "\"world\"");
+        c.require(
+            f.name != WORLD,
+            &format!("{key}.name"),
+            "a name other than \"world\" (reserved for the ground)",
+            "\"world\"",
+        );
         let parent = parent(files, &links, i, c);
-        links.push(Link { name: f.name.clone(), parent, joint: joint(&f.joint, &format!("{key}.joint"), c), inertial: inertial(f, &key, c) });
+        links.push(Link {
+            name: f.name.clone(),
+            parent,
+            joint: joint(&f.joint, &format!("{key}.joint"), c),
+            inertial: inertial(f, &key, c),
+        });
     }
-    c.unique(files.iter().enumerate().map(|(i, f)| (format!("robot.links[{i}].name"), f.name.as_str())), "link name");
-    let joints = files.iter().enumerate().map(|(i, f)| (format!("robot.links[{i}].joint.name"), f.joint.name.as_str()));
+    c.unique(
+        files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (format!("robot.links[{i}].name"), f.name.as_str())),
+        "link name",
+    );
+    let joints = files.iter().enumerate().map(|(i, f)| {
+        (
+            format!("robot.links[{i}].joint.name"),
+            f.joint.name.as_str(),
+        )
+    });
     c.unique(joints, "joint name");
     links
 }
@@ -119,12 +160,23 @@ fn parent(files: &[LinkFile], earlier: &[Link], i: usize, c: &mut Checker) -> Op
     }
     let found = earlier.iter().position(|l| l.name == name);
     if found.is_none() {
-        let later = files.iter().skip(i).position(|f| f.name == name).map(|k| k + i);
+        let later = files
+            .iter()
+            .skip(i)
+            .position(|f| f.name == name)
+            .map(|k| k + i);
         let why = match later {
             Some(k) => format!("\"{name}\", which is listed later (robot.links[{k}]); links must be listed parent-before-child"),
             None => format!("\"{name}\", which is not a link"),
         };
-        c.fail(&format!("robot.links[{i}].parent"), format!("\"world\" or a link listed earlier (one of {:?})", link_names(earlier)), why);
+        c.fail(
+            &format!("robot.links[{i}].parent"),
+            format!(
+                "\"world\" or a link listed earlier (one of {:?})",
+                link_names(earlier)
+            ),
+            why,
+        );
     }
     found
 }
@@ -165,25 +217,57 @@ fn inertial(f: &LinkFile, key: &str, c: &mut Checker) -> Inertial {
 /// Psi and the offsets, with rows put in the order of the revolute joints (eqs. 7-10).
 fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
     let n_a = f.actuated.len();
-    c.require(n_a > 0, "robot.coupling.actuated", "at least one actuated coordinate", "none");
+    c.require(
+        n_a > 0,
+        "robot.coupling.actuated",
+        "at least one actuated coordinate",
+        "none",
+    );
     for (j, name) in f.actuated.iter().enumerate() {
         c.non_empty(&format!("robot.coupling.actuated[{j}]"), name);
     }
-    c.unique(f.actuated.iter().enumerate().map(|(j, n)| (format!("robot.coupling.actuated[{j}]"), n.as_str())), "coordinate name");
-    let revolute: Vec<&str> =
-        links.iter().filter(|l| l.joint.kind == JointKind::Revolute).map(|l| l.joint.name.as_str()).collect();
+    c.unique(
+        f.actuated
+            .iter()
+            .enumerate()
+            .map(|(j, n)| (format!("robot.coupling.actuated[{j}]"), n.as_str())),
+        "coordinate name",
+    );
+    let revolute: Vec<&str> = links
+        .iter()
+        .filter(|l| l.joint.kind == JointKind::Revolute)
+        .map(|l| l.joint.name.as_str())
+        .collect();
     for (r, row) in f.rows.iter().enumerate() {
         let key = format!("robot.coupling.rows[{r}]");
         let known = revolute.contains(&row.joint.as_str());
-        c.require(known, &format!("{key}.joint"), format!("the name of a revolute joint (one of {revolute:?})"), format!("\"{}\"", row.joint));
+        c.require(
+            known,
+            &format!("{key}.joint"),
+            format!("the name of a revolute joint (one of {revolute:?})"),
+            format!("\"{}\"", row.joint),
+        );
         let len_ok = row.psi.len() == n_a;
-        c.require(len_ok, &format!("{key}.psi"), format!("{n_a} entries (one per actuated coordinate)"), row.psi.len());
+        c.require(
+            len_ok,
+            &format!("{key}.psi"),
+            format!("{n_a} entries (one per actuated coordinate)"),
+            row.psi.len(),
+        );
         for (j, x) in row.psi.iter().enumerate() {
             c.finite(&format!("{key}.psi[{j}]"), *x);
         }
         c.finite(&format!("{key}.offset_rad"), row.offset_rad);
     }
-    c.unique(f.rows.iter().enumerate().map(|(r, row)| (format!("robot.coupling.rows[{r}].joint"), row.joint.as_str())), "joint (one row per joint)");
+    c.unique(
+        f.rows.iter().enumerate().map(|(r, row)| {
+            (
+                format!("robot.coupling.rows[{r}].joint"),
+                row.joint.as_str(),
+            )
+        }),
+        "joint (one row per joint)",
+    );
     let mut psi = Vec::with_capacity(revolute.len());
     let mut offset = Vec::with_capacity(revolute.len());
     for name in &revolute {
@@ -192,14 +276,27 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
                 psi.push(row.psi.clone());
                 offset.push(row.offset_rad);
             }
-            None => c.fail("robot.coupling.rows", "one row per revolute joint", format!("no row for joint \"{name}\"")),
+            None => c.fail(
+                "robot.coupling.rows",
+                "one row per revolute joint",
+                format!("no row for joint \"{name}\""),
+            ),
         }
     }
     for (j, name) in f.actuated.iter().enumerate() {
         let drives = psi.iter().any(|row| row.get(j).is_some_and(|x| *x != 0.0));
-        c.require(drives, &format!("robot.coupling.actuated[{j}]"), "a coordinate that moves some joint (a non-zero Psi column)", format!("\"{name}\" with an all-zero column"));
+        c.require(
+            drives,
+            &format!("robot.coupling.actuated[{j}]"),
+            "a coordinate that moves some joint (a non-zero Psi column)",
+            format!("\"{name}\" with an all-zero column"),
+        );
     }
-    Coupling { actuated: f.actuated.clone(), psi, offset }
+    Coupling {
+        actuated: f.actuated.clone(),
+        psi,
+        offset,
+    }
 }
 
 /// One actuator per actuated coordinate, returned in the coordinates' order.
@@ -211,7 +308,12 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
         c.non_empty(&format!("{key}.name"), &f.name);
         let coordinate = actuated.iter().position(|n| *n == f.coordinate);
         let expected = format!("an actuated coordinate (one of {actuated:?})");
-        c.require(coordinate.is_some(), &format!("{key}.coordinate"), expected, format!("\"{}\"", f.coordinate));
+        c.require(
+            coordinate.is_some(),
+            &format!("{key}.coordinate"),
+            expected,
+            format!("\"{}\"", f.coordinate),
+        );
         out.push(Actuator {
             name: f.name.clone(),
             coordinate: coordinate.unwrap_or(0),
@@ -223,10 +325,29 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
             },
         });
     }
-    c.unique(files.iter().enumerate().map(|(i, f)| (format!("actuators[{i}].name"), f.name.as_str())), "actuator name");
-    c.unique(files.iter().enumerate().map(|(i, f)| (format!("actuators[{i}].coordinate"), f.coordinate.as_str())), "coordinate (one actuator each)");
-    for name in actuated.iter().filter(|n| !files.iter().any(|f| f.coordinate == **n)) {
-        c.fail("actuators", "one actuator per actuated coordinate", format!("none for \"{name}\""));
+    c.unique(
+        files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (format!("actuators[{i}].name"), f.name.as_str())),
+        "actuator name",
+    );
+    c.unique(
+        files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (format!("actuators[{i}].coordinate"), f.coordinate.as_str())),
+        "coordinate (one actuator each)",
+    );
+    for name in actuated
+        .iter()
+        .filter(|n| !files.iter().any(|f| f.coordinate == **n))
+    {
+        c.fail(
+            "actuators",
+            "one actuator per actuated coordinate",
+            format!("none for \"{name}\""),
+        );
     }
     out.sort_by_key(|a| a.coordinate);
     out
@@ -238,20 +359,41 @@ fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
         ratio: c.positive(&k("ratio"), f.ratio, "(motor turns per output turn)"),
         efficiency: c.between(&k("efficiency"), f.efficiency, 0.0, 1.0, true),
         inertia: c.non_negative(&k("inertia_kg_m2"), f.inertia_kg_m2, "kg m^2"),
-        viscous_friction: c.non_negative(&k("viscous_friction_nm_s_per_rad"), f.viscous_friction_nm_s_per_rad, "N m s/rad"),
-        motor_viscous_friction: c.non_negative(&k("motor_viscous_friction_nm_s_per_rad"), f.motor_viscous_friction_nm_s_per_rad, "N m s/rad"),
+        viscous_friction: c.non_negative(
+            &k("viscous_friction_nm_s_per_rad"),
+            f.viscous_friction_nm_s_per_rad,
+            "N m s/rad",
+        ),
+        motor_viscous_friction: c.non_negative(
+            &k("motor_viscous_friction_nm_s_per_rad"),
+            f.motor_viscous_friction_nm_s_per_rad,
+            "N m s/rad",
+        ),
         max_output_torque: c.positive(&k("max_output_torque_nm"), f.max_output_torque_nm, "N m"),
-        max_input_speed: c.positive(&k("max_input_speed_rpm"), f.max_input_speed_rpm, "rpm") * RAD_S_PER_RPM,
+        max_input_speed: c.positive(&k("max_input_speed_rpm"), f.max_input_speed_rpm, "rpm")
+            * RAD_S_PER_RPM,
     }
 }
 
 fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
     let final_time = c.positive("task.final_time_s", f.final_time_s, "s");
     let settling_time = c.positive("task.settling_time_s", f.settling_time_s, "s");
-    c.require(settling_time < final_time, "task.settling_time_s", format!("< task.final_time_s = {final_time} s"), settling_time);
+    c.require(
+        settling_time < final_time,
+        "task.settling_time_s",
+        format!("< task.final_time_s = {final_time} s"),
+        settling_time,
+    );
     let seed = |key: &str, v: &[f64], c: &mut Checker| {
-        c.require(v.len() == n_a, key, format!("{n_a} angles in rad (one per actuated coordinate)"), v.len());
-        v.iter().enumerate().for_each(|(j, x)| _ = c.finite(&format!("{key}[{j}]"), *x));
+        c.require(
+            v.len() == n_a,
+            key,
+            format!("{n_a} angles in rad (one per actuated coordinate)"),
+            v.len(),
+        );
+        v.iter()
+            .enumerate()
+            .for_each(|(j, x)| _ = c.finite(&format!("{key}[{j}]"), *x));
         v.to_vec()
     };
     Task {
@@ -259,7 +401,13 @@ fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
         p2: c.finite3("task.p2_m", f.p2_m),
         final_time,
         settling_time,
-        settling_band: c.between("task.settling_band_fraction", f.settling_band_fraction, 0.0, 1.0, false),
+        settling_band: c.between(
+            "task.settling_band_fraction",
+            f.settling_band_fraction,
+            0.0,
+            1.0,
+            false,
+        ),
         reference: reference(&f.reference, settling_time, c),
         ik_seed_p1: seed("task.ik_seed_p1_rad", &f.ik_seed_p1_rad, c),
         ik_seed_p2: seed("task.ik_seed_p2_rad", &f.ik_seed_p2_rad, c),
@@ -277,29 +425,57 @@ fn reference(f: &ReferenceFile, settling_time: f64, c: &mut Checker) -> Referenc
         }
         (ReferenceKind::Quintic, Some(d)) => {
             let ok = d > 0.0 && d <= settling_time;
-            c.require(ok, key, format!("a duration in (0, task.settling_time_s = {settling_time}] s"), d);
+            c.require(
+                ok,
+                key,
+                format!("a duration in (0, task.settling_time_s = {settling_time}] s"),
+                d,
+            );
             Reference::Quintic { duration: d }
         }
         (ReferenceKind::Quintic, None) => {
             c.fail(key, "a duration in s for a quintic reference", "none");
-            Reference::Quintic { duration: settling_time }
+            Reference::Quintic {
+                duration: settling_time,
+            }
         }
     }
 }
 
 fn electrical(f: &ElectricalFile, c: &mut Checker) -> ElectricalLimits {
-    let max = c.between("electrical.max_voltage_per_bus", f.max_voltage_per_bus, 0.0, 1.0, true);
-    let cont = c.positive("electrical.continuous_voltage_per_bus", f.continuous_voltage_per_bus, "");
-    c.require(cont <= max, "electrical.continuous_voltage_per_bus", format!("<= electrical.max_voltage_per_bus = {max}"), cont);
+    let max = c.between(
+        "electrical.max_voltage_per_bus",
+        f.max_voltage_per_bus,
+        0.0,
+        1.0,
+        true,
+    );
+    let cont = c.positive(
+        "electrical.continuous_voltage_per_bus",
+        f.continuous_voltage_per_bus,
+        "",
+    );
+    c.require(
+        cont <= max,
+        "electrical.continuous_voltage_per_bus",
+        format!("<= electrical.max_voltage_per_bus = {max}"),
+        cont,
+    );
     let current_to_amplitude = match f.catalog_current {
         CurrentConvention::Rms => SQRT_2,
         CurrentConvention::Peak => 1.0,
     };
-    ElectricalLimits { current_to_amplitude, max_voltage_per_bus: max, continuous_voltage_per_bus: cont }
+    ElectricalLimits {
+        current_to_amplitude,
+        max_voltage_per_bus: max,
+        continuous_voltage_per_bus: cont,
+    }
 }
 
 fn gains(f: &GainsFile, c: &mut Checker) -> GainBounds {
-    let b = |name: &str, unit: &str, x: BoundsFile, c: &mut Checker| bounds(x, &format!("gains.{name}"), unit, f.log_scale, c);
+    let b = |name: &str, unit: &str, x: BoundsFile, c: &mut Checker| {
+        bounds(x, &format!("gains.{name}"), unit, f.log_scale, c)
+    };
     GainBounds {
         log_scale: f.log_scale,
         kp_q: b("kp_q_v_per_a", "V/A", f.kp_q_v_per_a, c),
@@ -315,23 +491,45 @@ fn gains(f: &GainsFile, c: &mut Checker) -> GainBounds {
 fn bounds(f: BoundsFile, key: &str, unit: &str, log_scale: bool, c: &mut Checker) -> Bounds {
     let lo_key = format!("{key}.lo");
     if log_scale {
-        c.positive(&lo_key, f.lo, &format!("{unit} (gains.log_scale needs lo > 0)"));
+        c.positive(
+            &lo_key,
+            f.lo,
+            &format!("{unit} (gains.log_scale needs lo > 0)"),
+        );
     } else {
         c.non_negative(&lo_key, f.lo, unit);
     }
-    c.require(f.hi.is_finite() && f.hi > f.lo, &format!("{key}.hi"), format!("> lo = {} {unit}", f.lo), f.hi);
+    c.require(
+        f.hi.is_finite() && f.hi > f.lo,
+        &format!("{key}.hi"),
+        format!("> lo = {} {unit}", f.lo),
+        f.hi,
+    );
     Bounds { lo: f.lo, hi: f.hi }
 }
 
 fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
-    c.require(f.population >= 2, "optimizer.population", "at least 2 individuals", f.population);
-    c.require(f.generations >= 1, "optimizer.generations", "at least 1 generation", f.generations);
+    c.require(
+        f.population >= 2,
+        "optimizer.population",
+        "at least 2 individuals",
+        f.population,
+    );
+    c.require(
+        f.generations >= 1,
+        "optimizer.generations",
+        "at least 1 generation",
+        f.generations,
+    );
     OptimizerSettings {
         population: f.population,
         generations: f.generations,
-        crossover_probability: c.probability("optimizer.crossover_probability", f.crossover_probability),
+        crossover_probability: c
+            .probability("optimizer.crossover_probability", f.crossover_probability),
         crossover_eta: c.non_negative("optimizer.crossover_eta", f.crossover_eta, ""),
-        mutation_probability: f.mutation_probability.map(|p| c.probability("optimizer.mutation_probability", p)),
+        mutation_probability: f
+            .mutation_probability
+            .map(|p| c.probability("optimizer.mutation_probability", p)),
         mutation_eta: c.non_negative("optimizer.mutation_eta", f.mutation_eta, ""),
         seed: f.seed,
     }
@@ -340,17 +538,40 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
 fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> SimulationSettings {
     let rtol = c.between("simulation.rtol", f.rtol, 0.0, 1.0, false);
     let reference_rtol = c.positive("simulation.reference_rtol", f.reference_rtol, "");
-    c.require(reference_rtol < rtol, "simulation.reference_rtol", format!("< simulation.rtol = {rtol} (the reference must be tighter)"), reference_rtol);
+    c.require(
+        reference_rtol < rtol,
+        "simulation.reference_rtol",
+        format!("< simulation.rtol = {rtol} (the reference must be tighter)"),
+        reference_rtol,
+    );
     let factor = f.divergence_factor;
-    c.require(factor.is_finite() && factor > 1.0, "simulation.divergence_factor", "> 1", factor);
+    c.require(
+        factor.is_finite() && factor > 1.0,
+        "simulation.divergence_factor",
+        "> 1",
+        factor,
+    );
     let dt = c.positive("simulation.output_interval_s", f.output_interval_s, "s");
-    c.require(dt <= final_time, "simulation.output_interval_s", format!("<= task.final_time_s = {final_time} s"), dt);
-    SimulationSettings { rtol, reference_rtol, divergence_factor: factor, output_interval: dt }
+    c.require(
+        dt <= final_time,
+        "simulation.output_interval_s",
+        format!("<= task.final_time_s = {final_time} s"),
+        dt,
+    );
+    SimulationSettings {
+        rtol,
+        reference_rtol,
+        divergence_factor: factor,
+        output_interval: dt,
+    }
 }
 
 fn plant(f: &PlantFile, robot: &Robot, c: &mut Checker) -> PlantMismatch {
     PlantMismatch {
-        payload_link: f.payload_link.as_ref().map(|name| link_ref(&robot.links, "plant.payload_link", name, c)),
+        payload_link: f
+            .payload_link
+            .as_ref()
+            .map(|name| link_ref(&robot.links, "plant.payload_link", name, c)),
         payload_scale: c.non_negative("plant.payload_scale", f.payload_scale, ""),
         friction_scale: c.non_negative("plant.friction_scale", f.friction_scale, ""),
     }
@@ -359,19 +580,54 @@ fn plant(f: &PlantFile, robot: &Robot, c: &mut Checker) -> PlantMismatch {
 pub(crate) fn catalog_from_file(f: &CatalogFile, hash: String, c: &mut Checker) -> Catalog {
     c.non_empty("catalog.name", &f.catalog.name);
     c.require(!f.motors.is_empty(), "motors", "at least one motor", "none");
-    let motors = f.motors.iter().enumerate().map(|(i, m)| motor(m, &format!("motors[{i}]"), c)).collect();
-    c.unique(f.motors.iter().enumerate().map(|(i, m)| (format!("motors[{i}].id"), m.id.as_str())), "motor id");
+    let motors = f
+        .motors
+        .iter()
+        .enumerate()
+        .map(|(i, m)| motor(m, &format!("motors[{i}]"), c))
+        .collect();
+    c.unique(
+        f.motors
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (format!("motors[{i}].id"), m.id.as_str())),
+        "motor id",
+    );
     let indexes: Vec<String> = f.motors.iter().map(|m| m.index.to_string()).collect();
-    c.unique(indexes.iter().enumerate().map(|(i, s)| (format!("motors[{i}].index"), s.as_str())), "motor index");
-    Catalog { name: f.catalog.name.clone(), source: f.catalog.source.clone(), hash, motors }
+    c.unique(
+        indexes
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (format!("motors[{i}].index"), s.as_str())),
+        "motor index",
+    );
+    Catalog {
+        name: f.catalog.name.clone(),
+        source: f.catalog.source.clone(),
+        hash,
+        motors,
+    }
 }
 
 fn motor(f: &MotorFile, key: &str, c: &mut Checker) -> Motor {
     let k = |name: &str| format!("{key}.{name}");
-    let id_ok = !f.id.is_empty() && f.id.chars().all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '-');
-    c.require(id_ok, &k("id"), "an id of [a-z0-9-] characters", format!("\"{}\"", f.id));
+    let id_ok = !f.id.is_empty()
+        && f.id
+            .chars()
+            .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '-');
+    c.require(
+        id_ok,
+        &k("id"),
+        "an id of [a-z0-9-] characters",
+        format!("\"{}\"", f.id),
+    );
     c.require(f.index >= 1, &k("index"), "a 1-based index", f.index);
-    c.require(f.poles >= 2 && f.poles % 2 == 0, &k("poles"), "an even number of poles >= 2", f.poles);
+    c.require(
+        f.poles >= 2 && f.poles % 2 == 0,
+        &k("poles"),
+        "an even number of poles >= 2",
+        f.poles,
+    );
     let size = [0, 1, 2].map(|i| c.positive(&format!("{key}.size_m[{i}]"), f.size_m[i], "m"));
     let (inductance_q, inductance_d) = inductances(f, key, c);
     Motor {
@@ -380,13 +636,31 @@ fn motor(f: &MotorFile, key: &str, c: &mut Checker) -> Motor {
         brand: f.brand.clone(),
         model: f.model.clone(),
         rated_torque: c.positive(&k("rated_torque_nm"), f.rated_torque_nm, "N m"),
-        max_torque: at_least_rated(c, &k("max_torque_nm"), f.max_torque_nm, f.rated_torque_nm, "N m"),
+        max_torque: at_least_rated(
+            c,
+            &k("max_torque_nm"),
+            f.max_torque_nm,
+            f.rated_torque_nm,
+            "N m",
+        ),
         rated_speed: c.positive(&k("rated_speed_rpm"), f.rated_speed_rpm, "rpm") * RAD_S_PER_RPM,
-        max_speed: at_least_rated(c, &k("max_speed_rpm"), f.max_speed_rpm, f.rated_speed_rpm, "rpm") * RAD_S_PER_RPM,
+        max_speed: at_least_rated(
+            c,
+            &k("max_speed_rpm"),
+            f.max_speed_rpm,
+            f.rated_speed_rpm,
+            "rpm",
+        ) * RAD_S_PER_RPM,
         rated_power: c.positive(&k("rated_power_kw"), f.rated_power_kw, "kW") * W_PER_KW,
         bus_voltage: c.positive(&k("bus_voltage_v"), f.bus_voltage_v, "V"),
         rated_current: c.positive(&k("rated_current_a"), f.rated_current_a, "A"),
-        max_current: at_least_rated(c, &k("max_current_a"), f.max_current_a, f.rated_current_a, "A"),
+        max_current: at_least_rated(
+            c,
+            &k("max_current_a"),
+            f.max_current_a,
+            f.rated_current_a,
+            "A",
+        ),
         rotor_inertia: c.positive(&k("rotor_inertia_kg_m2"), f.rotor_inertia_kg_m2, "kg m^2"),
         size,
         shaft_diameter: c.positive(&k("d_m_m"), f.d_m_m, "m"),
@@ -396,13 +670,19 @@ fn motor(f: &MotorFile, key: &str, c: &mut Checker) -> Motor {
         flux_linkage: c.positive(&k("flux_linkage_wb"), f.flux_linkage_wb, "Wb"),
         resistance: c.positive(&k("resistance_ohm"), f.resistance_ohm, "ohm"),
         pole_pairs: f.poles / 2,
-        back_emf_constant: c.positive(&k("back_emf_v_per_krpm"), f.back_emf_v_per_krpm, "V/krpm") / RAD_S_PER_KRPM,
+        back_emf_constant: c.positive(&k("back_emf_v_per_krpm"), f.back_emf_v_per_krpm, "V/krpm")
+            / RAD_S_PER_KRPM,
     }
 }
 
 /// A maximum rating must be positive and at least the continuous one.
 fn at_least_rated(c: &mut Checker, key: &str, max: f64, rated: f64, unit: &str) -> f64 {
-    c.require(max.is_finite() && max >= rated && max > 0.0, key, format!(">= the rated value {rated} {unit}"), max);
+    c.require(
+        max.is_finite() && max >= rated && max > 0.0,
+        key,
+        format!(">= the rated value {rated} {unit}"),
+        max,
+    );
     max
 }
 
@@ -417,7 +697,11 @@ fn inductances(f: &MotorFile, key: &str, c: &mut Checker) -> (f64, f64) {
         (None, Some(q), Some(d)) => (h("inductance_q_mh", q), h("inductance_d_mh", d)),
         _ => {
             let expected = "either inductance_qd_mh or both inductance_q_mh and inductance_d_mh";
-            c.fail(&format!("{key}.inductance_qd_mh"), expected, "another combination");
+            c.fail(
+                &format!("{key}.inductance_qd_mh"),
+                expected,
+                "another combination",
+            );
             (0.0, 0.0)
         }
     }
@@ -425,9 +709,18 @@ fn inductances(f: &MotorFile, key: &str, c: &mut Checker) -> (f64, f64) {
 
 /// SI -> file types, the inverse of [`scenario_from_file`] (used for export and round trips).
 pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
-    let link_name = |i: usize| s.robot.links.get(i).map_or_else(String::new, |l| l.name.clone());
+    let link_name = |i: usize| {
+        s.robot
+            .links
+            .get(i)
+            .map_or_else(String::new, |l| l.name.clone())
+    };
     ScenarioFile {
-        scenario: Header { name: s.name.clone(), description: s.description.clone(), catalog: s.catalog.clone() },
+        scenario: Header {
+            name: s.name.clone(),
+            description: s.description.clone(),
+            catalog: s.catalog.clone(),
+        },
         robot: robot_to_file(&s.robot),
         motor_body: MotorBodyFile {
             model: match s.motor_body {
@@ -435,7 +728,11 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
                 MotorBody::Cylinder => MotorBodyModel::Cylinder,
             },
         },
-        actuators: s.actuators.iter().map(|a| actuator_to_file(a, &s.robot.coupling, &link_name)).collect(),
+        actuators: s
+            .actuators
+            .iter()
+            .map(|a| actuator_to_file(a, &s.robot.coupling, &link_name))
+            .collect(),
         task: task_to_file(&s.task),
         electrical: ElectricalFile {
             catalog_current: current_convention(s.electrical.current_to_amplitude),
@@ -477,20 +774,42 @@ fn current_convention(factor: f64) -> CurrentConvention {
 
 fn robot_to_file(r: &Robot) -> RobotFile {
     let name = |i: usize| r.links.get(i).map_or_else(String::new, |l| l.name.clone());
-    let revolute = r.links.iter().filter(|l| l.joint.kind == JointKind::Revolute);
+    let revolute = r
+        .links
+        .iter()
+        .filter(|l| l.joint.kind == JointKind::Revolute);
     let rows = revolute
         .zip(r.coupling.psi.iter().zip(&r.coupling.offset))
-        .map(|(l, (psi, offset))| CouplingRowFile { joint: l.joint.name.clone(), psi: psi.clone(), offset_rad: *offset })
+        .map(|(l, (psi, offset))| CouplingRowFile {
+            joint: l.joint.name.clone(),
+            psi: psi.clone(),
+            offset_rad: *offset,
+        })
         .collect();
     RobotFile {
         gravity_m_s2: r.gravity,
-        links: r.links.iter().map(|l| link_to_file(l, l.parent.map_or_else(|| WORLD.to_string(), name))).collect(),
-        coupling: CouplingFile { actuated: r.coupling.actuated.clone(), rows },
-        tcp: TcpFile { link: name(r.tcp.link), offset_m: r.tcp.offset },
+        links: r
+            .links
+            .iter()
+            .map(|l| link_to_file(l, l.parent.map_or_else(|| WORLD.to_string(), name)))
+            .collect(),
+        coupling: CouplingFile {
+            actuated: r.coupling.actuated.clone(),
+            rows,
+        },
+        tcp: TcpFile {
+            link: name(r.tcp.link),
+            offset_m: r.tcp.offset,
+        },
         loop_closures: r
             .loop_closures
             .iter()
-            .map(|l| LoopClosureFile { link_a: name(l.link_a), point_a_m: l.point_a, link_b: name(l.link_b), point_b_m: l.point_b })
+            .map(|l| LoopClosureFile {
+                link_a: name(l.link_a),
+                point_a_m: l.point_a,
+                link_b: name(l.link_b),
+                point_b_m: l.point_b,
+            })
             .collect(),
     }
 }
@@ -515,11 +834,19 @@ fn link_to_file(l: &Link, parent: String) -> LinkFile {
     }
 }
 
-fn actuator_to_file(a: &Actuator, coupling: &Coupling, link_name: &dyn Fn(usize) -> String) -> ActuatorFile {
+fn actuator_to_file(
+    a: &Actuator,
+    coupling: &Coupling,
+    link_name: &dyn Fn(usize) -> String,
+) -> ActuatorFile {
     let r = &a.reducer;
     ActuatorFile {
         name: a.name.clone(),
-        coordinate: coupling.actuated.get(a.coordinate).cloned().unwrap_or_default(),
+        coordinate: coupling
+            .actuated
+            .get(a.coordinate)
+            .cloned()
+            .unwrap_or_default(),
         reducer: ReducerFile {
             ratio: r.ratio,
             efficiency: r.efficiency,
@@ -529,14 +856,24 @@ fn actuator_to_file(a: &Actuator, coupling: &Coupling, link_name: &dyn Fn(usize)
             max_output_torque_nm: r.max_output_torque,
             max_input_speed_rpm: r.max_input_speed / RAD_S_PER_RPM,
         },
-        mount: MountFile { link: link_name(a.mount.link), position_m: a.mount.position, axis: a.mount.axis },
+        mount: MountFile {
+            link: link_name(a.mount.link),
+            position_m: a.mount.position,
+            axis: a.mount.axis,
+        },
     }
 }
 
 fn task_to_file(t: &Task) -> TaskFile {
     let reference = match t.reference {
-        Reference::Step => ReferenceFile { kind: ReferenceKind::Step, duration_s: None },
-        Reference::Quintic { duration } => ReferenceFile { kind: ReferenceKind::Quintic, duration_s: Some(duration) },
+        Reference::Step => ReferenceFile {
+            kind: ReferenceKind::Step,
+            duration_s: None,
+        },
+        Reference::Quintic { duration } => ReferenceFile {
+            kind: ReferenceKind::Quintic,
+            duration_s: Some(duration),
+        },
     };
     TaskFile {
         p1_m: t.p1,
@@ -566,7 +903,10 @@ fn gains_to_file(g: &GainBounds) -> GainsFile {
 /// SI -> file types for a catalog, the inverse of [`catalog_from_file`].
 pub fn catalog_to_file(c: &Catalog) -> CatalogFile {
     CatalogFile {
-        catalog: CatalogHeader { name: c.name.clone(), source: c.source.clone() },
+        catalog: CatalogHeader {
+            name: c.name.clone(),
+            source: c.source.clone(),
+        },
         motors: c.motors.iter().map(motor_to_file).collect(),
     }
 }

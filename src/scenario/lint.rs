@@ -63,7 +63,14 @@ pub struct Warning {
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "motor {} ({}): {}: {}", self.index, self.id, self.kind.label(), self.message)
+        write!(
+            f,
+            "motor {} ({}): {}: {}",
+            self.index,
+            self.id,
+            self.kind.label(),
+            self.message
+        )
     }
 }
 
@@ -79,7 +86,12 @@ pub fn lint_catalog(catalog: &Catalog, electrical: &ElectricalLimits) -> Vec<War
             median.and_then(|d| density(m, d)),
             rated_power(m),
         ];
-        let warn = |(kind, message)| Warning { index: m.index, id: m.id.clone(), kind, message };
+        let warn = |(kind, message)| Warning {
+            index: m.index,
+            id: m.id.clone(),
+            kind,
+            message,
+        };
         out.extend(findings.into_iter().flatten().map(warn));
     }
     out
@@ -178,4 +190,3 @@ fn rated_power(m: &Motor) -> Option<(LintKind, String)> {
         (LintKind::RatedPower, message)
     })
 }
-

@@ -52,7 +52,13 @@ impl Source<'_> {
 
     fn issue(&self, key: String, offset: usize, message: String) -> Issue {
         let (line, column) = line_col(self.text, offset);
-        Issue { file: self.file.to_string(), key, line, column, message }
+        Issue {
+            file: self.file.to_string(),
+            key,
+            line,
+            column,
+            message,
+        }
     }
 }
 
@@ -130,14 +136,20 @@ fn flatten(node: &Spanned<DeValue<'_>>, path: &str, out: &mut Vec<Entry>) {
         DeValue::Table(table) => {
             for (key, value) in table.iter() {
                 let child = join(path, key.get_ref());
-                out.push(Entry { path: child.clone(), spans: vec![key.span(), value.span()] });
+                out.push(Entry {
+                    path: child.clone(),
+                    spans: vec![key.span(), value.span()],
+                });
                 flatten(value, &child, out);
             }
         }
         DeValue::Array(array) => {
             for (i, value) in array.iter().enumerate() {
                 let child = format!("{path}[{i}]");
-                out.push(Entry { path: child.clone(), spans: vec![value.span()] });
+                out.push(Entry {
+                    path: child.clone(),
+                    spans: vec![value.span()],
+                });
                 flatten(value, &child, out);
             }
         }
@@ -165,7 +177,14 @@ fn key_at(root: &Spanned<DeValue<'_>>, offset: usize) -> String {
     let preceding = || {
         entries
             .iter()
-            .filter_map(|e| e.spans.iter().map(|s| s.start).filter(|&s| s <= offset).max().map(|s| (s, e)))
+            .filter_map(|e| {
+                e.spans
+                    .iter()
+                    .map(|s| s.start)
+                    .filter(|&s| s <= offset)
+                    .max()
+                    .map(|s| (s, e))
+            })
             .max_by_key(|(start, e)| (*start, e.path.len()))
             .map(|(_, e)| e)
     };
@@ -178,7 +197,8 @@ fn key_at(root: &Spanned<DeValue<'_>>, offset: usize) -> String {
 mod tests {
     use super::*;
 
-    const TEXT: &str = "[a]\nx = 1\n\n[[a.links]]\nname = \"b\"\n\n[[a.links]]\nm = [[1.0, 2.0], [3.0, 4.0]]\n";
+    const TEXT: &str =
+        "[a]\nx = 1\n\n[[a.links]]\nname = \"b\"\n\n[[a.links]]\nm = [[1.0, 2.0], [3.0, 4.0]]\n";
 
     fn root() -> Spanned<DeValue<'static>> {
         as_value(DeTable::parse(TEXT).expect("test text parses"))
@@ -187,7 +207,17 @@ mod tests {
     #[test]
     fn splits_key_paths() {
         use Segment::*;
-        assert_eq!(segments("a.links[1].m[0][1]"), vec![Key("a"), Key("links"), Index(1), Key("m"), Index(0), Index(1)]);
+        assert_eq!(
+            segments("a.links[1].m[0][1]"),
+            vec![
+                Key("a"),
+                Key("links"),
+                Index(1),
+                Key("m"),
+                Index(0),
+                Index(1)
+            ]
+        );
     }
 
     #[test]
@@ -207,7 +237,10 @@ mod tests {
     fn maps_offsets_back_to_keys() {
         let offset = TEXT.find("\"b\"").expect("present");
         assert_eq!(key_at(&root(), offset), "a.links[0].name");
-        assert_eq!(key_at(&root(), TEXT.find("4.0").expect("present")), "a.links[1].m[1][1]");
+        assert_eq!(
+            key_at(&root(), TEXT.find("4.0").expect("present")),
+            "a.links[1].m[1][1]"
+        );
     }
 
     #[test]

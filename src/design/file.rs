@@ -1,0 +1,272 @@
+//! The design file: what the explorer exports, `optimize` writes per front member and
+//! `simulate --design` reads. Motors by catalog id; gains per family, one value per joint.
+//!
+//! ```toml
+//! [design]
+//! motors = ["abb-bsm100n-1250", "abb-bsm100c-5250", "abb-bsm100c-4250"]
+//! scenario = "nachi-major-axes"        # optional provenance
+//! scenario_hash = "..."
+//! seed = 1
+//! generation = 1300
+//! [gains]
+//! kp_q_v_per_a   = [0.0008, 0.0053, 0.107]
+//! kp_d_v_per_a   = [3.88, 3.24, 2.13]
+//! ki_q_v_per_a_s = [9.4203, 9.5654, 8.1114]
+//! ki_d_v_per_a_s = [4.5610, 2.8316, 7.6887]
+//! k1_per_s2      = [760.09, 810.376, 809.77]
+//! k2_per_s       = [785.81, 998.33, 850.88]
+//! [objectives]                         # optional: what the writer measured
+//! energy_w2_s = 5.6e6
+//! ...
+//! [[margins]]                          # optional
+//! constraint = "max_current"
+//! joint = 1
+//! ...
+//! ```
+
+use crate::design::constraints::Margin;
+use crate::design::decision::{gain, Design, GAIN_FAMILIES};
+use crate::design::evaluate::Outcome;
+use crate::model::control::JointGains;
+use crate::scenario::locate::{Pending, Source};
+use crate::scenario::{Catalog, Scenario, ScenarioError};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// File keys of the gain families, in the order of [`GAIN_FAMILIES`].
+pub const GAIN_KEYS: [&str; 6] = [
+    "kp_q_v_per_a",
+    "kp_d_v_per_a",
+    "ki_q_v_per_a_s",
+    "ki_d_v_per_a_s",
+    "k1_per_s2",
+    "k2_per_s",
+];
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignFile {
+    pub design: Header,
+    pub gains: Gains,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objectives: Option<ObjectivesRecord>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub margins: Vec<MarginRecord>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub motors: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_hash: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generation: Option<usize>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gains {
+    pub kp_q_v_per_a: Vec<f64>,
+    pub kp_d_v_per_a: Vec<f64>,
+    pub ki_q_v_per_a_s: Vec<f64>,
+    pub ki_d_v_per_a_s: Vec<f64>,
+    pub k1_per_s2: Vec<f64>,
+    pub k2_per_s: Vec<f64>,
+}
+
+impl Gains {
+    fn families(&self) -> [&Vec<f64>; 6] {
+        [
+            &self.kp_q_v_per_a,
+            &self.kp_d_v_per_a,
+            &self.ki_q_v_per_a_s,
+            &self.ki_d_v_per_a_s,
+            &self.k1_per_s2,
+            &self.k2_per_s,
+        ]
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectivesRecord {
+    pub energy_w2_s: f64,
+    pub tracking_rad2_s: f64,
+    pub weight_kg: f64,
+    pub feasible: bool,
+    pub worst_margin: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginRecord {
+    pub constraint: String,
+    /// 1-based, as printed in tables.
+    pub joint: usize,
+    pub value: f64,
+    pub limit: f64,
+    pub margin: f64,
+}
+
+/// Where a design came from, for the header.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Provenance {
+    pub seed: Option<u64>,
+    pub generation: Option<usize>,
+}
+
+impl DesignFile {
+    /// A file for `design`, with the outcome's objectives and margins when known.
+    pub fn new(
+        design: &Design,
+        scenario: &Scenario,
+        catalog: &Catalog,
+        outcome: Option<&Outcome>,
+        prov: &Provenance,
+    ) -> Self {
+        let family = |f: usize| {
+            design
+                .gains
+                .iter()
+                .map(|g| gain(g, f))
+                .collect::<Vec<f64>>()
+        };
+        DesignFile {
+            design: Header {
+                motors: design
+                    .motors
+                    .iter()
+                    .map(|&m| catalog.motors[m].id.clone())
+                    .collect(),
+                scenario: Some(scenario.name.clone()),
+                scenario_hash: Some(scenario.hash.clone()),
+                seed: prov.seed,
+                generation: prov.generation,
+            },
+            gains: Gains {
+                kp_q_v_per_a: family(0),
+                kp_d_v_per_a: family(1),
+                ki_q_v_per_a_s: family(2),
+                ki_d_v_per_a_s: family(3),
+                k1_per_s2: family(4),
+                k2_per_s: family(5),
+            },
+            objectives: outcome.map(|o| ObjectivesRecord {
+                energy_w2_s: o.objectives.energy,
+                tracking_rad2_s: o.objectives.tracking,
+                weight_kg: o.objectives.weight,
+                feasible: o.feasible(),
+                worst_margin: o.worst_margin(),
+            }),
+            margins: outcome
+                .map(|o| o.margins.iter().map(margin_record).collect())
+                .unwrap_or_default(),
+        }
+    }
+
+    pub fn to_toml(&self) -> String {
+        // Serializing plain structs of strings, numbers and arrays cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+fn margin_record(m: &Margin) -> MarginRecord {
+    MarginRecord {
+        constraint: m.constraint.key().to_string(),
+        joint: m.joint + 1,
+        value: m.value,
+        limit: m.limit,
+        margin: m.margin,
+    }
+}
+
+/// Parses and checks a design file against a scenario and catalog. Every error names the
+/// file, key, line and column.
+pub fn parse_design(
+    text: &str,
+    file: &str,
+    scenario: &Scenario,
+    catalog: &Catalog,
+) -> Result<(Design, DesignFile), ScenarioError> {
+    let src = Source { file, text };
+    let parsed: DesignFile =
+        toml::from_str(text).map_err(|e| ScenarioError::Invalid(vec![src.parse_issue(&e)]))?;
+    let n = scenario.actuators.len();
+    let mut pending = Vec::new();
+    let mut fail = |key: String, message: String| pending.push(Pending { key, message });
+    if parsed.design.motors.len() != n {
+        fail(
+            "design.motors".into(),
+            format!(
+                "expected {n} motor ids (one per actuated joint), found {}",
+                parsed.design.motors.len()
+            ),
+        );
+    }
+    let mut motors = Vec::new();
+    for (k, id) in parsed.design.motors.iter().enumerate() {
+        match catalog.by_id(id) {
+            Some((pos, _)) => motors.push(pos),
+            None => fail(
+                format!("design.motors[{k}]"),
+                format!(
+                    "expected a motor id of catalog '{}', found unknown id '{id}'",
+                    catalog.name
+                ),
+            ),
+        }
+    }
+    for (f, values) in parsed.gains.families().iter().enumerate() {
+        let key = GAIN_KEYS[f];
+        if values.len() != n {
+            fail(
+                format!("gains.{key}"),
+                format!("expected {n} gains (one per joint), found {}", values.len()),
+            );
+        }
+        for (k, v) in values.iter().enumerate() {
+            if !(v.is_finite() && *v > 0.0) {
+                fail(
+                    format!("gains.{key}[{k}]"),
+                    format!("expected a positive gain (eq. 79), found {v}"),
+                );
+            }
+        }
+    }
+    if !pending.is_empty() {
+        return Err(ScenarioError::Invalid(src.issues(pending)));
+    }
+    let g = parsed.gains.families();
+    let gains = (0..n)
+        .map(|k| JointGains {
+            kp_q: g[0][k],
+            kp_d: g[1][k],
+            ki_q: g[2][k],
+            ki_d: g[3][k],
+            k1: g[4][k],
+            k2: g[5][k],
+        })
+        .collect();
+    Ok((Design { motors, gains }, parsed))
+}
+
+/// Reads a design file from disk.
+pub fn load_design(
+    path: &Path,
+    scenario: &Scenario,
+    catalog: &Catalog,
+) -> Result<(Design, DesignFile), ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_design(&text, &path.display().to_string(), scenario, catalog)
+}
+
+/// Unused families guard: the file keys and the decision-vector families must line up.
+const _: () = assert!(GAIN_KEYS.len() == GAIN_FAMILIES.len());
