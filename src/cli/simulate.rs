@@ -1,11 +1,21 @@
-//! `servopt simulate`: one design through the task (not in this build yet).
+//! `servopt simulate`: one design through the task: objectives, a margins table, and
+//! optionally JSON and a CSV of the time series.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::ValueEnum;
 
+use anyhow::Context;
+use serde_json::json;
+
 use super::ScenarioArgs;
+use crate::design::file::load_design;
+use crate::design::{Design, Evaluator, Outcome};
+use crate::scenario::Catalog;
+use crate::sim::trace::Trace;
+use crate::sim::{Mode, RunEnd};
+use crate::util::write_atomic;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
@@ -33,6 +43,154 @@ pub enum Integrator {
     Reference,
 }
 
-pub fn run(_args: &Args) -> anyhow::Result<ExitCode> {
-    super::not_available("simulate")
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let loaded = args.scenario.load()?;
+    let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
+    let (design, _) = load_design(&args.design, scenario, catalog)?;
+    let evaluator = Evaluator::new(scenario, catalog)?;
+    let mode = match args.integrator {
+        Integrator::Fast => Mode::Fast,
+        Integrator::Reference => Mode::Reference,
+    };
+    let mut trace = args
+        .csv
+        .as_ref()
+        .map(|_| Trace::new(evaluator.n_joints(), scenario.simulation.output_interval));
+    let outcome = evaluator.evaluate(&design, mode, trace.as_mut())?;
+    if let (Some(path), Some(trace)) = (&args.csv, &trace) {
+        write_atomic(path, trace_csv(trace)?.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json_report(&design, catalog, &outcome))?
+        );
+    } else {
+        print!("{}", text_report(&design, catalog, &outcome));
+    }
+    Ok(if outcome.feasible() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(INFEASIBLE)
+    })
+}
+
+/// Exit status of a run that completed but found the design infeasible.
+const INFEASIBLE: u8 = 3;
+
+fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
+    let mut s = String::new();
+    for (k, &m) in design.motors.iter().enumerate() {
+        let motor = &catalog.motors[m];
+        s += &format!(
+            "joint {}: #{} {} ({} {}), {:.3} kg\n",
+            k + 1,
+            motor.index,
+            motor.id,
+            motor.brand,
+            motor.model,
+            motor.mass
+        );
+    }
+    let ob = &o.objectives;
+    s += &format!(
+        "f1 energy   {:.6e} W^2 s\nf2 tracking {:.6e} rad^2 s\nf3 weight   {:.3} kg\n",
+        ob.energy, ob.tracking, ob.weight
+    );
+    s += &format!(
+        "run: {} ({} steps); {}\n\n",
+        end_text(&o.end),
+        o.steps,
+        if o.feasible() {
+            "feasible"
+        } else {
+            "INFEASIBLE"
+        }
+    );
+    s += &format!(
+        "{:<20} {:>5} {:>5} {:>14} {:>14} {:>10}\n",
+        "constraint", "eq.", "joint", "value", "limit", "margin"
+    );
+    for m in &o.margins {
+        let flag = if m.margin < 0.0 { "  <- violated" } else { "" };
+        s += &format!(
+            "{:<20} {:>5} {:>5} {:>14} {:>14} {:>10.4}{flag}\n",
+            m.constraint.key(),
+            m.constraint.equation(),
+            m.joint + 1,
+            format!("{:.4} {}", m.value, m.constraint.unit()),
+            format!("{:.4}", m.limit),
+            m.margin
+        );
+    }
+    s
+}
+
+fn end_text(end: &RunEnd) -> String {
+    match end {
+        RunEnd::Completed => "completed".to_string(),
+        RunEnd::Diverged { t } => format!("diverged at t = {t:.4} s"),
+        RunEnd::StepLimit { t } => format!("step limit at t = {t:.4} s"),
+    }
+}
+
+fn json_report(design: &Design, catalog: &Catalog, o: &Outcome) -> serde_json::Value {
+    let margins: Vec<serde_json::Value> = o
+        .margins
+        .iter()
+        .map(|m| json!({"constraint": m.constraint.key(), "equation": m.constraint.equation(), "joint": m.joint + 1, "value": m.value, "limit": m.limit, "unit": m.constraint.unit(), "margin": m.margin}))
+        .collect();
+    let ids: Vec<&str> = design
+        .motors
+        .iter()
+        .map(|&m| catalog.motors[m].id.as_str())
+        .collect();
+    json!({
+        "motors": ids,
+        "objectives": {"energy_w2_s": o.objectives.energy, "tracking_rad2_s": o.objectives.tracking, "weight_kg": o.objectives.weight},
+        "feasible": o.feasible(),
+        "violation": o.violation(),
+        "run": {"end": end_text(&o.end), "steps": o.steps},
+        "margins": margins,
+    })
+}
+
+/// t, then per joint: q_a, e, qdot_a, i_q, i_d, v_q, v_d, v_abc, i_abc, T_m, tau_a.
+fn trace_csv(trace: &Trace) -> anyhow::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let cols = [
+        "q_rad", "e_rad", "qd_rad_s", "iq_a", "id_a", "vq_v", "vd_v", "va_v", "vb_v", "vc_v",
+        "ia_a", "ib_a", "ic_a", "tm_nm", "tau_nm",
+    ];
+    let mut header = vec!["t_s".to_string()];
+    for k in 1..=trace.joints.len() {
+        header.extend(cols.iter().map(|c| format!("j{k}_{c}")));
+    }
+    w.write_record(&header)?;
+    for (i, t) in trace.t.iter().enumerate() {
+        let mut row = vec![t.to_string()];
+        for j in &trace.joints {
+            let v = [
+                j.q[i],
+                j.e[i],
+                j.qd[i],
+                j.iq[i],
+                j.id[i],
+                j.vq[i],
+                j.vd[i],
+                j.v_abc[0][i],
+                j.v_abc[1][i],
+                j.v_abc[2][i],
+                j.i_abc[0][i],
+                j.i_abc[1][i],
+                j.i_abc[2][i],
+                j.tm[i],
+                j.tau[i],
+            ];
+            row.extend(v.iter().map(|x| x.to_string()));
+        }
+        w.write_record(&row)?;
+    }
+    Ok(String::from_utf8(w.into_inner()?)?)
 }

@@ -4,6 +4,7 @@ pub mod constraints;
 pub mod decision;
 pub mod evaluate;
 pub mod file;
+pub mod front;
 pub mod problem;
 
 pub use constraints::{Constraint, Margin};

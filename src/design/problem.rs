@@ -90,3 +90,28 @@ impl Problem for DesignProblem<'_> {
         }
     }
 }
+
+/// Overrides of the scenario's optimizer settings (command line, explorer).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Overrides {
+    pub seed: Option<u64>,
+    pub threads: Option<usize>,
+    pub population: Option<usize>,
+    pub generations: Option<usize>,
+}
+
+/// The engine settings of a scenario (Table 2 by default), with overrides applied.
+pub fn engine_config(s: &crate::scenario::Scenario, o: Overrides) -> crate::moo::Config {
+    let opt = &s.optimizer;
+    crate::moo::Config {
+        population: o.population.unwrap_or(opt.population),
+        generations: o.generations.unwrap_or(opt.generations),
+        crossover_probability: opt.crossover_probability,
+        eta_c: opt.crossover_eta,
+        mutation_probability: opt.mutation_probability,
+        eta_m: opt.mutation_eta,
+        seed: o.seed.unwrap_or(opt.seed),
+        threads: o.threads.unwrap_or(0),
+        hv_bounds: None,
+    }
+}

@@ -1,0 +1,141 @@
+//! A run's results on disk: `front.toml` (every non-dominated design in the design-file
+//! format), `front.csv` (one row per design) and `history.csv` (one row per generation).
+
+use crate::design::decision::{Design, GAIN_FAMILIES};
+use crate::design::evaluate::{Evaluator, Outcome};
+use crate::design::file::{DesignFile, Provenance};
+use crate::moo::GenerationReport;
+use crate::sim::Mode;
+use serde::{Deserialize, Serialize};
+
+/// Metadata of a run, at the top of `front.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunInfo {
+    pub scenario: String,
+    pub scenario_hash: String,
+    pub seed: u64,
+    pub population: usize,
+    pub generations: usize,
+    pub evaluations: usize,
+    pub wall_time_s: f64,
+    pub hypervolume: f64,
+    /// True when no design was feasible: `designs` are then the least-infeasible ones.
+    pub no_feasible: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrontFile {
+    pub run: RunInfo,
+    pub designs: Vec<DesignFile>,
+}
+
+/// One front member, re-simulated so that its file carries the full margins.
+pub struct Member {
+    pub design: Design,
+    pub outcome: Outcome,
+}
+
+/// Re-evaluates the designs of a report's front (cheap next to a run; it also guards the
+/// files against any drift between what the engine stored and what the model says).
+pub fn members(ev: &Evaluator, report: &GenerationReport) -> Vec<Member> {
+    let n = ev.n_joints();
+    report
+        .front
+        .iter()
+        .filter_map(|d| {
+            let design = Design::from_vector(&d.x, n);
+            ev.evaluate(&design, Mode::Fast, None)
+                .ok()
+                .map(|outcome| Member { design, outcome })
+        })
+        .collect()
+}
+
+pub fn front_file(ev: &Evaluator, run: RunInfo, members: &[Member]) -> FrontFile {
+    let prov = Provenance {
+        seed: Some(run.seed),
+        generation: Some(run.generations),
+    };
+    let designs = members
+        .iter()
+        .map(|m| DesignFile::new(&m.design, ev.scenario, ev.catalog, Some(&m.outcome), &prov))
+        .collect();
+    FrontFile { run, designs }
+}
+
+/// `front.csv`: motor ids, the gains, f1, f2, f3 and the worst margin.
+pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Error> {
+    let n = ev.n_joints();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = (1..=n).map(|k| format!("motor_{k}")).collect();
+    for f in GAIN_FAMILIES {
+        header.extend((1..=n).map(|k| format!("{f}_{k}")));
+    }
+    header.extend(
+        [
+            "f1_energy_w2_s",
+            "f2_tracking_rad2_s",
+            "f3_weight_kg",
+            "worst_margin",
+            "feasible",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header)?;
+    for m in members {
+        let mut row: Vec<String> = m
+            .design
+            .motors
+            .iter()
+            .map(|&i| ev.catalog.motors[i].id.clone())
+            .collect();
+        row.extend(m.design.to_vector()[n..].iter().map(|v| v.to_string()));
+        let o = &m.outcome;
+        row.extend(
+            [
+                o.objectives.energy,
+                o.objectives.tracking,
+                o.objectives.weight,
+                o.worst_margin(),
+            ]
+            .map(|v| v.to_string()),
+        );
+        row.push(o.feasible().to_string());
+        w.write_record(&row)?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// One row of `history.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRow {
+    pub generation: usize,
+    pub evaluations: usize,
+    pub feasible: usize,
+    pub hypervolume: f64,
+    pub front_size: usize,
+}
+
+impl HistoryRow {
+    pub fn of(r: &GenerationReport) -> Self {
+        HistoryRow {
+            generation: r.generation,
+            evaluations: r.evaluations,
+            feasible: r.feasible,
+            hypervolume: r.hypervolume,
+            front_size: r.front.len(),
+        }
+    }
+}
+
+pub fn history_csv(rows: &[HistoryRow]) -> Result<String, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
