@@ -4,7 +4,7 @@ use servopt::model::control::JointGains;
 use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::scenario::Reference;
-use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics};
+use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use servopt::sim::motion::Motion;
 use servopt::sim::{run, Mode, RunEnd, RunSettings};
 
@@ -49,6 +49,16 @@ fn drive(gains: JointGains) -> Drive {
     }
 }
 
+fn scale() -> Scale {
+    Scale {
+        current: 20.0,
+        speed: 1.0,
+        voltage: 200.0,
+        torque: 20.0,
+        duration: 8.0,
+    }
+}
+
 fn settings(mode: Mode, n: usize) -> RunSettings {
     RunSettings {
         mode,
@@ -82,7 +92,7 @@ fn fast_current_loop_recovers_the_second_order_error_dynamics() {
         goal: vec![0.5],
         kind: Reference::Step,
     };
-    let mut cl = ClosedLoop::new(mech, None, vec![drive(gains)], motion, &[20.0], &[1.0]);
+    let mut cl = ClosedLoop::new(mech, None, vec![drive(gains)], motion, &[scale()]);
     let r = run(&mut cl, &settings(Mode::Fast, 1), None);
     assert_eq!(r.end, RunEnd::Completed);
     let expected = 0.25 * (k2 * k2 + k1) / (2.0 * k1 * k2);
@@ -134,15 +144,8 @@ fn fast_and_reference_agree_on_a_coupled_three_joint_plant() {
         kind: Reference::Step,
     };
     let drives: Vec<Drive> = gains.iter().map(|g| drive(*g)).collect();
-    let mut a = ClosedLoop::new(
-        mech(),
-        None,
-        drives.clone(),
-        motion.clone(),
-        &[20.0; 3],
-        &[1.0; 3],
-    );
-    let mut b = ClosedLoop::new(mech(), None, drives, motion, &[20.0; 3], &[1.0; 3]);
+    let mut a = ClosedLoop::new(mech(), None, drives.clone(), motion.clone(), &[scale(); 3]);
+    let mut b = ClosedLoop::new(mech(), None, drives, motion, &[scale(); 3]);
     let fast = run(&mut a, &settings(Mode::Fast, 3), None);
     let reference = run(&mut b, &settings(Mode::Reference, 3), None);
     eprintln!(

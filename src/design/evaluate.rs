@@ -7,7 +7,7 @@ use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::Powertrain;
 use crate::model::{motor_inertial, solve_ik, ActuatedModel, ModelError};
 use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario};
-use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics};
+use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::Metrics;
 use crate::sim::motion::Motion;
 use crate::sim::trace::Trace;
@@ -217,18 +217,18 @@ impl<'a> Evaluator<'a> {
             goal: self.goal.clone(),
             kind: s.task.reference,
         };
-        let current: Vec<f64> = motors
-            .iter()
-            .map(|m| s.electrical.current_to_amplitude * m.max_current)
-            .collect();
-        let speed: Vec<f64> = motors
+        let scales: Vec<Scale> = motors
             .iter()
             .zip(&s.actuators)
-            .map(|(m, a)| m.max_speed / a.reducer.ratio)
+            .map(|(m, a)| Scale {
+                current: s.electrical.current_to_amplitude * m.max_current,
+                speed: m.max_speed / a.reducer.ratio,
+                voltage: s.electrical.max_voltage_per_bus * m.bus_voltage,
+                torque: m.max_torque,
+                duration: s.task.final_time,
+            })
             .collect();
-        Ok(ClosedLoop::new(
-            plant, nominal, drives, motion, &current, &speed,
-        ))
+        Ok(ClosedLoop::new(plant, nominal, drives, motion, &scales))
     }
 
     fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {

@@ -19,6 +19,50 @@ pub trait Mechanics {
     fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]);
 }
 
+/// Per-joint magnitudes (the motor's limits, say) that set what "accurate" means.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scale {
+    /// A, |i_dq|
+    pub current: f64,
+    /// rad/s at the joint
+    pub speed: f64,
+    /// V, |v_dq|
+    pub voltage: f64,
+    /// N m at the motor shaft
+    pub torque: f64,
+    /// s, the run's length
+    pub duration: f64,
+}
+
+/// Error-control magnitudes of every state. The quadratures are controlled too: the RMS
+/// constraints (57), (60), (62) and f1 are integrals of fast signals (the PI voltages spike
+/// with each current transient), and a step that is accurate for the states can still
+/// misjudge them. Their floors are 1 % of the limit's RMS over the run.
+fn error_scales(l: Layout, motion: &Motion, scales: &[Scale]) -> Vec<f64> {
+    let mut out = vec![0.0; l.dim()];
+    let sq = |x: f64, t: f64| (0.01 * x).powi(2) * t;
+    let mut power = 0.0;
+    let mut travel_sq = 0.0;
+    for (k, s) in scales.iter().enumerate() {
+        let travel = (motion.goal[k] - motion.start[k]).abs().max(1e-3);
+        out[l.q(k)] = travel;
+        out[l.w(k)] = s.speed;
+        out[l.iq(k)] = s.current;
+        out[l.id(k)] = s.current;
+        // z is an integral of current error: a current times the electrical time scale
+        out[l.zq(k)] = 1e-3 * s.current;
+        out[l.zd(k)] = 1e-3 * s.current;
+        out[l.torque_sq(k)] = sq(s.torque, s.duration);
+        out[l.current_sq(k)] = sq(s.current, s.duration);
+        out[l.voltage_sq(k)] = sq(s.voltage, s.duration);
+        power += s.voltage * s.current;
+        travel_sq += travel * travel;
+    }
+    out[l.energy()] = sq(power, scales.first().map_or(1.0, |s| s.duration));
+    out[l.tracking()] = 0.01 * travel_sq;
+    out
+}
+
 /// One actuated joint's drive: motor, gains and powertrain as the plant has it and as the
 /// controller believes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,30 +208,18 @@ pub struct ClosedLoop<M: Mechanics> {
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
-    /// `current_scale` and `speed_scale` give, per joint, the magnitudes (A and rad/s at the
-    /// joint) that error control measures currents and velocities against.
+    /// `scales` give, per joint, the magnitudes that error control measures states against.
     pub fn new(
         plant: M,
         nominal: Option<M>,
         drives: Vec<Drive>,
         motion: Motion,
-        current_scale: &[f64],
-        speed_scale: &[f64],
+        scales: &[Scale],
     ) -> Self {
         let n = drives.len();
         let z = |len: usize| vec![0.0; len];
         let layout = Layout { n };
-        let mut scales = vec![0.0; layout.core()];
-        for k in 0..n {
-            let travel = (motion.goal[k] - motion.start[k]).abs().max(1e-3);
-            scales[layout.q(k)] = travel;
-            scales[layout.w(k)] = speed_scale[k];
-            scales[layout.iq(k)] = current_scale[k];
-            scales[layout.id(k)] = current_scale[k];
-            // z is an integral of current error: a current times the electrical time scale
-            scales[layout.zq(k)] = 1e-3 * current_scale[k];
-            scales[layout.zd(k)] = 1e-3 * current_scale[k];
-        }
+        let scales = error_scales(layout, &motion, scales);
         ClosedLoop {
             layout,
             plant,

@@ -6,13 +6,13 @@
 //! the two modes differ in the method alone.
 
 /// A first-order system x' = f(t, x). The first `core_dim` components are dynamic states;
-/// the rest are quadratures that never feed back and are left out of error control.
+/// the rest are quadratures that never feed back (no Jacobian rows, but error-controlled).
 pub trait OdeSystem {
     fn dim(&self) -> usize;
     fn core_dim(&self) -> usize;
     /// Writes f(t, x) into `dx`; returns false when f is undefined there (non-finite values).
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool;
-    /// The magnitude that core state `i` is measured against: the step's error on it must stay
+    /// The magnitude that state `i` is measured against: the step's error on it must stay
     /// under rtol * (scale + |x_i|).
     fn scale(&self, i: usize) -> f64;
 }
@@ -216,9 +216,9 @@ impl Integration {
     }
 }
 
-/// RMS over the core states of err_i / (rtol (scale_i + max|x_i|)), Hairer-Norsett-Wanner I, II.4.
+/// RMS over all states of err_i / (rtol (scale_i + max|x_i|)), Hairer-Norsett-Wanner I, II.4.
 fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol: f64) -> f64 {
-    let nc = sys.core_dim();
+    let nc = sys.dim();
     let mut sum = 0.0;
     for i in 0..nc {
         let sc = rtol * (sys.scale(i) + x[i].abs().max(x_new[i].abs()));
