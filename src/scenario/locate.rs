@@ -52,6 +52,8 @@ impl Source<'_> {
 
     fn issue(&self, key: String, offset: usize, message: String) -> Issue {
         let (line, column) = line_col(self.text, offset);
+        // A quoted empty key (`"" = 1`) is legal TOML but makes an empty path.
+        let key = if key.is_empty() { DOCUMENT.to_string() } else { key };
         Issue { file: self.file.to_string(), key, line, column, message }
     }
 }
@@ -169,9 +171,7 @@ fn key_at(root: &Spanned<DeValue<'_>>, offset: usize) -> String {
             .max_by_key(|(start, e)| (*start, e.path.len()))
             .map(|(_, e)| e)
     };
-    covering
-        .or_else(preceding)
-        .map_or_else(|| DOCUMENT.to_string(), |e| e.path.clone())
+    covering.or_else(preceding).map_or_else(String::new, |e| e.path.clone())
 }
 
 #[cfg(test)]
