@@ -5,7 +5,10 @@ use std::process::{Command, Output};
 use servopt::scenario;
 
 fn check(args: &[&str]) -> std::io::Result<Output> {
-    Command::new(env!("CARGO_BIN_EXE_servopt")).arg("check").args(args).output()
+    Command::new(env!("CARGO_BIN_EXE_servopt"))
+        .arg("check")
+        .args(args)
+        .output()
 }
 
 /// Motor ids with a warning of this kind in `check`'s output.
@@ -22,10 +25,24 @@ fn flagged(stdout: &str, label: &str) -> Vec<String> {
 fn shipped_scenario_passes_and_summarises() -> Result<(), Box<dyn std::error::Error>> {
     let out = check(&[])?;
     let stdout = String::from_utf8(out.stdout)?;
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let hash = scenario::sha256_hex(scenario::DEFAULT_SCENARIO_TOML);
-    for expected in ["links     8,", "revolute joints (n = 5): waist, shoulder, crank, rod, elbow", "q1, theta2, theta3", "J2   theta2   ratio 120", "paper-pmsm: 30 motors", hash.as_str()] {
-        assert!(stdout.contains(expected), "missing {expected:?} in\n{stdout}");
+    for expected in [
+        "links     8,",
+        "revolute joints (n = 5): waist, shoulder, crank, rod, elbow",
+        "q1, theta2, theta3",
+        "J2   theta2   ratio 120",
+        "paper-pmsm: 30 motors",
+        hash.as_str(),
+    ] {
+        assert!(
+            stdout.contains(expected),
+            "missing {expected:?} in\n{stdout}"
+        );
     }
     Ok(())
 }
@@ -35,7 +52,12 @@ fn lints_flag_every_hnc_inertia_and_no_abb_inertia() -> Result<(), Box<dyn std::
     let stdout = String::from_utf8(check(&[])?.stdout)?;
     let inertia = flagged(&stdout, "rotor inertia");
     let catalog = scenario::load_default()?.catalog;
-    let hnc: Vec<String> = catalog.motors.iter().filter(|m| m.brand.starts_with("HNC")).map(|m| m.id.clone()).collect();
+    let hnc: Vec<String> = catalog
+        .motors
+        .iter()
+        .filter(|m| m.brand.starts_with("HNC"))
+        .map(|m| m.id.clone())
+        .collect();
     assert_eq!(hnc.len(), 15);
     assert_eq!(inertia, hnc, "{stdout}");
     Ok(())
@@ -44,9 +66,22 @@ fn lints_flag_every_hnc_inertia_and_no_abb_inertia() -> Result<(), Box<dyn std::
 #[test]
 fn lints_flag_the_back_emf_and_size_slips() -> Result<(), Box<dyn std::error::Error>> {
     let stdout = String::from_utf8(check(&[])?.stdout)?;
-    assert_eq!(flagged(&stdout, "back-EMF constant"), ["hnc-s180-2-350m10"], "{stdout}");
-    assert_eq!(flagged(&stdout, "density"), ["abb-bsm100n-1250"], "{stdout}");
-    assert!(flagged(&stdout, "torque constant").iter().all(|id| id.starts_with("hnc-")), "{stdout}");
+    assert_eq!(
+        flagged(&stdout, "back-EMF constant"),
+        ["hnc-s180-2-350m10"],
+        "{stdout}"
+    );
+    assert_eq!(
+        flagged(&stdout, "density"),
+        ["abb-bsm100n-1250"],
+        "{stdout}"
+    );
+    assert!(
+        flagged(&stdout, "torque constant")
+            .iter()
+            .all(|id| id.starts_with("hnc-")),
+        "{stdout}"
+    );
     Ok(())
 }
 
@@ -54,11 +89,17 @@ fn lints_flag_the_back_emf_and_size_slips() -> Result<(), Box<dyn std::error::Er
 fn broken_scenario_fails_with_located_errors() -> Result<(), Box<dyn std::error::Error>> {
     let dir = tempfile::tempdir()?;
     let path = dir.path().join("broken.toml");
-    std::fs::write(&path, scenario::DEFAULT_SCENARIO_TOML.replace("mass_kg = 46.2946", "mass_kg = -46.2946"))?;
+    std::fs::write(
+        &path,
+        scenario::DEFAULT_SCENARIO_TOML.replace("mass_kg = 46.2946", "mass_kg = -46.2946"),
+    )?;
     let out = check(&[path.to_str().ok_or("path")?])?;
     let stderr = String::from_utf8(out.stderr)?;
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    let expected = format!("{}:81:11: robot.links[3].mass_kg: expected > 0 kg, found -46.2946", path.display());
+    let expected = format!(
+        "{}:81:11: robot.links[3].mass_kg: expected > 0 kg, found -46.2946",
+        path.display()
+    );
     assert_eq!(stderr.trim_end(), expected);
     assert!(out.stdout.is_empty());
     Ok(())

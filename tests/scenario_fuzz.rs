@@ -4,7 +4,20 @@ use proptest::prelude::*;
 use servopt::scenario::{self, DEFAULT_SCENARIO_TOML, EMBEDDED_CATALOGS};
 
 /// Values that stress number handling once spliced over a number.
-const NASTY: &[&str] = &["nan", "-inf", "inf", "1e400", "-0.0", "0", "-1", "\"x\"", "[]", "{}", "[[1.0]]", "9223372036854775807"];
+const NASTY: &[&str] = &[
+    "nan",
+    "-inf",
+    "inf",
+    "1e400",
+    "-0.0",
+    "0",
+    "-1",
+    "\"x\"",
+    "[]",
+    "{}",
+    "[[1.0]]",
+    "9223372036854775807",
+];
 
 /// Apply a mutation at a relative position of `text`.
 fn mutate(text: &str, at: f64, len: usize, insert: &str, kind: u8) -> String {
@@ -26,18 +39,31 @@ fn mutate(text: &str, at: f64, len: usize, insert: &str, kind: u8) -> String {
 /// Replace the n-th number-looking token with a nasty value.
 fn splice_number(text: &str, n: usize, value: &str) -> String {
     let starts: Vec<usize> = text.match_indices(" = ").map(|(i, _)| i + 3).collect();
-    let Some(&start) = starts.get(n % starts.len().max(1)) else { return text.to_string() };
-    let end = text[start..].find(['\n', ',', ']', ' ']).map_or(text.len(), |e| start + e);
+    let Some(&start) = starts.get(n % starts.len().max(1)) else {
+        return text.to_string();
+    };
+    let end = text[start..]
+        .find(['\n', ',', ']', ' '])
+        .map_or(text.len(), |e| start + e);
     format!("{}{value}{}", &text[..start], &text[end..])
 }
 
 /// Loading either returns a value or located issues with sane positions; it never panics.
 fn loads_without_panic(text: &str) {
     let lines = text.lines().count() + 1;
-    for result in [scenario::parse_scenario(text, "fuzz.toml").err(), scenario::parse_catalog(text, "fuzz.toml").err()] {
+    for result in [
+        scenario::parse_scenario(text, "fuzz.toml").err(),
+        scenario::parse_catalog(text, "fuzz.toml").err(),
+    ] {
         for issue in result.iter().flat_map(|e| e.issues()) {
-            assert!(issue.line >= 1 && issue.line <= lines && issue.column >= 1, "{issue}");
-            assert!(!issue.key.is_empty() && !issue.message.is_empty(), "{issue}");
+            assert!(
+                issue.line >= 1 && issue.line <= lines && issue.column >= 1,
+                "{issue}"
+            );
+            assert!(
+                !issue.key.is_empty() && !issue.message.is_empty(),
+                "{issue}"
+            );
         }
     }
 }

@@ -24,12 +24,18 @@ fn default_scenario_loads_with_section_v_values() -> Result<(), scenario::Scenar
     assert_eq!(s.robot.coupling.offset[4], -std::f64::consts::PI);
     let ratios: Vec<f64> = s.actuators.iter().map(|a| a.reducer.ratio).collect();
     assert_eq!(ratios, [100.0, 120.0, 120.0]);
-    assert!((s.actuators[0].reducer.max_input_speed - 4500.0 * std::f64::consts::TAU / 60.0).abs() < 1e-9);
+    assert!(
+        (s.actuators[0].reducer.max_input_speed - 4500.0 * std::f64::consts::TAU / 60.0).abs()
+            < 1e-9
+    );
     assert_eq!(s.electrical.current_to_amplitude, std::f64::consts::SQRT_2);
     assert_eq!(s.task.reference, Reference::Step);
     assert_eq!(s.optimizer.mutation_probability, None);
     assert_eq!(s.plant.payload_link, Some(7));
-    assert_eq!(s.hash, scenario::sha256_hex(scenario::DEFAULT_SCENARIO_TOML));
+    assert_eq!(
+        s.hash,
+        scenario::sha256_hex(scenario::DEFAULT_SCENARIO_TOML)
+    );
     assert_eq!(s.source, None);
     Ok(())
 }
@@ -39,13 +45,18 @@ fn paper_catalog_loads_in_si() -> TestResult {
     let catalog = scenario::load_default()?.catalog;
     assert_eq!(catalog.name, "paper-pmsm");
     assert_eq!(catalog.motors.len(), 30);
-    let (i, m) = catalog.by_id("abb-bsm100n-1250").ok_or("motor 17 missing")?;
+    let (i, m) = catalog
+        .by_id("abb-bsm100n-1250")
+        .ok_or("motor 17 missing")?;
     assert_eq!((i, m.index), (16, 17));
     assert_eq!(m.pole_pairs, 4);
     assert!((m.inductance_q - m.inductance_d).abs() == 0.0);
     // K_e printed in V/krpm -> V s/rad: 225.3 / (1000 * 2 pi / 60).
     assert!((m.back_emf_constant - 225.3 / (1000.0 * std::f64::consts::TAU / 60.0)).abs() < 1e-12);
-    assert!(catalog.motors.iter().all(|m| m.rated_power > 100.0), "kW -> W");
+    assert!(
+        catalog.motors.iter().all(|m| m.rated_power > 100.0),
+        "kW -> W"
+    );
     Ok(())
 }
 
@@ -110,7 +121,10 @@ fn salient_inductances_round_trip() -> TestResult {
 
 /// Write the shipped scenario into `dir`, naming `catalog`.
 fn write_scenario(dir: &Path, catalog: &str) -> Result<std::path::PathBuf, std::io::Error> {
-    let text = scenario::DEFAULT_SCENARIO_TOML.replace("catalog = \"paper-pmsm\"", &format!("catalog = \"{catalog}\""));
+    let text = scenario::DEFAULT_SCENARIO_TOML.replace(
+        "catalog = \"paper-pmsm\"",
+        &format!("catalog = \"{catalog}\""),
+    );
     let path = dir.join("scenario.toml");
     fs::write(&path, text)?;
     Ok(path)
@@ -122,7 +136,10 @@ fn file_scenario_records_source_and_hash_of_its_bytes() -> TestResult {
     let path = write_scenario(dir.path(), "paper-pmsm")?;
     let loaded = scenario::load(Some(&path), None)?;
     assert_eq!(loaded.scenario.source.as_deref(), Some(path.as_path()));
-    assert_eq!(loaded.scenario.hash, scenario::sha256_hex(&fs::read_to_string(&path)?));
+    assert_eq!(
+        loaded.scenario.hash,
+        scenario::sha256_hex(&fs::read_to_string(&path)?)
+    );
     assert_eq!(loaded.scenario.hash.len(), 64);
     Ok(())
 }
@@ -132,7 +149,11 @@ fn catalog_path_resolves_relative_to_the_scenario() -> TestResult {
     let dir = tempfile::tempdir()?;
     fs::create_dir(dir.path().join("motors"))?;
     let (_, shipped) = scenario::EMBEDDED_CATALOGS[0];
-    let one_motor = shipped.split("\n[[motors]]").take(2).collect::<Vec<_>>().join("\n[[motors]]");
+    let one_motor = shipped
+        .split("\n[[motors]]")
+        .take(2)
+        .collect::<Vec<_>>()
+        .join("\n[[motors]]");
     fs::write(dir.path().join("motors/one.toml"), one_motor)?;
     let path = write_scenario(dir.path(), "motors/one.toml")?;
     let loaded = scenario::load(Some(&path), None)?;
@@ -157,10 +178,15 @@ fn catalog_override_replaces_the_reference() -> TestResult {
 fn unreadable_catalog_is_reported_at_the_scenario_key() -> TestResult {
     let dir = tempfile::tempdir()?;
     let path = write_scenario(dir.path(), "missing.toml")?;
-    let err = scenario::load(Some(&path), None).err().ok_or("a missing catalog was accepted")?;
+    let err = scenario::load(Some(&path), None)
+        .err()
+        .ok_or("a missing catalog was accepted")?;
     let issue = err.issues().first().ok_or("no issue")?;
     let text = fs::read_to_string(&path)?;
-    let line = text[..text.find("catalog = \"missing").ok_or("edit missing")?].matches('\n').count() + 1;
+    let line = text[..text.find("catalog = \"missing").ok_or("edit missing")?]
+        .matches('\n')
+        .count()
+        + 1;
     assert_eq!((issue.key.as_str(), issue.line), ("scenario.catalog", line));
     assert!(issue.message.contains("missing.toml"), "{issue}");
     Ok(())

@@ -23,44 +23,84 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let warnings = lint::lint_catalog(&loaded.catalog, &loaded.scenario.electrical);
     print!("{}", summary(&loaded));
     print!("{}", lint_report(&warnings));
-    println!("ok: scenario and catalog are valid ({} warnings)", warnings.len());
+    println!(
+        "ok: scenario and catalog are valid ({} warnings)",
+        warnings.len()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
 /// What was loaded, in the order a reader checks it.
 pub fn summary(loaded: &Loaded) -> String {
-    let Loaded { scenario: s, catalog } = loaded;
+    let Loaded {
+        scenario: s,
+        catalog,
+    } = loaded;
     let mut out = String::new();
-    let file = s.source.as_ref().map_or_else(|| DEFAULT_SCENARIO_FILE.to_string(), |p| p.display().to_string());
+    let file = s.source.as_ref().map_or_else(
+        || DEFAULT_SCENARIO_FILE.to_string(),
+        |p| p.display().to_string(),
+    );
     let _ = writeln!(out, "scenario  {} ({file})", s.name);
     let _ = writeln!(out, "          {}", s.description);
     let _ = writeln!(out, "hash      sha256 {}", s.hash);
     out.push_str(&links(s));
     let revolute: Vec<&str> = revolute_joints(s).collect();
-    let _ = writeln!(out, "revolute joints (n = {}): {}", revolute.len(), revolute.join(", "));
+    let _ = writeln!(
+        out,
+        "revolute joints (n = {}): {}",
+        revolute.len(),
+        revolute.join(", ")
+    );
     let actuated = &s.robot.coupling.actuated;
-    let _ = writeln!(out, "actuated coordinates (n_a = {}): {}", actuated.len(), actuated.join(", "));
+    let _ = writeln!(
+        out,
+        "actuated coordinates (n_a = {}): {}",
+        actuated.len(),
+        actuated.join(", ")
+    );
     out.push_str(&actuators(s));
-    let _ = writeln!(out, "catalog   {}: {} motors (sha256 {})", catalog.name, catalog.motors.len(), catalog.hash);
+    let _ = writeln!(
+        out,
+        "catalog   {}: {} motors (sha256 {})",
+        catalog.name,
+        catalog.motors.len(),
+        catalog.hash
+    );
     out
 }
 
 fn revolute_joints(s: &Scenario) -> impl Iterator<Item = &str> {
-    s.robot.links.iter().filter(|l| l.joint.kind == JointKind::Revolute).map(|l| l.joint.name.as_str())
+    s.robot
+        .links
+        .iter()
+        .filter(|l| l.joint.kind == JointKind::Revolute)
+        .map(|l| l.joint.name.as_str())
 }
 
 fn links(s: &Scenario) -> String {
     let links = &s.robot.links;
     let total: f64 = links.iter().map(|l| l.inertial.mass).sum();
     let mut out = format!("links     {}, {total:.3} kg in total\n", links.len());
-    let _ = writeln!(out, "  {:<10} {:<10} {:<12} {:<9} {:>10}", "link", "parent", "joint", "type", "mass [kg]");
+    let _ = writeln!(
+        out,
+        "  {:<10} {:<10} {:<12} {:<9} {:>10}",
+        "link", "parent", "joint", "type", "mass [kg]"
+    );
     for l in links {
-        let parent = l.parent.and_then(|p| links.get(p)).map_or("world", |p| p.name.as_str());
+        let parent = l
+            .parent
+            .and_then(|p| links.get(p))
+            .map_or("world", |p| p.name.as_str());
         let kind = match l.joint.kind {
             JointKind::Fixed => "fixed",
             JointKind::Revolute => "revolute",
         };
-        let _ = writeln!(out, "  {:<10} {:<10} {:<12} {:<9} {:>10.4}", l.name, parent, l.joint.name, kind, l.inertial.mass);
+        let _ = writeln!(
+            out,
+            "  {:<10} {:<10} {:<12} {:<9} {:>10.4}",
+            l.name, parent, l.joint.name, kind, l.inertial.mass
+        );
     }
     out
 }
@@ -68,10 +108,23 @@ fn links(s: &Scenario) -> String {
 fn actuators(s: &Scenario) -> String {
     let mut out = String::from("actuators\n");
     for a in &s.actuators {
-        let coordinate = s.robot.coupling.actuated.get(a.coordinate).map_or("?", String::as_str);
-        let mount = s.robot.links.get(a.mount.link).map_or("?", |l| l.name.as_str());
+        let coordinate = s
+            .robot
+            .coupling
+            .actuated
+            .get(a.coordinate)
+            .map_or("?", String::as_str);
+        let mount = s
+            .robot
+            .links
+            .get(a.mount.link)
+            .map_or("?", |l| l.name.as_str());
         let r = &a.reducer;
-        let _ = writeln!(out, "  {:<4} {:<8} ratio {:<6} efficiency {:<5} motor on {mount}", a.name, coordinate, r.ratio, r.efficiency);
+        let _ = writeln!(
+            out,
+            "  {:<4} {:<8} ratio {:<6} efficiency {:<5} motor on {mount}",
+            a.name, coordinate, r.ratio, r.efficiency
+        );
     }
     out
 }
@@ -82,8 +135,15 @@ pub fn lint_report(warnings: &[Warning]) -> String {
     for w in warnings {
         *counts.entry(w.kind).or_insert(0usize) += 1;
     }
-    let parts: Vec<String> = counts.iter().map(|(kind, n)| format!("{n} {}", kind.label())).collect();
-    let mut out = format!("\nlint: {} warnings ({})\n", warnings.len(), parts.join(", "));
+    let parts: Vec<String> = counts
+        .iter()
+        .map(|(kind, n)| format!("{n} {}", kind.label()))
+        .collect();
+    let mut out = format!(
+        "\nlint: {} warnings ({})\n",
+        warnings.len(),
+        parts.join(", ")
+    );
     for w in warnings {
         let _ = writeln!(out, "warning: {w}");
     }

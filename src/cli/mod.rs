@@ -21,7 +21,12 @@ use crate::scenario::{self, Loaded, ScenarioError};
 const NOT_AVAILABLE: u8 = 2;
 
 #[derive(Debug, Parser)]
-#[command(name = "servopt", version, about, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "servopt",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -100,4 +105,3 @@ fn not_available(command: &str) -> anyhow::Result<ExitCode> {
     eprintln!("servopt {command}: not available in this build yet");
     Ok(ExitCode::from(NOT_AVAILABLE))
 }
-

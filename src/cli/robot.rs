@@ -10,7 +10,12 @@ pub struct Args {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Actuated coordinates q_a, rad, comma-separated.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "urdf")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "urdf"
+    )]
     pub qa: Vec<f64>,
     /// Actuated velocities, rad/s.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
@@ -25,11 +30,26 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
     /// URDF joint positions, rad.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "urdf")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
     pub q: Vec<f64>,
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "urdf")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
     pub dq: Vec<f64>,
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "urdf")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
     pub ddq: Vec<f64>,
     /// Print the result as JSON.
     #[arg(long)]

@@ -3,7 +3,7 @@
 //! Conversion keeps going after a failed rule so that one run reports every problem; the
 //! collected [`Pending`] issues are located in the source text afterwards (`locate`).
 
-use std::fmt::Display;
+use std::fmt::{Debug, Display};
 
 use nalgebra::Matrix3;
 
@@ -32,11 +32,20 @@ impl Checker {
     /// Record a failed rule.
     pub fn fail(&mut self, key: &str, expected: impl Display, found: impl Display) {
         let message = format!("expected {expected}, found {found}");
-        self.pending.push(Pending { key: key.to_string(), message });
+        self.pending.push(Pending {
+            key: key.to_string(),
+            message,
+        });
     }
 
     /// Record a failure unless `ok`; returns `ok`.
-    pub fn require(&mut self, ok: bool, key: &str, expected: impl Display, found: impl Display) -> bool {
+    pub fn require(
+        &mut self,
+        ok: bool,
+        key: &str,
+        expected: impl Display,
+        found: impl Display,
+    ) -> bool {
         if !ok {
             self.fail(key, expected, found);
         }
@@ -57,12 +66,22 @@ impl Checker {
 
     /// x > 0 and finite; `unit` is appended to the expectation ("> 0 kg").
     pub fn positive(&mut self, key: &str, x: f64, unit: &str) -> f64 {
-        self.require(x.is_finite() && x > 0.0, key, format!("> 0{}", spaced(unit)), x);
+        self.require(
+            x.is_finite() && x > 0.0,
+            key,
+            format!("> 0{}", spaced(unit)),
+            x,
+        );
         x
     }
 
     pub fn non_negative(&mut self, key: &str, x: f64, unit: &str) -> f64 {
-        self.require(x.is_finite() && x >= 0.0, key, format!(">= 0{}", spaced(unit)), x);
+        self.require(
+            x.is_finite() && x >= 0.0,
+            key,
+            format!(">= 0{}", spaced(unit)),
+            x,
+        );
         x
     }
 
@@ -87,20 +106,36 @@ impl Checker {
     /// A non-zero finite direction, returned normalised to unit length.
     pub fn unit_axis(&mut self, key: &str, v: [f64; 3]) -> [f64; 3] {
         let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !self.require(norm.is_finite() && norm > 1e-12, key, "a non-zero finite axis", format!("{v:?}")) {
+        if !self.require(
+            norm.is_finite() && norm > 1e-12,
+            key,
+            "a non-zero finite axis",
+            format!("{v:?}"),
+        ) {
             return v;
         }
         v.map(|x| x / norm)
     }
 
-    /// Names in `names` are unique; every repeat is reported at its own key.
-    pub fn unique<'a>(&mut self, names: impl IntoIterator<Item = (String, &'a str)>, what: &str) {
-        let mut seen: Vec<&str> = Vec::new();
-        for (key, name) in names {
-            if seen.contains(&name) {
-                self.fail(&key, format!("a unique {what}"), format!("\"{name}\" a second time"));
+    /// The values of a list's elements are unique; a repeat is reported at its own key,
+    /// `{list}[{i}]{field}` (e.g. `robot.links[6].name`).
+    pub fn unique<V: PartialEq + Debug>(
+        &mut self,
+        list: &str,
+        field: &str,
+        values: impl IntoIterator<Item = V>,
+        what: &str,
+    ) {
+        let mut seen: Vec<V> = Vec::new();
+        for (i, value) in values.into_iter().enumerate() {
+            if seen.contains(&value) {
+                self.fail(
+                    &format!("{list}[{i}]{field}"),
+                    format!("a unique {what}"),
+                    format!("{value:?} a second time"),
+                );
             }
-            seen.push(name);
+            seen.push(value);
         }
     }
 
@@ -110,21 +145,44 @@ impl Checker {
     pub fn inertia(&mut self, key: &str, m: [[f64; 3]; 3]) {
         let entries = (0..3).flat_map(|i| (0..3).map(move |j| (i, j)));
         let all_finite = entries.clone().all(|(i, j)| m[i][j].is_finite());
-        if !self.require(all_finite, key, "a finite 3x3 tensor in kg m^2", format!("{m:?}")) {
+        if !self.require(
+            all_finite,
+            key,
+            "a finite 3x3 tensor in kg m^2",
+            format!("{m:?}"),
+        ) {
             return;
         }
-        let scale = entries.clone().map(|(i, j)| m[i][j].abs()).fold(0.0, f64::max);
+        let scale = entries
+            .clone()
+            .map(|(i, j)| m[i][j].abs())
+            .fold(0.0, f64::max);
         for (i, j) in entries.filter(|(i, j)| i < j) {
             let gap = (m[i][j] - m[j][i]).abs();
             let expected = format!("a symmetric tensor (equal to [{j}][{i}] = {})", m[j][i]);
-            self.require(gap <= SYMMETRY_TOLERANCE * scale, &format!("{key}[{i}][{j}]"), expected, m[i][j]);
+            self.require(
+                gap <= SYMMETRY_TOLERANCE * scale,
+                &format!("{key}[{i}][{j}]"),
+                expected,
+                m[i][j],
+            );
         }
         let moments = principal_moments(m);
         let slack = INERTIA_TOLERANCE * moments.iter().map(|x| x.abs()).sum::<f64>();
         let found = format!("principal moments {moments:.6?} kg m^2");
-        if self.require(moments[0] >= -slack, key, "a positive semi-definite tensor", &found) {
+        if self.require(
+            moments[0] >= -slack,
+            key,
+            "a positive semi-definite tensor",
+            &found,
+        ) {
             let ok = moments[0] + moments[1] >= moments[2] - slack;
-            self.require(ok, key, "principal moments with I1 + I2 >= I3 (triangle inequality)", &found);
+            self.require(
+                ok,
+                key,
+                "principal moments with I1 + I2 >= I3 (triangle inequality)",
+                &found,
+            );
         }
     }
 }
@@ -150,14 +208,31 @@ mod tests {
     use super::*;
 
     fn messages(c: Checker) -> Vec<String> {
-        c.into_pending().into_iter().map(|p| format!("{}: {}", p.key, p.message)).collect()
+        c.into_pending()
+            .into_iter()
+            .map(|p| format!("{}: {}", p.key, p.message))
+            .collect()
     }
 
     #[test]
     fn accepts_the_papers_rounded_tensors() {
         let mut c = Checker::default();
-        c.inertia("i83", [[264.2562, 0.0006, -60.3371], [0.0006, 272.8590, 0.0018], [-60.3371, 0.0018, 85.7910]]);
-        c.inertia("i87", [[23.0635, -44.4309, -0.3522], [-44.4309, 323.2139, -0.2103], [-0.3522, -0.2103, 334.9734]]);
+        c.inertia(
+            "i83",
+            [
+                [264.2562, 0.0006, -60.3371],
+                [0.0006, 272.8590, 0.0018],
+                [-60.3371, 0.0018, 85.7910],
+            ],
+        );
+        c.inertia(
+            "i87",
+            [
+                [23.0635, -44.4309, -0.3522],
+                [-44.4309, 323.2139, -0.2103],
+                [-0.3522, -0.2103, 334.9734],
+            ],
+        );
         assert!(c.is_clean(), "{:?}", messages(c));
     }
 
@@ -174,8 +249,15 @@ mod tests {
         c.inertia("i", [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
         c.inertia("j", [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
         let m = messages(c);
-        assert!(m[0].starts_with("i[0][1]: expected a symmetric tensor"), "{m:?}");
-        assert!(m.iter().any(|s| s.starts_with("j: expected a positive semi-definite")), "{m:?}");
+        assert!(
+            m[0].starts_with("i[0][1]: expected a symmetric tensor"),
+            "{m:?}"
+        );
+        assert!(
+            m.iter()
+                .any(|s| s.starts_with("j: expected a positive semi-definite")),
+            "{m:?}"
+        );
     }
 
     #[test]

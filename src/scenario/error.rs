@@ -23,7 +23,13 @@ pub struct Issue {
 
 impl fmt::Display for Issue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let Issue { file, key, line, column, message } = self;
+        let Issue {
+            file,
+            key,
+            line,
+            column,
+            message,
+        } = self;
         write!(f, "{file}:{line}:{column}: {key}: {message}")
     }
 }

@@ -63,7 +63,14 @@ pub struct Warning {
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "motor {} ({}): {}: {}", self.index, self.id, self.kind.label(), self.message)
+        write!(
+            f,
+            "motor {} ({}): {}: {}",
+            self.index,
+            self.id,
+            self.kind.label(),
+            self.message
+        )
     }
 }
 
@@ -79,7 +86,12 @@ pub fn lint_catalog(catalog: &Catalog, electrical: &ElectricalLimits) -> Vec<War
             median.and_then(|d| density(m, d)),
             rated_power(m),
         ];
-        let warn = |(kind, message)| Warning { index: m.index, id: m.id.clone(), kind, message };
+        let warn = |(kind, message)| Warning {
+            index: m.index,
+            id: m.id.clone(),
+            kind,
+            message,
+        };
         out.extend(findings.into_iter().flatten().map(warn));
     }
     out
@@ -90,8 +102,10 @@ fn percent(found: f64, reference: f64) -> String {
     format!("{:+.0} %", 100.0 * (found / reference - 1.0))
 }
 
+/// True when the relative gap exceeds `tolerance` (or cannot be computed).
 fn outside(found: f64, reference: f64, tolerance: f64) -> bool {
-    !((found / reference - 1.0).abs() <= tolerance)
+    let gap = (found / reference - 1.0).abs();
+    gap.is_nan() || gap > tolerance
 }
 
 /// The model's torque is (3/2) n_P lambda_af i_q (eq. 22, i_d = 0) with |i_dq| an amplitude;
@@ -178,4 +192,3 @@ fn rated_power(m: &Motor) -> Option<(LintKind, String)> {
         (LintKind::RatedPower, message)
     })
 }
-

@@ -53,8 +53,18 @@ impl Source<'_> {
     fn issue(&self, key: String, offset: usize, message: String) -> Issue {
         let (line, column) = line_col(self.text, offset);
         // A quoted empty key (`"" = 1`) is legal TOML but makes an empty path.
-        let key = if key.is_empty() { DOCUMENT.to_string() } else { key };
-        Issue { file: self.file.to_string(), key, line, column, message }
+        let key = if key.is_empty() {
+            DOCUMENT.to_string()
+        } else {
+            key
+        };
+        Issue {
+            file: self.file.to_string(),
+            key,
+            line,
+            column,
+            message,
+        }
     }
 }
 
@@ -132,14 +142,20 @@ fn flatten(node: &Spanned<DeValue<'_>>, path: &str, out: &mut Vec<Entry>) {
         DeValue::Table(table) => {
             for (key, value) in table.iter() {
                 let child = join(path, key.get_ref());
-                out.push(Entry { path: child.clone(), spans: vec![key.span(), value.span()] });
+                out.push(Entry {
+                    path: child.clone(),
+                    spans: vec![key.span(), value.span()],
+                });
                 flatten(value, &child, out);
             }
         }
         DeValue::Array(array) => {
             for (i, value) in array.iter().enumerate() {
                 let child = format!("{path}[{i}]");
-                out.push(Entry { path: child.clone(), spans: vec![value.span()] });
+                out.push(Entry {
+                    path: child.clone(),
+                    spans: vec![value.span()],
+                });
                 flatten(value, &child, out);
             }
         }
@@ -167,18 +183,28 @@ fn key_at(root: &Spanned<DeValue<'_>>, offset: usize) -> String {
     let preceding = || {
         entries
             .iter()
-            .filter_map(|e| e.spans.iter().map(|s| s.start).filter(|&s| s <= offset).max().map(|s| (s, e)))
+            .filter_map(|e| {
+                e.spans
+                    .iter()
+                    .map(|s| s.start)
+                    .filter(|&s| s <= offset)
+                    .max()
+                    .map(|s| (s, e))
+            })
             .max_by_key(|(start, e)| (*start, e.path.len()))
             .map(|(_, e)| e)
     };
-    covering.or_else(preceding).map_or_else(String::new, |e| e.path.clone())
+    covering
+        .or_else(preceding)
+        .map_or_else(String::new, |e| e.path.clone())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const TEXT: &str = "[a]\nx = 1\n\n[[a.links]]\nname = \"b\"\n\n[[a.links]]\nm = [[1.0, 2.0], [3.0, 4.0]]\n";
+    const TEXT: &str =
+        "[a]\nx = 1\n\n[[a.links]]\nname = \"b\"\n\n[[a.links]]\nm = [[1.0, 2.0], [3.0, 4.0]]\n";
 
     fn root() -> Spanned<DeValue<'static>> {
         as_value(DeTable::parse(TEXT).expect("test text parses"))
@@ -187,7 +213,17 @@ mod tests {
     #[test]
     fn splits_key_paths() {
         use Segment::*;
-        assert_eq!(segments("a.links[1].m[0][1]"), vec![Key("a"), Key("links"), Index(1), Key("m"), Index(0), Index(1)]);
+        assert_eq!(
+            segments("a.links[1].m[0][1]"),
+            vec![
+                Key("a"),
+                Key("links"),
+                Index(1),
+                Key("m"),
+                Index(0),
+                Index(1)
+            ]
+        );
     }
 
     #[test]
@@ -207,7 +243,10 @@ mod tests {
     fn maps_offsets_back_to_keys() {
         let offset = TEXT.find("\"b\"").expect("present");
         assert_eq!(key_at(&root(), offset), "a.links[0].name");
-        assert_eq!(key_at(&root(), TEXT.find("4.0").expect("present")), "a.links[1].m[1][1]");
+        assert_eq!(
+            key_at(&root(), TEXT.find("4.0").expect("present")),
+            "a.links[1].m[1][1]"
+        );
     }
 
     #[test]

@@ -32,7 +32,8 @@ pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../scenarios/nachi-majo
 /// Name under which errors in the embedded default scenario are reported.
 pub const DEFAULT_SCENARIO_FILE: &str = "<embedded>/scenarios/nachi-major-axes.toml";
 /// Catalogs a scenario can name instead of a path: (name, text).
-pub const EMBEDDED_CATALOGS: &[(&str, &str)] = &[("paper-pmsm", include_str!("../../catalog/paper-pmsm.toml"))];
+pub const EMBEDDED_CATALOGS: &[(&str, &str)] =
+    &[("paper-pmsm", include_str!("../../catalog/paper-pmsm.toml"))];
 
 /// A scenario together with the catalog it selects motors from.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,9 +54,15 @@ pub fn load_default() -> Result<Loaded, ScenarioError> {
 pub fn load(path: Option<&Path>, catalog_override: Option<&Path>) -> Result<Loaded, ScenarioError> {
     let (text, file) = match path {
         Some(p) => (read(p)?, p.display().to_string()),
-        None => (DEFAULT_SCENARIO_TOML.to_string(), DEFAULT_SCENARIO_FILE.to_string()),
+        None => (
+            DEFAULT_SCENARIO_TOML.to_string(),
+            DEFAULT_SCENARIO_FILE.to_string(),
+        ),
     };
-    let source = Source { file: &file, text: &text };
+    let source = Source {
+        file: &file,
+        text: &text,
+    };
     let scenario = scenario_from_text(source, path.map(Path::to_path_buf))?;
     let catalog = match catalog_override {
         Some(p) => load_catalog(p)?,
@@ -85,7 +92,10 @@ pub fn load_catalog(path: &Path) -> Result<Catalog, ScenarioError> {
 
 /// The text of an embedded catalog, by name.
 pub fn embedded_catalog(name: &str) -> Option<&'static str> {
-    EMBEDDED_CATALOGS.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
+    EMBEDDED_CATALOGS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
 }
 
 /// Serialise a scenario back to the file format (unit-suffixed keys, no comments).
@@ -100,13 +110,23 @@ pub fn catalog_to_toml(c: &Catalog) -> Result<String, toml::ser::Error> {
 
 /// Hex SHA-256 of a text's bytes: ties exports and checkpoints to the exact file.
 pub fn sha256_hex(text: &str) -> String {
-    Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
-fn scenario_from_text(source: Source<'_>, path: Option<PathBuf>) -> Result<Scenario, ScenarioError> {
-    let parsed: file::ScenarioFile = toml::from_str(source.text).map_err(|e| parse_error(source, &e))?;
+fn scenario_from_text(
+    source: Source<'_>,
+    path: Option<PathBuf>,
+) -> Result<Scenario, ScenarioError> {
+    let parsed: file::ScenarioFile =
+        toml::from_str(source.text).map_err(|e| parse_error(source, &e))?;
     let mut c = Checker::default();
-    let origin = Provenance { source: path, hash: sha256_hex(source.text) };
+    let origin = Provenance {
+        source: path,
+        hash: sha256_hex(source.text),
+    };
     let scenario = convert::scenario_from_file(&parsed, origin, &mut c);
     finish(source, c, scenario)
 }
@@ -124,7 +144,10 @@ fn parse_error(source: Source<'_>, err: &toml::de::Error) -> ScenarioError {
 }
 
 fn read(path: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })
+    std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The catalog named by `scenario.catalog`: embedded, or a file next to the scenario.
@@ -134,7 +157,11 @@ fn referenced_catalog(scenario: &Scenario, source: Source<'_>) -> Result<Catalog
     if let Some(text) = embedded_catalog(reference) {
         return parse_catalog(text, &format!("<embedded>/catalog/{reference}.toml"));
     }
-    let dir = scenario.source.as_deref().and_then(Path::parent).unwrap_or(Path::new(""));
+    let dir = scenario
+        .source
+        .as_deref()
+        .and_then(Path::parent)
+        .unwrap_or(Path::new(""));
     let path = dir.join(reference);
     match std::fs::read_to_string(&path) {
         Ok(text) => parse_catalog(&text, &path.display().to_string()),
@@ -144,7 +171,10 @@ fn referenced_catalog(scenario: &Scenario, source: Source<'_>) -> Result<Catalog
                 "expected an embedded catalog ({names:?}) or a catalog file relative to the scenario, found \"{reference}\" ({}: {err})",
                 path.display()
             );
-            Err(ScenarioError::Invalid(source.issues(vec![Pending { key: "scenario.catalog".into(), message }])))
+            Err(ScenarioError::Invalid(source.issues(vec![Pending {
+                key: "scenario.catalog".into(),
+                message,
+            }])))
         }
     }
 }

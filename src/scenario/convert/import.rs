@@ -1,0 +1,559 @@
+//! Scenario file -> SI, validating every value on the way.
+
+use std::f64::consts::SQRT_2;
+
+use super::{RAD_S_PER_RPM, WORLD};
+use crate::scenario::checker::Checker;
+use crate::scenario::file::*;
+use crate::scenario::types::*;
+
+/// Axis stored for fixed joints that give none (it is never used).
+const DEFAULT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
+
+/// Scenario fields that do not come from the file's tables.
+pub(crate) struct Provenance {
+    pub source: Option<std::path::PathBuf>,
+    pub hash: String,
+}
+
+pub(crate) fn scenario_from_file(
+    f: &ScenarioFile,
+    origin: Provenance,
+    c: &mut Checker,
+) -> Scenario {
+    c.non_empty("scenario.name", &f.scenario.name);
+    c.non_empty("scenario.catalog", &f.scenario.catalog);
+    let robot = robot(&f.robot, c);
+    let task = task(&f.task, robot.actuated_dof(), c);
+    let simulation = simulation(&f.simulation, task.final_time, c);
+    Scenario {
+        name: f.scenario.name.clone(),
+        description: f.scenario.description.clone(),
+        source: origin.source,
+        hash: origin.hash,
+        catalog: f.scenario.catalog.clone(),
+        actuators: actuators(&f.actuators, &robot, c),
+        motor_body: match f.motor_body.model {
+            MotorBodyModel::Box => MotorBody::Box,
+            MotorBodyModel::Cylinder => MotorBody::Cylinder,
+        },
+        task,
+        electrical: electrical(&f.electrical, c),
+        gains: gains(&f.gains, c),
+        optimizer: optimizer(&f.optimizer, c),
+        simulation,
+        plant: plant(&f.plant, &robot, c),
+        robot,
+    }
+}
+
+fn link_names(links: &[Link]) -> Vec<&str> {
+    links.iter().map(|l| l.name.as_str()).collect()
+}
+
+/// Index of a link named at `key`, reporting an unknown name.
+fn link_ref(links: &[Link], key: &str, name: &str, c: &mut Checker) -> usize {
+    let found = links.iter().position(|l| l.name == name);
+    let expected = format!("the name of a link (one of {:?})", link_names(links));
+    c.require(found.is_some(), key, expected, format!("\"{name}\""));
+    found.unwrap_or(0)
+}
+
+fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
+    let links = links(&f.links, c);
+    let coupling = coupling(&f.coupling, &links, c);
+    let tcp = Tcp {
+        link: link_ref(&links, "robot.tcp.link", &f.tcp.link, c),
+        offset: c.finite3("robot.tcp.offset_m", f.tcp.offset_m),
+    };
+    let loop_closures = f
+        .loop_closures
+        .iter()
+        .enumerate()
+        .map(|(i, l)| loop_closure(l, &format!("robot.loop_closures[{i}]"), &links, c))
+        .collect();
+    Robot {
+        gravity: c.finite3("robot.gravity_m_s2", f.gravity_m_s2),
+        links,
+        coupling,
+        tcp,
+        loop_closures,
+    }
+}
+
+fn loop_closure(f: &LoopClosureFile, key: &str, links: &[Link], c: &mut Checker) -> LoopClosure {
+    let link_a = link_ref(links, &format!("{key}.link_a"), &f.link_a, c);
+    let link_b = link_ref(links, &format!("{key}.link_b"), &f.link_b, c);
+    c.require(
+        f.link_a != f.link_b,
+        &format!("{key}.link_b"),
+        "a link other than link_a",
+        format!("\"{}\"", f.link_b),
+    );
+    LoopClosure {
+        link_a,
+        point_a: c.finite3(&format!("{key}.point_a_m"), f.point_a_m),
+        link_b,
+        point_b: c.finite3(&format!("{key}.point_b_m"), f.point_b_m),
+    }
+}
+
+fn links(files: &[LinkFile], c: &mut Checker) -> Vec<Link> {
+    c.require(
+        !files.is_empty(),
+        "robot.links",
+        "at least one link",
+        "none",
+    );
+    let mut links: Vec<Link> = Vec::with_capacity(files.len());
+    for (i, f) in files.iter().enumerate() {
+        let key = format!("robot.links[{i}]");
+        c.non_empty(&format!("{key}.name"), &f.name);
+        c.require(
+            f.name != WORLD,
+            &format!("{key}.name"),
+            "a name other than \"world\" (reserved for the ground)",
+            "\"world\"",
+        );
+        let parent = parent(files, &links, i, c);
+        links.push(Link {
+            name: f.name.clone(),
+            parent,
+            joint: joint(&f.joint, &format!("{key}.joint"), c),
+            inertial: inertial(f, &key, c),
+        });
+    }
+    c.unique(
+        "robot.links",
+        ".name",
+        files.iter().map(|f| &f.name),
+        "link name",
+    );
+    c.unique(
+        "robot.links",
+        ".joint.name",
+        files.iter().map(|f| &f.joint.name),
+        "joint name",
+    );
+    links
+}
+
+/// Resolve link `i`'s parent among the links before it (the tree is listed parent-before-child,
+/// so that `Robot::links` is topologically ordered).
+fn parent(files: &[LinkFile], earlier: &[Link], i: usize, c: &mut Checker) -> Option<usize> {
+    let name = files[i].parent.as_str();
+    if name == WORLD {
+        return None;
+    }
+    let found = earlier.iter().position(|l| l.name == name);
+    if found.is_none() {
+        let later = files
+            .iter()
+            .skip(i)
+            .position(|f| f.name == name)
+            .map(|k| k + i);
+        let why = match later {
+            Some(k) => format!("\"{name}\", which is listed later (robot.links[{k}]); links must be listed parent-before-child"),
+            None => format!("\"{name}\", which is not a link"),
+        };
+        c.fail(
+            &format!("robot.links[{i}].parent"),
+            format!(
+                "\"world\" or a link listed earlier (one of {:?})",
+                link_names(earlier)
+            ),
+            why,
+        );
+    }
+    found
+}
+
+fn joint(f: &JointFile, key: &str, c: &mut Checker) -> Joint {
+    c.non_empty(&format!("{key}.name"), &f.name);
+    let kind = match f.kind {
+        JointKindFile::Fixed => JointKind::Fixed,
+        JointKindFile::Revolute => JointKind::Revolute,
+    };
+    let axis_key = format!("{key}.axis");
+    let axis = match (kind, f.axis) {
+        (_, Some(axis)) => c.unit_axis(&axis_key, axis),
+        (JointKind::Fixed, None) => DEFAULT_AXIS,
+        (JointKind::Revolute, None) => {
+            c.fail(&axis_key, "a rotation axis for a revolute joint", "none");
+            DEFAULT_AXIS
+        }
+    };
+    Joint {
+        name: f.name.clone(),
+        kind,
+        origin_xyz: c.finite3(&format!("{key}.origin_xyz_m"), f.origin_xyz_m),
+        origin_rpy: c.finite3(&format!("{key}.origin_rpy_rad"), f.origin_rpy_rad),
+        axis,
+    }
+}
+
+fn inertial(f: &LinkFile, key: &str, c: &mut Checker) -> Inertial {
+    c.inertia(&format!("{key}.inertia_kg_m2"), f.inertia_kg_m2);
+    Inertial {
+        mass: c.positive(&format!("{key}.mass_kg"), f.mass_kg, "kg"),
+        com: c.finite3(&format!("{key}.com_m"), f.com_m),
+        inertia: f.inertia_kg_m2,
+    }
+}
+
+/// Psi and the offsets, with rows put in the order of the revolute joints (eqs. 7-10).
+fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
+    let n_a = f.actuated.len();
+    c.require(
+        n_a > 0,
+        "robot.coupling.actuated",
+        "at least one actuated coordinate",
+        "none",
+    );
+    for (j, name) in f.actuated.iter().enumerate() {
+        c.non_empty(&format!("robot.coupling.actuated[{j}]"), name);
+    }
+    c.unique(
+        "robot.coupling.actuated",
+        "",
+        &f.actuated,
+        "coordinate name",
+    );
+    let revolute: Vec<&str> = links
+        .iter()
+        .filter(|l| l.joint.kind == JointKind::Revolute)
+        .map(|l| l.joint.name.as_str())
+        .collect();
+    for (r, row) in f.rows.iter().enumerate() {
+        let key = format!("robot.coupling.rows[{r}]");
+        let known = revolute.contains(&row.joint.as_str());
+        c.require(
+            known,
+            &format!("{key}.joint"),
+            format!("the name of a revolute joint (one of {revolute:?})"),
+            format!("\"{}\"", row.joint),
+        );
+        let len_ok = row.psi.len() == n_a;
+        c.require(
+            len_ok,
+            &format!("{key}.psi"),
+            format!("{n_a} entries (one per actuated coordinate)"),
+            row.psi.len(),
+        );
+        for (j, x) in row.psi.iter().enumerate() {
+            c.finite(&format!("{key}.psi[{j}]"), *x);
+        }
+        c.finite(&format!("{key}.offset_rad"), row.offset_rad);
+    }
+    c.unique(
+        "robot.coupling.rows",
+        ".joint",
+        f.rows.iter().map(|r| &r.joint),
+        "joint (one row per joint)",
+    );
+    let mut psi = Vec::with_capacity(revolute.len());
+    let mut offset = Vec::with_capacity(revolute.len());
+    for name in &revolute {
+        match f.rows.iter().find(|row| row.joint == *name) {
+            Some(row) => {
+                psi.push(row.psi.clone());
+                offset.push(row.offset_rad);
+            }
+            None => c.fail(
+                "robot.coupling.rows",
+                "one row per revolute joint",
+                format!("no row for joint \"{name}\""),
+            ),
+        }
+    }
+    for (j, name) in f.actuated.iter().enumerate() {
+        let drives = psi.iter().any(|row| row.get(j).is_some_and(|x| *x != 0.0));
+        c.require(
+            drives,
+            &format!("robot.coupling.actuated[{j}]"),
+            "a coordinate that moves some joint (a non-zero Psi column)",
+            format!("\"{name}\" with an all-zero column"),
+        );
+    }
+    Coupling {
+        actuated: f.actuated.clone(),
+        psi,
+        offset,
+    }
+}
+
+/// One actuator per actuated coordinate, returned in the coordinates' order.
+fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actuator> {
+    let actuated = &robot.coupling.actuated;
+    let mut out: Vec<Actuator> = Vec::with_capacity(files.len());
+    for (i, f) in files.iter().enumerate() {
+        let key = format!("actuators[{i}]");
+        c.non_empty(&format!("{key}.name"), &f.name);
+        let coordinate = actuated.iter().position(|n| *n == f.coordinate);
+        let expected = format!("an actuated coordinate (one of {actuated:?})");
+        c.require(
+            coordinate.is_some(),
+            &format!("{key}.coordinate"),
+            expected,
+            format!("\"{}\"", f.coordinate),
+        );
+        out.push(Actuator {
+            name: f.name.clone(),
+            coordinate: coordinate.unwrap_or(0),
+            reducer: reducer(&f.reducer, &format!("{key}.reducer"), c),
+            mount: Mount {
+                link: link_ref(&robot.links, &format!("{key}.mount.link"), &f.mount.link, c),
+                position: c.finite3(&format!("{key}.mount.position_m"), f.mount.position_m),
+                axis: c.unit_axis(&format!("{key}.mount.axis"), f.mount.axis),
+            },
+        });
+    }
+    c.unique(
+        "actuators",
+        ".name",
+        files.iter().map(|f| &f.name),
+        "actuator name",
+    );
+    c.unique(
+        "actuators",
+        ".coordinate",
+        files.iter().map(|f| &f.coordinate),
+        "coordinate (one actuator each)",
+    );
+    for name in actuated
+        .iter()
+        .filter(|n| !files.iter().any(|f| f.coordinate == **n))
+    {
+        c.fail(
+            "actuators",
+            "one actuator per actuated coordinate",
+            format!("none for \"{name}\""),
+        );
+    }
+    out.sort_by_key(|a| a.coordinate);
+    out
+}
+
+fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
+    let k = |name: &str| format!("{key}.{name}");
+    Reducer {
+        ratio: c.positive(&k("ratio"), f.ratio, "(motor turns per output turn)"),
+        efficiency: c.between(&k("efficiency"), f.efficiency, 0.0, 1.0, true),
+        inertia: c.non_negative(&k("inertia_kg_m2"), f.inertia_kg_m2, "kg m^2"),
+        viscous_friction: c.non_negative(
+            &k("viscous_friction_nm_s_per_rad"),
+            f.viscous_friction_nm_s_per_rad,
+            "N m s/rad",
+        ),
+        motor_viscous_friction: c.non_negative(
+            &k("motor_viscous_friction_nm_s_per_rad"),
+            f.motor_viscous_friction_nm_s_per_rad,
+            "N m s/rad",
+        ),
+        max_output_torque: c.positive(&k("max_output_torque_nm"), f.max_output_torque_nm, "N m"),
+        max_input_speed: c.positive(&k("max_input_speed_rpm"), f.max_input_speed_rpm, "rpm")
+            * RAD_S_PER_RPM,
+    }
+}
+
+fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
+    let final_time = c.positive("task.final_time_s", f.final_time_s, "s");
+    let settling_time = c.positive("task.settling_time_s", f.settling_time_s, "s");
+    c.require(
+        settling_time < final_time,
+        "task.settling_time_s",
+        format!("< task.final_time_s = {final_time} s"),
+        settling_time,
+    );
+    let seed = |key: &str, v: &[f64], c: &mut Checker| {
+        c.require(
+            v.len() == n_a,
+            key,
+            format!("{n_a} angles in rad (one per actuated coordinate)"),
+            v.len(),
+        );
+        v.iter()
+            .enumerate()
+            .for_each(|(j, x)| _ = c.finite(&format!("{key}[{j}]"), *x));
+        v.to_vec()
+    };
+    Task {
+        p1: c.finite3("task.p1_m", f.p1_m),
+        p2: c.finite3("task.p2_m", f.p2_m),
+        final_time,
+        settling_time,
+        settling_band: c.between(
+            "task.settling_band_fraction",
+            f.settling_band_fraction,
+            0.0,
+            1.0,
+            false,
+        ),
+        reference: reference(&f.reference, settling_time, c),
+        ik_seed_p1: seed("task.ik_seed_p1_rad", &f.ik_seed_p1_rad, c),
+        ik_seed_p2: seed("task.ik_seed_p2_rad", &f.ik_seed_p2_rad, c),
+    }
+}
+
+/// A quintic must arrive by the settling time, or the settling constraint could never hold.
+fn reference(f: &ReferenceFile, settling_time: f64, c: &mut Checker) -> Reference {
+    let key = "task.reference.duration_s";
+    match (f.kind, f.duration_s) {
+        (ReferenceKind::Step, None) => Reference::Step,
+        (ReferenceKind::Step, Some(d)) => {
+            c.fail(key, "no duration for a step reference", d);
+            Reference::Step
+        }
+        (ReferenceKind::Quintic, Some(d)) => {
+            let ok = d > 0.0 && d <= settling_time;
+            c.require(
+                ok,
+                key,
+                format!("a duration in (0, task.settling_time_s = {settling_time}] s"),
+                d,
+            );
+            Reference::Quintic { duration: d }
+        }
+        (ReferenceKind::Quintic, None) => {
+            c.fail(key, "a duration in s for a quintic reference", "none");
+            Reference::Quintic {
+                duration: settling_time,
+            }
+        }
+    }
+}
+
+fn electrical(f: &ElectricalFile, c: &mut Checker) -> ElectricalLimits {
+    let max = c.between(
+        "electrical.max_voltage_per_bus",
+        f.max_voltage_per_bus,
+        0.0,
+        1.0,
+        true,
+    );
+    let cont = c.positive(
+        "electrical.continuous_voltage_per_bus",
+        f.continuous_voltage_per_bus,
+        "",
+    );
+    c.require(
+        cont <= max,
+        "electrical.continuous_voltage_per_bus",
+        format!("<= electrical.max_voltage_per_bus = {max}"),
+        cont,
+    );
+    let current_to_amplitude = match f.catalog_current {
+        CurrentConvention::Rms => SQRT_2,
+        CurrentConvention::Peak => 1.0,
+    };
+    ElectricalLimits {
+        current_to_amplitude,
+        max_voltage_per_bus: max,
+        continuous_voltage_per_bus: cont,
+    }
+}
+
+fn gains(f: &GainsFile, c: &mut Checker) -> GainBounds {
+    let b = |name: &str, unit: &str, x: BoundsFile, c: &mut Checker| {
+        bounds(x, &format!("gains.{name}"), unit, f.log_scale, c)
+    };
+    GainBounds {
+        log_scale: f.log_scale,
+        kp_q: b("kp_q_v_per_a", "V/A", f.kp_q_v_per_a, c),
+        kp_d: b("kp_d_v_per_a", "V/A", f.kp_d_v_per_a, c),
+        ki_q: b("ki_q_v_per_a_s", "V/(A s)", f.ki_q_v_per_a_s, c),
+        ki_d: b("ki_d_v_per_a_s", "V/(A s)", f.ki_d_v_per_a_s, c),
+        k1: b("k1_per_s2", "1/s^2", f.k1_per_s2, c),
+        k2: b("k2_per_s", "1/s", f.k2_per_s, c),
+    }
+}
+
+/// Gains are non-negative in the control laws (41)-(45); a log encoding needs lo > 0.
+fn bounds(f: BoundsFile, key: &str, unit: &str, log_scale: bool, c: &mut Checker) -> Bounds {
+    let lo_key = format!("{key}.lo");
+    if log_scale {
+        c.positive(
+            &lo_key,
+            f.lo,
+            &format!("{unit} (gains.log_scale needs lo > 0)"),
+        );
+    } else {
+        c.non_negative(&lo_key, f.lo, unit);
+    }
+    c.require(
+        f.hi.is_finite() && f.hi > f.lo,
+        &format!("{key}.hi"),
+        format!("> lo = {} {unit}", f.lo),
+        f.hi,
+    );
+    Bounds { lo: f.lo, hi: f.hi }
+}
+
+fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
+    c.require(
+        f.population >= 2,
+        "optimizer.population",
+        "at least 2 individuals",
+        f.population,
+    );
+    c.require(
+        f.generations >= 1,
+        "optimizer.generations",
+        "at least 1 generation",
+        f.generations,
+    );
+    OptimizerSettings {
+        population: f.population,
+        generations: f.generations,
+        crossover_probability: c
+            .probability("optimizer.crossover_probability", f.crossover_probability),
+        crossover_eta: c.non_negative("optimizer.crossover_eta", f.crossover_eta, ""),
+        mutation_probability: f
+            .mutation_probability
+            .map(|p| c.probability("optimizer.mutation_probability", p)),
+        mutation_eta: c.non_negative("optimizer.mutation_eta", f.mutation_eta, ""),
+        seed: f.seed,
+    }
+}
+
+fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> SimulationSettings {
+    let rtol = c.between("simulation.rtol", f.rtol, 0.0, 1.0, false);
+    let reference_rtol = c.positive("simulation.reference_rtol", f.reference_rtol, "");
+    c.require(
+        reference_rtol < rtol,
+        "simulation.reference_rtol",
+        format!("< simulation.rtol = {rtol} (the reference must be tighter)"),
+        reference_rtol,
+    );
+    let factor = f.divergence_factor;
+    c.require(
+        factor.is_finite() && factor > 1.0,
+        "simulation.divergence_factor",
+        "> 1",
+        factor,
+    );
+    let dt = c.positive("simulation.output_interval_s", f.output_interval_s, "s");
+    c.require(
+        dt <= final_time,
+        "simulation.output_interval_s",
+        format!("<= task.final_time_s = {final_time} s"),
+        dt,
+    );
+    SimulationSettings {
+        rtol,
+        reference_rtol,
+        divergence_factor: factor,
+        output_interval: dt,
+    }
+}
+
+fn plant(f: &PlantFile, robot: &Robot, c: &mut Checker) -> PlantMismatch {
+    PlantMismatch {
+        payload_link: f
+            .payload_link
+            .as_ref()
+            .map(|name| link_ref(&robot.links, "plant.payload_link", name, c)),
+        payload_scale: c.non_negative("plant.payload_scale", f.payload_scale, ""),
+        friction_scale: c.non_negative("plant.friction_scale", f.friction_scale, ""),
+    }
+}
