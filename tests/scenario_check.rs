@@ -96,8 +96,13 @@ fn broken_scenario_fails_with_located_errors() -> Result<(), Box<dyn std::error:
     let out = check(&[path.to_str().ok_or("path")?])?;
     let stderr = String::from_utf8(out.stderr)?;
     assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let text = scenario::DEFAULT_SCENARIO_TOML;
+    let line = text[..text.find("mass_kg = 46.2946").ok_or("edit missing")?]
+        .matches('\n')
+        .count()
+        + 1;
     let expected = format!(
-        "{}:81:11: robot.links[3].mass_kg: expected > 0 kg, found -46.2946",
+        "{}:{line}:11: robot.links[3].mass_kg: expected > 0 kg, found -46.2946",
         path.display()
     );
     assert_eq!(stderr.trim_end(), expected);

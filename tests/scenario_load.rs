@@ -89,23 +89,24 @@ fn tokens(text: &str) -> Vec<String> {
 }
 
 #[test]
-fn scenario_round_trips_through_the_file_format() -> TestResult {
-    let original = scenario::load_default()?.scenario;
-    let text = scenario::scenario_to_toml(&original)?;
-    let mut again = scenario::parse_scenario(&text, "round-trip.toml")?;
-    again.hash.clone_from(&original.hash);
-    assert_close(&original, &again, 1e-14);
+fn scenario_and_catalog_round_trip_through_the_file_format() -> TestResult {
+    let scenario::Loaded {
+        scenario: s0,
+        catalog: c0,
+    } = scenario::load_default()?;
+    let mut s1 = scenario::parse_scenario(&scenario::scenario_to_toml(&s0)?, "round-trip.toml")?;
+    let mut c1 = scenario::parse_catalog(&scenario::catalog_to_toml(&c0)?, "round-trip.toml")?;
+    s1.hash.clone_from(&s0.hash);
+    c1.hash.clone_from(&c0.hash);
+    assert_close(&s0, &s1, 1e-14);
+    assert_close(&c0, &c1, 1e-14);
     Ok(())
 }
 
 #[test]
-fn catalog_round_trips_through_the_file_format() -> TestResult {
-    let original = scenario::load_default()?.catalog;
-    let text = scenario::catalog_to_toml(&original)?;
-    let mut again = scenario::parse_catalog(&text, "round-trip.toml")?;
-    again.hash.clone_from(&original.hash);
-    assert_close(&original, &again, 1e-14);
-    Ok(())
+#[should_panic(expected = "!=")]
+fn round_trip_comparison_sees_a_changed_number() {
+    assert_close(&[1.0, 2.0], &[1.0, 2.000001], 1e-14);
 }
 
 #[test]
