@@ -3,7 +3,7 @@
 //! Conversion keeps going after a failed rule so that one run reports every problem; the
 //! collected [`Pending`] issues are located in the source text afterwards (`locate`).
 
-use std::fmt::Display;
+use std::fmt::{Debug, Display};
 
 use nalgebra::Matrix3;
 
@@ -117,18 +117,25 @@ impl Checker {
         v.map(|x| x / norm)
     }
 
-    /// Names in `names` are unique; every repeat is reported at its own key.
-    pub fn unique<'a>(&mut self, names: impl IntoIterator<Item = (String, &'a str)>, what: &str) {
-        let mut seen: Vec<&str> = Vec::new();
-        for (key, name) in names {
-            if seen.contains(&name) {
+    /// The values of a list's elements are unique; a repeat is reported at its own key,
+    /// `{list}[{i}]{field}` (e.g. `robot.links[6].name`).
+    pub fn unique<V: PartialEq + Debug>(
+        &mut self,
+        list: &str,
+        field: &str,
+        values: impl IntoIterator<Item = V>,
+        what: &str,
+    ) {
+        let mut seen: Vec<V> = Vec::new();
+        for (i, value) in values.into_iter().enumerate() {
+            if seen.contains(&value) {
                 self.fail(
-                    &key,
+                    &format!("{list}[{i}]{field}"),
                     format!("a unique {what}"),
-                    format!("\"{name}\" a second time"),
+                    format!("{value:?} a second time"),
                 );
             }
-            seen.push(name);
+            seen.push(value);
         }
     }
 

@@ -102,8 +102,10 @@ fn percent(found: f64, reference: f64) -> String {
     format!("{:+.0} %", 100.0 * (found / reference - 1.0))
 }
 
+/// True when the relative gap exceeds `tolerance` (or cannot be computed).
 fn outside(found: f64, reference: f64, tolerance: f64) -> bool {
-    !((found / reference - 1.0).abs() <= tolerance)
+    let gap = (found / reference - 1.0).abs();
+    gap.is_nan() || gap > tolerance
 }
 
 /// The model's torque is (3/2) n_P lambda_af i_q (eq. 22, i_d = 0) with |i_dq| an amplitude;

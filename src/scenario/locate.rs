@@ -52,6 +52,12 @@ impl Source<'_> {
 
     fn issue(&self, key: String, offset: usize, message: String) -> Issue {
         let (line, column) = line_col(self.text, offset);
+        // A quoted empty key (`"" = 1`) is legal TOML but makes an empty path.
+        let key = if key.is_empty() {
+            DOCUMENT.to_string()
+        } else {
+            key
+        };
         Issue {
             file: self.file.to_string(),
             key,
@@ -190,7 +196,7 @@ fn key_at(root: &Spanned<DeValue<'_>>, offset: usize) -> String {
     };
     covering
         .or_else(preceding)
-        .map_or_else(|| DOCUMENT.to_string(), |e| e.path.clone())
+        .map_or_else(String::new, |e| e.path.clone())
 }
 
 #[cfg(test)]

@@ -1,23 +1,12 @@
-//! File types -> SI types (with validation), and back (for export and round trips).
-//!
-//! This is the only place where units change: rpm -> rad/s, mH -> H, kW -> W,
-//! V/krpm -> V s/rad, poles -> pole pairs, and the catalog's current convention -> the
-//! factor that turns I_N and I_max into dq amplitudes (eqs. 23, 60-61).
+//! Scenario file -> SI, validating every value on the way.
 
 use std::f64::consts::SQRT_2;
 
-use super::checker::Checker;
-use super::file::*;
-use super::types::*;
+use super::{RAD_S_PER_RPM, WORLD};
+use crate::scenario::checker::Checker;
+use crate::scenario::file::*;
+use crate::scenario::types::*;
 
-/// rad/s per rpm.
-const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
-/// rad/s per krpm, the speed unit of the catalog's K_e.
-const RAD_S_PER_KRPM: f64 = 1000.0 * RAD_S_PER_RPM;
-const H_PER_MH: f64 = 1e-3;
-const W_PER_KW: f64 = 1e3;
-/// Parent name of a link attached to the ground.
-pub const WORLD: &str = "world";
 /// Axis stored for fixed joints that give none (it is never used).
 const DEFAULT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
 
@@ -135,19 +124,17 @@ fn links(files: &[LinkFile], c: &mut Checker) -> Vec<Link> {
         });
     }
     c.unique(
-        files
-            .iter()
-            .enumerate()
-            .map(|(i, f)| (format!("robot.links[{i}].name"), f.name.as_str())),
+        "robot.links",
+        ".name",
+        files.iter().map(|f| &f.name),
         "link name",
     );
-    let joints = files.iter().enumerate().map(|(i, f)| {
-        (
-            format!("robot.links[{i}].joint.name"),
-            f.joint.name.as_str(),
-        )
-    });
-    c.unique(joints, "joint name");
+    c.unique(
+        "robot.links",
+        ".joint.name",
+        files.iter().map(|f| &f.joint.name),
+        "joint name",
+    );
     links
 }
 
@@ -227,10 +214,9 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
         c.non_empty(&format!("robot.coupling.actuated[{j}]"), name);
     }
     c.unique(
-        f.actuated
-            .iter()
-            .enumerate()
-            .map(|(j, n)| (format!("robot.coupling.actuated[{j}]"), n.as_str())),
+        "robot.coupling.actuated",
+        "",
+        &f.actuated,
         "coordinate name",
     );
     let revolute: Vec<&str> = links
@@ -260,12 +246,9 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
         c.finite(&format!("{key}.offset_rad"), row.offset_rad);
     }
     c.unique(
-        f.rows.iter().enumerate().map(|(r, row)| {
-            (
-                format!("robot.coupling.rows[{r}].joint"),
-                row.joint.as_str(),
-            )
-        }),
+        "robot.coupling.rows",
+        ".joint",
+        f.rows.iter().map(|r| &r.joint),
         "joint (one row per joint)",
     );
     let mut psi = Vec::with_capacity(revolute.len());
@@ -326,17 +309,15 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
         });
     }
     c.unique(
-        files
-            .iter()
-            .enumerate()
-            .map(|(i, f)| (format!("actuators[{i}].name"), f.name.as_str())),
+        "actuators",
+        ".name",
+        files.iter().map(|f| &f.name),
         "actuator name",
     );
     c.unique(
-        files
-            .iter()
-            .enumerate()
-            .map(|(i, f)| (format!("actuators[{i}].coordinate"), f.coordinate.as_str())),
+        "actuators",
+        ".coordinate",
+        files.iter().map(|f| &f.coordinate),
         "coordinate (one actuator each)",
     );
     for name in actuated
@@ -574,369 +555,5 @@ fn plant(f: &PlantFile, robot: &Robot, c: &mut Checker) -> PlantMismatch {
             .map(|name| link_ref(&robot.links, "plant.payload_link", name, c)),
         payload_scale: c.non_negative("plant.payload_scale", f.payload_scale, ""),
         friction_scale: c.non_negative("plant.friction_scale", f.friction_scale, ""),
-    }
-}
-
-pub(crate) fn catalog_from_file(f: &CatalogFile, hash: String, c: &mut Checker) -> Catalog {
-    c.non_empty("catalog.name", &f.catalog.name);
-    c.require(!f.motors.is_empty(), "motors", "at least one motor", "none");
-    let motors = f
-        .motors
-        .iter()
-        .enumerate()
-        .map(|(i, m)| motor(m, &format!("motors[{i}]"), c))
-        .collect();
-    c.unique(
-        f.motors
-            .iter()
-            .enumerate()
-            .map(|(i, m)| (format!("motors[{i}].id"), m.id.as_str())),
-        "motor id",
-    );
-    let indexes: Vec<String> = f.motors.iter().map(|m| m.index.to_string()).collect();
-    c.unique(
-        indexes
-            .iter()
-            .enumerate()
-            .map(|(i, s)| (format!("motors[{i}].index"), s.as_str())),
-        "motor index",
-    );
-    Catalog {
-        name: f.catalog.name.clone(),
-        source: f.catalog.source.clone(),
-        hash,
-        motors,
-    }
-}
-
-fn motor(f: &MotorFile, key: &str, c: &mut Checker) -> Motor {
-    let k = |name: &str| format!("{key}.{name}");
-    let id_ok = !f.id.is_empty()
-        && f.id
-            .chars()
-            .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '-');
-    c.require(
-        id_ok,
-        &k("id"),
-        "an id of [a-z0-9-] characters",
-        format!("\"{}\"", f.id),
-    );
-    c.require(f.index >= 1, &k("index"), "a 1-based index", f.index);
-    c.require(
-        f.poles >= 2 && f.poles % 2 == 0,
-        &k("poles"),
-        "an even number of poles >= 2",
-        f.poles,
-    );
-    let size = [0, 1, 2].map(|i| c.positive(&format!("{key}.size_m[{i}]"), f.size_m[i], "m"));
-    let (inductance_q, inductance_d) = inductances(f, key, c);
-    Motor {
-        id: f.id.clone(),
-        index: f.index,
-        brand: f.brand.clone(),
-        model: f.model.clone(),
-        rated_torque: c.positive(&k("rated_torque_nm"), f.rated_torque_nm, "N m"),
-        max_torque: at_least_rated(
-            c,
-            &k("max_torque_nm"),
-            f.max_torque_nm,
-            f.rated_torque_nm,
-            "N m",
-        ),
-        rated_speed: c.positive(&k("rated_speed_rpm"), f.rated_speed_rpm, "rpm") * RAD_S_PER_RPM,
-        max_speed: at_least_rated(
-            c,
-            &k("max_speed_rpm"),
-            f.max_speed_rpm,
-            f.rated_speed_rpm,
-            "rpm",
-        ) * RAD_S_PER_RPM,
-        rated_power: c.positive(&k("rated_power_kw"), f.rated_power_kw, "kW") * W_PER_KW,
-        bus_voltage: c.positive(&k("bus_voltage_v"), f.bus_voltage_v, "V"),
-        rated_current: c.positive(&k("rated_current_a"), f.rated_current_a, "A"),
-        max_current: at_least_rated(
-            c,
-            &k("max_current_a"),
-            f.max_current_a,
-            f.rated_current_a,
-            "A",
-        ),
-        rotor_inertia: c.positive(&k("rotor_inertia_kg_m2"), f.rotor_inertia_kg_m2, "kg m^2"),
-        size,
-        shaft_diameter: c.positive(&k("d_m_m"), f.d_m_m, "m"),
-        mass: c.positive(&k("mass_kg"), f.mass_kg, "kg"),
-        inductance_q,
-        inductance_d,
-        flux_linkage: c.positive(&k("flux_linkage_wb"), f.flux_linkage_wb, "Wb"),
-        resistance: c.positive(&k("resistance_ohm"), f.resistance_ohm, "ohm"),
-        pole_pairs: f.poles / 2,
-        back_emf_constant: c.positive(&k("back_emf_v_per_krpm"), f.back_emf_v_per_krpm, "V/krpm")
-            / RAD_S_PER_KRPM,
-    }
-}
-
-/// A maximum rating must be positive and at least the continuous one.
-fn at_least_rated(c: &mut Checker, key: &str, max: f64, rated: f64, unit: &str) -> f64 {
-    c.require(
-        max.is_finite() && max >= rated && max > 0.0,
-        key,
-        format!(">= the rated value {rated} {unit}"),
-        max,
-    );
-    max
-}
-
-/// Either `inductance_qd_mh` (L_q = L_d) or both `inductance_q_mh` and `inductance_d_mh`; in H.
-fn inductances(f: &MotorFile, key: &str, c: &mut Checker) -> (f64, f64) {
-    let mut h = |name: &str, mh: f64| c.positive(&format!("{key}.{name}"), mh, "mH") * H_PER_MH;
-    match (f.inductance_qd_mh, f.inductance_q_mh, f.inductance_d_mh) {
-        (Some(qd), None, None) => {
-            let l = h("inductance_qd_mh", qd);
-            (l, l)
-        }
-        (None, Some(q), Some(d)) => (h("inductance_q_mh", q), h("inductance_d_mh", d)),
-        _ => {
-            let expected = "either inductance_qd_mh or both inductance_q_mh and inductance_d_mh";
-            c.fail(
-                &format!("{key}.inductance_qd_mh"),
-                expected,
-                "another combination",
-            );
-            (0.0, 0.0)
-        }
-    }
-}
-
-/// SI -> file types, the inverse of [`scenario_from_file`] (used for export and round trips).
-pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
-    let link_name = |i: usize| {
-        s.robot
-            .links
-            .get(i)
-            .map_or_else(String::new, |l| l.name.clone())
-    };
-    ScenarioFile {
-        scenario: Header {
-            name: s.name.clone(),
-            description: s.description.clone(),
-            catalog: s.catalog.clone(),
-        },
-        robot: robot_to_file(&s.robot),
-        motor_body: MotorBodyFile {
-            model: match s.motor_body {
-                MotorBody::Box => MotorBodyModel::Box,
-                MotorBody::Cylinder => MotorBodyModel::Cylinder,
-            },
-        },
-        actuators: s
-            .actuators
-            .iter()
-            .map(|a| actuator_to_file(a, &s.robot.coupling, &link_name))
-            .collect(),
-        task: task_to_file(&s.task),
-        electrical: ElectricalFile {
-            catalog_current: current_convention(s.electrical.current_to_amplitude),
-            max_voltage_per_bus: s.electrical.max_voltage_per_bus,
-            continuous_voltage_per_bus: s.electrical.continuous_voltage_per_bus,
-        },
-        gains: gains_to_file(&s.gains),
-        optimizer: OptimizerFile {
-            population: s.optimizer.population,
-            generations: s.optimizer.generations,
-            crossover_probability: s.optimizer.crossover_probability,
-            crossover_eta: s.optimizer.crossover_eta,
-            mutation_probability: s.optimizer.mutation_probability,
-            mutation_eta: s.optimizer.mutation_eta,
-            seed: s.optimizer.seed,
-        },
-        simulation: SimulationFile {
-            rtol: s.simulation.rtol,
-            reference_rtol: s.simulation.reference_rtol,
-            divergence_factor: s.simulation.divergence_factor,
-            output_interval_s: s.simulation.output_interval,
-        },
-        plant: PlantFile {
-            payload_link: s.plant.payload_link.map(link_name),
-            payload_scale: s.plant.payload_scale,
-            friction_scale: s.plant.friction_scale,
-        },
-    }
-}
-
-/// `current_to_amplitude` back to the convention it came from (the nearer of sqrt(2) and 1).
-fn current_convention(factor: f64) -> CurrentConvention {
-    if (factor - SQRT_2).abs() < (factor - 1.0).abs() {
-        CurrentConvention::Rms
-    } else {
-        CurrentConvention::Peak
-    }
-}
-
-fn robot_to_file(r: &Robot) -> RobotFile {
-    let name = |i: usize| r.links.get(i).map_or_else(String::new, |l| l.name.clone());
-    let revolute = r
-        .links
-        .iter()
-        .filter(|l| l.joint.kind == JointKind::Revolute);
-    let rows = revolute
-        .zip(r.coupling.psi.iter().zip(&r.coupling.offset))
-        .map(|(l, (psi, offset))| CouplingRowFile {
-            joint: l.joint.name.clone(),
-            psi: psi.clone(),
-            offset_rad: *offset,
-        })
-        .collect();
-    RobotFile {
-        gravity_m_s2: r.gravity,
-        links: r
-            .links
-            .iter()
-            .map(|l| link_to_file(l, l.parent.map_or_else(|| WORLD.to_string(), name)))
-            .collect(),
-        coupling: CouplingFile {
-            actuated: r.coupling.actuated.clone(),
-            rows,
-        },
-        tcp: TcpFile {
-            link: name(r.tcp.link),
-            offset_m: r.tcp.offset,
-        },
-        loop_closures: r
-            .loop_closures
-            .iter()
-            .map(|l| LoopClosureFile {
-                link_a: name(l.link_a),
-                point_a_m: l.point_a,
-                link_b: name(l.link_b),
-                point_b_m: l.point_b,
-            })
-            .collect(),
-    }
-}
-
-fn link_to_file(l: &Link, parent: String) -> LinkFile {
-    LinkFile {
-        name: l.name.clone(),
-        parent,
-        mass_kg: l.inertial.mass,
-        com_m: l.inertial.com,
-        inertia_kg_m2: l.inertial.inertia,
-        joint: JointFile {
-            name: l.joint.name.clone(),
-            kind: match l.joint.kind {
-                JointKind::Fixed => JointKindFile::Fixed,
-                JointKind::Revolute => JointKindFile::Revolute,
-            },
-            origin_xyz_m: l.joint.origin_xyz,
-            origin_rpy_rad: l.joint.origin_rpy,
-            axis: Some(l.joint.axis),
-        },
-    }
-}
-
-fn actuator_to_file(
-    a: &Actuator,
-    coupling: &Coupling,
-    link_name: &dyn Fn(usize) -> String,
-) -> ActuatorFile {
-    let r = &a.reducer;
-    ActuatorFile {
-        name: a.name.clone(),
-        coordinate: coupling
-            .actuated
-            .get(a.coordinate)
-            .cloned()
-            .unwrap_or_default(),
-        reducer: ReducerFile {
-            ratio: r.ratio,
-            efficiency: r.efficiency,
-            inertia_kg_m2: r.inertia,
-            viscous_friction_nm_s_per_rad: r.viscous_friction,
-            motor_viscous_friction_nm_s_per_rad: r.motor_viscous_friction,
-            max_output_torque_nm: r.max_output_torque,
-            max_input_speed_rpm: r.max_input_speed / RAD_S_PER_RPM,
-        },
-        mount: MountFile {
-            link: link_name(a.mount.link),
-            position_m: a.mount.position,
-            axis: a.mount.axis,
-        },
-    }
-}
-
-fn task_to_file(t: &Task) -> TaskFile {
-    let reference = match t.reference {
-        Reference::Step => ReferenceFile {
-            kind: ReferenceKind::Step,
-            duration_s: None,
-        },
-        Reference::Quintic { duration } => ReferenceFile {
-            kind: ReferenceKind::Quintic,
-            duration_s: Some(duration),
-        },
-    };
-    TaskFile {
-        p1_m: t.p1,
-        p2_m: t.p2,
-        final_time_s: t.final_time,
-        settling_time_s: t.settling_time,
-        settling_band_fraction: t.settling_band,
-        reference,
-        ik_seed_p1_rad: t.ik_seed_p1.clone(),
-        ik_seed_p2_rad: t.ik_seed_p2.clone(),
-    }
-}
-
-fn gains_to_file(g: &GainBounds) -> GainsFile {
-    let b = |x: Bounds| BoundsFile { lo: x.lo, hi: x.hi };
-    GainsFile {
-        log_scale: g.log_scale,
-        kp_q_v_per_a: b(g.kp_q),
-        kp_d_v_per_a: b(g.kp_d),
-        ki_q_v_per_a_s: b(g.ki_q),
-        ki_d_v_per_a_s: b(g.ki_d),
-        k1_per_s2: b(g.k1),
-        k2_per_s: b(g.k2),
-    }
-}
-
-/// SI -> file types for a catalog, the inverse of [`catalog_from_file`].
-pub fn catalog_to_file(c: &Catalog) -> CatalogFile {
-    CatalogFile {
-        catalog: CatalogHeader {
-            name: c.name.clone(),
-            source: c.source.clone(),
-        },
-        motors: c.motors.iter().map(motor_to_file).collect(),
-    }
-}
-
-fn motor_to_file(m: &Motor) -> MotorFile {
-    let mh = |h: f64| h / H_PER_MH;
-    let same = m.inductance_q == m.inductance_d;
-    MotorFile {
-        id: m.id.clone(),
-        index: m.index,
-        brand: m.brand.clone(),
-        model: m.model.clone(),
-        rated_torque_nm: m.rated_torque,
-        max_torque_nm: m.max_torque,
-        rated_speed_rpm: m.rated_speed / RAD_S_PER_RPM,
-        max_speed_rpm: m.max_speed / RAD_S_PER_RPM,
-        rated_power_kw: m.rated_power / W_PER_KW,
-        bus_voltage_v: m.bus_voltage,
-        rated_current_a: m.rated_current,
-        max_current_a: m.max_current,
-        rotor_inertia_kg_m2: m.rotor_inertia,
-        size_m: m.size,
-        d_m_m: m.shaft_diameter,
-        mass_kg: m.mass,
-        inductance_qd_mh: same.then(|| mh(m.inductance_q)),
-        inductance_q_mh: (!same).then(|| mh(m.inductance_q)),
-        inductance_d_mh: (!same).then(|| mh(m.inductance_d)),
-        flux_linkage_wb: m.flux_linkage,
-        resistance_ohm: m.resistance,
-        poles: m.pole_pairs * 2,
-        back_emf_v_per_krpm: m.back_emf_constant * RAD_S_PER_KRPM,
     }
 }
