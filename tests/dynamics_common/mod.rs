@@ -260,3 +260,55 @@ pub fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
     max_abs(&d) / (1.0 + max_abs(b))
 }
+
+/// Solves a x = b (row-major, square) by Gaussian elimination with partial pivoting.
+pub fn solve_dense(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let n = b.len();
+    let mut m: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            let mut row = a[i * n..(i + 1) * n].to_vec();
+            row.push(b[i]);
+            row
+        })
+        .collect();
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))
+            .unwrap();
+        m.swap(col, pivot);
+        for row in col + 1..n {
+            let f = m[row][col] / m[col][col];
+            for k in col..=n {
+                m[row][k] -= f * m[col][k];
+            }
+        }
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        x[i] = (m[i][n] - (i + 1..n).map(|k| m[i][k] * x[k]).sum::<f64>()) / m[i][i];
+    }
+    x
+}
+
+/// Row-major `cols^T a cols`-style projection: out = p^T a p for a (n x n), p (n x k).
+pub fn congruence(a: &[f64], p: &[f64], n: usize) -> Vec<f64> {
+    let k = p.len() / n;
+    let mut out = vec![0.0; k * k];
+    for r in 0..k {
+        for c in 0..k {
+            out[r * k + c] = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| p[i * k + r] * a[i * n + j] * p[j * k + c])
+                .sum();
+        }
+    }
+    out
+}
+
+/// out = p^T v for p (n x k).
+pub fn transpose_mul(p: &[f64], v: &[f64]) -> Vec<f64> {
+    let k = p.len() / v.len();
+    (0..k)
+        .map(|c| v.iter().enumerate().map(|(i, x)| p[i * k + c] * x).sum())
+        .collect()
+}
