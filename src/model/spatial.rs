@@ -1,8 +1,7 @@
 //! Spatial (6-D) algebra in the compact form of Featherstone, *Rigid Body Dynamics Algorithms*
-//! (2008), section 2.8 and table 2.5: a Plücker transform is stored as a rotation `E` and a
-//! translation `r`, a rigid-body inertia as mass, first moment and rotational inertia about the
-//! frame origin. Nothing here forms a 6x6 matrix; the products below are what the 6x6
-//! expressions reduce to, which is several times cheaper.
+//! (2008), section 2.8 and table 2.5: motion and force vectors as pairs of 3-vectors, a
+//! rigid-body inertia as mass, first moment and rotational inertia about the frame origin.
+//! Nothing here forms a 6x6 matrix; the products below are what the 6x6 expressions reduce to.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -40,6 +39,13 @@ impl Motion {
         }
     }
 
+    pub fn scaled(&self, k: f64) -> Motion {
+        Motion {
+            w: self.w * k,
+            v: self.v * k,
+        }
+    }
+
     /// The power pairing `self . f`.
     pub fn dot(&self, f: &Force) -> f64 {
         self.w.dot(&f.n) + self.v.dot(&f.f)
@@ -68,43 +74,6 @@ impl std::ops::Add for Force {
     fn add(mut self, o: Force) -> Force {
         self += o;
         self
-    }
-}
-
-/// Plücker transform from frame A to frame B: `e` maps A coordinates to B coordinates and `r`
-/// is B's origin in A coordinates.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Transform {
-    pub e: Mat3,
-    pub r: Vec3,
-}
-
-impl Default for Transform {
-    fn default() -> Self {
-        Transform {
-            e: Mat3::identity(),
-            r: Vec3::zeros(),
-        }
-    }
-}
-
-impl Transform {
-    /// `X m`: a motion vector from A to B coordinates.
-    pub fn motion(&self, m: &Motion) -> Motion {
-        Motion {
-            w: self.e * m.w,
-            v: self.e * (m.v - self.r.cross(&m.w)),
-        }
-    }
-
-    /// `X^T f`: a force vector from B back to A coordinates.
-    pub fn force_to_parent(&self, f: &Force) -> Force {
-        let n = self.e.tr_mul(&f.n);
-        let ff = self.e.tr_mul(&f.f);
-        Force {
-            n: n + self.r.cross(&ff),
-            f: ff,
-        }
     }
 }
 
@@ -155,20 +124,20 @@ impl Inertia {
         }
     }
 
-    /// The same body seen from the parent frame A of the transform `x` (A -> B), i.e. X^T I X.
-    pub fn to_parent(&self, x: &Transform) -> Inertia {
-        let y = x.e.tr_mul(&self.h);
-        let r = x.r;
-        let rotated = x.e.tr_mul(&(self.ibar * x.e));
+    /// The same body in frame A, where this frame has orientation `rot` (its coordinates to
+    /// A's) and origin `org` (in A): Featherstone's X^T I X without forming X.
+    pub fn expressed_in(&self, rot: &Mat3, org: &Vec3) -> Inertia {
+        let y = rot * self.h;
+        let r = org;
         let ry = r * y.transpose();
-        let shift = Mat3::identity() * (2.0 * y.dot(&r) + self.mass * r.norm_squared())
+        let shift = Mat3::identity() * (2.0 * y.dot(r) + self.mass * r.norm_squared())
             - ry
             - ry.transpose()
             - r * r.transpose() * self.mass;
         Inertia {
             mass: self.mass,
             h: y + r * self.mass,
-            ibar: rotated + shift,
+            ibar: rot * self.ibar * rot.transpose() + shift,
         }
     }
 }

@@ -2,16 +2,17 @@
 //!
 //! # Method
 //! M(q) comes from the composite-rigid-body algorithm and C qd + g from the recursive
-//! Newton-Euler algorithm (Featherstone 2008, sections 6.2 and 5.3), both in body coordinates
-//! with the compact spatial types of [`super::spatial`]. The paper's own route, eq. (66) with
-//! Christoffel symbols for C, is O(n^3) in Jacobian products and needs dM/dq; it serves here
-//! only as an independent check in the tests.
+//! Newton-Euler algorithm (Featherstone 2008, sections 6.2 and 5.3), run in world coordinates
+//! with the compact spatial types of [`super::spatial`]: once each body's inertia is expressed
+//! about the world origin, composite inertias and body forces add up the tree with no
+//! transforms, and both algorithms share that one pass.
 //!
-//! Measured on this machine (2 shared cores, `cargo bench --bench dynamics`, Nachi tree, five
-//! moving bodies, M_A + C_A qdot_a + g_A together):
-//! - compact CRBA + RNEA as written here: see `benches/dynamics.rs` for the figure;
-//! - the same algorithms with explicit 6x6 nalgebra Plücker matrices were slower, and the
-//!   Jacobian form of eq. (66) slower still (figures in the bench's doc comment).
+//! Measured before choosing (min of 30 x 1e5 calls, Nachi tree, five moving bodies, on this
+//! shared 2-core machine): M + C qd + g in world coordinates 347 ns; the same algorithms in body
+//! coordinates (Featherstone's default, with a Plücker transform per joint) 420 ns; the paper's
+//! Jacobian form of eq. (66) took 365 ns for M alone, against 215 ns for the CRBA, before
+//! any Christoffel symbols for C. 6x6 Plücker matrices were not tried: each product costs
+//! 216 multiplies against the 20-odd of the compact form.
 //!
 //! # Fixed joints
 //! Links on fixed joints are merged into the moving body they ride on (their inertias summed
@@ -23,7 +24,7 @@ use crate::scenario::{Inertial, JointKind, Robot};
 use super::error::ModelError;
 use super::mounting::combine_inertials;
 use super::spatial::{
-    mat3, rpy_matrix, skew, to_array, to_rows, vec3, Force, Inertia, Mat3, Motion, Transform, Vec3,
+    mat3, rpy_matrix, skew, to_array, to_rows, vec3, Force, Inertia, Mat3, Motion, Vec3,
 };
 
 /// A rigid transform: `rotation` maps frame coordinates to world coordinates, `translation`
@@ -39,8 +40,8 @@ pub struct Pose {
 struct Body {
     /// Moving parent body; `None` when the joint sits on the world or on a world-fixed link.
     parent: Option<usize>,
-    /// E(q) = p0 - sin(q) p1 + (1 - cos(q)) p2: the Rodrigues formula with the constant joint
-    /// placement folded in once, so that a joint transform costs 18 multiply-adds.
+    /// Rotation of the body in its parent, p0 + sin(q) p1 + (1 - cos(q)) p2: the Rodrigues
+    /// formula with the constant joint placement folded in once, 18 multiply-adds per joint.
     p0: Mat3,
     p1: Mat3,
     p2: Mat3,
@@ -48,7 +49,23 @@ struct Body {
     r: Vec3,
     /// Unit joint axis in body coordinates.
     axis: Vec3,
+    /// About the body origin, in body coordinates.
     inertia: Inertia,
+}
+
+/// A body's state at the current q, in world coordinates.
+#[derive(Debug, Clone, Copy, Default)]
+struct State {
+    rotation: Mat3,
+    origin: Vec3,
+    /// Motion subspace S_i = (z_i, o_i x z_i) of the joint, about the world origin.
+    s: Motion,
+    /// Body inertia about the world origin.
+    inertia: Inertia,
+    composite: Inertia,
+    vel: Motion,
+    acc: Motion,
+    force: Force,
 }
 
 /// Where a link's frame sits: on a moving body (`Some`) or on the world (`None`).
@@ -72,12 +89,7 @@ pub struct TreeModel {
     gravity: Vec3,
     tcp_link: usize,
     tcp_offset: Vec3,
-    x: Vec<Transform>,
-    vel: Vec<Motion>,
-    acc: Vec<Motion>,
-    force: Vec<Force>,
-    composite: Vec<Inertia>,
-    world_pose: Vec<(Mat3, Vec3)>,
+    state: Vec<State>,
 }
 
 impl TreeModel {
@@ -87,72 +99,12 @@ impl TreeModel {
         check_vector("gravity", robot.gravity)?;
         check_link(robot, "tcp", robot.tcp.link)?;
         check_vector("tcp offset", robot.tcp.offset)?;
-        let mut links: Vec<LinkFrame> = Vec::with_capacity(robot.links.len());
-        let mut bodies: Vec<Body> = Vec::new();
-        let mut joint_names = Vec::new();
-        for (index, link) in robot.links.iter().enumerate() {
-            let parent = match link.parent {
-                Some(p) if p >= index => {
-                    return Err(ModelError::LinkOrder {
-                        index,
-                        name: link.name.clone(),
-                        parent: p,
-                    })
-                }
-                Some(p) => Some(links[p]),
-                None => None,
-            };
-            let joint = &link.joint;
-            check_vector(&format!("joint '{}' origin", joint.name), joint.origin_xyz)?;
-            check_vector(&format!("joint '{}' rpy", joint.name), joint.origin_rpy)?;
-            // The joint frame, in the coordinates of the body (or world) the parent rides on.
-            let (body, rot, pos) = match parent {
-                Some(p) => (
-                    p.body,
-                    p.rotation * rpy_matrix(joint.origin_rpy),
-                    p.position + p.rotation * vec3(joint.origin_xyz),
-                ),
-                None => (None, rpy_matrix(joint.origin_rpy), vec3(joint.origin_xyz)),
-            };
-            let frame = match joint.kind {
-                JointKind::Fixed => LinkFrame {
-                    body,
-                    rotation: rot,
-                    position: pos,
-                },
-                JointKind::Revolute => {
-                    bodies.push(Body::new(
-                        body,
-                        rot,
-                        pos,
-                        unit_axis(&joint.name, joint.axis)?,
-                    ));
-                    joint_names.push(joint.name.clone());
-                    LinkFrame {
-                        body: Some(bodies.len() - 1),
-                        rotation: Mat3::identity(),
-                        position: Vec3::zeros(),
-                    }
-                }
-            };
-            links.push(frame);
-        }
-        // Eqs. (69)-(72): each added body changes its link's mass, centre and inertia.
-        let mut inertials: Vec<Inertial> = robot.links.iter().map(|l| l.inertial).collect();
-        for (link, inertial) in robot.links.iter().zip(&inertials) {
-            check_inertial(&link.name, inertial)?;
-        }
-        for (index, inertial) in extra {
-            check_link(robot, "added body", *index)?;
-            check_inertial(&robot.links[*index].name, inertial)?;
-            inertials[*index] = combine_inertials(&[inertials[*index], *inertial]);
-        }
-        for (frame, inertial) in links.iter().zip(&inertials) {
+        let (links, mut bodies, joint_names) = place_links(robot)?;
+        for (frame, inertial) in links.iter().zip(link_inertials(robot, extra)?) {
             if let Some(b) = frame.body {
-                bodies[b].inertia += link_inertia(inertial).to_parent(&Transform {
-                    e: frame.rotation.transpose(),
-                    r: frame.position,
-                });
+                let inertia =
+                    Inertia::from_com(inertial.mass, vec3(inertial.com), mat3(inertial.inertia));
+                bodies[b].inertia += inertia.expressed_in(&frame.rotation, &frame.position);
             }
         }
         let n = bodies.len();
@@ -163,12 +115,7 @@ impl TreeModel {
             gravity: vec3(robot.gravity),
             tcp_link: robot.tcp.link,
             tcp_offset: vec3(robot.tcp.offset),
-            x: vec![Transform::default(); n],
-            vel: vec![Motion::default(); n],
-            acc: vec![Motion::default(); n],
-            force: vec![Force::default(); n],
-            composite: vec![Inertia::default(); n],
-            world_pose: vec![(Mat3::identity(), Vec3::zeros()); n],
+            state: vec![State::default(); n],
         })
     }
 
@@ -184,37 +131,37 @@ impl TreeModel {
 
     /// M(q) of eq. (1), row-major `dof x dof`.
     pub fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) {
-        self.set_q(q);
+        self.update(q, true);
         self.crba(m);
     }
 
     /// C(q, qd) qd + g(q), the bias of eq. (1).
     pub fn bias(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) {
-        self.set_q(q);
+        self.update(q, true);
         self.rnea(Some(qd), None, true, h);
     }
 
     /// C(q, qd) qd alone.
     pub fn coriolis(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) {
-        self.set_q(q);
+        self.update(q, true);
         self.rnea(Some(qd), None, false, c);
     }
 
     /// g(q): the gradient of [`TreeModel::potential_energy`]. Eq. (68) prints the opposite sign
     /// for g_0 = [0, 0, -g]; with g_0 the acceleration of gravity, g = -d/dq sum m_j g_0^T O_cj.
     pub fn gravity(&mut self, q: &[f64], g: &mut [f64]) {
-        self.set_q(q);
+        self.update(q, true);
         self.rnea(None, None, true, g);
     }
 
     /// tau = M qdd + C qd + g by the recursive Newton-Euler algorithm.
     pub fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-        self.set_q(q);
+        self.update(q, true);
         self.rnea(Some(qd), Some(qdd), true, tau);
     }
 
-    /// M(q) and the bias with joint accelerations `qdd` (zero for the plain C qd + g), sharing
-    /// one evaluation of the joint transforms.
+    /// M(q) and the bias with joint accelerations `qdd` (`None` for the plain C qd + g), sharing
+    /// one kinematic pass.
     pub(crate) fn mass_and_bias(
         &mut self,
         q: &[f64],
@@ -223,7 +170,7 @@ impl TreeModel {
         m: &mut [f64],
         h: &mut [f64],
     ) {
-        self.set_q(q);
+        self.update(q, true);
         self.crba(m);
         self.rnea(Some(qd), qdd, true, h);
     }
@@ -231,12 +178,13 @@ impl TreeModel {
     /// Kinetic energy 1/2 qd^T M qd, summed body by body from the spatial velocities (so it is
     /// independent of the CRBA).
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> f64 {
-        self.set_q(q);
+        assert_eq!(qd.len(), self.dof(), "joint velocity vector");
+        self.update(q, true);
         let mut total = 0.0;
-        for i in 0..self.bodies.len() {
-            let v = self.joint_velocity(i, qd[i]);
-            self.vel[i] = v;
-            total += 0.5 * v.dot(&self.bodies[i].inertia.apply(&v));
+        for i in 0..self.state.len() {
+            let v = self.parent_motion(i, |s| s.vel) + self.state[i].s.scaled(qd[i]);
+            self.state[i].vel = v;
+            total += 0.5 * v.dot(&self.state[i].inertia.apply(&v));
         }
         total
     }
@@ -244,15 +192,15 @@ impl TreeModel {
     /// Potential energy -sum m_j g_0^T O_cj of the moving bodies (world-fixed links add only a
     /// constant and are left out).
     pub fn potential_energy(&mut self, q: &[f64]) -> f64 {
-        self.set_q(q);
-        self.update_world_poses();
-        let mut total = 0.0;
-        for (b, (rot, pos)) in self.bodies.iter().zip(&self.world_pose) {
-            total -= self
-                .gravity
-                .dot(&(rot * b.inertia.h + pos * b.inertia.mass));
-        }
-        total
+        self.update(q, false);
+        let moments = self.bodies.iter().zip(&self.state);
+        moments
+            .map(|(b, s)| {
+                -self
+                    .gravity
+                    .dot(&(s.rotation * b.inertia.h + s.origin * b.inertia.mass))
+            })
+            .sum()
     }
 
     /// The pose of link `link` in the world. Panics if `link` is out of range.
@@ -275,7 +223,7 @@ impl TreeModel {
         self.point_position(q, self.tcp_link, to_array(&self.tcp_offset))
     }
 
-    /// d(tcp position)/dq, row-major `3 x dof`.
+    /// d(tcp position)/dq, row-major `3 x dof`: column j is the velocity S_j gives the point.
     pub fn tcp_jacobian(&mut self, q: &[f64], jac: &mut [f64]) {
         let n = self.dof();
         assert_eq!(jac.len(), 3 * n, "tcp jacobian buffer");
@@ -283,8 +231,8 @@ impl TreeModel {
         jac.fill(0.0);
         let mut body = self.links[self.tcp_link].body;
         while let Some(j) = body {
-            let (rot, origin) = self.world_pose[j];
-            let column = (rot * self.bodies[j].axis).cross(&(tcp - origin));
+            let s = self.state[j].s;
+            let column = s.v + s.w.cross(&tcp);
             for k in 0..3 {
                 jac[k * n + j] = column[k];
             }
@@ -293,90 +241,83 @@ impl TreeModel {
     }
 
     fn link_world(&mut self, q: &[f64], link: usize) -> (Mat3, Vec3) {
-        self.set_q(q);
-        self.update_world_poses();
+        self.update(q, false);
         let frame = self.links[link];
         match frame.body {
             Some(b) => {
-                let (rot, pos) = self.world_pose[b];
-                (rot * frame.rotation, pos + rot * frame.position)
+                let s = &self.state[b];
+                (
+                    s.rotation * frame.rotation,
+                    s.origin + s.rotation * frame.position,
+                )
             }
             None => (frame.rotation, frame.position),
         }
     }
 
-    fn set_q(&mut self, q: &[f64]) {
+    /// Body poses, joint subspaces and (if `inertias`) world-frame inertias at q.
+    fn update(&mut self, q: &[f64], inertias: bool) {
         assert_eq!(q.len(), self.bodies.len(), "joint position vector");
-        for ((x, b), &qi) in self.x.iter_mut().zip(&self.bodies).zip(q) {
-            let (s, c) = qi.sin_cos();
-            x.e = b.p0 - b.p1 * s + b.p2 * (1.0 - c);
-            x.r = b.r;
-        }
-    }
-
-    fn update_world_poses(&mut self) {
-        for i in 0..self.bodies.len() {
-            let x = &self.x[i];
-            let (rot, pos) = match self.bodies[i].parent {
-                Some(p) => self.world_pose[p],
+        for (i, (b, &qi)) in self.bodies.iter().zip(q).enumerate() {
+            let (rot, org) = match b.parent {
+                Some(p) => (self.state[p].rotation, self.state[p].origin),
                 None => (Mat3::identity(), Vec3::zeros()),
             };
-            self.world_pose[i] = (rot * x.e.transpose(), pos + rot * x.r);
+            let (sin, cos) = qi.sin_cos();
+            let state = &mut self.state[i];
+            state.rotation = rot * (b.p0 + b.p1 * sin + b.p2 * (1.0 - cos));
+            state.origin = org + rot * b.r;
+            let z = state.rotation * b.axis;
+            state.s = Motion {
+                w: z,
+                v: state.origin.cross(&z),
+            };
+            if inertias {
+                state.inertia = b.inertia.expressed_in(&state.rotation, &state.origin);
+            }
         }
     }
 
-    fn joint_velocity(&self, i: usize, qd: f64) -> Motion {
-        let parent = match self.bodies[i].parent {
-            Some(p) => self.x[i].motion(&self.vel[p]),
-            None => Motion::default(),
-        };
-        Motion {
-            w: parent.w + self.bodies[i].axis * qd,
-            v: parent.v,
-        }
+    fn parent_motion(&self, i: usize, pick: impl Fn(&State) -> Motion) -> Motion {
+        self.bodies[i]
+            .parent
+            .map_or(Motion::default(), |p| pick(&self.state[p]))
     }
 
-    /// Composite-rigid-body algorithm (Featherstone 2008, table 6.2) on the current transforms.
+    /// Composite-rigid-body algorithm (Featherstone 2008, table 6.2). In world coordinates the
+    /// composite inertias are plain sums and M_ij = S_j . (I^c_i S_i).
     fn crba(&mut self, m: &mut [f64]) {
         let n = self.bodies.len();
         assert_eq!(m.len(), n * n, "mass matrix buffer");
-        for (c, b) in self.composite.iter_mut().zip(&self.bodies) {
-            *c = b.inertia;
+        for s in &mut self.state {
+            s.composite = s.inertia;
         }
         for i in (0..n).rev() {
             if let Some(p) = self.bodies[i].parent {
-                let moved = self.composite[i].to_parent(&self.x[i]);
-                self.composite[p] += moved;
+                let c = self.state[i].composite;
+                self.state[p].composite += c;
             }
         }
         m.fill(0.0);
         for i in 0..n {
-            let axis = self.bodies[i].axis;
-            let c = &self.composite[i];
-            // I^c_i S_i for S_i = (axis, 0).
-            let mut f = Force {
-                n: c.ibar * axis,
-                f: axis.cross(&c.h),
-            };
-            m[i * n + i] = axis.dot(&f.n);
+            let f = self.state[i].composite.apply(&self.state[i].s);
+            m[i * n + i] = self.state[i].s.dot(&f);
             let mut j = i;
             while let Some(p) = self.bodies[j].parent {
-                f = self.x[j].force_to_parent(&f);
                 j = p;
-                let mij = self.bodies[j].axis.dot(&f.n);
+                let mij = self.state[j].s.dot(&f);
                 m[i * n + j] = mij;
                 m[j * n + i] = mij;
             }
         }
     }
 
-    /// Recursive Newton-Euler algorithm (Featherstone 2008, table 5.1) on the current
-    /// transforms. Gravity enters as an upward acceleration of the world.
+    /// Recursive Newton-Euler algorithm (Featherstone 2008, table 5.1) in world coordinates,
+    /// where S_i-dot = v_i x S_i. Gravity enters as an upward acceleration of the world.
     fn rnea(&mut self, qd: Option<&[f64]>, qdd: Option<&[f64]>, gravity: bool, tau: &mut [f64]) {
         let n = self.bodies.len();
         assert_eq!(tau.len(), n, "joint torque buffer");
-        let speed = |i: usize| qd.map_or(0.0, |v| v[i]);
-        let accel = |i: usize| qdd.map_or(0.0, |v| v[i]);
+        let rate = |v: Option<&[f64]>, i: usize| v.map_or(0.0, |v| v[i]);
         let world = Motion {
             w: Vec3::zeros(),
             v: if gravity {
@@ -386,54 +327,107 @@ impl TreeModel {
             },
         };
         for i in 0..n {
-            let b = &self.bodies[i];
-            let (v_parent, a_parent) = match b.parent {
-                Some(p) => (self.vel[p], self.acc[p]),
+            let (v_parent, a_parent) = match self.bodies[i].parent {
+                Some(p) => (self.state[p].vel, self.state[p].acc),
                 None => (Motion::default(), world),
             };
-            let x = &self.x[i];
-            let joint = Motion {
-                w: b.axis * speed(i),
-                v: Vec3::zeros(),
-            };
-            let v = x.motion(&v_parent) + joint;
-            let mut a = x.motion(&a_parent) + v.cross_motion(&joint);
-            a.w += b.axis * accel(i);
-            self.force[i] = b.inertia.apply(&a) + v.cross_force(&b.inertia.apply(&v));
-            self.vel[i] = v;
-            self.acc[i] = a;
+            let state = &mut self.state[i];
+            let joint = state.s.scaled(rate(qd, i));
+            let v = v_parent + joint;
+            let a = a_parent + state.s.scaled(rate(qdd, i)) + v.cross_motion(&joint);
+            state.force = state.inertia.apply(&a) + v.cross_force(&state.inertia.apply(&v));
+            state.vel = v;
+            state.acc = a;
         }
         for i in (0..n).rev() {
-            let b = &self.bodies[i];
-            tau[i] = b.axis.dot(&self.force[i].n);
-            if let Some(p) = b.parent {
-                let back = self.x[i].force_to_parent(&self.force[i]);
-                self.force[p] += back;
+            tau[i] = self.state[i].s.dot(&self.state[i].force);
+            if let Some(p) = self.bodies[i].parent {
+                let f = self.state[i].force;
+                self.state[p].force += f;
             }
         }
     }
+}
+
+/// Places every link on the moving body it rides on (or the world) and creates one body per
+/// revolute joint.
+fn place_links(robot: &Robot) -> Result<(Vec<LinkFrame>, Vec<Body>, Vec<String>), ModelError> {
+    let mut links: Vec<LinkFrame> = Vec::with_capacity(robot.links.len());
+    let mut bodies = Vec::new();
+    let mut names = Vec::new();
+    for (index, link) in robot.links.iter().enumerate() {
+        let joint = &link.joint;
+        check_vector(&format!("joint '{}' origin", joint.name), joint.origin_xyz)?;
+        check_vector(&format!("joint '{}' rpy", joint.name), joint.origin_rpy)?;
+        let local = rpy_matrix(joint.origin_rpy);
+        let origin = vec3(joint.origin_xyz);
+        // The joint frame, in the coordinates of the body (or world) the parent rides on.
+        let (body, rotation, position) = match link.parent {
+            Some(p) if p >= index => {
+                return Err(ModelError::LinkOrder {
+                    index,
+                    name: link.name.clone(),
+                    parent: p,
+                })
+            }
+            Some(p) => {
+                let parent = links[p];
+                let pos = parent.position + parent.rotation * origin;
+                (parent.body, parent.rotation * local, pos)
+            }
+            None => (None, local, origin),
+        };
+        let frame = match joint.kind {
+            JointKind::Fixed => LinkFrame {
+                body,
+                rotation,
+                position,
+            },
+            JointKind::Revolute => {
+                let axis = unit_axis(&joint.name, joint.axis)?;
+                bodies.push(Body::new(body, rotation, position, axis));
+                names.push(joint.name.clone());
+                LinkFrame {
+                    body: Some(bodies.len() - 1),
+                    rotation: Mat3::identity(),
+                    position: Vec3::zeros(),
+                }
+            }
+        };
+        links.push(frame);
+    }
+    Ok((links, bodies, names))
+}
+
+/// Each link's inertial with the `extra` bodies on it folded in by eqs. (69)-(72).
+fn link_inertials(robot: &Robot, extra: &[(usize, Inertial)]) -> Result<Vec<Inertial>, ModelError> {
+    let mut inertials: Vec<Inertial> = robot.links.iter().map(|l| l.inertial).collect();
+    for (link, inertial) in robot.links.iter().zip(&inertials) {
+        check_inertial(&link.name, inertial)?;
+    }
+    for (index, inertial) in extra {
+        check_link(robot, "added body", *index)?;
+        check_inertial(&robot.links[*index].name, inertial)?;
+        inertials[*index] = combine_inertials(&[inertials[*index], *inertial]);
+    }
+    Ok(inertials)
 }
 
 impl Body {
     /// `rotation`/`origin`: the joint frame in the parent's coordinates at q = 0.
     fn new(parent: Option<usize>, rotation: Mat3, origin: Vec3, axis: Vec3) -> Body {
         let k = skew(&axis);
-        let p0 = rotation.transpose();
-        // E(q) = Rot(axis, q)^T R^T = (1 - sin q K + (1 - cos q) K^2) R^T.
+        // R_t Rot(axis, q) = R_t (1 + sin q K + (1 - cos q) K^2).
         Body {
             parent,
-            p1: k * p0,
-            p2: k * k * p0,
-            p0,
+            p0: rotation,
+            p1: rotation * k,
+            p2: rotation * k * k,
             r: origin,
             axis,
             inertia: Inertia::default(),
         }
     }
-}
-
-fn link_inertia(inertial: &Inertial) -> Inertia {
-    Inertia::from_com(inertial.mass, vec3(inertial.com), mat3(inertial.inertia))
 }
 
 fn unit_axis(joint: &str, axis: [f64; 3]) -> Result<Vec3, ModelError> {

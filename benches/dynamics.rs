@@ -1,0 +1,27 @@
+//! One evaluation of M_A, C_A qdot_a + g_A for the Nachi arm (five moving bodies, n_a = 3):
+//! what the closed-loop simulator pays per right-hand side.
+
+#[path = "../tests/dynamics_common/mod.rs"]
+mod dynamics_common;
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dynamics_common::nachi_robot;
+use servopt::model::ActuatedModel;
+
+fn mass_and_bias(c: &mut Criterion) {
+    let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
+    let qa = [-1.5708, 1.6176, 2.1925];
+    let dqa = [0.4, -0.3, 0.8];
+    let (mut m_a, mut h_a) = ([0.0; 9], [0.0; 3]);
+    c.bench_function("nachi mass_and_bias", |b| {
+        b.iter(|| {
+            model.mass_and_bias(black_box(&qa), black_box(&dqa), &mut m_a, &mut h_a);
+            black_box((&m_a, &h_a));
+        })
+    });
+}
+
+criterion_group!(benches, mass_and_bias);
+criterion_main!(benches);
