@@ -9,5 +9,6 @@
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
+pub mod cli;
 pub mod model;
 pub mod scenario;

@@ -187,8 +187,8 @@ pub fn nachi_robot() -> Robot {
     }
 }
 
-/// Seeds of the elbow-up branch for the task points P1 and P2 (rad).
-pub const SEED_P1: [f64; 3] = [-1.5, 1.6, 2.2];
+/// Seeds of the elbow-up branch for P1 and P2 (rad), as in the shipped scenario.
+pub const SEED_P1: [f64; 3] = [-1.57, 1.6, 2.2];
 pub const SEED_P2: [f64; 3] = [0.0, 1.7, 3.4];
 pub const P1: [f64; 3] = [0.0, -1.0, 0.5];
 pub const P2: [f64; 3] = [1.825, 0.0, 2.17];

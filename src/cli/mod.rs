@@ -1,0 +1,3 @@
+//! The `servopt` command line, one file per subcommand.
+
+pub mod robot;

@@ -1,0 +1,241 @@
+//! `servopt robot`: the manipulator's dynamics at given coordinates.
+//!
+//! With `--urdf FILE --q ...` it prints M(q), g(q) and M qdd + C qd + g of eq. (1) for the
+//! movable joints in the file's order; with a scenario and `--qa ...` it prints M_A, g_A and
+//! tau_a of eqs. (12)-(15) and the TCP position, optionally with catalog motors mounted by the
+//! scenario's actuator mounts (eqs. 69-72). All values SI: rad, rad/s, rad/s^2, kg m^2, N m, m.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde_json::json;
+
+use crate::model::urdf::robot_from_urdf_file;
+use crate::model::{motor_inertial, ActuatedModel};
+use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
+
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct RobotArgs {
+    /// Scenario file; the embedded default when omitted.
+    pub scenario: Option<PathBuf>,
+    /// Catalog file to use instead of the one the scenario names.
+    #[arg(long, value_name = "FILE", conflicts_with = "urdf")]
+    pub catalog: Option<PathBuf>,
+    /// Actuated coordinates q_a, rad, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "urdf"
+    )]
+    pub qa: Vec<f64>,
+    /// Actuated velocities, rad/s (zero when omitted).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "urdf"
+    )]
+    pub dqa: Vec<f64>,
+    /// Actuated accelerations, rad/s^2 (zero when omitted).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "urdf"
+    )]
+    pub ddqa: Vec<f64>,
+    /// Catalog ids of the motors to mount, one per actuator.
+    #[arg(long, value_delimiter = ',', conflicts_with = "urdf")]
+    pub motors: Vec<String>,
+    /// Evaluate a URDF robot instead of a scenario.
+    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    pub urdf: Option<PathBuf>,
+    /// URDF joint positions, rad, in the file's order of movable joints.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
+    pub q: Vec<f64>,
+    /// URDF joint velocities, rad/s (zero when omitted).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
+    pub dq: Vec<f64>,
+    /// URDF joint accelerations, rad/s^2 (zero when omitted).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "urdf"
+    )]
+    pub ddq: Vec<f64>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
+    let Some(urdf) = &args.urdf else {
+        bail!(
+            "servopt robot: scenario files need the scenario loader, not in this build; use --urdf"
+        );
+    };
+    print!("{}", urdf_report(urdf, args)?);
+    Ok(())
+}
+
+/// The `--urdf` output.
+pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
+    let robot = robot_from_urdf_file(path)?;
+    let names = &robot.coupling.actuated;
+    let state = State {
+        q: values("--q", &args.q, names, true)?,
+        dq: values("--dq", &args.dq, names, false)?,
+        ddq: values("--ddq", &args.ddq, names, false)?,
+    };
+    let result = evaluate(&robot, &[], &state)?;
+    Ok(render(names, &result, false, args.json))
+}
+
+/// The scenario output for `robot` with `actuators` (one per actuated coordinate, in order),
+/// mounting the `--motors` from `catalog` as `body`.
+pub fn scenario_report(
+    robot: &Robot,
+    actuators: &[Actuator],
+    body: MotorBody,
+    catalog: &Catalog,
+    args: &RobotArgs,
+) -> anyhow::Result<String> {
+    let names = &robot.coupling.actuated;
+    let state = State {
+        q: values("--qa", &args.qa, names, true)?,
+        dq: values("--dqa", &args.dqa, names, false)?,
+        ddq: values("--ddqa", &args.ddqa, names, false)?,
+    };
+    let extra = mounted_motors(actuators, body, catalog, &args.motors)?;
+    let result = evaluate(robot, &extra, &state)?;
+    Ok(render(names, &result, true, args.json))
+}
+
+/// The values of `flag`, one per coordinate; zeros when an optional flag is absent.
+fn values(flag: &str, given: &[f64], names: &[String], required: bool) -> anyhow::Result<Vec<f64>> {
+    let n = names.len();
+    match given.len() {
+        0 if !required => Ok(vec![0.0; n]),
+        len if len == n => Ok(given.to_vec()),
+        len => bail!(
+            "{flag}: expected {n} comma-separated values, one per coordinate ({}), got {len}",
+            names.join(", ")
+        ),
+    }
+}
+
+struct State {
+    q: Vec<f64>,
+    dq: Vec<f64>,
+    ddq: Vec<f64>,
+}
+
+struct Evaluation {
+    mass_matrix: Vec<Vec<f64>>,
+    gravity: Vec<f64>,
+    inverse_dynamics: Vec<f64>,
+    tcp: [f64; 3],
+}
+
+fn evaluate(robot: &Robot, extra: &[(usize, Inertial)], s: &State) -> anyhow::Result<Evaluation> {
+    let mut model = ActuatedModel::new(robot, extra)?;
+    let n = model.n_actuated();
+    let mut m = vec![0.0; n * n];
+    model.mass_and_bias(&s.q, &s.dq, &mut m, &mut vec![0.0; n]);
+    let mut gravity = vec![0.0; n];
+    model.gravity(&s.q, &mut gravity);
+    let mut tau = vec![0.0; n];
+    model.inverse_dynamics(&s.q, &s.dq, &s.ddq, &mut tau);
+    Ok(Evaluation {
+        mass_matrix: m.chunks(n.max(1)).map(<[f64]>::to_vec).collect(),
+        gravity,
+        inverse_dynamics: tau,
+        tcp: model.tcp_position(&s.q),
+    })
+}
+
+fn mounted_motors(
+    actuators: &[Actuator],
+    body: MotorBody,
+    catalog: &Catalog,
+    ids: &[String],
+) -> anyhow::Result<Vec<(usize, Inertial)>> {
+    if ids.is_empty() {
+        return Ok(Vec::new());
+    }
+    if ids.len() != actuators.len() {
+        bail!(
+            "--motors: expected {} catalog ids, one per actuator ({}), got {}",
+            actuators.len(),
+            actuators
+                .iter()
+                .map(|a| a.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            ids.len()
+        );
+    }
+    ids.iter()
+        .zip(actuators)
+        .map(|(id, actuator)| {
+            let (_, motor) = catalog.by_id(id).with_context(|| {
+                format!("--motors: no motor '{id}' in catalog '{}'", catalog.name)
+            })?;
+            Ok(motor_inertial(motor, &actuator.mount, body)?)
+        })
+        .collect()
+}
+
+fn render(names: &[String], e: &Evaluation, with_tcp: bool, as_json: bool) -> String {
+    if as_json {
+        let mut value = json!({
+            "mass_matrix": e.mass_matrix,
+            "gravity": e.gravity,
+            "inverse_dynamics": e.inverse_dynamics,
+        });
+        if with_tcp {
+            value["tcp_position"] = json!(e.tcp);
+        }
+        return format!("{value}\n");
+    }
+    const LABELS: [&str; 3] = [
+        "mass matrix [kg m^2]",
+        "gravity [N m]",
+        "inverse dynamics [N m]",
+    ];
+    let width = names
+        .iter()
+        .map(String::len)
+        .chain(LABELS.map(str::len))
+        .max()
+        .unwrap_or(0);
+    let header: String = names.iter().map(|n| format!(" {n:>14}")).collect();
+    let line = |label: &str, values: &[f64]| {
+        let cells: String = values.iter().map(|v| format!(" {v:>14.6}")).collect();
+        format!("{label:<width$}{cells}\n")
+    };
+    let mut out = format!("{:<width$}{header}\n", LABELS[0]);
+    for (name, values) in names.iter().zip(&e.mass_matrix) {
+        out += &line(name, values);
+    }
+    out += &format!("\n{:<width$}{header}\n", "");
+    out += &line(LABELS[1], &e.gravity);
+    out += &line(LABELS[2], &e.inverse_dynamics);
+    if with_tcp {
+        let p = e.tcp;
+        out += &format!("\ntcp position [m]  {:.6} {:.6} {:.6}\n", p[0], p[1], p[2]);
+    }
+    out
+}

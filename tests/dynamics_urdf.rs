@@ -1,0 +1,508 @@
+//! URDF import and the `servopt robot` handler.
+
+mod dynamics_common;
+
+use std::f64::consts::FRAC_PI_2;
+use std::io::Write;
+use std::path::Path;
+
+use clap::Parser;
+use dynamics_common::{diag, inertial, link, nachi_robot, rel_diff, Rng, P1, SEED_P1};
+use servopt::cli::robot::{scenario_report, urdf_report, RobotArgs};
+use servopt::model::urdf::{robot_from_urdf_file, robot_from_urdf_str};
+use servopt::model::{solve_ik, ActuatedModel, ModelError};
+use servopt::scenario::{
+    Actuator, Catalog, Coupling, JointKind, Motor, MotorBody, Mount, Reducer, Robot, Tcp,
+};
+
+const ARM: &str = r#"<?xml version="1.0"?>
+<robot name="arm">
+  <link name="base_link">
+    <inertial><mass value="50"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+  <link name="link1">
+    <inertial>
+      <origin xyz="0.01 0.02 0.15" rpy="0 0 1.5707963267948966"/>
+      <mass value="8"/>
+      <inertia ixx="0.2" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.3"/>
+    </inertial>
+  </link>
+  <link name="link2">
+    <inertial>
+      <origin xyz="0.3 0 0.01"/>
+      <mass value="5"/>
+      <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.2" iyz="0" izz="0.21"/>
+    </inertial>
+  </link>
+  <link name="link3">
+    <inertial>
+      <origin xyz="0.1 0.01 0"/>
+      <mass value="2"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/>
+    </inertial>
+  </link>
+  <link name="tool0"/>
+  <joint name="j1" type="revolute">
+    <parent link="base_link"/><child link="link1"/>
+    <origin xyz="0 0 0.3"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="2"/>
+  </joint>
+  <joint name="j2" type="continuous">
+    <parent link="link1"/><child link="link2"/>
+    <origin xyz="0 0.05 0.3" rpy="0 0.3 0"/>
+    <axis xyz="0 1 0"/>
+  </joint>
+  <joint name="j3" type="revolute">
+    <parent link="link2"/><child link="link3"/>
+    <origin xyz="0.6 0 0"/>
+    <axis xyz="0 0 2"/>
+    <limit lower="-3" upper="3" effort="100" velocity="2"/>
+  </joint>
+  <joint name="tool_joint" type="fixed">
+    <parent link="link3"/><child link="tool0"/>
+    <origin xyz="0.2 0 0"/>
+  </joint>
+</robot>
+"#;
+
+/// The same arm, written by hand. Link 1's inertia is yawed by 90 degrees: diag(0.5, 0.2, 0.3).
+fn arm_by_hand() -> Robot {
+    use JointKind::{Fixed, Revolute};
+    let mut link2 = link(
+        "link2",
+        Some(1),
+        "j2",
+        Revolute,
+        [0.0, 0.05, 0.3],
+        [0.0, 1.0, 0.0],
+        inertial(
+            5.0,
+            [0.3, 0.0, 0.01],
+            [[0.02, 0.001, 0.0], [0.001, 0.2, 0.0], [0.0, 0.0, 0.21]],
+        ),
+    );
+    link2.joint.origin_rpy = [0.0, 0.3, 0.0];
+    Robot {
+        gravity: [0.0, 0.0, -9.81],
+        links: vec![
+            link(
+                "base_link",
+                None,
+                "w",
+                Fixed,
+                [0.0; 3],
+                [0.0, 0.0, 1.0],
+                inertial(50.0, [0.0; 3], diag(1.0, 1.0, 1.0)),
+            ),
+            link(
+                "link1",
+                Some(0),
+                "j1",
+                Revolute,
+                [0.0, 0.0, 0.3],
+                [0.0, 0.0, 1.0],
+                inertial(8.0, [0.01, 0.02, 0.15], diag(0.5, 0.2, 0.3)),
+            ),
+            link2,
+            link(
+                "link3",
+                Some(2),
+                "j3",
+                Revolute,
+                [0.6, 0.0, 0.0],
+                [0.0, 0.0, 1.0],
+                inertial(2.0, [0.1, 0.01, 0.0], diag(0.01, 0.03, 0.03)),
+            ),
+            link(
+                "tool0",
+                Some(3),
+                "tool_joint",
+                Fixed,
+                [0.2, 0.0, 0.0],
+                [0.0, 0.0, 1.0],
+                inertial(0.0, [0.0; 3], diag(0.0, 0.0, 0.0)),
+            ),
+        ],
+        coupling: Coupling {
+            actuated: vec!["j1".into(), "j2".into(), "j3".into()],
+            psi: vec![
+                vec![1.0, 0.0, 0.0],
+                vec![0.0, 1.0, 0.0],
+                vec![0.0, 0.0, 1.0],
+            ],
+            offset: vec![0.0; 3],
+        },
+        tcp: Tcp {
+            link: 4,
+            offset: [0.0; 3],
+        },
+        loop_closures: vec![],
+    }
+}
+
+fn parse(text: &str) -> Result<Robot, ModelError> {
+    robot_from_urdf_str(text, Path::new("test.urdf"))
+}
+
+fn dynamics(robot: &Robot, q: &[f64], qd: &[f64]) -> (Vec<f64>, Vec<f64>, [f64; 3]) {
+    let mut model = ActuatedModel::new(robot, &[]).unwrap();
+    let n = q.len();
+    let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+    model.mass_and_bias(q, qd, &mut m, &mut h);
+    let tcp = model.tcp_position(q);
+    (m, h, tcp)
+}
+
+#[test]
+fn urdf_arm_matches_the_hand_built_tree() {
+    let imported = parse(ARM).unwrap();
+    assert_eq!(imported.coupling.actuated, ["j1", "j2", "j3"]);
+    assert_eq!(imported.links.len(), 5);
+    let by_hand = arm_by_hand();
+    let mut rng = Rng::new(51);
+    for _ in 0..20 {
+        let q = rng.vector(3, -3.0, 3.0);
+        let qd = rng.vector(3, -2.0, 2.0);
+        let (m1, h1, p1) = dynamics(&imported, &q, &qd);
+        let (m2, h2, p2) = dynamics(&by_hand, &q, &qd);
+        assert!(rel_diff(&m1, &m2) < 1e-14, "{m1:?}\n{m2:?}");
+        assert!(rel_diff(&h1, &h2) < 1e-14);
+        assert!(rel_diff(&p1, &p2) < 1e-14);
+    }
+}
+
+#[test]
+fn urdf_joint_order_is_the_files_order() {
+    // The same arm with j3 listed first: coordinates follow the file, not the tree.
+    let j3_start = ARM.find("  <joint name=\"j3\"").unwrap();
+    let j3_end = ARM[j3_start..].find("</joint>\n").unwrap() + j3_start + "</joint>\n".len();
+    let j1_start = ARM.find("  <joint name=\"j1\"").unwrap();
+    let reordered = [
+        &ARM[..j1_start],
+        &ARM[j3_start..j3_end],
+        &ARM[j1_start..j3_start],
+        &ARM[j3_end..],
+    ]
+    .concat();
+    let robot = parse(&reordered).unwrap();
+    assert_eq!(robot.coupling.actuated, ["j3", "j1", "j2"]);
+    let (m_file, _, _) = dynamics(&robot, &[0.3, 0.1, -0.2], &[0.0; 3]);
+    let (m_tree, _, _) = dynamics(&parse(ARM).unwrap(), &[0.1, -0.2, 0.3], &[0.0; 3]);
+    let perm = [2, 0, 1];
+    for r in 0..3 {
+        for c in 0..3 {
+            assert!((m_file[r * 3 + c] - m_tree[perm[r] * 3 + perm[c]]).abs() < 1e-14);
+        }
+    }
+}
+
+#[test]
+fn urdf_single_link_gravity_is_weight_times_lever() {
+    let text = r#"<robot name="p">
+      <link name="world"/>
+      <link name="bar"><inertial><origin xyz="0.4 0 0"/><mass value="3"/>
+        <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+      <joint name="pitch" type="revolute"><parent link="world"/><child link="bar"/>
+        <axis xyz="0 -1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    </robot>"#;
+    let robot = parse(text).unwrap();
+    let mut model = ActuatedModel::new(&robot, &[]).unwrap();
+    let mut g = [0.0];
+    // Horizontal bar, axis -y: lifting it (positive q) works against m g x_c.
+    model.gravity(&[0.0], &mut g);
+    assert!((g[0] - 3.0 * 9.81 * 0.4).abs() < 1e-12, "{g:?}");
+    model.gravity(&[FRAC_PI_2], &mut g);
+    assert!(g[0].abs() < 1e-12);
+}
+
+fn refused(text: &str) -> ModelError {
+    parse(text).expect_err("must be refused")
+}
+
+const LINK: &str = r#"<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#;
+
+fn two_joint_robot(second_type: &str, child_inertial: &str) -> String {
+    format!(
+        r#"<robot name="r">
+        <link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{child_inertial}</link>
+        <joint name="ab" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+          <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        <joint name="bc" type="{second_type}"><parent link="b"/><child link="c"/><axis xyz="1 0 0"/>
+          <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        </robot>"#
+    )
+}
+
+#[test]
+fn urdf_refuses_unsupported_joints() {
+    for kind in ["prismatic", "floating", "planar"] {
+        match refused(&two_joint_robot(kind, LINK)) {
+            ModelError::UrdfJointKind { joint, kind: k } => {
+                assert_eq!(joint, "bc");
+                assert_eq!(k, kind);
+            }
+            other => panic!("{kind}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn urdf_refuses_a_moving_link_without_inertial() {
+    let err = refused(&two_joint_robot("revolute", ""));
+    assert_eq!(
+        err,
+        ModelError::UrdfMissingInertial {
+            link: "c".into(),
+            joint: "bc".into()
+        }
+    );
+    assert!(err.to_string().contains("'c'"));
+    // A frame-only link on a fixed joint is fine.
+    assert!(parse(&two_joint_robot("fixed", "")).is_ok());
+}
+
+#[test]
+fn urdf_refuses_two_parents_loops_and_two_roots() {
+    let extra_joint = |parent: &str, child: &str| {
+        two_joint_robot("revolute", LINK).replace(
+            "</robot>",
+            &format!(r#"<joint name="extra" type="revolute"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#),
+        )
+    };
+    assert_eq!(
+        refused(&extra_joint("a", "c")),
+        ModelError::UrdfTwoParents {
+            link: "c".into(),
+            first: "bc".into(),
+            second: "extra".into()
+        }
+    );
+    assert!(matches!(
+        refused(&extra_joint("c", "a")),
+        ModelError::UrdfLoop { .. }
+    ));
+    let two_roots = two_joint_robot("revolute", LINK).replace(
+        "</robot>",
+        &format!(r#"<link name="d">{LINK}</link></robot>"#),
+    );
+    assert_eq!(
+        refused(&two_roots),
+        ModelError::UrdfRoots {
+            links: vec!["a".into(), "d".into()]
+        }
+    );
+}
+
+#[test]
+fn urdf_parse_errors_name_the_file() {
+    match refused("<robot name=\"x\"><link name=\"a\"></robot>") {
+        ModelError::UrdfParse { file, .. } => assert_eq!(file, Path::new("test.urdf")),
+        other => panic!("{other:?}"),
+    }
+    let missing = Path::new("/nonexistent/arm.urdf");
+    let err = robot_from_urdf_file(missing).unwrap_err();
+    assert!(err.to_string().contains("/nonexistent/arm.urdf"), "{err}");
+}
+
+#[derive(Parser)]
+struct Cli {
+    #[command(flatten)]
+    args: RobotArgs,
+}
+
+fn cli(line: &[&str]) -> RobotArgs {
+    Cli::try_parse_from(std::iter::once("robot").chain(line.iter().copied()))
+        .unwrap()
+        .args
+}
+
+fn arm_file() -> tempfile::NamedTempFile {
+    let mut file = tempfile::Builder::new().suffix(".urdf").tempfile().unwrap();
+    file.write_all(ARM.as_bytes()).unwrap();
+    file
+}
+
+#[test]
+fn robot_command_prints_urdf_dynamics_as_json() {
+    let file = arm_file();
+    let path = file.path().to_str().unwrap();
+    let args = cli(&[
+        "--urdf",
+        path,
+        "--q",
+        "-0.5,0.2,1",
+        "--dq",
+        "0.1,0,-0.3",
+        "--ddq",
+        "1,2,3",
+        "--json",
+    ]);
+    let out: serde_json::Value =
+        serde_json::from_str(&urdf_report(file.path(), &args).unwrap()).unwrap();
+    let (q, qd, qdd) = ([-0.5, 0.2, 1.0], [0.1, 0.0, -0.3], [1.0, 2.0, 3.0]);
+    let robot = arm_by_hand();
+    let mut model = ActuatedModel::new(&robot, &[]).unwrap();
+    let (mut m, mut g, mut tau) = (vec![0.0; 9], vec![0.0; 3], vec![0.0; 3]);
+    model.mass_and_bias(&q, &qd, &mut m, &mut vec![0.0; 3]);
+    model.gravity(&q, &mut g);
+    model.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+    let numbers = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|x| x.as_array().cloned().unwrap_or(vec![x.clone()]))
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(out.as_object().unwrap().len(), 3, "{out}");
+    assert!(rel_diff(&numbers(&out["mass_matrix"]), &m) < 1e-14);
+    assert!(rel_diff(&numbers(&out["gravity"]), &g) < 1e-14);
+    assert!(rel_diff(&numbers(&out["inverse_dynamics"]), &tau) < 1e-14);
+    let table = urdf_report(file.path(), &cli(&["--urdf", path, "--q", "0,0,0"])).unwrap();
+    assert!(
+        table.contains("mass matrix [kg m^2]") && table.contains("inverse dynamics [N m]"),
+        "{table}"
+    );
+}
+
+#[test]
+fn robot_command_rejects_wrong_value_counts() {
+    let file = arm_file();
+    let path = file.path().to_str().unwrap();
+    let err = urdf_report(file.path(), &cli(&["--urdf", path, "--q", "0.1,0.2"])).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "--q: expected 3 comma-separated values, one per coordinate (j1, j2, j3), got 2"
+    );
+    let err = urdf_report(
+        file.path(),
+        &cli(&["--urdf", path, "--q", "0,0,0", "--ddq", "1"]),
+    )
+    .unwrap_err();
+    assert!(err.to_string().starts_with("--ddq: expected 3"), "{err}");
+    assert!(Cli::try_parse_from(["robot", "--urdf", path, "--q", "0,x,0"]).is_err());
+}
+
+fn test_motor(id: &str, mass: f64) -> Motor {
+    Motor {
+        id: id.into(),
+        index: 1,
+        brand: "Test".into(),
+        model: id.into(),
+        rated_torque: 10.0,
+        max_torque: 30.0,
+        rated_speed: 300.0,
+        max_speed: 400.0,
+        rated_power: 3000.0,
+        bus_voltage: 320.0,
+        rated_current: 8.0,
+        max_current: 24.0,
+        rotor_inertia: 1e-3,
+        size: [0.3, 0.15, 0.15],
+        shaft_diameter: 0.024,
+        mass,
+        inductance_q: 5e-3,
+        inductance_d: 5e-3,
+        flux_linkage: 0.2,
+        resistance: 0.5,
+        pole_pairs: 4,
+        back_emf_constant: 1.0,
+    }
+}
+
+fn nachi_actuators() -> Vec<Actuator> {
+    let reducer = Reducer {
+        ratio: 100.0,
+        efficiency: 0.85,
+        inertia: 2e-4,
+        viscous_friction: 1e-3,
+        motor_viscous_friction: 5e-4,
+        max_output_torque: 7840.0,
+        max_input_speed: 471.0,
+    };
+    let mount = |link, position, axis| Mount {
+        link,
+        position,
+        axis,
+    };
+    [
+        ("J1", mount(0, [-0.25, 0.0, 0.15], [0.0, 0.0, 1.0])),
+        ("J2", mount(1, [0.25, 0.35, 0.71], [0.0, 1.0, 0.0])),
+        ("J3", mount(1, [0.25, -0.35, 0.71], [0.0, 1.0, 0.0])),
+    ]
+    .into_iter()
+    .enumerate()
+    .map(|(k, (name, mount))| Actuator {
+        name: name.into(),
+        coordinate: k,
+        reducer,
+        mount,
+    })
+    .collect()
+}
+
+#[test]
+fn robot_command_prints_actuated_dynamics_with_mounted_motors() {
+    let robot = nachi_robot();
+    let catalog = Catalog {
+        name: "test".into(),
+        source: "test".into(),
+        hash: String::new(),
+        motors: vec![test_motor("light", 10.0), test_motor("heavy", 30.0)],
+    };
+    let mut model = ActuatedModel::new(&robot, &[]).unwrap();
+    let ik = solve_ik(&mut model, P1, &SEED_P1, 1e-12).unwrap();
+    let qa = ik
+        .qa
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let run = |motors: &[&str]| -> serde_json::Value {
+        let mut line = vec!["--qa", qa.as_str(), "--json"];
+        let joined = motors.join(",");
+        if !motors.is_empty() {
+            line.extend(["--motors", joined.as_str()]);
+        }
+        let text = scenario_report(
+            &robot,
+            &nachi_actuators(),
+            MotorBody::Box,
+            &catalog,
+            &cli(&line),
+        )
+        .unwrap();
+        serde_json::from_str(&text).unwrap()
+    };
+    let bare = run(&[]);
+    let tcp: Vec<f64> = bare["tcp_position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(rel_diff(&tcp, &P1) < 1e-10, "{tcp:?}");
+    let mounted = run(&["light", "heavy", "heavy"]);
+    let m00 = |v: &serde_json::Value| v["mass_matrix"][0][0].as_f64().unwrap();
+    // Motors 2 and 3 ride the turret 0.35 m off the waist axis along y and 0.25 m ahead.
+    let added = 2.0 * 30.0 * (0.25f64.powi(2) + 0.35f64.powi(2));
+    assert!(
+        m00(&mounted) - m00(&bare) > added,
+        "{} vs {}",
+        m00(&mounted),
+        m00(&bare)
+    );
+    let err = scenario_report(
+        &robot,
+        &nachi_actuators(),
+        MotorBody::Box,
+        &catalog,
+        &cli(&["--qa", &qa, "--motors", "light,nope,heavy"]),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "--motors: no motor 'nope' in catalog 'test'"
+    );
+}
