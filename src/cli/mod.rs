@@ -44,7 +44,7 @@ pub enum Command {
     /// Simulate one design (motors and gains) through the task.
     Simulate(simulate::Args),
     /// Evaluate the robot's kinematics and dynamics at given coordinates.
-    Robot(robot::Args),
+    Robot(robot::RobotArgs),
     /// Validate a scenario and its catalog, summarise them and lint the catalog.
     Check(check::Args),
     /// Write plots and tables of a front and a chosen design.
@@ -85,7 +85,7 @@ pub fn run(command: &Command) -> anyhow::Result<ExitCode> {
         Command::Explore(args) => explore::run(args),
         Command::Optimize(args) => optimize::run(args),
         Command::Simulate(args) => simulate::run(args),
-        Command::Robot(args) => robot::run(args),
+        Command::Robot(args) => robot::run(args).map(|()| ExitCode::SUCCESS),
         Command::Check(args) => check::run(args),
         Command::Report(args) => report::run(args),
     }
