@@ -137,7 +137,11 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let children: Vec<(Vec<f64>, Vec<f64>)> = (0..engine.config.population)
             .map(|_| {
                 let genome = engine.codec.random_genome(&mut engine.rng);
-                engine.unique(genome, &mut seen)
+                // A space smaller than the population forces duplicates.
+                engine.unique(genome.clone(), &mut seen).unwrap_or_else(|| {
+                    let x = engine.codec.decode(&genome);
+                    (genome, x)
+                })
             })
             .collect();
         engine.population = engine.evaluate(children)?;
@@ -305,14 +309,17 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         &self.hash
     }
 
-    /// N children by crowded tournament, SBX and mutation, made unique.
+    /// Up to N children by crowded tournament, SBX and mutation. A child that duplicates a
+    /// member or an earlier child and cannot be made unique is dropped, so that the
+    /// population never holds two copies of a design once it has none.
     fn breed(&mut self) -> Vec<(Vec<f64>, Vec<f64>)> {
         let n = self.config.population;
         let mut seen: HashSet<Vec<u64>> =
             self.population.iter().map(|i| key(&i.design.x)).collect();
         let mut contestants = Contestants::new(n);
         let mut children = Vec::with_capacity(n);
-        while children.len() < n {
+        let rate = self.config.mutation_rate(self.codec.len());
+        for pair in 0..n.div_ceil(2) {
             let a = self.tournament(&mut contestants);
             let b = self.tournament(&mut contestants);
             let (pa, pb) = (&self.population[a].genome, &self.population[b].genome);
@@ -327,11 +334,9 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             } else {
                 (pa.to_vec(), pb.to_vec())
             };
-            for mut child in [c1, c2] {
-                if children.len() == n {
-                    break;
-                }
-                let rate = self.config.mutation_rate(self.codec.len());
+            // With an odd N the last pair has room for one child.
+            let room = (n - 2 * pair).min(2);
+            for mut child in [c1, c2].into_iter().take(room) {
                 mutate(
                     &mut child,
                     self.codec.intervals(),
@@ -339,7 +344,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
                     self.config.eta_m,
                     &mut self.rng,
                 );
-                children.push(self.unique(child, &mut seen));
+                children.extend(self.unique(child, &mut seen));
             }
         }
         children
@@ -371,31 +376,29 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
 
     /// Returns `genome` with its decoded vector, altered if needed so that the decoded
     /// vector is not in `seen`: first by mutating one more gene at a time, then by uniform
-    /// resampling. A duplicate survives only when those fail (a tiny or exhausted space).
+    /// resampling. `None` when all attempts collide (a tiny or crowded discrete space).
     fn unique(
         &mut self,
         mut genome: Vec<f64>,
         seen: &mut HashSet<Vec<u64>>,
-    ) -> (Vec<f64>, Vec<f64>) {
-        let mut x = self.codec.decode(&genome);
-        for attempt in 0..REMUTATIONS + RESAMPLES {
-            if seen.insert(key(&x)) {
-                return (genome, x);
-            }
-            if attempt < REMUTATIONS {
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        for attempt in 0..=REMUTATIONS + RESAMPLES {
+            if attempt > REMUTATIONS {
+                genome = self.codec.random_genome(&mut self.rng);
+            } else if attempt > 0 {
                 mutate_one(
                     &mut genome,
                     self.codec.intervals(),
                     self.config.eta_m,
                     &mut self.rng,
                 );
-            } else {
-                genome = self.codec.random_genome(&mut self.rng);
             }
-            x = self.codec.decode(&genome);
+            let x = self.codec.decode(&genome);
+            if seen.insert(key(&x)) {
+                return Some((genome, x));
+            }
         }
-        seen.insert(key(&x));
-        (genome, x)
+        None
     }
 
     /// Evaluates in parallel, in order, then checks and sanitizes the results.

@@ -56,23 +56,19 @@ fn sbx_gene(y1: f64, y2: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> (f
     (clamp(c1, b), clamp(c2, b))
 }
 
-/// Polynomial mutation of each gene with probability `probability`. Returns whether any
-/// gene was mutated.
+/// Polynomial mutation of each gene with probability `probability`.
 pub(crate) fn mutate(
     genome: &mut [f64],
     bounds: &[Interval],
     probability: f64,
     eta: f64,
     rng: &mut ChaCha8Rng,
-) -> bool {
-    let mut changed = false;
+) {
     for (y, b) in genome.iter_mut().zip(bounds) {
         if rng.random::<f64>() < probability {
             *y = mutate_gene(*y, *b, eta, rng);
-            changed = true;
         }
     }
-    changed
 }
 
 /// Mutates one gene chosen uniformly at random: used to push a duplicate child away.

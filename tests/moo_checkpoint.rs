@@ -1,0 +1,159 @@
+//! Checkpoints: exact resumption, refusal of a different setup, atomic and checked files.
+
+use std::fs;
+
+use servopt::moo::testproblems::{MixedZdt, Tnk};
+use servopt::moo::{Checkpoint, Config, MooError, Nsga2, Problem};
+
+fn config(threads: usize) -> Config {
+    Config {
+        population: 40,
+        seed: 11,
+        threads,
+        ..Config::default()
+    }
+}
+
+fn steps<P: Problem>(engine: &mut Nsga2<'_, P>, n: usize) {
+    for _ in 0..n {
+        engine.step().expect("step");
+    }
+}
+
+#[test]
+fn resumed_run_equals_the_uninterrupted_one_bit_for_bit() {
+    let problem = MixedZdt::default();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("run.json");
+
+    let mut first = Nsga2::new(&problem, config(1)).expect("setup");
+    steps(&mut first, 10);
+    first.checkpoint().save(&path).expect("save");
+    assert!(!dir.path().join("run.json.tmp").exists());
+    drop(first);
+
+    // Resumed with another thread count, which must not matter.
+    let loaded = Checkpoint::load(&path).expect("load");
+    let mut resumed = Nsga2::resume(&problem, config(2), loaded).expect("resume");
+    assert_eq!(resumed.generation(), 10);
+    steps(&mut resumed, 10);
+
+    let mut straight = Nsga2::new(&problem, config(1)).expect("setup");
+    steps(&mut straight, 20);
+
+    let (a, b) = (resumed.checkpoint(), straight.checkpoint());
+    assert_eq!(a.generation, 20);
+    assert_eq!((a.evaluations, &a.rng), (b.evaluations, &b.rng));
+    let bits = |c: &Checkpoint| -> Vec<u64> {
+        c.population
+            .iter()
+            .flat_map(|i| {
+                let d = i.design();
+                d.x.iter()
+                    .chain(&d.objectives)
+                    .chain(&d.constraints)
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(resumed.report().front, straight.report().front);
+}
+
+#[test]
+fn a_different_setup_is_refused() {
+    let problem = Tnk::default();
+    let engine = Nsga2::new(&problem, config(1)).expect("setup");
+    let saved = engine.checkpoint();
+
+    let other_seed = Config {
+        seed: 12,
+        ..config(1)
+    };
+    let err = Nsga2::resume(&problem, other_seed, saved.clone()).err();
+    assert!(
+        matches!(err, Some(MooError::CheckpointMismatch { .. })),
+        "{err:?}"
+    );
+
+    let other_problem = MixedZdt::default();
+    let err = Nsga2::resume(&other_problem, config(1), saved.clone()).err();
+    assert!(
+        matches!(err, Some(MooError::CheckpointMismatch { .. })),
+        "{err:?}"
+    );
+
+    // Settings that do not steer the search may change.
+    let relaxed = Config {
+        threads: 3,
+        generations: 5000,
+        ..config(1)
+    };
+    assert!(Nsga2::resume(&problem, relaxed, saved).is_ok());
+}
+
+#[test]
+fn damaged_checkpoints_are_errors() {
+    let problem = Tnk::default();
+    let engine = Nsga2::new(&problem, config(1)).expect("setup");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("run.json");
+
+    let mut tampered = engine.checkpoint();
+    let json = serde_json::to_string(&tampered).expect("json");
+    let moved = json.replacen("\"x\":[", "\"x\":[0.5,", 1);
+    fs::write(&path, moved).expect("write");
+    let err =
+        Checkpoint::load(&path).and_then(|c| Nsga2::resume(&problem, config(1), c).map(|_| ()));
+    assert!(
+        matches!(err, Err(MooError::CheckpointCorrupt(_))),
+        "{err:?}"
+    );
+
+    let mut short = engine.checkpoint();
+    short.population.pop();
+    let err = Nsga2::resume(&problem, config(1), short).err();
+    assert!(
+        matches!(err, Some(MooError::CheckpointCorrupt(_))),
+        "{err:?}"
+    );
+
+    let mut future = engine.checkpoint();
+    future.format += 1;
+    future.save(&path).expect("save");
+    assert!(matches!(
+        Checkpoint::load(&path),
+        Err(MooError::CheckpointCorrupt(_))
+    ));
+
+    fs::write(&path, "{ not json").expect("write");
+    assert!(matches!(Checkpoint::load(&path), Err(MooError::Json(_))));
+    let missing = dir.path().join("missing.json");
+    assert!(matches!(
+        Checkpoint::load(&missing),
+        Err(MooError::Io { .. })
+    ));
+    let no_dir = dir.path().join("no/such/dir/run.json");
+    assert!(matches!(
+        engine.checkpoint().save(&no_dir),
+        Err(MooError::Io { .. })
+    ));
+}
+
+#[test]
+fn saving_replaces_the_previous_checkpoint() {
+    let problem = Tnk::default();
+    let mut engine = Nsga2::new(&problem, config(1)).expect("setup");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("run.json");
+    engine.checkpoint().save(&path).expect("save");
+    engine.step().expect("step");
+    engine.checkpoint().save(&path).expect("save again");
+    assert_eq!(Checkpoint::load(&path).expect("load").generation, 1);
+    let names: Vec<_> = fs::read_dir(dir.path())
+        .expect("list")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(names, vec!["run.json"]);
+}

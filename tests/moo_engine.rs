@@ -1,0 +1,298 @@
+//! Behaviour of the NSGA-II driver: determinism, robustness, duplicates, reporting, control.
+
+use std::collections::HashSet;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use servopt::moo::testproblems::{MixedZdt, Tnk, Zdt, ZdtShape};
+use servopt::moo::{
+    Config, Evaluation, GenerationReport, MooError, Nsga2, Problem, Stop, Variable,
+    LEAST_INFEASIBLE_SHOWN,
+};
+
+fn config(seed: u64, threads: usize) -> Config {
+    Config {
+        population: 40,
+        generations: 30,
+        seed,
+        threads,
+        ..Config::default()
+    }
+}
+
+/// Bit patterns of every member's decision vector and objectives, in population order.
+fn fingerprint<P: Problem>(engine: &Nsga2<'_, P>) -> Vec<Vec<u64>> {
+    engine
+        .population()
+        .iter()
+        .map(|i| {
+            let d = i.design();
+            d.x.iter()
+                .chain(&d.objectives)
+                .map(|v| v.to_bits())
+                .collect()
+        })
+        .collect()
+}
+
+fn run_steps<'a, P: Problem>(problem: &'a P, config: Config, steps: usize) -> Nsga2<'a, P> {
+    let mut engine = Nsga2::new(problem, config).expect("valid setup");
+    for _ in 0..steps {
+        engine.step().expect("step");
+    }
+    engine
+}
+
+#[test]
+fn same_seed_gives_the_same_run_at_any_thread_count() {
+    let problem = MixedZdt::default();
+    let single = fingerprint(&run_steps(&problem, config(7, 1), 30));
+    for threads in [2, 4] {
+        let parallel = fingerprint(&run_steps(&problem, config(7, threads), 30));
+        assert_eq!(single, parallel, "{threads} threads");
+    }
+    let other_seed = fingerprint(&run_steps(&problem, config(8, 1), 30));
+    assert_ne!(single, other_seed);
+}
+
+/// Counts evaluations and fails in the ways a simulation can: NaN, infinity, blow-ups.
+struct Fragile {
+    inner: Tnk,
+    calls: AtomicUsize,
+}
+
+impl Problem for Fragile {
+    fn variables(&self) -> &[Variable] {
+        self.inner.variables()
+    }
+    fn n_objectives(&self) -> usize {
+        2
+    }
+    fn n_constraints(&self) -> usize {
+        2
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        let mut e = self.inner.evaluate(x);
+        if x[0] > 2.5 {
+            e.objectives[1] = f64::NAN;
+        } else if x[1] > 2.5 {
+            e.constraints[0] = f64::NEG_INFINITY;
+        } else if x[0] + x[1] > 4.0 {
+            e.objectives[0] = f64::INFINITY;
+            e.constraints[1] = f64::NAN;
+        }
+        e
+    }
+}
+
+#[test]
+fn non_finite_results_are_penalized_and_parents_never_reevaluated() {
+    let problem = Fragile {
+        inner: Tnk::default(),
+        calls: AtomicUsize::new(0),
+    };
+    let engine = run_steps(&problem, config(3, 2), 25);
+    assert_eq!(problem.calls.load(Ordering::Relaxed), 40 * 26);
+    assert_eq!(engine.evaluations(), 40 * 26);
+    let report = engine.report();
+    assert!(!report.no_feasible);
+    for d in &report.front {
+        assert!(
+            d.is_feasible() && d.objectives.iter().all(|f| f.is_finite()),
+            "{d:?}"
+        );
+        assert!(d.x[0] <= 2.5 && d.x[1] <= 2.5);
+    }
+    assert!(report.hypervolume > 0.0);
+}
+
+fn distinct<P: Problem>(engine: &Nsga2<'_, P>) -> usize {
+    let xs: HashSet<Vec<u64>> = fingerprint(engine).into_iter().collect();
+    xs.len()
+}
+
+#[test]
+fn population_holds_no_duplicates_when_avoidable() {
+    // Continuous: crossover-free copies are frequent, and must be pushed apart.
+    let zdt = Zdt::new(ZdtShape::Zdt1, 5);
+    let engine = run_steps(&zdt, config(1, 1), 30);
+    assert_eq!(distinct(&engine), 40);
+    // 100 integer points for 40 members: duplicates are avoidable but drawn often.
+    let grid = Grid(vec![
+        Variable::integer("a", 0.0, 9.0),
+        Variable::integer("b", 0.0, 9.0),
+    ]);
+    let engine = run_steps(&grid, config(1, 1), 30);
+    assert_eq!(distinct(&engine), 40);
+}
+
+/// Minimizes (a, 9 - a + b) over a small integer grid, with a constraint always met.
+struct Grid(Vec<Variable>);
+
+impl Problem for Grid {
+    fn variables(&self) -> &[Variable] {
+        &self.0
+    }
+    fn n_objectives(&self) -> usize {
+        2
+    }
+    fn n_constraints(&self) -> usize {
+        1
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        Evaluation {
+            objectives: vec![x[0], 9.0 - x[0] + x[1]],
+            constraints: vec![1.0],
+        }
+    }
+}
+
+/// A problem no design satisfies: violation is 1 + x.
+struct Impossible(Vec<Variable>);
+
+impl Problem for Impossible {
+    fn variables(&self) -> &[Variable] {
+        &self.0
+    }
+    fn n_objectives(&self) -> usize {
+        1
+    }
+    fn n_constraints(&self) -> usize {
+        1
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        Evaluation {
+            objectives: vec![-x[0]],
+            constraints: vec![-1.0 - x[0]],
+        }
+    }
+}
+
+#[test]
+fn without_feasible_designs_the_report_shows_the_least_infeasible() {
+    let problem = Impossible(vec![Variable::real("x", 0.0, 10.0)]);
+    let report = run_steps(&problem, config(5, 1), 20).report();
+    assert!(report.no_feasible);
+    assert_eq!(report.feasible, 0);
+    assert_eq!(report.hypervolume, 0.0);
+    assert_eq!(report.front.len(), LEAST_INFEASIBLE_SHOWN);
+    let violations: Vec<f64> = report.front.iter().map(|d| d.violation).collect();
+    assert!(
+        violations.windows(2).all(|w| w[0] <= w[1]),
+        "{violations:?}"
+    );
+    // Selection drives towards x = 0, where the violation is least.
+    assert!(violations[0] < 1.01, "{violations:?}");
+}
+
+#[test]
+fn run_observes_each_generation_and_honours_cancel() {
+    let problem = Zdt::new(ZdtShape::Zdt2, 6);
+    let mut engine = Nsga2::new(
+        &problem,
+        Config {
+            generations: 5,
+            ..config(2, 1)
+        },
+    )
+    .expect("setup");
+    let mut seen = Vec::new();
+    let stop = engine.run(
+        &mut |r: &GenerationReport| seen.push(r.generation),
+        &AtomicBool::new(false),
+    );
+    assert_eq!(stop.expect("run"), Stop::Completed);
+    assert_eq!(seen, vec![1, 2, 3, 4, 5]);
+
+    let mut engine = Nsga2::new(&problem, config(2, 1)).expect("setup");
+    let cancel = AtomicBool::new(false);
+    let mut observer = |r: &GenerationReport| {
+        assert!(r.eval_seconds >= 0.0 && r.engine_seconds >= 0.0);
+        assert_eq!(r.evaluations, 40 * (r.generation + 1));
+        if r.generation == 3 {
+            cancel.store(true, Ordering::Relaxed);
+        }
+    };
+    assert_eq!(
+        engine.run(&mut observer, &cancel).expect("run"),
+        Stop::Cancelled
+    );
+    assert_eq!(engine.generation(), 3);
+}
+
+/// Returns one objective too many.
+struct Misshapen(Vec<Variable>);
+
+impl Problem for Misshapen {
+    fn variables(&self) -> &[Variable] {
+        &self.0
+    }
+    fn n_objectives(&self) -> usize {
+        1
+    }
+    fn n_constraints(&self) -> usize {
+        0
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        Evaluation {
+            objectives: vec![x[0], x[0]],
+            constraints: vec![],
+        }
+    }
+}
+
+#[test]
+fn bad_settings_and_problems_are_errors() {
+    let zdt = Zdt::new(ZdtShape::Zdt1, 3);
+    let bad_configs = [
+        Config {
+            population: 1,
+            ..Config::default()
+        },
+        Config {
+            crossover_probability: 1.5,
+            ..Config::default()
+        },
+        Config {
+            mutation_probability: Some(-0.1),
+            ..Config::default()
+        },
+        Config {
+            eta_m: f64::NAN,
+            ..Config::default()
+        },
+    ];
+    for c in bad_configs {
+        assert!(matches!(Nsga2::new(&zdt, c), Err(MooError::Config(_))));
+    }
+    let log_of_zero = Grid(vec![Variable::real("x", 0.0, 1.0).log()]);
+    assert!(matches!(
+        Nsga2::new(&log_of_zero, Config::default()),
+        Err(MooError::Variable { .. })
+    ));
+    let misshapen = Misshapen(vec![Variable::real("x", 0.0, 1.0)]);
+    assert!(matches!(
+        Nsga2::new(&misshapen, Config::default()),
+        Err(MooError::EvaluationShape {
+            objectives: 2,
+            expected_objectives: 1,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn defaults_follow_the_papers_table() {
+    let c = Config::default();
+    assert_eq!((c.population, c.generations), (100, 1300));
+    assert_eq!(
+        (c.crossover_probability, c.eta_c, c.eta_m),
+        (0.7, 20.0, 20.0)
+    );
+    assert_eq!(c.mutation_rate(12), 1.0 / 12.0);
+    let json = serde_json::to_string(&c).expect("serializable");
+    assert_eq!(
+        serde_json::from_str::<Config>(&json).expect("round trip"),
+        c
+    );
+}
