@@ -100,7 +100,7 @@ fn damaged_checkpoints_are_errors() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("run.json");
 
-    let mut tampered = engine.checkpoint();
+    let tampered = engine.checkpoint();
     let json = serde_json::to_string(&tampered).expect("json");
     let moved = json.replacen("\"x\":[", "\"x\":[0.5,", 1);
     fs::write(&path, moved).expect("write");

@@ -12,7 +12,8 @@ pub struct Bounds {
     pub nadir: Vec<f64>,
 }
 
-/// NSGA-II settings. Defaults follow Deb et al. (2002), Table 2 and Section VI.
+/// NSGA-II settings. Defaults are the servopt paper's (Padilla-Garcia et al., Table 2); the
+/// operators' distribution indices are also Deb et al.'s (2002) choice.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {

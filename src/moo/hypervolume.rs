@@ -16,6 +16,7 @@
 use super::config::Bounds;
 use super::error::MooError;
 use super::ranking::dominance;
+use super::staircase::Staircase;
 use std::cmp::Ordering;
 
 /// Reference point coordinate of the normalized hypervolume, in every objective.
@@ -146,28 +147,16 @@ fn area_2d(mut points: Vec<(f64, f64)>, r: (f64, f64)) -> f64 {
 /// (f1, f2) staircase of all points seen so far.
 fn volume_3d(mut points: Vec<Vec<f64>>, r: &[f64]) -> f64 {
     points.sort_by(|a, b| a[2].total_cmp(&b[2]));
-    let mut stair: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+    let mut stair = Staircase::default();
     let mut vol = 0.0;
     for (i, p) in points.iter().enumerate() {
-        insert_step(&mut stair, (p[0], p[1]));
+        stair.insert((p[0], p[1]));
         let top = points.get(i + 1).map_or(r[2], |q| q[2]);
         if top > p[2] {
-            vol += staircase_area(&stair, (r[0], r[1])) * (top - p[2]);
+            vol += staircase_area(stair.steps(), (r[0], r[1])) * (top - p[2]);
         }
     }
     vol
-}
-
-/// Adds `p` to a staircase sorted by increasing x and strictly decreasing y, dropping the
-/// steps it dominates; a dominated `p` leaves it unchanged.
-fn insert_step(stair: &mut Vec<(f64, f64)>, p: (f64, f64)) {
-    let at_or_left = stair.partition_point(|q| q.0 <= p.0);
-    if at_or_left > 0 && stair[at_or_left - 1].1 <= p.1 {
-        return;
-    }
-    let start = stair.partition_point(|q| q.0 < p.0);
-    let end = start + stair[start..].iter().take_while(|q| q.1 >= p.1).count();
-    stair.splice(start..end, [p]);
 }
 
 fn staircase_area(stair: &[(f64, f64)], r: (f64, f64)) -> f64 {
@@ -232,14 +221,5 @@ mod tests {
         let sliced = volume_by_slicing(pts, &r);
         assert!(sweep > 0.1);
         assert!((sweep - sliced).abs() < 1e-12, "{sweep} vs {sliced}");
-    }
-
-    #[test]
-    fn staircase_keeps_only_non_dominated_steps() {
-        let mut s = Vec::new();
-        for p in [(0.5, 0.5), (0.2, 0.8), (0.6, 0.6), (0.5, 0.4), (0.9, 0.1)] {
-            insert_step(&mut s, p);
-        }
-        assert_eq!(s, vec![(0.2, 0.8), (0.5, 0.4), (0.9, 0.1)]);
     }
 }

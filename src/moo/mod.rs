@@ -14,6 +14,7 @@ pub mod hypervolume;
 mod operators;
 pub mod problem;
 mod ranking;
+mod staircase;
 pub mod testproblems;
 
 pub use checkpoint::{setup_hash, Checkpoint, RngState};

@@ -6,6 +6,8 @@
 
 use std::cmp::Ordering;
 
+use super::staircase::Staircase;
+
 /// The fronts of a set and, for each member, its front index and crowding distance.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Ranking {
@@ -72,64 +74,116 @@ pub(crate) fn constrained_fronts(
 ) -> Vec<Vec<usize>> {
     let (feasible, mut infeasible): (Vec<usize>, Vec<usize>) =
         (0..violation.len()).partition(|&i| violation[i] <= 0.0);
-    let mut fronts = pareto_fronts(&feasible, objectives, m, needed);
-    let mut count = feasible.len().min(needed);
     infeasible.sort_by(|&a, &b| violation[a].total_cmp(&violation[b]));
-    for group in infeasible.chunk_by(|&a, &b| violation[a] == violation[b]) {
-        if count >= needed {
-            break;
-        }
-        count += group.len();
-        fronts.push(group.to_vec());
-    }
-    fronts
+    let by_violation = infeasible
+        .chunk_by(|&a, &b| violation[a] == violation[b])
+        .map(<[usize]>::to_vec);
+    let mut count = 0;
+    pareto_fronts(&feasible, objectives, m)
+        .into_iter()
+        .chain(by_violation)
+        .take_while(|front| {
+            let more = count < needed;
+            count += front.len();
+            more
+        })
+        .collect()
 }
 
-/// Deb's fast non-dominated sort on the members `ids`: each pair is compared once, then
-/// fronts are peeled by decrementing domination counts.
-fn pareto_fronts(ids: &[usize], objectives: &[f64], m: usize, needed: usize) -> Vec<Vec<usize>> {
-    let n = ids.len();
-    let row = |i: usize| &objectives[ids[i] * m..ids[i] * m + m];
-    // dominates[a * n + b]: member a dominates member b.
-    let mut dominates = vec![false; n * n];
-    let mut dominated_count = vec![0u32; n];
-    for a in 0..n {
-        let fa = row(a);
-        for b in a + 1..n {
-            match dominance(fa, row(b)) {
-                Ordering::Less => {
-                    dominates[a * n + b] = true;
-                    dominated_count[b] += 1;
-                }
-                Ordering::Greater => {
-                    dominates[b * n + a] = true;
-                    dominated_count[a] += 1;
-                }
-                Ordering::Equal => {}
-            }
+/// Pareto fronts of the members `ids`, the same fronts as Deb's fast non-dominated sort
+/// (Deb et al. 2002, Section III-A) but found by efficient non-dominated sort with binary
+/// search (Zhang et al. 2015): members are taken in lexicographic order, so a member can only
+/// be dominated by earlier ones, and each goes to the first front that does not dominate it.
+/// Fronts are searched by bisection, which is valid because a front that does not dominate a
+/// member is followed by fronts that do not either. Fronts come out in increasing index order.
+fn pareto_fronts(ids: &[usize], objectives: &[f64], m: usize) -> Vec<Vec<usize>> {
+    let row = |i: usize| &objectives[i * m..i * m + m];
+    let mut order = ids.to_vec();
+    order.sort_by(|&a, &b| lexicographic(row(a), row(b)));
+    let mut fronts: Vec<Front> = Vec::new();
+    let mut previous: Option<(usize, usize)> = None;
+    for &i in &order {
+        let p = row(i);
+        let k = match previous {
+            // Equal vectors do not dominate each other: they share a front.
+            Some((j, k)) if row(j) == p => k,
+            _ => first_front_not_dominating(&fronts, p, objectives, m),
+        };
+        if k == fronts.len() {
+            fronts.push(Front::default());
         }
-    }
-    let mut fronts = Vec::new();
-    let mut current: Vec<usize> = (0..n).filter(|&i| dominated_count[i] == 0).collect();
-    let mut count = 0;
-    while !current.is_empty() && count < needed {
-        let mut next = Vec::new();
-        for &a in &current {
-            for b in 0..n {
-                if dominates[a * n + b] {
-                    dominated_count[b] -= 1;
-                    if dominated_count[b] == 0 {
-                        next.push(b);
-                    }
-                }
-            }
-        }
-        count += current.len();
-        fronts.push(current.iter().map(|&i| ids[i]).collect());
-        next.sort_unstable();
-        current = next;
+        fronts[k].add(i, p);
+        previous = Some((i, k));
     }
     fronts
+        .into_iter()
+        .map(|f| {
+            let mut members = f.members;
+            members.sort_unstable();
+            members
+        })
+        .collect()
+}
+
+fn first_front_not_dominating(fronts: &[Front], p: &[f64], objectives: &[f64], m: usize) -> usize {
+    let (mut lo, mut hi) = (0, fronts.len());
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if fronts[mid].dominates(p, objectives, m) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// One front under construction. For up to three objectives the members' (f2, f3) staircase
+/// answers "does an earlier member dominate p" in O(log n): earlier members already have
+/// f1 <= p's, and the missing objectives are taken as 0 so that the same test works for one
+/// and two objectives. Beyond three, members are compared one by one.
+#[derive(Debug, Default)]
+struct Front {
+    members: Vec<usize>,
+    stair: Staircase,
+}
+
+impl Front {
+    fn add(&mut self, i: usize, p: &[f64]) {
+        self.members.push(i);
+        if p.len() <= 3 {
+            self.stair.insert(tail(p));
+        }
+    }
+
+    /// Whether a member dominates `p`, which is not equal to any member and does not
+    /// precede any member lexicographically.
+    fn dominates(&self, p: &[f64], objectives: &[f64], m: usize) -> bool {
+        if m <= 3 {
+            return self.stair.covers(tail(p));
+        }
+        self.members
+            .iter()
+            .rev()
+            .any(|&q| dominance(&objectives[q * m..q * m + m], p) == Ordering::Less)
+    }
+}
+
+/// (f2, f3) of a vector of at most three objectives, missing ones as 0.
+fn tail(p: &[f64]) -> (f64, f64) {
+    (
+        p.get(1).copied().unwrap_or(0.0),
+        p.get(2).copied().unwrap_or(0.0),
+    )
+}
+
+/// Lexicographic order in which -0 and 0 are equal, so that equal vectors are adjacent.
+fn lexicographic(a: &[f64], b: &[f64]) -> Ordering {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x + 0.0).total_cmp(&(y + 0.0)))
+        .find(|o| o.is_ne())
+        .unwrap_or(Ordering::Equal)
 }
 
 /// Pareto dominance for minimization: `Less` if `a` dominates `b`, `Greater` if `b`
@@ -194,6 +248,36 @@ mod tests {
         let viol = [0.0, 0.0, 0.0, 2.0, 1.0];
         let fronts = constrained_fronts(&obj, 2, &viol, 5);
         assert_eq!(fronts, vec![vec![0, 1], vec![2], vec![4], vec![3]]);
+    }
+
+    /// Fronts by definition: repeatedly peel the members no remaining member dominates.
+    fn peeled_fronts(objectives: &[f64], m: usize, n: usize) -> Vec<Vec<usize>> {
+        let mut left: Vec<usize> = (0..n).collect();
+        let mut fronts = Vec::new();
+        let row = |i: usize| &objectives[i * m..i * m + m];
+        while !left.is_empty() {
+            let (front, rest): (Vec<usize>, Vec<usize>) = left.iter().partition(|&&i| {
+                !left
+                    .iter()
+                    .any(|&j| dominance(row(j), row(i)) == Ordering::Less)
+            });
+            fronts.push(front);
+            left = rest;
+        }
+        fronts
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn sort_matches_the_definition(
+            m in 1usize..=5,
+            raw in proptest::collection::vec(0u8..=4, 0..=200),
+        ) {
+            let n = raw.len() / m;
+            let objectives: Vec<f64> = raw[..n * m].iter().map(|&v| f64::from(v)).collect();
+            let ids: Vec<usize> = (0..n).collect();
+            proptest::prop_assert_eq!(pareto_fronts(&ids, &objectives, m), peeled_fronts(&objectives, m, n));
+        }
     }
 
     #[test]

@@ -147,9 +147,12 @@ impl Problem for Dtlz2 {
 }
 
 impl KnownFront for Dtlz2 {
-    /// A grid in the angles for three objectives; for other counts, points along the
-    /// arcs between axes (enough for the bounds, not for the volume).
+    /// The arc for two objectives; for more, a grid in the first and last angle with the
+    /// others at 0 (the whole front for three objectives, a part of it beyond).
     fn true_front(&self, samples: usize) -> Vec<Vec<f64>> {
+        if self.m == 2 {
+            return grid(samples).map(|t| self.sphere(&[t], 1.0)).collect();
+        }
         let side = (samples as f64).sqrt().ceil() as usize;
         let mut theta = vec![0.0; self.m - 1];
         let mut front = Vec::new();
