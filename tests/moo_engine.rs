@@ -106,6 +106,29 @@ fn non_finite_results_are_penalized_and_parents_never_reevaluated() {
     assert!(report.hypervolume > 0.0);
 }
 
+/// A problem given by a plain function.
+struct Plain {
+    variables: Vec<Variable>,
+    objectives: usize,
+    constraints: usize,
+    f: fn(&[f64]) -> Evaluation,
+}
+
+impl Problem for Plain {
+    fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+    fn n_objectives(&self) -> usize {
+        self.objectives
+    }
+    fn n_constraints(&self) -> usize {
+        self.constraints
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        (self.f)(x)
+    }
+}
+
 fn distinct<P: Problem>(engine: &Nsga2<'_, P>) -> usize {
     let xs: HashSet<Vec<u64>> = fingerprint(engine).into_iter().collect();
     xs.len()
@@ -118,59 +141,34 @@ fn population_holds_no_duplicates_when_avoidable() {
     let engine = run_steps(&zdt, config(1, 1), 30);
     assert_eq!(distinct(&engine), 40);
     // 100 integer points for 40 members: duplicates are avoidable but drawn often.
-    let grid = Grid(vec![
-        Variable::integer("a", 0.0, 9.0),
-        Variable::integer("b", 0.0, 9.0),
-    ]);
+    let grid = Plain {
+        variables: vec![
+            Variable::integer("a", 0.0, 9.0),
+            Variable::integer("b", 0.0, 9.0),
+        ],
+        objectives: 2,
+        constraints: 1,
+        f: |x| Evaluation {
+            objectives: vec![x[0], 9.0 - x[0] + x[1]],
+            constraints: vec![1.0],
+        },
+    };
     let engine = run_steps(&grid, config(1, 1), 30);
     assert_eq!(distinct(&engine), 40);
 }
 
-/// Minimizes (a, 9 - a + b) over a small integer grid, with a constraint always met.
-struct Grid(Vec<Variable>);
-
-impl Problem for Grid {
-    fn variables(&self) -> &[Variable] {
-        &self.0
-    }
-    fn n_objectives(&self) -> usize {
-        2
-    }
-    fn n_constraints(&self) -> usize {
-        1
-    }
-    fn evaluate(&self, x: &[f64]) -> Evaluation {
-        Evaluation {
-            objectives: vec![x[0], 9.0 - x[0] + x[1]],
-            constraints: vec![1.0],
-        }
-    }
-}
-
-/// A problem no design satisfies: violation is 1 + x.
-struct Impossible(Vec<Variable>);
-
-impl Problem for Impossible {
-    fn variables(&self) -> &[Variable] {
-        &self.0
-    }
-    fn n_objectives(&self) -> usize {
-        1
-    }
-    fn n_constraints(&self) -> usize {
-        1
-    }
-    fn evaluate(&self, x: &[f64]) -> Evaluation {
-        Evaluation {
-            objectives: vec![-x[0]],
-            constraints: vec![-1.0 - x[0]],
-        }
-    }
-}
-
 #[test]
 fn without_feasible_designs_the_report_shows_the_least_infeasible() {
-    let problem = Impossible(vec![Variable::real("x", 0.0, 10.0)]);
+    // Violation 1 + x: no design is feasible.
+    let problem = Plain {
+        variables: vec![Variable::real("x", 0.0, 10.0)],
+        objectives: 1,
+        constraints: 1,
+        f: |x| Evaluation {
+            objectives: vec![-x[0]],
+            constraints: vec![-1.0 - x[0]],
+        },
+    };
     let report = run_steps(&problem, config(5, 1), 20).report();
     assert!(report.no_feasible);
     assert_eq!(report.feasible, 0);
@@ -220,27 +218,6 @@ fn run_observes_each_generation_and_honours_cancel() {
     assert_eq!(engine.generation(), 3);
 }
 
-/// Returns one objective too many.
-struct Misshapen(Vec<Variable>);
-
-impl Problem for Misshapen {
-    fn variables(&self) -> &[Variable] {
-        &self.0
-    }
-    fn n_objectives(&self) -> usize {
-        1
-    }
-    fn n_constraints(&self) -> usize {
-        0
-    }
-    fn evaluate(&self, x: &[f64]) -> Evaluation {
-        Evaluation {
-            objectives: vec![x[0], x[0]],
-            constraints: vec![],
-        }
-    }
-}
-
 #[test]
 fn bad_settings_and_problems_are_errors() {
     let zdt = Zdt::new(ZdtShape::Zdt1, 3);
@@ -265,12 +242,16 @@ fn bad_settings_and_problems_are_errors() {
     for c in bad_configs {
         assert!(matches!(Nsga2::new(&zdt, c), Err(MooError::Config(_))));
     }
-    let log_of_zero = Grid(vec![Variable::real("x", 0.0, 1.0).log()]);
-    assert!(matches!(
-        Nsga2::new(&log_of_zero, Config::default()),
-        Err(MooError::Variable { .. })
-    ));
-    let misshapen = Misshapen(vec![Variable::real("x", 0.0, 1.0)]);
+    // One objective declared, two returned; and a log scale that reaches 0.
+    let misshapen = Plain {
+        variables: vec![Variable::real("x", 0.0, 1.0)],
+        objectives: 1,
+        constraints: 0,
+        f: |x| Evaluation {
+            objectives: vec![x[0], x[0]],
+            constraints: vec![],
+        },
+    };
     assert!(matches!(
         Nsga2::new(&misshapen, Config::default()),
         Err(MooError::EvaluationShape {
@@ -278,6 +259,14 @@ fn bad_settings_and_problems_are_errors() {
             expected_objectives: 1,
             ..
         })
+    ));
+    let log_of_zero = Plain {
+        variables: vec![Variable::real("x", 0.0, 1.0).log()],
+        ..misshapen
+    };
+    assert!(matches!(
+        Nsga2::new(&log_of_zero, Config::default()),
+        Err(MooError::Variable { .. })
     ));
 }
 

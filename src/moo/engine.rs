@@ -239,20 +239,23 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             .filter(|i| i.design.is_feasible())
             .count();
         let no_feasible = feasible == 0;
-        let front: Vec<Design> = if no_feasible {
+        // Infeasible fronts are ordered by violation, so the first ones flattened are the
+        // least infeasible designs.
+        let members: Vec<usize> = if no_feasible {
             self.ranking
                 .fronts
                 .iter()
                 .flatten()
                 .take(LEAST_INFEASIBLE_SHOWN)
-                .map(|&i| self.population[i].design.clone())
+                .copied()
                 .collect()
         } else {
-            self.ranking.fronts[0]
-                .iter()
-                .map(|&i| self.population[i].design.clone())
-                .collect()
+            self.ranking.fronts.first().cloned().unwrap_or_default()
         };
+        let front: Vec<Design> = members
+            .iter()
+            .map(|&i| self.population[i].design.clone())
+            .collect();
         let hypervolume = if no_feasible {
             0.0
         } else {
