@@ -22,32 +22,41 @@ pub(crate) struct Interval {
     pub hi: f64,
 }
 
-#[derive(Debug, Clone)]
-struct Gene {
-    interval: Interval,
-    variable: Variable,
+/// How to turn one gene back into a variable's value.
+#[derive(Debug, Clone, Copy)]
+struct Decoder {
+    kind: VarKind,
+    log_scale: bool,
+    lo: f64,
+    hi: f64,
 }
 
 /// Maps genomes (encoded space) to decision vectors (problem units).
 #[derive(Debug, Clone)]
 pub(crate) struct Codec {
-    genes: Vec<Gene>,
+    decoders: Vec<Decoder>,
     intervals: Vec<Interval>,
 }
 
 impl Codec {
     pub fn new(variables: &[Variable]) -> Result<Self, MooError> {
-        let genes = variables
+        let intervals = variables
             .iter()
-            .map(|v| {
-                Ok(Gene {
-                    interval: encoded_interval(v)?,
-                    variable: v.clone(),
-                })
-            })
+            .map(encoded_interval)
             .collect::<Result<Vec<_>, MooError>>()?;
-        let intervals = genes.iter().map(|g| g.interval).collect();
-        Ok(Self { genes, intervals })
+        let decoders = variables
+            .iter()
+            .map(|v| Decoder {
+                kind: v.kind,
+                log_scale: v.log_scale,
+                lo: v.lo,
+                hi: v.hi,
+            })
+            .collect();
+        Ok(Self {
+            decoders,
+            intervals,
+        })
     }
 
     pub fn intervals(&self) -> &[Interval] {
@@ -55,7 +64,7 @@ impl Codec {
     }
 
     pub fn len(&self) -> usize {
-        self.genes.len()
+        self.intervals.len()
     }
 
     /// Whether every gene of `genome` lies inside its encoded interval.
@@ -70,8 +79,8 @@ impl Codec {
     pub fn decode(&self, genome: &[f64]) -> Vec<f64> {
         genome
             .iter()
-            .zip(&self.genes)
-            .map(|(&y, g)| decode_gene(y, &g.variable))
+            .zip(&self.decoders)
+            .map(|(&y, d)| d.decode(y))
             .collect()
     }
 
@@ -84,14 +93,16 @@ impl Codec {
     }
 }
 
-fn decode_gene(y: f64, v: &Variable) -> f64 {
-    let x = if v.log_scale { 10f64.powf(y) } else { y };
-    let x = match v.kind {
-        VarKind::Real => x,
-        // + 0.0 turns a rounded -0 into 0.
-        VarKind::Integer => x.round() + 0.0,
-    };
-    x.clamp(v.lo, v.hi)
+impl Decoder {
+    fn decode(self, y: f64) -> f64 {
+        let x = if self.log_scale { 10f64.powf(y) } else { y };
+        let x = match self.kind {
+            VarKind::Real => x,
+            // + 0.0 turns a rounded -0 into 0.
+            VarKind::Integer => x.round() + 0.0,
+        };
+        x.clamp(self.lo, self.hi)
+    }
 }
 
 fn encoded_interval(v: &Variable) -> Result<Interval, MooError> {

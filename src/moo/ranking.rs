@@ -1,8 +1,8 @@
 //! Constrained non-dominated sorting, crowding distance and elitist survival
 //! (Deb et al. 2002, Sections III-A, III-B, IV and VI-B).
 //!
-//! Objectives come as one flat row-major buffer (`n` rows of `m` values) to keep the
-//! O(M N^2) comparison loop on contiguous memory.
+//! Objectives come as one flat row-major buffer (`n` rows of `m` values), so that the
+//! sort and the crowding computation read contiguous memory.
 
 use std::cmp::Ordering;
 
@@ -64,9 +64,9 @@ pub(crate) fn survivors(
 
 /// Fronts under constrained domination (Deb et al. 2002, Section VI-B): every feasible member
 /// dominates every infeasible one, infeasible members are ordered by total violation alone
-/// (equal violation shares a front), and feasible ones by Pareto dominance. Peeling stops once
-/// the fronts hold at least `needed` members.
-pub(crate) fn constrained_fronts(
+/// (equal violation shares a front), and feasible ones by Pareto dominance. The list ends
+/// with the first front that brings the count to `needed` members.
+fn constrained_fronts(
     objectives: &[f64],
     m: usize,
     violation: &[f64],
@@ -220,7 +220,8 @@ pub(crate) fn crowding_distance(front: &[usize], objectives: &[f64], m: usize, o
     let mut order = front.to_vec();
     let last = order.len() - 1;
     for k in 0..m {
-        order.sort_by(|&a, &b| at(a, k).total_cmp(&at(b, k)));
+        // Unstable but deterministic; the index breaks ties so the order is unique.
+        order.sort_unstable_by(|&a, &b| at(a, k).total_cmp(&at(b, k)).then(a.cmp(&b)));
         let range = at(order[last], k) - at(order[0], k);
         if !(range > 0.0 && range.is_finite()) {
             continue;
