@@ -285,3 +285,19 @@ fn defaults_follow_the_papers_table() {
         c
     );
 }
+
+#[test]
+fn the_engine_can_move_to_a_worker_thread() {
+    fn assert_send<T: Send>(_: &T) {}
+    let problem = Zdt::new(ZdtShape::Zdt1, 4);
+    let engine = Nsga2::new(&problem, config(1, 1)).expect("setup");
+    assert_send(&engine);
+    let generation = std::thread::scope(|s| {
+        s.spawn(move || {
+            let mut engine = engine;
+            engine.step().map(|r| r.generation)
+        })
+        .join()
+    });
+    assert!(matches!(generation, Ok(Ok(1))));
+}
