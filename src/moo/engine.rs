@@ -6,6 +6,7 @@
 //! same run bit for bit whatever the thread count.
 
 use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::time::Instant;
 
@@ -115,7 +116,9 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     problem: &'a P,
     config: Config,
     codec: Codec,
-    pool: rayon::ThreadPool,
+    /// Evaluation threads; `None` for one thread, which evaluates on the caller's thread
+    /// and so spares the hand-off to a pool worker each generation.
+    pool: Option<rayon::ThreadPool>,
     rng: ChaCha8Rng,
     population: Vec<Individual>,
     /// Ranks and crowding of `population`, for the tournament and the report.
@@ -133,7 +136,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut engine = Self::empty(problem, config, rng)?;
         let start = Instant::now();
-        let mut seen = HashSet::new();
+        let mut seen = KeySet::default();
         let children: Vec<(Vec<f64>, Vec<f64>)> = (0..engine.config.population)
             .map(|_| {
                 let genome = engine.codec.random_genome(&mut engine.rng);
@@ -180,10 +183,15 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         }
         config.validate(problem.variables().len(), problem.n_objectives())?;
         let codec = Codec::new(problem.variables())?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(config.threads)
-            .build()
-            .map_err(|e| MooError::ThreadPool(e.to_string()))?;
+        let pool = if config.threads == 1 {
+            None
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(config.threads)
+                .build()
+                .map_err(|e| MooError::ThreadPool(e.to_string()))?;
+            Some(pool)
+        };
         let hash = setup_hash(problem, &config)?;
         Ok(Self {
             problem,
@@ -317,8 +325,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// population never holds two copies of a design once it has none.
     fn breed(&mut self) -> Vec<(Vec<f64>, Vec<f64>)> {
         let n = self.config.population;
-        let mut seen: HashSet<Vec<u64>> =
-            self.population.iter().map(|i| key(&i.design.x)).collect();
+        let mut seen: KeySet = self.population.iter().map(|i| key(&i.design.x)).collect();
         let mut contestants = Contestants::new(n);
         let mut children = Vec::with_capacity(n);
         let rate = self.config.mutation_rate(self.codec.len());
@@ -380,11 +387,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// Returns `genome` with its decoded vector, altered if needed so that the decoded
     /// vector is not in `seen`: first by mutating one more gene at a time, then by uniform
     /// resampling. `None` when all attempts collide (a tiny or crowded discrete space).
-    fn unique(
-        &mut self,
-        mut genome: Vec<f64>,
-        seen: &mut HashSet<Vec<u64>>,
-    ) -> Option<(Vec<f64>, Vec<f64>)> {
+    fn unique(&mut self, mut genome: Vec<f64>, seen: &mut KeySet) -> Option<(Vec<f64>, Vec<f64>)> {
         for attempt in 0..=REMUTATIONS + RESAMPLES {
             if attempt > REMUTATIONS {
                 genome = self.codec.random_genome(&mut self.rng);
@@ -411,12 +414,15 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     ) -> Result<Vec<Individual>, MooError> {
         let start = Instant::now();
         let problem = self.problem;
-        let evaluations: Vec<Evaluation> = self.pool.install(|| {
-            children
-                .par_iter()
-                .map(|(_, x)| problem.evaluate(x))
-                .collect()
-        });
+        let evaluations: Vec<Evaluation> = match &self.pool {
+            Some(pool) => pool.install(|| {
+                children
+                    .par_iter()
+                    .map(|(_, x)| problem.evaluate(x))
+                    .collect()
+            }),
+            None => children.iter().map(|(_, x)| problem.evaluate(x)).collect(),
+        };
         self.eval_seconds = start.elapsed().as_secs_f64();
         children
             .into_iter()
@@ -536,6 +542,38 @@ fn flatten(members: &[Individual], m: usize) -> (Vec<f64>, Vec<f64>) {
 /// Bit pattern of a decision vector, for exact duplicate detection (-0 counts as 0).
 fn key(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| (v + 0.0).to_bits()).collect()
+}
+
+/// Decision vectors seen in this generation, by [`key`].
+type KeySet = HashSet<Vec<u64>, BuildHasherDefault<KeyHasher>>;
+
+/// A multiply-rotate hash (as in rustc's FxHash) for [`KeySet`]: the keys come from our own
+/// operators, not from an adversary, so SipHash's flooding resistance would only cost time.
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl KeyHasher {
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
+impl Hasher for KeyHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.add(u64::from_le_bytes(word));
+        }
+    }
+
+    fn write_u64(&mut self, word: u64) {
+        self.add(word);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
 }
 
 /// Tournament entrants drawn from successive shuffles of the population, as in Deb's code:

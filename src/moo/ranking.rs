@@ -210,28 +210,30 @@ pub(crate) fn dominance(a: &[f64], b: &[f64]) -> Ordering {
 /// front's ends are kept. An objective that is constant over the front (or whose range is
 /// not finite) carries no spacing information and is skipped, so it marks no extremes.
 pub(crate) fn crowding_distance(front: &[usize], objectives: &[f64], m: usize, out: &mut [f64]) {
-    let at = |i: usize, k: usize| objectives[i * m + k];
     for &i in front {
         out[i] = if front.len() <= 2 { f64::INFINITY } else { 0.0 };
     }
     if front.len() <= 2 {
         return;
     }
-    let mut order = front.to_vec();
-    let last = order.len() - 1;
+    // (value, member) pairs: sorting them avoids an indirect load per comparison, and the
+    // member index breaks ties so the order is unique.
+    let mut column: Vec<(f64, usize)> = Vec::with_capacity(front.len());
+    let last = front.len() - 1;
     for k in 0..m {
-        // Unstable but deterministic; the index breaks ties so the order is unique.
-        order.sort_unstable_by(|&a, &b| at(a, k).total_cmp(&at(b, k)).then(a.cmp(&b)));
-        let range = at(order[last], k) - at(order[0], k);
+        column.clear();
+        column.extend(front.iter().map(|&i| (objectives[i * m + k], i)));
+        column.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let range = column[last].0 - column[0].0;
         if !(range > 0.0 && range.is_finite()) {
             continue;
         }
-        out[order[0]] = f64::INFINITY;
-        out[order[last]] = f64::INFINITY;
-        for w in 1..last {
-            let gap = (at(order[w + 1], k) - at(order[w - 1], k)) / range;
+        out[column[0].1] = f64::INFINITY;
+        out[column[last].1] = f64::INFINITY;
+        for w in column.windows(3) {
+            let gap = (w[2].0 - w[0].0) / range;
             if gap.is_finite() {
-                out[order[w]] += gap;
+                out[w[1].1] += gap;
             }
         }
     }
