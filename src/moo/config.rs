@@ -30,7 +30,8 @@ pub struct Config {
     /// Polynomial mutation distribution index.
     pub eta_m: f64,
     pub seed: u64,
-    /// Evaluation threads; 0 lets rayon choose (one per core). Does not change results.
+    /// Evaluation threads; 0 lets rayon choose (one per core), 1 evaluates on the calling
+    /// thread. Does not change results.
     pub threads: usize,
     /// Hypervolume normalization; `None` uses each front's own ideal and nadir.
     pub hv_bounds: Option<Bounds>,
