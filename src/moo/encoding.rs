@@ -3,8 +3,10 @@
 //! SBX and polynomial mutation (Deb et al. 2002, Section V) are defined on bounded reals.
 //! A `log_scale` variable is searched as log10(x), so a step is a ratio. An integer is
 //! searched as a relaxed real on `[lo - 0.5 + EPS, hi + 0.5 - EPS]` and rounded at decode:
-//! every integer, the end values included, then owns an interval of the same width, so a
-//! uniform initial draw and the operators treat all of them alike.
+//! every integer, the end values included, then owns the whole interval of values that round
+//! to it, so a uniform initial draw and the operators treat all of them alike. (A log-scale
+//! integer is relaxed the same way before taking log10, so small values own wider intervals,
+//! as a log scale intends.)
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;

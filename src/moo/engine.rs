@@ -157,6 +157,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// Continues a run from `checkpoint`. `config` may differ from the saved one only in
     /// settings that do not change the search (threads, generations, hypervolume bounds);
     /// anything else, or another problem, is refused with [`MooError::CheckpointMismatch`].
+    /// Pass `checkpoint.config.clone()` to continue with the saved settings.
     pub fn resume(
         problem: &'a P,
         config: Config,
