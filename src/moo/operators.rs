@@ -42,7 +42,7 @@ fn sbx_gene(y1: f64, y2: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> (f
     let u = rng.random::<f64>();
     let gap = y2 - y1;
     let spread = |beta: f64| {
-        let alpha = 2.0 - beta.powf(-(eta + 1.0));
+        let alpha = 2.0 - power(beta, -(eta + 1.0));
         if u <= 1.0 / alpha {
             (u * alpha).powf(1.0 / (eta + 1.0))
         } else {
@@ -85,17 +85,27 @@ fn mutate_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
         return y;
     }
     let u = rng.random::<f64>();
-    let power = 1.0 / (eta + 1.0);
+    let root = 1.0 / (eta + 1.0);
     let delta = if u <= 0.5 {
         let rest = 1.0 - (y - b.lo) / width;
-        let val = 2.0 * u + (1.0 - 2.0 * u) * rest.powf(eta + 1.0);
-        val.powf(power) - 1.0
+        let val = 2.0 * u + (1.0 - 2.0 * u) * power(rest, eta + 1.0);
+        val.powf(root) - 1.0
     } else {
         let rest = 1.0 - (b.hi - y) / width;
-        let val = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * rest.powf(eta + 1.0);
-        1.0 - val.powf(power)
+        let val = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * power(rest, eta + 1.0);
+        1.0 - val.powf(root)
     };
     clamp(y + delta * width, b)
+}
+
+/// `x^e`, by multiplication when `e` is a small whole number, as distribution indices
+/// usually are: several times faster than `powf` on the operators' hot path.
+fn power(x: f64, e: f64) -> f64 {
+    if e.fract() == 0.0 && e.abs() <= 64.0 {
+        x.powi(e as i32)
+    } else {
+        x.powf(e)
+    }
 }
 
 fn clamp(y: f64, b: Interval) -> f64 {
