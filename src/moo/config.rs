@@ -12,7 +12,8 @@ pub struct Bounds {
     pub nadir: Vec<f64>,
 }
 
-/// NSGA-II settings. Defaults follow Deb et al. (2002), Table 2 and Section VI.
+/// NSGA-II settings. Defaults are the servopt paper's (Padilla-Garcia et al., Table 2); the
+/// operators' distribution indices are also Deb et al.'s (2002) choice.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
@@ -29,7 +30,8 @@ pub struct Config {
     /// Polynomial mutation distribution index.
     pub eta_m: f64,
     pub seed: u64,
-    /// Evaluation threads; 0 lets rayon choose (one per core). Does not change results.
+    /// Evaluation threads; 0 lets rayon choose (one per core), 1 evaluates on the calling
+    /// thread. Does not change results.
     pub threads: usize,
     /// Hypervolume normalization; `None` uses each front's own ideal and nadir.
     pub hv_bounds: Option<Bounds>,
