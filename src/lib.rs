@@ -15,4 +15,5 @@ pub mod model;
 pub mod moo;
 pub mod scenario;
 pub mod sim;
+pub mod tui;
 pub mod util;

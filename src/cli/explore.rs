@@ -1,10 +1,14 @@
-//! `servopt explore`: the live terminal Pareto explorer (not in this build yet).
+//! `servopt explore`: the live terminal Pareto explorer.
 
+use std::io::IsTerminal;
 use std::process::ExitCode;
 
 use clap::ValueEnum;
 
 use super::ScenarioArgs;
+use crate::moo::Config;
+use crate::scenario::Scenario;
+use crate::tui::{self, Options, Settings, Theme};
 
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct Args {
@@ -29,6 +33,48 @@ pub enum Marker {
     Block,
 }
 
-pub fn run(_args: &Args) -> anyhow::Result<ExitCode> {
-    super::not_available("explore")
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    if !std::io::stdout().is_terminal() {
+        anyhow::bail!("the explorer needs a terminal; use `servopt optimize` for headless runs");
+    }
+    let loaded = args.scenario.load()?;
+    let config = config(&loaded.scenario, args);
+    let options = Options {
+        marker: args.marker.symbol(),
+        theme: Theme::from_env(),
+        seed: config.seed,
+        generations: config.generations,
+        population: config.population,
+        size: ratatui::crossterm::terminal::size().unwrap_or((80, 24)),
+        mouse: true,
+    };
+    tui::run(loaded, Settings { options, config })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The run settings: the scenario's `[optimizer]` table, with the command line's seed and
+/// thread count over it.
+pub fn config(scenario: &Scenario, args: &Args) -> Config {
+    let o = &scenario.optimizer;
+    Config {
+        population: o.population,
+        generations: o.generations,
+        crossover_probability: o.crossover_probability,
+        eta_c: o.crossover_eta,
+        mutation_probability: o.mutation_probability,
+        eta_m: o.mutation_eta,
+        seed: args.seed.unwrap_or(o.seed),
+        threads: args.threads.unwrap_or(0),
+        hv_bounds: None,
+    }
+}
+
+impl Marker {
+    pub fn symbol(self) -> ratatui::symbols::Marker {
+        match self {
+            Marker::Braille => ratatui::symbols::Marker::Braille,
+            Marker::Dot => ratatui::symbols::Marker::Dot,
+            Marker::Block => ratatui::symbols::Marker::Block,
+        }
+    }
 }

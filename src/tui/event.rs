@@ -1,0 +1,59 @@
+//! What flows into the app (events, from the terminal and from workers, all through one
+//! channel) and what flows out of it (effects, which the shell carries out).
+
+use std::path::PathBuf;
+
+use ratatui::crossterm::event::{KeyEvent, MouseEvent};
+
+use crate::design::{Design, Outcome};
+use crate::moo::GenerationReport;
+use crate::sim::trace::Trace;
+
+#[derive(Debug, Clone)]
+pub enum Event {
+    Key(KeyEvent),
+    Mouse(MouseEvent),
+    Resize { width: u16, height: u16 },
+    /// A generation of run `run` finished.
+    Report { run: u64, report: Box<GenerationReport> },
+    /// Run `run` stopped: reached its last generation, or failed with the message.
+    RunEnded { run: u64, error: Option<String> },
+    /// The re-simulation asked for under `request` finished.
+    Simulated {
+        request: u64,
+        result: Result<Box<Simulation>, String>,
+    },
+    Exported {
+        path: PathBuf,
+        result: Result<(), String>,
+    },
+    /// Time passes while something is in progress (drives the spinner).
+    Tick,
+    /// SIGTERM or SIGHUP: quit as if asked to.
+    Terminate,
+}
+
+/// A re-simulated design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    pub outcome: Outcome,
+    /// The run's signals, thinned for drawing.
+    pub trace: Trace,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Effect {
+    /// Stop any run under way and start run `run` with `seed`.
+    StartRun { run: u64, seed: u64 },
+    Pause,
+    Resume,
+    Simulate { request: u64, design: Design },
+    Export {
+        path: PathBuf,
+        design: Design,
+        seed: u64,
+        generation: usize,
+    },
+    MouseCapture(bool),
+    Quit,
+}

@@ -1,0 +1,146 @@
+//! Where everything goes, as pure functions of the terminal size. Rendering and mouse
+//! hit-testing both call these, so a click maps onto exactly what was drawn.
+
+use ratatui::layout::{Constraint, Layout, Rect};
+
+use crate::design::Constraint as Limit;
+
+/// Rows of the status bar at the top of every view.
+pub const STATUS_HEIGHT: u16 = 2;
+/// Width of a plot's y tick labels.
+pub const Y_TICKS_WIDTH: u16 = 7;
+
+/// Width of the table beside the plot in a compact front view: its numeric columns.
+pub const COMPACT_TABLE_WIDTH: u16 = 44;
+
+/// The three pairwise projections of the front: (x objective, y objective).
+pub const PROJECTIONS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+
+/// Room for all panes at once; below this a view shows its focused pane alone.
+pub fn is_wide(area: Rect) -> bool {
+    area.width >= 110 && area.height >= 32
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontLayout {
+    pub status: Rect,
+    /// (projection, outer rectangle) of each plot shown.
+    pub plots: Vec<(usize, Rect)>,
+    pub table: Rect,
+}
+
+/// `shown` is the projection a compact layout has room for.
+pub fn front(area: Rect, shown: usize) -> FrontLayout {
+    let [status, body] = split_status(area);
+    if is_wide(area) {
+        let [row, table] = Layout::vertical([Constraint::Percentage(55), Constraint::Fill(1)]).areas(body);
+        let cells: [Rect; 3] = Layout::horizontal([Constraint::Ratio(1, 3); 3]).areas(row);
+        FrontLayout {
+            status,
+            plots: cells.into_iter().enumerate().collect(),
+            table,
+        }
+    } else {
+        let [plot, table] =
+            Layout::horizontal([Constraint::Fill(1), Constraint::Length(COMPACT_TABLE_WIDTH)]).areas(body);
+        FrontLayout {
+            status,
+            plots: vec![(shown, plot)],
+            table,
+        }
+    }
+}
+
+/// Inside a plot's border: y ticks, the axis line, the canvas and the x ticks below.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlotLayout {
+    pub y_ticks: Rect,
+    pub y_axis: Rect,
+    pub canvas: Rect,
+    pub x_ticks: Rect,
+}
+
+pub fn plot(inner: Rect) -> PlotLayout {
+    let [top, x_row] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(inner);
+    let [y_ticks, y_axis, canvas] = Layout::horizontal([
+        Constraint::Length(Y_TICKS_WIDTH),
+        Constraint::Length(1),
+        Constraint::Fill(1),
+    ])
+    .areas(top);
+    let [_, x_ticks] = Layout::horizontal([Constraint::Length(Y_TICKS_WIDTH), Constraint::Fill(1)]).areas(x_row);
+    PlotLayout {
+        y_ticks,
+        y_axis,
+        canvas,
+        x_ticks,
+    }
+}
+
+/// The bordered block's inside.
+pub fn inner(outer: Rect) -> Rect {
+    outer.inner(ratatui::layout::Margin::new(1, 1))
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignLayout {
+    pub status: Rect,
+    /// The pane tabs of a compact layout.
+    pub tabs: Option<Rect>,
+    /// Rectangles of the summary, signals and margins panes; `None` when not shown.
+    pub panes: [Option<Rect>; 3],
+}
+
+pub fn design(area: Rect, n_joints: usize, focus: usize) -> DesignLayout {
+    let [status, body] = split_status(area);
+    if is_wide(area) {
+        let summary = (n_joints.max(6) + 3) as u16;
+        let margins = (Limit::ALL.len() + 3) as u16;
+        let [a, b, c] = Layout::vertical([
+            Constraint::Length(summary),
+            Constraint::Fill(1),
+            Constraint::Length(margins),
+        ])
+        .areas(body);
+        DesignLayout {
+            status,
+            tabs: None,
+            panes: [Some(a), Some(b), Some(c)],
+        }
+    } else {
+        let [tabs, pane] = Layout::vertical([Constraint::Length(1), Constraint::Fill(1)]).areas(body);
+        let mut panes = [None; 3];
+        panes[focus.min(2)] = Some(pane);
+        DesignLayout {
+            status,
+            tabs: Some(tabs),
+            panes,
+        }
+    }
+}
+
+/// A centred box of at most `width` x `height`, for overlays.
+pub fn centered(area: Rect, width: u16, height: u16) -> Rect {
+    let w = width.min(area.width);
+    let h = height.min(area.height);
+    Rect::new(area.x + (area.width - w) / 2, area.y + (area.height - h) / 2, w, h)
+}
+
+fn split_status(area: Rect) -> [Rect; 2] {
+    Layout::vertical([Constraint::Length(STATUS_HEIGHT), Constraint::Fill(1)]).areas(area)
+}
+
+/// The rows of a bordered table with one header row.
+pub fn table_body(outer: Rect) -> Rect {
+    let inside = inner(outer);
+    let [_, body] = Layout::vertical([Constraint::Length(1), Constraint::Fill(1)]).areas(inside);
+    body
+}
+
+/// First table row shown: keeps the selected row in view, centred once the table scrolls,
+/// so that the offset follows from the selection alone and needs no saved state.
+pub fn table_offset(selected: usize, visible: usize, rows: usize) -> usize {
+    selected
+        .saturating_sub(visible / 2)
+        .min(rows.saturating_sub(visible))
+}

@@ -1,0 +1,235 @@
+//! The front view: the three pairwise projections and the table of the front.
+
+use ratatui::layout::{Constraint, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::{Canvas, Points};
+use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
+use ratatui::Frame;
+
+use super::{num, pane, status, style, tick};
+use crate::design::Design;
+use crate::tui::app::App;
+use crate::tui::front::{Front, Scale};
+use crate::tui::layout::{self, PlotLayout, PROJECTIONS};
+use crate::tui::theme::Role;
+
+/// Axis names and units of the objectives.
+pub const AXES: [(&str, &str); 3] = [("f1 energy", "W²s"), ("f2 tracking", "rad²s"), ("f3 weight", "kg")];
+
+/// How S1, S2 and the knee are marked on the plots and in the table.
+pub const PICK_MARKS: [&str; 3] = ["1", "2", "K"];
+/// How the selected design is marked on the plots.
+pub const SELECTED_MARK: &str = "◆";
+/// How an infeasible design is marked on the plots.
+pub const INFEASIBLE_MARK: &str = "×";
+
+pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
+    let l = layout::front(area, app.shown_plot);
+    status::draw(frame, app, l.status);
+    for &(projection, rect) in &l.plots {
+        plot(frame, app, projection, rect);
+    }
+    table(frame, app, l.table);
+}
+
+fn axis_title(objective: usize, scale: Option<Scale>) -> String {
+    let (name, unit) = AXES[objective];
+    let log = if scale.is_some_and(|s| s.log) { " log" } else { "" };
+    format!(" {name} [{unit}]{log} ")
+}
+
+fn plot(frame: &mut Frame, app: &App, projection: usize, rect: Rect) {
+    let (a, b) = PROJECTIONS[projection];
+    let front = app.front.as_ref();
+    let scale = |k: usize| front.map(|f| f.scales[k]);
+    let block = pane(app, axis_title(b, scale(b)), app.front_focus == projection + 1)
+        .title_bottom(Line::from(axis_title(a, scale(a))).right_aligned());
+    let inner = block.inner(rect);
+    frame.render_widget(block, rect);
+    let Some(front) = front else {
+        let wait = Paragraph::new("waiting for the first generation...").style(style(app, Role::Dim));
+        frame.render_widget(wait, inner);
+        return;
+    };
+    let l = layout::plot(inner);
+    axes(frame, app, &l, front.scales[a], front.scales[b]);
+    scatter(frame, app, front, projection, l.canvas);
+}
+
+/// Tick labels at the centres of the first, middle and last rows and columns.
+fn axes(frame: &mut Frame, app: &App, l: &PlotLayout, x: Scale, y: Scale) {
+    let dim = style(app, Role::Dim);
+    let h = l.canvas.height;
+    let [y0, y1] = y.bounds();
+    let rows: Vec<u16> = if h >= 3 { vec![0, h / 2, h - 1] } else { vec![0] };
+    let mut labels = vec![Line::raw(""); usize::from(h)];
+    let mut axis = vec![Line::styled("│", dim); usize::from(h)];
+    for &r in &rows {
+        let v = y1 - (f64::from(r) + 0.5) / f64::from(h) * (y1 - y0);
+        labels[usize::from(r)] = Line::raw(label(v, y)).right_aligned();
+        axis[usize::from(r)] = Line::styled("┤", dim);
+    }
+    frame.render_widget(Paragraph::new(labels).style(dim), l.y_ticks);
+    frame.render_widget(Paragraph::new(axis), l.y_axis);
+    frame.render_widget(Paragraph::new(x_ticks(l.canvas.width, x)).style(dim), l.x_ticks);
+}
+
+/// The x tick row: left, middle and right labels under their columns, after the corner.
+fn x_ticks(width: u16, x: Scale) -> String {
+    let w = usize::from(width);
+    let [x0, x1] = x.bounds();
+    let at = |c: usize| label(x0 + (c as f64 + 0.5) / w as f64 * (x1 - x0), x);
+    let (left, mid, right) = (at(0), at(w / 2), at(w.saturating_sub(1)));
+    let mut row = format!("└{left}");
+    let mid_start = (w / 2).saturating_sub(mid.len() / 2);
+    if mid_start > row.chars().count() + 1 && mid_start + mid.len() + right.len() + 2 < w {
+        row.push_str(&" ".repeat(mid_start + 1 - row.chars().count()));
+        row.push_str(&mid);
+    }
+    let pad = (w + 1).saturating_sub(row.chars().count() + right.len());
+    if pad >= 2 {
+        row.push_str(&" ".repeat(pad));
+        row.push_str(&right);
+    }
+    row
+}
+
+fn label(v: f64, scale: Scale) -> String {
+    tick(if scale.log { 10f64.powf(v) } else { v })
+}
+
+fn scatter(frame: &mut Frame, app: &App, front: &Front, projection: usize, area: Rect) {
+    let (a, b) = PROJECTIONS[projection];
+    let at = |i: usize| (front.plot_value(i, a), front.plot_value(i, b));
+    let n = front.entries.len();
+    let feasible: Vec<(f64, f64)> = (0..n).filter(|&i| front.entries[i].feasible).map(at).collect();
+    let infeasible: Vec<(f64, f64)> = (0..n).filter(|&i| !front.entries[i].feasible).map(at).collect();
+    let p = front.picks;
+    let mut marks: Vec<((f64, f64), &'static str, Role)> = [p.s1, p.s2, p.knee]
+        .into_iter()
+        .zip(PICK_MARKS)
+        .filter_map(|(i, mark)| Some((at(i?), mark, Role::Pick)))
+        .collect();
+    // Drawn last, so that the selection is never hidden under another mark.
+    if let Some(i) = app.selected.filter(|&i| i < n) {
+        marks.push((at(i), SELECTED_MARK, Role::Selected));
+    }
+    let theme = app.theme;
+    let canvas = Canvas::default()
+        .marker(app.marker)
+        .x_bounds(front.scales[a].bounds())
+        .y_bounds(front.scales[b].bounds())
+        .paint(move |ctx| {
+            ctx.draw(&Points {
+                coords: &feasible,
+                color: theme.color(Role::Feasible),
+            });
+            for &(x, y) in &infeasible {
+                ctx.print(x, y, Span::styled(INFEASIBLE_MARK, theme.style(Role::Infeasible)));
+            }
+            for &((x, y), mark, role) in &marks {
+                ctx.print(x, y, Span::styled(mark, theme.style(role)));
+            }
+        });
+    frame.render_widget(canvas, area);
+}
+
+fn table(frame: &mut Frame, app: &App, rect: Rect) {
+    let focused = app.front_focus == 0;
+    let Some(front) = &app.front else {
+        frame.render_widget(pane(app, " Front ", focused), rect);
+        return;
+    };
+    let title = if front.no_feasible {
+        Line::styled(
+            format!(" Least infeasible · gen {} · {} designs ", front.generation, front.entries.len()),
+            style(app, Role::Bad),
+        )
+    } else {
+        Line::from(format!(" Front · gen {} · {} designs ", front.generation, front.entries.len()))
+    };
+    let wide = rect.width > layout::COMPACT_TABLE_WIDTH;
+    let visible = usize::from(layout::table_body(rect).height);
+    let selected = app.selected_row();
+    let offset = layout::table_offset(selected.unwrap_or(0), visible, front.order.len());
+    let rows: Vec<Row> = front.order[offset..]
+        .iter()
+        .take(visible)
+        .map(|&i| table_row(app, front, i, wide))
+        .collect();
+    let mut state = TableState::default().with_selected(selected.map(|s| s - offset));
+    let table = Table::new(rows, widths(wide))
+        .header(header(front).style(style(app, Role::Title)))
+        .block(pane(app, title, focused))
+        .row_highlight_style(style(app, Role::Selected));
+    frame.render_stateful_widget(table, rect, &mut state);
+}
+
+fn widths(wide: bool) -> Vec<Constraint> {
+    let mut w = [3, 2, 9, 9, 6, 7].map(Constraint::Length).to_vec();
+    if wide {
+        w.push(Constraint::Fill(1));
+    }
+    w
+}
+
+fn header(front: &Front) -> Row<'static> {
+    let sorted = |k: usize| {
+        let (_, unit) = AXES[k];
+        let arrow = match (front.sort.objective == k, front.sort.descending) {
+            (false, _) => "",
+            (true, false) => "▲",
+            (true, true) => "▼",
+        };
+        format!("f{} {unit}{arrow}", k + 1)
+    };
+    let last = if front.no_feasible { "violat." } else { "worst" };
+    Row::new(vec![
+        "#".to_string(),
+        String::new(),
+        sorted(0),
+        sorted(1),
+        sorted(2),
+        last.to_string(),
+        "motors".to_string(),
+    ])
+}
+
+fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
+    let e = &front.entries[i];
+    let p = front.picks;
+    let mark = [p.s1, p.s2, p.knee]
+        .iter()
+        .zip(PICK_MARKS)
+        .filter(|(pick, _)| **pick == Some(i))
+        .map(|(_, m)| m)
+        .collect::<String>();
+    let last = if e.feasible {
+        format!("{:+.3}", e.worst_margin)
+    } else {
+        num(e.violation)
+    };
+    let mut cells = vec![
+        Cell::from((i + 1).to_string()),
+        Cell::from(Span::styled(mark, style(app, Role::Pick))),
+        Cell::from(num(e.objectives[0])),
+        Cell::from(num(e.objectives[1])),
+        Cell::from(format!("{:.2}", e.objectives[2])),
+        Cell::from(last),
+    ];
+    if wide {
+        cells.push(Cell::from(motor_ids(app, &e.x)));
+    }
+    let role = if e.feasible { Role::Plain } else { Role::Infeasible };
+    Row::new(cells).style(style(app, role))
+}
+
+fn motor_ids(app: &App, x: &[f64]) -> String {
+    let motors = &app.loaded.catalog.motors;
+    Design::from_vector(x, app.n_joints())
+        .motors
+        .iter()
+        .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
+        .collect::<Vec<_>>()
+        .join(" ")
+}

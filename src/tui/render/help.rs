@@ -1,0 +1,63 @@
+//! The help overlay: every key, by where it works, and what the plot marks mean.
+
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Clear, Paragraph, Wrap};
+use ratatui::Frame;
+
+use super::front::{INFEASIBLE_MARK, PICK_MARKS, SELECTED_MARK};
+use super::{pane, style};
+use crate::tui::app::App;
+use crate::tui::layout;
+use crate::tui::theme::Role;
+
+/// (keys, what they do); a key of "" starts a section named by the description.
+pub const KEYS: &[(&str, &str)] = &[
+    ("", "Anywhere"),
+    ("?", "this help (any key closes it)"),
+    ("q  Ctrl-C", "quit (stops the optimizer cleanly)"),
+    ("space", "pause / resume the optimizer"),
+    ("r", "restart the optimizer with the next seed"),
+    ("e", "export the selected design as TOML (edit the path, Enter)"),
+    ("Tab  S-Tab", "next / previous pane"),
+    ("m", "toggle mouse capture (off: the terminal selects text)"),
+    ("", "Front view"),
+    ("↑↓  j k", "table: previous / next row; plot: along its y axis"),
+    ("←→  h l", "plot: along its x axis"),
+    ("PgUp PgDn g G", "table: page up / down, first / last row"),
+    ("1 2 3", "sort by f1 / f2 / f3 (again: reverse)"),
+    ("s  t  n", "select S1 (least energy) / S2 (least tracking) / knee"),
+    ("Enter", "open the selected design (re-simulates it)"),
+    ("click", "select the nearest design or the clicked row"),
+    ("", "Design view"),
+    ("←→  h l", "previous / next joint's signals"),
+    ("Esc  Backspace", "back to the front"),
+];
+
+pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
+    let rect = layout::centered(area, 76, (KEYS.len() + 5) as u16);
+    let key_style = style(app, Role::Focus);
+    let mut lines: Vec<Line> = KEYS
+        .iter()
+        .map(|&(keys, what)| {
+            if keys.is_empty() {
+                Line::styled(what, style(app, Role::Title))
+            } else {
+                Line::from(vec![Span::styled(format!("  {keys:<15}"), key_style), Span::raw(what)])
+            }
+        })
+        .collect();
+    lines.push(Line::raw(""));
+    lines.push(Line::styled(
+        format!(
+            "Plots: {} S1, {} S2, {} knee (nearest the ideal point, objectives scaled 0..1), {} selected, {} infeasible",
+            PICK_MARKS[0], PICK_MARKS[1], PICK_MARKS[2], SELECTED_MARK, INFEASIBLE_MARK
+        ),
+        style(app, Role::Dim),
+    ));
+    frame.render_widget(Clear, rect);
+    let help = Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .block(pane(app, " Keys ", true));
+    frame.render_widget(help, rect);
+}

@@ -1,0 +1,114 @@
+//! Drawing, as free functions over `&App`: nothing here changes state, so any frame can be
+//! redrawn from the app alone (and tests render it into a `TestBackend`).
+//!
+//! Front view (wide; below 110x32 one plot, the focused projection, sits left of the table):
+//!
+//! ```text
+//! ┌─────────────────────────────────────────────────────────────────────────────┐
+//! │ gen 57/1300 · 812 eval/s · feasible 64/100 · HV 0.8123   ▂▃▅▆▇   running    │ status
+//! │ nachi-major-axes · seed 1 · message or key hints                            │
+//! ├─ f2 tracking ─────────┬─ f3 weight ───────────┬─ f3 weight ─────────────────┤
+//! │ 1.2e-3┤ ⠂ ⠁ ◆         │ 21.4┤  ⠂  K           │ 21.4┤ ⠐ 1                  │ plots
+//! │ 3.4e-5┤  2  ⠄ ⠂       │ 12.0┤ ⠄ ⠂  ⠁         │ 12.0┤  ⠄  ⠂ ◆              │
+//! │       1e5   1e6  1e7  │     1e5   1e6   1e7   │     3e-5  1e-4  1e-3        │
+//! ├───────── f1 energy ───┴───────── f1 energy ───┴────────── f2 tracking ──────┤
+//! │ #   mark  f1 W²s ▲   f2 rad²s   f3 kg   worst   motors                      │ table
+//! │ 12  S1    5.612e6    1.234e-4   21.40   +0.031  abb-… abb-… abb-…           │
+//! └─────────────────────────────────────────────────────────────────────────────┘
+//! ```
+//!
+//! Design view (wide; below 110x32 a tab line picks one pane at a time):
+//!
+//! ```text
+//! ┌ status (2 rows) ───────────────────────────────────────────────────────────┐
+//! ├ motors per joint ─────────────┬ gains per joint ────────┬ objectives ──────┤ summary
+//! ├ signals of joint J (←/→): e │ i_q,i_d │ v_abc │ T_m, a 2x2 grid of charts   ┤ signals
+//! ├ margins: one gauge per constraint (rows) and joint (columns) ──────────────┤ margins
+//! └────────────────────────────────────────────────────────────────────────────┘
+//! ```
+//!
+//! The help overlay and the export prompt draw over either view.
+
+mod design;
+mod front;
+mod help;
+mod status;
+
+use ratatui::style::Style;
+use ratatui::text::Line;
+use ratatui::widgets::Block;
+use ratatui::Frame;
+
+use super::app::{App, View};
+use super::theme::Role;
+
+/// Draws the whole screen.
+pub fn draw(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    match app.view {
+        View::Front => front::draw(frame, app, area),
+        View::Design => design::draw(frame, app, area),
+    }
+    if app.help {
+        help::draw(frame, app, area);
+    }
+}
+
+/// A bordered pane, its border emphasised when it has the focus.
+fn pane<'a>(app: &App, title: impl Into<Line<'a>>, focused: bool) -> Block<'a> {
+    let border = if focused {
+        app.theme.style(Role::Focus)
+    } else {
+        app.theme.style(Role::Dim)
+    };
+    Block::bordered()
+        .border_style(border)
+        .title(title)
+        .title_style(app.theme.style(Role::Title))
+}
+
+fn style(app: &App, role: Role) -> Style {
+    app.theme.style(role)
+}
+
+/// Four significant digits, in scientific notation outside 0.001..100000.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.3e}")
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        format!("{v:.decimals$}")
+    }
+}
+
+/// A short axis label: two significant digits.
+pub fn tick(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".into()
+    } else if !(1e-2..1e4).contains(&a) {
+        format!("{v:.1e}")
+    } else {
+        let decimals = (1 - a.log10().floor() as i32).clamp(0, 3) as usize;
+        format!("{v:.decimals$}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_keep_four_significant_digits() {
+        assert_eq!(num(5_612_345.0), "5.612e6");
+        assert_eq!(num(12.3456), "12.35");
+        assert_eq!(num(0.012345), "0.01235");
+        assert_eq!(num(1.2345e-4), "1.234e-4");
+        assert_eq!(tick(0.5), "0.50");
+        assert_eq!(tick(1234.0), "1234");
+        assert_eq!(tick(2.5e6), "2.5e6");
+    }
+}

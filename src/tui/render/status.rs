@@ -1,0 +1,129 @@
+//! The two status rows: run progress with the hypervolume trend, then a message, the export
+//! prompt or key hints.
+
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Sparkline};
+use ratatui::Frame;
+
+use super::{num, style};
+use crate::tui::app::{App, RunState};
+use crate::tui::theme::Role;
+
+/// Resolution of the sparkline's bars.
+const SPARK_SCALE: f64 = 1000.0;
+
+pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
+    let [top, bottom] = Layout::vertical([Constraint::Length(1); 2]).areas(area);
+    let state = state_label(app);
+    let spark_width = if area.width >= 100 { 24 } else { 10 };
+    let [stats, spark, state_area] = Layout::horizontal([
+        Constraint::Fill(1),
+        Constraint::Length(spark_width),
+        Constraint::Length(state.width() as u16 + 1),
+    ])
+    .areas(top);
+    frame.render_widget(Paragraph::new(stats_line(app, area.width)), stats);
+    frame.render_widget(sparkline(app, spark.width), spark);
+    frame.render_widget(Paragraph::new(state).right_aligned(), state_area);
+    frame.render_widget(Paragraph::new(second_line(app)), bottom);
+}
+
+fn stats_line(app: &App, width: u16) -> Line<'static> {
+    let r = &app.run;
+    let sep = || Span::styled(" · ", style(app, Role::Dim));
+    let gen = match r.generation {
+        Some(g) => format!("gen {g}/{}", app.generations),
+        None => format!("gen -/{}", app.generations),
+    };
+    let rate = match r.rate {
+        Some(v) => format!("{v:.0} eval/s"),
+        None => "- eval/s".into(),
+    };
+    let hv = match r.hypervolume.last() {
+        Some(v) => format!("HV {v:.4}"),
+        None => "HV -".into(),
+    };
+    let feasible = if width >= 100 {
+        format!("feasible {}/{}", r.feasible, app.population)
+    } else {
+        format!("feas {}/{}", r.feasible, app.population)
+    };
+    let bold = style(app, Role::Title);
+    Line::from(vec![
+        Span::raw(" "),
+        Span::styled(gen, bold),
+        sep(),
+        Span::raw(rate),
+        sep(),
+        Span::raw(feasible),
+        sep(),
+        Span::raw(hv),
+        Span::raw(" "),
+    ])
+}
+
+/// The hypervolume history, newest on the right, scaled to its own maximum.
+fn sparkline(app: &App, width: u16) -> Sparkline<'static> {
+    let h = &app.run.hypervolume;
+    let recent = &h[h.len().saturating_sub(usize::from(width))..];
+    let top = recent.iter().copied().fold(0.0, f64::max);
+    let bars: Vec<u64> = recent
+        .iter()
+        .map(|v| if top > 0.0 { (v / top * SPARK_SCALE) as u64 } else { 0 })
+        .collect();
+    Sparkline::default()
+        .data(bars)
+        .max(SPARK_SCALE as u64)
+        .style(style(app, Role::Feasible))
+}
+
+fn state_label(app: &App) -> Line<'static> {
+    let no_feasible = app.front.as_ref().is_some_and(|f| f.no_feasible);
+    let (text, role) = match app.run.state {
+        RunState::Starting => ("starting".to_string(), Role::Warn),
+        RunState::Running => ("running".to_string(), Role::Good),
+        RunState::Paused => ("paused".to_string(), Role::Warn),
+        RunState::Finished => ("finished".to_string(), Role::Title),
+        RunState::Failed => ("failed".to_string(), Role::Bad),
+    };
+    let mut spans = vec![Span::styled(text, style(app, role))];
+    if no_feasible {
+        spans.insert(0, Span::styled("no feasible design yet · ", style(app, Role::Bad)));
+    }
+    spans.push(Span::raw(" "));
+    Line::from(spans)
+}
+
+fn second_line(app: &App) -> Line<'static> {
+    if let Some(p) = &app.prompt {
+        return Line::from(vec![
+            Span::styled(" export to: ", style(app, Role::Title)),
+            Span::raw(p.path.clone()),
+            Span::styled("█", style(app, Role::Focus)),
+            Span::styled("  Enter writes · Esc cancels", style(app, Role::Dim)),
+        ]);
+    }
+    if let Some(err) = &app.run.error {
+        return Line::styled(format!(" run failed: {err}"), style(app, Role::Bad));
+    }
+    if let Some(m) = &app.message {
+        let role = if m.error { Role::Bad } else { Role::Good };
+        return Line::styled(format!(" {}", m.text), style(app, role));
+    }
+    let s = &app.loaded.scenario;
+    let selected = match app.selected_entry() {
+        Some(e) => format!(
+            " · selected ({}, {}, {})",
+            num(e.objectives[0]),
+            num(e.objectives[1]),
+            num(e.objectives[2])
+        ),
+        None => String::new(),
+    };
+    Line::from(vec![
+        Span::styled(" ? help · q quit · ", style(app, Role::Dim)),
+        Span::styled(format!("{} · seed {}", s.name, app.run.seed), style(app, Role::Dim)),
+        Span::raw(selected),
+    ])
+}

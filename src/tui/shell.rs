@@ -1,0 +1,270 @@
+//! The shell around the [`App`]: owns the terminal and the threads, fans terminal input,
+//! signals and worker results into one channel, and carries out the app's effects.
+
+use std::io::{self, Stdout};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::Arc;
+use std::thread::{self, JoinHandle};
+use std::time::Duration;
+
+use ratatui::backend::CrosstermBackend;
+use ratatui::crossterm::event::{self as term, DisableMouseCapture, EnableMouseCapture};
+use ratatui::crossterm::execute;
+use ratatui::crossterm::terminal::{
+    disable_raw_mode, enable_raw_mode, EnterAlternateScreen, LeaveAlternateScreen,
+};
+use ratatui::Terminal;
+use signal_hook::consts::{SIGHUP, SIGTERM};
+use signal_hook::iterator::Signals;
+
+use crate::moo::Config;
+use crate::scenario::Loaded;
+
+use super::app::{App, Options, TICK_SECONDS};
+use super::event::{Effect, Event};
+use super::render;
+use super::worker::{self, Optimizer};
+
+/// How often the input thread looks up from waiting to check that it should go on.
+const INPUT_POLL: Duration = Duration::from_millis(100);
+
+/// What the shell needs beyond the app's options.
+pub struct Settings {
+    pub options: Options,
+    /// The run settings; each run replaces the seed.
+    pub config: Config,
+}
+
+type Term = Terminal<CrosstermBackend<Stdout>>;
+
+/// Runs the explorer until the user quits.
+pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
+    install_panic_hook();
+    let mut terminal = TerminalGuard::enter(settings.options.mouse)?;
+    let loaded = Arc::new(loaded);
+    let (tx, rx) = mpsc::channel();
+    let stop_input = Arc::new(AtomicBool::new(false));
+    let input = spawn_input(tx.clone(), stop_input.clone())?;
+    let signals = Signals::new([SIGTERM, SIGHUP])?;
+    let signal_handle = signals.handle();
+    let signal_thread = spawn_signals(signals, tx.clone())?;
+    let mut app = App::new(loaded.clone(), settings.options);
+    let mut shell = Shell {
+        loaded,
+        config: settings.config,
+        tx,
+        optimizer: None,
+        jobs: Vec::new(),
+    };
+    let result = event_loop(&mut app, &mut shell, &mut terminal.0, &rx);
+    shell.shutdown();
+    stop_input.store(true, Ordering::SeqCst);
+    signal_handle.close();
+    let _ = input.join();
+    let _ = signal_thread.join();
+    drop(terminal);
+    result
+}
+
+fn event_loop(app: &mut App, shell: &mut Shell, terminal: &mut Term, rx: &Receiver<Event>) -> anyhow::Result<()> {
+    let size = terminal.size()?;
+    app.handle(Event::Resize {
+        width: size.width,
+        height: size.height,
+    });
+    if shell.execute_all(app.start(), terminal)? {
+        return Ok(());
+    }
+    loop {
+        terminal.draw(|frame| render::draw(frame, app))?;
+        let Some(first) = next_event(app, rx) else {
+            return Ok(());
+        };
+        // Handle everything already queued before drawing again, so that a burst of reports
+        // or key repeats costs one frame.
+        let mut quit = shell.execute_all(app.handle(first), terminal)?;
+        while let (false, Ok(event)) = (quit, rx.try_recv()) {
+            quit = shell.execute_all(app.handle(event), terminal)?;
+        }
+        if quit {
+            return Ok(());
+        }
+    }
+}
+
+/// Blocks for the next event; while the app animates, a tick stands in after a while.
+fn next_event(app: &App, rx: &Receiver<Event>) -> Option<Event> {
+    if app.animating() {
+        match rx.recv_timeout(Duration::from_secs_f64(TICK_SECONDS)) {
+            Ok(event) => Some(event),
+            Err(RecvTimeoutError::Timeout) => Some(Event::Tick),
+            Err(RecvTimeoutError::Disconnected) => None,
+        }
+    } else {
+        rx.recv().ok()
+    }
+}
+
+struct Shell {
+    loaded: Arc<Loaded>,
+    config: Config,
+    tx: Sender<Event>,
+    optimizer: Option<Optimizer>,
+    /// Simulations and exports under way.
+    jobs: Vec<JoinHandle<()>>,
+}
+
+impl Shell {
+    /// Carries out effects in order; true once one of them is Quit.
+    fn execute_all(&mut self, effects: Vec<Effect>, terminal: &mut Term) -> anyhow::Result<bool> {
+        for effect in effects {
+            if self.execute(effect, terminal)? {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    fn execute(&mut self, effect: Effect, terminal: &mut Term) -> anyhow::Result<bool> {
+        self.jobs.retain(|j| !j.is_finished());
+        match effect {
+            Effect::StartRun { run, seed } => {
+                if let Some(old) = self.optimizer.take() {
+                    old.stop();
+                }
+                let config = Config {
+                    seed,
+                    ..self.config.clone()
+                };
+                self.optimizer = Some(Optimizer::spawn(self.loaded.clone(), config, run, self.tx.clone())?);
+            }
+            Effect::Pause => self.optimizer.iter().for_each(Optimizer::pause),
+            Effect::Resume => self.optimizer.iter().for_each(Optimizer::resume),
+            Effect::Simulate { request, design } => {
+                let loaded = self.loaded.clone();
+                self.job("simulate", move || Event::Simulated {
+                    request,
+                    result: worker::simulate(&loaded, &design).map(Box::new),
+                })?;
+            }
+            Effect::Export {
+                path,
+                design,
+                seed,
+                generation,
+            } => {
+                let loaded = self.loaded.clone();
+                self.job("export", move || Event::Exported {
+                    result: worker::export(&loaded, &path, &design, seed, generation).map(|_| ()),
+                    path,
+                })?;
+            }
+            Effect::MouseCapture(on) => {
+                let out = terminal.backend_mut();
+                if on {
+                    execute!(out, EnableMouseCapture)?;
+                } else {
+                    execute!(out, DisableMouseCapture)?;
+                }
+            }
+            Effect::Quit => return Ok(true),
+        }
+        Ok(false)
+    }
+
+    /// Runs `work` on its own thread and sends what it returns.
+    fn job(&mut self, name: &str, work: impl FnOnce() -> Event + Send + 'static) -> io::Result<()> {
+        let tx = self.tx.clone();
+        let handle = thread::Builder::new().name(name.into()).spawn(move || {
+            let _ = tx.send(work());
+        })?;
+        self.jobs.push(handle);
+        Ok(())
+    }
+
+    /// Stops the optimizer after its current generation and waits for every thread.
+    fn shutdown(&mut self) {
+        if let Some(optimizer) = self.optimizer.take() {
+            optimizer.stop();
+        }
+        for job in self.jobs.drain(..) {
+            let _ = job.join();
+        }
+    }
+}
+
+/// Reads the terminal and forwards the events the app cares about. Key releases and repeats
+/// (reported by some terminals) are dropped here, so that a key press acts once.
+fn spawn_input(tx: Sender<Event>, stop: Arc<AtomicBool>) -> io::Result<JoinHandle<()>> {
+    thread::Builder::new().name("input".into()).spawn(move || {
+        while !stop.load(Ordering::SeqCst) {
+            match term::poll(INPUT_POLL) {
+                Ok(false) => continue,
+                Ok(true) => {}
+                Err(_) => return,
+            }
+            let event = match term::read() {
+                Ok(term::Event::Key(k)) if k.kind == term::KeyEventKind::Press => Event::Key(k),
+                Ok(term::Event::Mouse(m)) => Event::Mouse(m),
+                Ok(term::Event::Resize(width, height)) => Event::Resize { width, height },
+                Ok(_) => continue,
+                Err(_) => return,
+            };
+            if tx.send(event).is_err() {
+                return;
+            }
+        }
+    })
+}
+
+/// SIGTERM and SIGHUP (the SSH session went away) quit like `q` does, so that the terminal
+/// is restored and the optimizer joined.
+fn spawn_signals(mut signals: Signals, tx: Sender<Event>) -> io::Result<JoinHandle<()>> {
+    thread::Builder::new().name("signals".into()).spawn(move || {
+        if signals.forever().next().is_some() {
+            let _ = tx.send(Event::Terminate);
+        }
+    })
+}
+
+/// Raw mode, the alternate screen and mouse capture, undone on drop.
+struct TerminalGuard(Term);
+
+impl TerminalGuard {
+    fn enter(mouse: bool) -> io::Result<Self> {
+        enable_raw_mode()?;
+        let mut out = io::stdout();
+        execute!(out, EnterAlternateScreen)?;
+        if mouse {
+            execute!(out, EnableMouseCapture)?;
+        }
+        Ok(TerminalGuard(Terminal::new(CrosstermBackend::new(out))?))
+    }
+}
+
+impl Drop for TerminalGuard {
+    fn drop(&mut self) {
+        restore_terminal();
+    }
+}
+
+fn restore_terminal() {
+    // Best effort: each step is worth trying even if another failed.
+    let _ = disable_raw_mode();
+    let _ = execute!(io::stdout(), DisableMouseCapture, LeaveAlternateScreen, ratatui::crossterm::cursor::Show);
+}
+
+/// Restores the terminal before the panic message prints, whichever thread panicked. A
+/// panic off the main thread then ends the process: the UI cannot go on without its worker,
+/// and drawing on a restored terminal would garble it.
+fn install_panic_hook() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        restore_terminal();
+        previous(info);
+        if thread::current().name() != Some("main") {
+            std::process::exit(101);
+        }
+    }));
+}
