@@ -13,6 +13,7 @@ pub mod cli;
 pub mod design;
 pub mod model;
 pub mod moo;
+pub mod report;
 pub mod scenario;
 pub mod sim;
 pub mod util;

@@ -1,7 +1,10 @@
-//! `servopt report`: plots and tables of a front (not in this build yet).
+//! `servopt report`: a Markdown report with SVG figures of a front and a chosen design.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+use crate::report::write_report;
+use crate::scenario;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
@@ -10,14 +13,23 @@ pub struct Args {
     /// Directory written by `servopt optimize`.
     #[arg(long, value_name = "DIR")]
     pub front: PathBuf,
-    /// A design to report in detail.
+    /// A design to report in detail; the knee of the front when omitted.
     #[arg(long, value_name = "FILE")]
     pub design: Option<PathBuf>,
-    /// Output directory.
+    /// Output directory: report.md and its SVG figures.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
 }
 
-pub fn run(_args: &Args) -> anyhow::Result<ExitCode> {
-    super::not_available("report")
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let loaded = scenario::load(args.scenario.as_deref(), None)?;
+    let path = write_report(
+        &loaded.scenario,
+        &loaded.catalog,
+        &args.front,
+        args.design.as_deref(),
+        &args.out,
+    )?;
+    println!("wrote {}", path.display());
+    Ok(ExitCode::SUCCESS)
 }
