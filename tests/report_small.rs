@@ -112,7 +112,11 @@ fn report_with_a_design_file_reports_that_design() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("paper-xstar.design.toml"));
     assert!(md.contains("abb-bsm100n-1250"));
@@ -131,5 +135,8 @@ fn a_missing_front_is_a_clear_error() {
     ]);
     assert!(!res.status.success());
     let err = String::from_utf8_lossy(&res.stderr);
-    assert!(err.contains("front.toml"), "error does not name the file: {err}");
+    assert!(
+        err.contains("front.toml"),
+        "error does not name the file: {err}"
+    );
 }

@@ -43,7 +43,11 @@ pub fn front_figures(run: &Run, picks: &Picks) -> Result<Vec<Figure>> {
         ("front-f1-f3.svg", 0, 2),
         ("front-f2-f3.svg", 1, 2),
     ] {
-        let mut axes = Axes::new(&format!("Pareto front: f{} vs f{}", i + 1, j + 1), F[i], F[j]);
+        let mut axes = Axes::new(
+            &format!("Pareto front: f{} vs f{}", i + 1, j + 1),
+            F[i],
+            F[j],
+        );
         if i == 0 {
             axes = axes.log_x();
         }

@@ -71,8 +71,7 @@ pub fn picks(front: &FrontFile) -> Result<Picks> {
         .enumerate()
         .map(|(k, d)| objectives(d, k).map(|o| (k, vector(o), o.feasible)))
         .collect::<Result<_>>()?;
-    let feasible: Vec<(usize, [f64; 3])> =
-        all.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
+    let feasible: Vec<(usize, [f64; 3])> = all.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
     let pool = if feasible.is_empty() {
         all.iter().map(|p| (p.0, p.1)).collect()
     } else {

@@ -89,9 +89,13 @@ fn range_table(run: &Run) -> String {
         .map(vector)
         .collect();
     let mut s = String::from("| objective | min | max |\n|---|---|---|\n");
-    for (k, name) in ["f1 energy (W^2 s)", "f2 tracking (rad^2 s)", "f3 weight (kg)"]
-        .iter()
-        .enumerate()
+    for (k, name) in [
+        "f1 energy (W^2 s)",
+        "f2 tracking (rad^2 s)",
+        "f3 weight (kg)",
+    ]
+    .iter()
+    .enumerate()
     {
         let lo = vs.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min);
         let hi = vs.iter().map(|v| v[k]).fold(f64::NEG_INFINITY, f64::max);

@@ -71,7 +71,8 @@ pub struct Group<P> {
     pub points: Vec<P>,
 }
 
-type Chart2d<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type Chart2d<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("drawing a chart: {e}")
@@ -104,7 +105,9 @@ fn draw_lines(chart: &mut Chart2d, series: &[Series]) -> Result<()> {
             .draw_series(LineSeries::new(decimate(&s.points), color.stroke_width(2)))
             .map_err(err)?
             .label(s.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
     }
     Ok(())
 }
@@ -138,11 +141,7 @@ pub fn scatter3d_svg(
             .max_light_lines(3)
             .draw()
             .map_err(err)?;
-        let ends = [
-            (xr.1, yr.0, zr.0),
-            (xr.0, yr.1, zr.0),
-            (xr.0, yr.0, zr.1),
-        ];
+        let ends = [(xr.1, yr.0, zr.0), (xr.0, yr.1, zr.0), (xr.0, yr.0, zr.1)];
         for (label, at) in labels.iter().zip(ends) {
             let text = Text::new(label.to_string(), at, ("sans-serif", 14).into_font());
             chart.draw_series(std::iter::once(text)).map_err(err)?;
@@ -156,12 +155,7 @@ pub fn scatter3d_svg(
 
 /// The frame shared by 2-D charts: caption, mesh with axis labels, then the content, then the
 /// legend.
-fn chart_svg(
-    axes: &Axes,
-    xr: (f64, f64),
-    yr: (f64, f64),
-    content: Content,
-) -> Result<String> {
+fn chart_svg(axes: &Axes, xr: (f64, f64), yr: (f64, f64), content: Content) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
@@ -239,9 +233,7 @@ where
     let label = g.label.clone();
     let anno = match g.marker {
         Marker::Dot => chart.draw_series(pts.map(|p| Circle::new(p, 3, color.mix(0.6).filled()))),
-        Marker::Circle => {
-            chart.draw_series(pts.map(|p| Circle::new(p, 7, color.stroke_width(3))))
-        }
+        Marker::Circle => chart.draw_series(pts.map(|p| Circle::new(p, 7, color.stroke_width(3)))),
         Marker::Triangle => {
             chart.draw_series(pts.map(|p| TriangleMarker::new(p, 8, color.filled())))
         }
