@@ -66,7 +66,7 @@ fn front_section(p: &Parts) -> String {
               and S1, S2 and the knee are picked among all of them.\n\n";
     }
     s += &format!("{}\n", range_table(p.run));
-    s += "| design | member | motors | f1 energy (W^2 s) | f2 tracking (rad^2 s) | f3 weight (kg) | worst margin |\n|---|---|---|---|---|---|---|\n";
+    s += "| design | member | motors | f1 energy (W^2 s) | f2 tracking (rad^2 s) | f3 weight (kg) | smallest margin |\n|---|---|---|---|---|---|---|\n";
     for (name, k) in [
         ("S1", p.picks.s1),
         ("S2", p.picks.s2),
@@ -108,12 +108,12 @@ fn member_row(name: &str, k: usize, d: &DesignFile) -> String {
     let motors = d.design.motors.join(", ");
     match &d.objectives {
         Some(o) => format!(
-            "| {name} | {} | {motors} | {} | {} | {} | {:.4} |\n",
+            "| {name} | {} | {motors} | {} | {} | {} | {} |\n",
             k + 1,
             num(o.energy_w2_s),
             num(o.tracking_rad2_s),
             num(o.weight_kg),
-            o.worst_margin
+            worst(d.margins.iter().map(|m| m.margin))
         ),
         None => format!("| {name} | {} | {motors} | - | - | - | - |\n", k + 1),
     }
@@ -181,7 +181,7 @@ fn outcome_text(o: &Outcome) -> String {
     };
     format!(
         "Re-simulated (fast integrator): f1 = {} W^2 s, f2 = {} rad^2 s, f3 = {} kg; the run \
-         {end} in {} steps; the design is **{}** (worst margin {:.4}).\n\n",
+         {end} in {} steps; the design is **{}** (smallest constraint margin {}).\n\n",
         num(o.objectives.energy),
         num(o.objectives.tracking),
         num(o.objectives.weight),
@@ -191,8 +191,18 @@ fn outcome_text(o: &Outcome) -> String {
         } else {
             "infeasible"
         },
-        o.worst_margin()
+        worst(o.margins.iter().map(|m| m.margin))
     )
+}
+
+/// The smallest margin of a table, "-" when it is empty.
+fn worst(margins: impl Iterator<Item = f64>) -> String {
+    let w = margins.fold(f64::INFINITY, f64::min);
+    if w.is_finite() {
+        format!("{w:.4}")
+    } else {
+        "-".into()
+    }
 }
 
 pub fn margins_table(o: &Outcome) -> String {
