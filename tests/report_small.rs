@@ -55,24 +55,31 @@ fn assert_valid_svg(path: &Path) {
     assert!(t.contains("<text"), "{} has no text", path.display());
 }
 
+/// Runs `servopt report` on `front` into `out` with `extra` arguments; asserts success.
+fn report(front: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "report",
+        "--front",
+        front.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let res = servopt(&args);
+    assert!(
+        res.status.success(),
+        "report failed: {}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+}
+
 #[test]
 fn report_writes_linked_valid_svgs() {
     let dir = tempfile::tempdir().unwrap();
     let front = dir.path().join("run");
     let out = dir.path().join("report");
     small_run(&front);
-    let res = servopt(&[
-        "report",
-        "--front",
-        front.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        res.status.success(),
-        "report failed: {}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    report(&front, &out, &[]);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let links = image_links(&md);
     assert!(links.len() >= 15, "expected the figures, found {links:?}");
@@ -103,19 +110,10 @@ fn report_with_a_design_file_reports_that_design() {
     let front = dir.path().join("run");
     let out = dir.path().join("report");
     small_run(&front);
-    let res = servopt(&[
-        "report",
-        "--front",
-        front.to_str().unwrap(),
-        "--design",
-        "scenarios/paper-xstar.design.toml",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
+    report(
+        &front,
+        &out,
+        &["--design", "scenarios/paper-xstar.design.toml"],
     );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("paper-xstar.design.toml"));

@@ -262,36 +262,31 @@ fn tcp_figures(t: &[f64], tcp: &[[f64; 3]]) -> Result<Vec<Figure>> {
             points: against_time(t, v),
         })
         .collect();
-    let path = |a: &[f64], b: &[f64], label: &str| {
+    let path = |a: &[f64], b: &[f64]| {
         vec![Series {
-            label: label.into(),
+            label: "TCP path P1 to P2".into(),
             points: a.iter().copied().zip(b.iter().copied()).collect(),
         }]
     };
-    Ok(vec![
-        Figure {
-            file: "tcp-vs-time.svg".into(),
-            caption: "TCP coordinates against time (paper: Fig. 13)".into(),
-            svg: line_svg(
-                &Axes::new("TCP position", "time (s)", "TCP coordinate (m)"),
-                &xyz,
-            )?,
-        },
-        Figure {
-            file: "tcp-path-xy.svg".into(),
-            caption: "TCP path, top view x-y (paper: Fig. 14)".into(),
-            svg: line_svg(
-                &Axes::new("TCP path, top view", "x (m)", "y (m)"),
-                &path(&x, &y, "TCP path P1 to P2"),
-            )?,
-        },
-        Figure {
-            file: "tcp-path-xz.svg".into(),
-            caption: "TCP path, side view x-z (paper: Fig. 14)".into(),
-            svg: line_svg(
-                &Axes::new("TCP path, side view", "x (m)", "z (m)"),
-                &path(&x, &z, "TCP path P1 to P2"),
-            )?,
-        },
-    ])
+    let views = [
+        ("tcp-path-xy.svg", "top view x-y", "y (m)", path(&x, &y)),
+        ("tcp-path-xz.svg", "side view x-z", "z (m)", path(&x, &z)),
+    ];
+    let mut figs = vec![Figure {
+        file: "tcp-vs-time.svg".into(),
+        caption: "TCP coordinates against time (paper: Fig. 13)".into(),
+        svg: line_svg(
+            &Axes::new("TCP position", "time (s)", "TCP coordinate (m)"),
+            &xyz,
+        )?,
+    }];
+    for (file, view, y_label, series) in views {
+        let title = format!("TCP path, {view}");
+        figs.push(Figure {
+            file: file.into(),
+            caption: format!("{title} (paper: Fig. 14)"),
+            svg: line_svg(&Axes::new(&title, "x (m)", y_label), &series)?,
+        });
+    }
+    Ok(figs)
 }
