@@ -3,9 +3,9 @@
 
 use crate::moo::GenerationReport;
 
-/// An objective axis switches to log10 once its values span more than this ratio: energy
-/// easily spans decades, which would squash a linear plot into one corner.
-const LOG_SPAN: f64 = 100.0;
+/// An objective axis switches to log10 once its values span this ratio: energy easily spans
+/// decades, which would squash a linear plot into one corner.
+const LOG_SPAN: f64 = 10.0;
 
 /// One front member, by its position in the report.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +37,7 @@ pub struct Scale {
 impl Scale {
     fn fit(values: impl Iterator<Item = f64> + Clone) -> Self {
         let (lo, hi) = min_max(values.clone());
-        let log = lo > 0.0 && hi / lo > LOG_SPAN;
+        let log = lo > 0.0 && hi / lo >= LOG_SPAN;
         let (min, max) = if log {
             min_max(values.map(f64::log10))
         } else {
@@ -64,7 +64,8 @@ impl Scale {
         }
     }
 
-    /// Canvas bounds: the values plus a margin, so that points on the edge stay visible.
+    /// Canvas bounds: the values plus a margin, so that points on the edge stay visible; a
+    /// linear axis of quantities that cannot be negative stops at 0.
     pub fn bounds(self) -> [f64; 2] {
         let span = self.max - self.min;
         let pad = if span > 0.0 {
@@ -72,7 +73,9 @@ impl Scale {
         } else {
             0.5 * self.max.abs().max(1.0)
         };
-        [self.min - pad, self.max + pad]
+        let lo = self.min - pad;
+        let lo = if !self.log && self.min >= 0.0 { lo.max(0.0) } else { lo };
+        [lo, self.max + pad]
     }
 }
 
@@ -195,7 +198,22 @@ fn entry(d: &crate::moo::Design) -> Entry {
         objectives,
         feasible: d.is_feasible(),
         violation: d.violation,
-        worst_margin: d.constraints.iter().copied().fold(f64::INFINITY, f64::min),
+        worst_margin: worst_margin(&d.constraints),
+    }
+}
+
+/// The smallest margin of a constraint vector laid out as `design::problem::constraint_vector`
+/// lays it out: the margins, then the completion margin, which counts only when negative (it
+/// is 0 for every completed run and would otherwise always be the worst).
+fn worst_margin(constraints: &[f64]) -> f64 {
+    let Some((&completion, margins)) = constraints.split_last() else {
+        return 0.0;
+    };
+    let worst = margins.iter().copied().fold(f64::INFINITY, f64::min);
+    if completion < 0.0 {
+        worst.min(completion)
+    } else {
+        worst
     }
 }
 

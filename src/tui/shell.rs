@@ -59,9 +59,12 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
     };
     let result = event_loop(&mut app, &mut shell, &mut terminal.0, &rx);
     shell.shutdown();
+    // The input thread is not joined: once the terminal has gone (SIGHUP), crossterm's read
+    // may never return. It holds nothing that needs cleaning up, and it stops polling at
+    // the next timeout when the terminal is still there.
     stop_input.store(true, Ordering::SeqCst);
+    drop(input);
     signal_handle.close();
-    let _ = input.join();
     let _ = signal_thread.join();
     drop(terminal);
     result

@@ -2,13 +2,12 @@
 //! the constraint margins.
 
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::Style;
-use ratatui::text::{Line, Span};
-use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph, Row, Table, Tabs};
+use ratatui::text::{Line, Span, Text};
+use ratatui::widgets::{Axis, Block, Cell, Chart, Dataset, GraphType, Paragraph, Row, Table, Tabs};
 use ratatui::Frame;
 
 use super::front::AXES;
-use super::{num, pane, status, style, tick};
+use super::{num, pane, signed, status, style, tick};
 use crate::design::decision::gain;
 use crate::design::{Constraint as Limit, Margin, Outcome};
 use crate::sim::trace::{JointSeries, Trace};
@@ -26,10 +25,14 @@ const GAINS: [(&str, &str); 6] = [
     ("K1", "1/s²"),
     ("K2", "1/s"),
 ];
+/// Width of the objectives box: label and two columns of numbers.
+const OBJECTIVES_WIDTH: u16 = 32;
 /// Width of a margin row's constraint name.
-const LIMIT_NAME_WIDTH: u16 = 24;
+const LIMIT_NAME_WIDTH: u16 = 23;
 /// A margin cell this wide also prints value / limit and unit.
-const DETAILED_GAUGE_WIDTH: u16 = 30;
+const DETAILED_CELL_WIDTH: u16 = 30;
+/// Room for the widest detailed margin text, e.g. `+0.027 1.6e-3/1.6e-3 rad`.
+const DETAILED_TEXT_WIDTH: u16 = 24;
 /// Margins below this are shown as a warning.
 const THIN_MARGIN: f64 = 0.1;
 const SPINNER: [&str; 4] = ["-", "\\", "|", "/"];
@@ -66,17 +69,18 @@ fn focused(app: &App, pane: usize) -> bool {
 
 fn draw_summary(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect, wide: bool) {
     let n = app.n_joints() as u16;
+    let gains_width = 13 + 11 * n;
     let (motors, gains, objectives) = if wide {
         let [m, g, o] = Layout::horizontal([
             Constraint::Fill(1),
-            Constraint::Length(14 + 11 * n),
-            Constraint::Length(44),
+            Constraint::Length(gains_width),
+            Constraint::Length(OBJECTIVES_WIDTH),
         ])
         .areas(area);
         (m, g, o)
     } else {
-        let [top, g] = Layout::vertical([Constraint::Length((n + 3).max(7)), Constraint::Fill(1)]).areas(area);
-        let [m, o] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(40)]).areas(top);
+        let [m, rest] = Layout::vertical([Constraint::Length(2 * n + 2), Constraint::Fill(1)]).areas(area);
+        let [g, o] = Layout::horizontal([Constraint::Length(gains_width), Constraint::Fill(1)]).areas(rest);
         (m, g, o)
     };
     let title = format!(" Design #{} · gen {} ", inspect.number, inspect.generation);
@@ -91,29 +95,26 @@ fn plain<'a>(app: &App, title: &'a str) -> Block<'a> {
     pane(app, title, false)
 }
 
+/// Two lines per joint: the catalog id with the mass, then brand and model.
 fn motor_table(app: &App, inspect: &Inspect) -> Table<'static> {
     let catalog = &app.loaded.catalog.motors;
     let rows = inspect.design.motors.iter().enumerate().map(|(k, &m)| {
+        let joint = Cell::from(format!("J{}", k + 1)).style(style(app, Role::Title));
         let cells = match catalog.get(m) {
             Some(m) => vec![
-                format!("J{}", k + 1),
-                m.id.clone(),
-                m.brand.clone(),
-                m.model.clone(),
-                format!("{:.2}", m.mass),
+                joint,
+                Cell::from(Text::from(vec![
+                    Line::raw(m.id.clone()),
+                    Line::styled(format!("{} {}", m.brand, m.model), style(app, Role::Dim)),
+                ])),
+                Cell::from(format!("{:.2} kg", m.mass)),
             ],
-            None => vec![format!("J{}", k + 1), format!("catalog #{m}?")],
+            None => vec![joint, Cell::from(format!("catalog #{m}?"))],
         };
-        Row::new(cells)
+        Row::new(cells).height(2)
     });
-    let widths = [
-        Constraint::Length(3),
-        Constraint::Fill(3),
-        Constraint::Fill(2),
-        Constraint::Fill(2),
-        Constraint::Length(7),
-    ];
-    Table::new(rows, widths).header(Row::new(["", "id", "brand", "model", "kg"]).style(style(app, Role::Title)))
+    let widths = [Constraint::Length(2), Constraint::Fill(1), Constraint::Length(9)];
+    Table::new(rows, widths)
 }
 
 fn gain_table(app: &App, inspect: &Inspect) -> Table<'static> {
@@ -136,32 +137,44 @@ fn objective_lines(app: &App, inspect: &Inspect) -> Vec<Line<'static>> {
         _ => None,
     };
     let mut lines = vec![Line::styled(
-        format!("{:<15}{:>12}{:>13}", "", "optimizer", "re-simulated"),
+        format!("{:<8}{:>10}{:>11}", "", "optimizer", "simulated"),
         style(app, Role::Title),
     )];
     let got = sim.map(|o| o.objectives.as_array());
     for (k, (name, unit)) in AXES.iter().enumerate() {
         let shown = got.map(|g| num(g[k])).unwrap_or_else(|| "...".into());
         let label = format!("{} {unit}", &name[..2]);
-        lines.push(Line::raw(format!("{label:<15}{:>12}{shown:>13}", num(inspect.entry.objectives[k]))));
+        lines.push(Line::raw(format!("{label:<8}{:>10}{shown:>11}", num(inspect.entry.objectives[k]))));
     }
-    lines.push(match sim {
-        Some(o) => verdict(app, o),
-        None => Line::styled(progress(inspect), style(app, Role::Warn)),
-    });
+    match sim {
+        Some(o) => lines.extend(verdict(app, o)),
+        None => lines.push(Line::styled(progress(inspect), style(app, Role::Warn))),
+    }
     lines
 }
 
-fn verdict(app: &App, o: &Outcome) -> Line<'static> {
+fn verdict(app: &App, o: &Outcome) -> [Line<'static>; 3] {
     let (text, role) = if o.feasible() {
         ("feasible", Role::Good)
     } else {
         ("infeasible", Role::Bad)
     };
-    Line::from(vec![
-        Span::styled(text, style(app, role)),
-        Span::raw(format!(" · worst margin {:+.3} · {}", o.worst_margin(), run_end(&o.end))),
-    ])
+    [
+        Line::styled(text, style(app, role)),
+        Line::raw(run_end(&o.end)),
+        Line::raw(format!("worst margin {}", signed(worst_margin(o)))),
+    ]
+}
+
+/// The smallest constraint margin, or the completion penalty when the run did not complete.
+/// (A completed run's completion margin is 0, which would otherwise always be the worst.)
+fn worst_margin(o: &Outcome) -> f64 {
+    let worst = o.margins.iter().map(|m| m.margin).fold(f64::INFINITY, f64::min);
+    if o.completion < 0.0 {
+        worst.min(o.completion)
+    } else {
+        worst
+    }
 }
 
 fn run_end(end: &RunEnd) -> String {
@@ -175,7 +188,7 @@ fn run_end(end: &RunEnd) -> String {
 fn progress(inspect: &Inspect) -> String {
     match &inspect.sim {
         SimState::Running { ticks } => format!(
-            "simulating {} {:.1} s",
+            "[{}] simulating, {:.1} s",
             SPINNER[*ticks as usize % SPINNER.len()],
             f64::from(*ticks) * TICK_SECONDS
         ),
@@ -201,13 +214,13 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let [c, d] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(bottom);
     let t = &sim.trace.t;
     let charts: [(&str, Vec<(&str, &Vec<f64>)>, Rect); 4] = [
-        (" e [rad] ", vec![("e", &joint.e)], a),
-        (" i_q, i_d [A] ", vec![("i_q", &joint.iq), ("i_d", &joint.id)], b),
-        (" v_a, v_b, v_c [V] ", phases(joint), c),
-        (" T_m [N m] ", vec![("T_m", &joint.tm)], d),
+        ("rad", vec![("e", &joint.e)], a),
+        ("A", vec![("i_q", &joint.iq), ("i_d", &joint.id)], b),
+        ("V", phases(joint), c),
+        ("N m", vec![("T_m", &joint.tm)], d),
     ];
-    for (title, series, rect) in charts {
-        time_chart(frame, app, &sim.trace, t, title, &series, rect);
+    for (unit, series, rect) in charts {
+        time_chart(frame, app, &sim.trace, t, unit, &series, rect);
     }
 }
 
@@ -220,7 +233,7 @@ fn time_chart(
     app: &App,
     trace: &Trace,
     t: &[f64],
-    title: &str,
+    unit: &str,
     series: &[(&str, &Vec<f64>)],
     area: Rect,
 ) {
@@ -251,10 +264,22 @@ fn time_chart(
         .bounds([lo, hi])
         .labels([tick(lo), tick(0.5 * (lo + hi)), tick(hi)])
         .style(style(app, Role::Dim));
+    // The series names, each in its line's style, stand in for a legend, which would cover
+    // the lines in a small chart.
+    let mut title = vec![Span::raw(" ")];
+    for (i, (name, _)) in series.iter().enumerate() {
+        title.push(Span::styled(name.to_string(), style(app, Role::Series(i as u8))));
+        title.push(Span::raw(" "));
+    }
+    title.push(Span::styled(format!("[{unit}] "), style(app, Role::Title)));
     let block = Block::bordered()
         .border_style(style(app, Role::Dim))
-        .title(Line::styled(title.to_string(), style(app, Role::Title)));
-    let chart = Chart::new(datasets).block(block).x_axis(x).y_axis(y);
+        .title(Line::from(title));
+    let chart = Chart::new(datasets)
+        .block(block)
+        .x_axis(x)
+        .y_axis(y)
+        .legend_position(None);
     frame.render_widget(chart, area);
 }
 
@@ -302,13 +327,25 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         frame.render_widget(Paragraph::new(format!("{} {}", c.key(), c.equation())), cells[0]);
         for k in 0..n {
             if let Some(m) = o.margins.iter().find(|m| m.constraint == *c && m.joint == k) {
-                frame.render_widget(margin_gauge(app, m, cells[k + 1].width), cells[k + 1]);
+                margin_cell(frame, app, m, cells[k + 1]);
             }
         }
     }
 }
 
-fn margin_gauge(app: &App, m: &Margin, width: u16) -> Gauge<'static> {
+/// A bar `ratio` (0..=1) of `width` cells long, to an eighth of a cell. (ratatui's `Gauge`
+/// blanks the cell under its label even when the label is empty.)
+fn gauge(ratio: f64, width: u16) -> String {
+    const EIGHTHS: [&str; 8] = ["", "▏", "▎", "▍", "▌", "▋", "▊", "▉"];
+    let eighths = (ratio * f64::from(width) * 8.0).round() as usize;
+    let mut bar = "█".repeat(eighths / 8);
+    bar.push_str(EIGHTHS[eighths % 8]);
+    bar
+}
+
+/// A bar of the margin clamped to 0..1 (a violated constraint shows an empty bar), then the
+/// margin itself and, where there is room, value / limit.
+fn margin_cell(frame: &mut Frame, app: &App, m: &Margin, area: Rect) {
     let role = if m.margin < 0.0 {
         Role::Bad
     } else if m.margin < THIN_MARGIN {
@@ -316,15 +353,18 @@ fn margin_gauge(app: &App, m: &Margin, width: u16) -> Gauge<'static> {
     } else {
         Role::Good
     };
-    let label = if width >= DETAILED_GAUGE_WIDTH {
-        format!("{:+.3}  {}/{} {}", m.margin, tick(m.value), tick(m.limit), m.constraint.unit())
+    let detailed = area.width >= DETAILED_CELL_WIDTH;
+    let text = if detailed {
+        format!("{} {}/{} {}", signed(m.margin), tick(m.value), tick(m.limit), m.constraint.unit())
     } else {
-        format!("{:+.3}", m.margin)
+        signed(m.margin)
     };
-    let label_style = if app.theme.color { Style::new() } else { style(app, role) };
-    Gauge::default()
-        .ratio(m.margin.clamp(0.0, 1.0))
-        .use_unicode(true)
-        .label(Span::styled(label, label_style))
-        .gauge_style(style(app, role))
+    let text_width = if detailed { DETAILED_TEXT_WIDTH } else { 7 };
+    let [bar, label] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(text_width)])
+        .spacing(1)
+        .areas(area);
+    let gauge = Paragraph::new(gauge(m.margin.clamp(0.0, 1.0), bar.width)).style(style(app, role));
+    frame.render_widget(gauge, bar);
+    let label_role = if m.margin < 0.0 { Role::Bad } else { Role::Plain };
+    frame.render_widget(Paragraph::new(text).style(style(app, label_role)), label);
 }

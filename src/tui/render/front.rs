@@ -6,7 +6,7 @@ use ratatui::widgets::canvas::{Canvas, Points};
 use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 use ratatui::Frame;
 
-use super::{num, pane, status, style, tick};
+use super::{num, pane, signed, status, style, tick};
 use crate::design::Design;
 use crate::tui::app::App;
 use crate::tui::front::{Front, Scale};
@@ -161,7 +161,8 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
     let table = Table::new(rows, widths(wide))
         .header(header(front).style(style(app, Role::Title)))
         .block(pane(app, title, focused))
-        .row_highlight_style(style(app, Role::Selected));
+        .row_highlight_style(style(app, Role::Selected))
+        .highlight_symbol("▶");
     frame.render_stateful_widget(table, rect, &mut state);
 }
 
@@ -205,7 +206,7 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
         .map(|(_, m)| m)
         .collect::<String>();
     let last = if e.feasible {
-        format!("{:+.3}", e.worst_margin)
+        signed(e.worst_margin)
     } else {
         num(e.violation)
     };

@@ -84,6 +84,21 @@ pub fn num(v: f64) -> String {
     }
 }
 
+/// A margin with its sign, four significant digits at most and never wider than 7.
+pub fn signed(v: f64) -> String {
+    let decimals = match v.abs() {
+        a if a < 10.0 => 3,
+        a if a < 100.0 => 2,
+        a if a < 1000.0 => 1,
+        _ => 0,
+    };
+    if v.abs() >= 1e6 {
+        format!("{v:.0e}")
+    } else {
+        format!("{v:+.decimals$}")
+    }
+}
+
 /// A short axis label: two significant digits.
 pub fn tick(v: f64) -> String {
     let a = v.abs();
@@ -107,6 +122,9 @@ mod tests {
         assert_eq!(num(12.3456), "12.35");
         assert_eq!(num(0.012345), "0.01235");
         assert_eq!(num(1.2345e-4), "1.234e-4");
+        assert_eq!(signed(0.0312), "+0.031");
+        assert_eq!(signed(-11.8921), "-11.89");
+        assert_eq!(signed(-1831.86), "-1832");
         assert_eq!(tick(0.5), "0.50");
         assert_eq!(tick(1234.0), "1234");
         assert_eq!(tick(2.5e6), "2.5e6");

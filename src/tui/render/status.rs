@@ -7,7 +7,7 @@ use ratatui::widgets::{Paragraph, Sparkline};
 use ratatui::Frame;
 
 use super::{num, style};
-use crate::tui::app::{App, RunState};
+use crate::tui::app::{App, RunState, View};
 use crate::tui::theme::Role;
 
 /// Resolution of the sparkline's bars.
@@ -16,7 +16,7 @@ const SPARK_SCALE: f64 = 1000.0;
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let [top, bottom] = Layout::vertical([Constraint::Length(1); 2]).areas(area);
     let state = state_label(app);
-    let spark_width = if area.width >= 100 { 24 } else { 10 };
+    let spark_width = if area.width >= 100 { 24 } else { 6 };
     let [stats, spark, state_area] = Layout::horizontal([
         Constraint::Fill(1),
         Constraint::Length(spark_width),
@@ -36,9 +36,10 @@ fn stats_line(app: &App, width: u16) -> Line<'static> {
         Some(g) => format!("gen {g}/{}", app.generations),
         None => format!("gen -/{}", app.generations),
     };
+    let unit = if width >= 100 { "eval/s" } else { "ev/s" };
     let rate = match r.rate {
-        Some(v) => format!("{v:.0} eval/s"),
-        None => "- eval/s".into(),
+        Some(v) => format!("{v:.0} {unit}"),
+        None => format!("- {unit}"),
     };
     let hv = match r.hypervolume.last() {
         Some(v) => format!("HV {v:.4}"),
@@ -78,21 +79,18 @@ fn sparkline(app: &App, width: u16) -> Sparkline<'static> {
         .style(style(app, Role::Feasible))
 }
 
+/// The run state; while running without a feasible design, that is what it says instead.
 fn state_label(app: &App) -> Line<'static> {
     let no_feasible = app.front.as_ref().is_some_and(|f| f.no_feasible);
     let (text, role) = match app.run.state {
-        RunState::Starting => ("starting".to_string(), Role::Warn),
-        RunState::Running => ("running".to_string(), Role::Good),
-        RunState::Paused => ("paused".to_string(), Role::Warn),
-        RunState::Finished => ("finished".to_string(), Role::Title),
-        RunState::Failed => ("failed".to_string(), Role::Bad),
+        RunState::Running if no_feasible => ("no feasible design yet", Role::Bad),
+        RunState::Starting => ("starting", Role::Warn),
+        RunState::Running => ("running", Role::Good),
+        RunState::Paused => ("paused", Role::Warn),
+        RunState::Finished => ("finished", Role::Title),
+        RunState::Failed => ("failed", Role::Bad),
     };
-    let mut spans = vec![Span::styled(text, style(app, role))];
-    if no_feasible {
-        spans.insert(0, Span::styled("no feasible design yet · ", style(app, Role::Bad)));
-    }
-    spans.push(Span::raw(" "));
-    Line::from(spans)
+    Line::from(vec![Span::styled(text, style(app, role)), Span::raw(" ")])
 }
 
 fn second_line(app: &App) -> Line<'static> {
@@ -112,7 +110,7 @@ fn second_line(app: &App) -> Line<'static> {
         return Line::styled(format!(" {}", m.text), style(app, role));
     }
     let s = &app.loaded.scenario;
-    let selected = match app.selected_entry() {
+    let selected = match app.selected_entry().filter(|_| app.view == View::Front) {
         Some(e) => format!(
             " · selected ({}, {}, {})",
             num(e.objectives[0]),

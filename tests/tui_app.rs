@@ -1,0 +1,240 @@
+//! The explorer's state machine: events in, effects out, no threads.
+
+mod tui_common;
+
+use std::path::PathBuf;
+
+use ratatui::crossterm::event::{
+    KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
+use ratatui::style::Color;
+use servopt::tui::app::{RunState, View};
+use servopt::tui::layout::{self, PROJECTIONS};
+use servopt::tui::{Effect, Event};
+use tui_common::*;
+
+fn front_app() -> servopt::tui::App {
+    app_with_report(120, 40, synthetic_report(5, 24, false))
+}
+
+fn selected_objectives(app: &servopt::tui::App) -> [f64; 3] {
+    app.selected_entry().expect("a selection").objectives
+}
+
+#[test]
+fn start_asks_for_run_zero_with_the_seed() {
+    let app = app(80, 24);
+    assert_eq!(app.start(), vec![Effect::StartRun { run: 0, seed: 7 }]);
+}
+
+#[test]
+fn key_releases_do_nothing() {
+    let mut app = front_app();
+    let release = KeyEvent::new_with_kind(KeyCode::Char('q'), KeyModifiers::NONE, KeyEventKind::Release);
+    assert!(app.handle(Event::Key(release)).is_empty());
+}
+
+#[test]
+fn q_ctrl_c_and_sigterm_quit() {
+    let mut app = front_app();
+    assert_eq!(app.handle(ch('q')), vec![Effect::Quit]);
+    let ctrl_c = Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL));
+    assert_eq!(app.handle(ctrl_c), vec![Effect::Quit]);
+    assert_eq!(app.handle(Event::Terminate), vec![Effect::Quit]);
+}
+
+#[test]
+fn space_pauses_and_resumes() {
+    let mut app = front_app();
+    assert_eq!(app.handle(ch(' ')), vec![Effect::Pause]);
+    assert_eq!(app.run.state, RunState::Paused);
+    assert_eq!(app.handle(ch(' ')), vec![Effect::Resume]);
+    assert_eq!(app.run.state, RunState::Running);
+}
+
+#[test]
+fn restart_takes_the_next_seed_and_ignores_the_old_run() {
+    let mut app = front_app();
+    assert_eq!(app.handle(ch('r')), vec![Effect::StartRun { run: 1, seed: 8 }]);
+    assert!(app.front.is_none());
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(synthetic_report(6, 24, false)),
+    });
+    assert!(app.front.is_none(), "a report of the cancelled run is stale");
+    app.handle(Event::RunEnded { run: 1, error: None });
+    assert_eq!(app.run.state, RunState::Finished);
+}
+
+#[test]
+fn status_counts_evaluations_per_second_and_keeps_the_hypervolume_trend() {
+    let mut app = front_app();
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(synthetic_report(6, 24, false)),
+    });
+    // 100 new evaluations in 0.125 s.
+    assert_eq!(app.run.rate, Some(800.0));
+    assert_eq!(app.run.hypervolume, vec![0.8125, 0.8125]);
+}
+
+#[test]
+fn picks_select_least_energy_least_tracking_and_the_knee() {
+    let mut app = front_app();
+    let front = app.front.clone().expect("a front");
+    let min = |k: usize| {
+        front
+            .entries
+            .iter()
+            .map(|e| e.objectives[k])
+            .fold(f64::INFINITY, f64::min)
+    };
+    app.handle(ch('s'));
+    assert_eq!(selected_objectives(&app)[0], min(0));
+    app.handle(ch('t'));
+    assert_eq!(selected_objectives(&app)[1], min(1));
+    app.handle(ch('n'));
+    assert_eq!(app.selected, front.picks.knee);
+}
+
+#[test]
+fn sorting_and_moving_through_the_table() {
+    let mut app = front_app();
+    app.handle(ch('2'));
+    app.handle(press(KeyCode::Home));
+    let first = selected_objectives(&app)[1];
+    app.handle(ch('j'));
+    assert!(selected_objectives(&app)[1] >= first);
+    app.handle(ch('2'));
+    app.handle(press(KeyCode::Home));
+    let front = app.front.as_ref().expect("a front");
+    let largest = front.entries.iter().map(|e| e.objectives[1]).fold(0.0, f64::max);
+    assert_eq!(selected_objectives(&app)[1], largest);
+}
+
+#[test]
+fn arrows_in_a_plot_move_along_its_axes() {
+    let mut app = front_app();
+    app.handle(press(KeyCode::Tab)); // f1-f2
+    app.handle(ch('s'));
+    let before = selected_objectives(&app)[0];
+    app.handle(press(KeyCode::Right));
+    assert!(selected_objectives(&app)[0] > before);
+    app.handle(press(KeyCode::Left));
+    assert_eq!(selected_objectives(&app)[0], before);
+}
+
+#[test]
+fn the_selection_follows_its_design_into_the_next_generation() {
+    let mut app = front_app();
+    app.handle(ch('t'));
+    let x = app.selected_entry().expect("selection").x.clone();
+    let mut next = synthetic_report(6, 24, false);
+    next.front.reverse();
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(next),
+    });
+    assert_eq!(app.selected_entry().expect("selection").x, x);
+}
+
+#[test]
+fn a_click_on_a_plot_selects_the_nearest_design() {
+    let mut app = front_app();
+    let front = app.front.clone().expect("a front");
+    let l = layout::front(app.size, 0);
+    let (projection, rect) = l.plots[0];
+    let canvas = layout::plot(layout::inner(rect)).canvas;
+    let (a, b) = PROJECTIONS[projection];
+    let target = front.picks.s2.expect("S2");
+    let ([x0, x1], [y0, y1]) = (front.scales[a].bounds(), front.scales[b].bounds());
+    let col = (front.plot_value(target, a) - x0) / (x1 - x0) * f64::from(canvas.width);
+    let row = (y1 - front.plot_value(target, b)) / (y1 - y0) * f64::from(canvas.height);
+    let click = MouseEvent {
+        kind: MouseEventKind::Down(MouseButton::Left),
+        column: canvas.x + col as u16,
+        row: canvas.y + row as u16,
+        modifiers: KeyModifiers::NONE,
+    };
+    app.handle(Event::Mouse(click));
+    assert_eq!(app.selected, Some(target));
+    assert_eq!(app.front_focus, 1);
+}
+
+#[test]
+fn enter_opens_the_design_and_asks_for_a_simulation_then_esc_returns() {
+    let mut app = front_app();
+    let effects = app.handle(press(KeyCode::Enter));
+    assert!(matches!(effects.as_slice(), [Effect::Simulate { request: 0, .. }]));
+    assert_eq!(app.view, View::Design);
+    assert!(app.animating());
+    app.handle(Event::Simulated {
+        request: 0,
+        result: Err("boom".into()),
+    });
+    assert!(!app.animating());
+    app.handle(press(KeyCode::Esc));
+    assert_eq!(app.view, View::Front);
+}
+
+#[test]
+fn export_prompt_defaults_to_generation_and_number_and_is_editable() {
+    let mut app = front_app();
+    app.handle(ch('e'));
+    let prompt = app.prompt.clone().expect("a prompt");
+    let number = app.selected.expect("selection") + 1;
+    assert_eq!(prompt.path, format!("design-g5-{number}.toml"));
+    app.handle(press(KeyCode::Backspace));
+    app.handle(press(KeyCode::Backspace));
+    app.handle(press(KeyCode::Backspace));
+    app.handle(press(KeyCode::Backspace));
+    app.handle(press(KeyCode::Backspace));
+    for c in "-q.toml".chars() {
+        app.handle(ch(c)); // 'q' types, it does not quit
+    }
+    let effects = app.handle(press(KeyCode::Enter));
+    let [Effect::Export { path, seed, generation, .. }] = effects.as_slice() else {
+        panic!("expected one export, got {effects:?}");
+    };
+    assert_eq!(path, &PathBuf::from(format!("design-g5-{number}-q.toml")));
+    assert_eq!((*seed, *generation), (7, 5));
+    app.handle(Event::Exported {
+        path: path.clone(),
+        result: Err("disk full".into()),
+    });
+    assert!(app.message.as_ref().is_some_and(|m| m.error && m.text.contains("disk full")));
+}
+
+#[test]
+fn mouse_capture_toggles() {
+    let mut app = front_app();
+    assert_eq!(app.handle(ch('m')), vec![Effect::MouseCapture(false)]);
+    assert_eq!(app.handle(ch('m')), vec![Effect::MouseCapture(true)]);
+}
+
+#[test]
+fn resize_changes_the_layout() {
+    let mut app = front_app();
+    app.handle(Event::Resize { width: 80, height: 24 });
+    assert_eq!(render(&app).lines().count(), 24);
+}
+
+#[test]
+fn no_color_draws_without_colours() {
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+    let mut app = app_with(loaded(), 120, 40, false);
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(synthetic_report(5, 24, false)),
+    });
+    let mut terminal = Terminal::new(TestBackend::new(120, 40)).expect("terminal");
+    terminal
+        .draw(|f| servopt::tui::render::draw(f, &app))
+        .expect("draws");
+    let buffer = terminal.backend().buffer();
+    assert!(buffer
+        .content()
+        .iter()
+        .all(|c| c.fg == Color::Reset && c.bg == Color::Reset));
+}

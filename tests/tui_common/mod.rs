@@ -1,0 +1,167 @@
+//! Fixtures for the explorer's tests and frame benchmark: an app driven by events alone,
+//! synthetic and real fronts, and rendering into a `TestBackend`.
+#![allow(dead_code)] // each test binary uses its own part of the fixtures
+
+use std::sync::Arc;
+
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
+use ratatui::symbols::Marker;
+use ratatui::Terminal;
+
+use servopt::design::file::parse_design;
+use servopt::design::problem::DesignProblem;
+use servopt::design::{Constraint, Design, Evaluator};
+use servopt::moo::{self, GenerationReport, Problem};
+use servopt::scenario::{load_default, Loaded};
+use servopt::sim::Mode;
+use servopt::tui::{App, Event, Options, Theme};
+
+pub fn loaded() -> Arc<Loaded> {
+    Arc::new(load_default().expect("the embedded scenario loads"))
+}
+
+pub fn app_with(loaded: Arc<Loaded>, width: u16, height: u16, color: bool) -> App {
+    let options = Options {
+        marker: Marker::Braille,
+        theme: Theme { color },
+        seed: 7,
+        generations: 1300,
+        population: 100,
+        size: (width, height),
+        mouse: true,
+    };
+    App::new(loaded, options)
+}
+
+pub fn app(width: u16, height: u16) -> App {
+    app_with(loaded(), width, height, true)
+}
+
+/// The app after run 0 reported `report`.
+pub fn app_with_report(width: u16, height: u16, report: GenerationReport) -> App {
+    let mut app = app(width, height);
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(report),
+    });
+    app
+}
+
+pub fn press(code: KeyCode) -> Event {
+    Event::Key(KeyEvent::new_with_kind(code, KeyModifiers::NONE, KeyEventKind::Press))
+}
+
+pub fn ch(c: char) -> Event {
+    press(KeyCode::Char(c))
+}
+
+/// The screen as text, one line per row, trailing blanks trimmed.
+pub fn render(app: &App) -> String {
+    let backend = TestBackend::new(app.size.width, app.size.height);
+    let mut terminal = Terminal::new(backend).expect("a test terminal");
+    terminal
+        .draw(|frame| servopt::tui::render::draw(frame, app))
+        .expect("drawing into a test buffer");
+    let buffer = terminal.backend().buffer();
+    let mut text = String::new();
+    for y in 0..buffer.area.height {
+        let line: String = (0..buffer.area.width)
+            .map(|x| buffer[(x, y)].symbol())
+            .collect();
+        text.push_str(line.trim_end());
+        text.push('\n');
+    }
+    text
+}
+
+/// A smooth three-objective front of `n` designs with fixed numbers: energy over two decades,
+/// tracking falling as energy rises, weight in a repeating pattern. With `infeasible`, every
+/// design violates a constraint, as a report with `no_feasible` holds.
+pub fn synthetic_report(generation: usize, n: usize, infeasible: bool) -> GenerationReport {
+    let loaded = loaded();
+    let joints = loaded.scenario.actuators.len();
+    let motors = loaded.catalog.motors.len();
+    let margins = joints * Constraint::ALL.len();
+    let front = (0..n)
+        .map(|i| {
+            let u = i as f64 / (n.max(2) - 1) as f64;
+            let mut x: Vec<f64> = (0..joints).map(|k| ((i + 3 * k) % motors) as f64).collect();
+            x.extend((0..6 * joints).map(|g| 1.0 + (g + i) as f64 * 0.5));
+            let violation = if infeasible { 0.05 + 0.01 * i as f64 } else { 0.0 };
+            let mut constraints = vec![0.25; margins + 1];
+            constraints[margins] = 0.0;
+            constraints[0] = if infeasible { -violation } else { 0.1 + 0.001 * i as f64 };
+            moo::Design {
+                x,
+                objectives: vec![
+                    2.0e5 * 10f64.powf(2.0 * u),
+                    4.0 - 3.0 * u.sqrt(),
+                    70.0 + 7.0 * ((i * 7) % 9) as f64,
+                ],
+                constraints,
+                violation,
+            }
+        })
+        .collect();
+    GenerationReport {
+        generation,
+        evaluations: 100 * (generation + 1),
+        feasible: if infeasible { 0 } else { 64 },
+        no_feasible: infeasible,
+        front,
+        hypervolume: if infeasible { 0.0 } else { 0.8125 },
+        eval_seconds: 0.125,
+        engine_seconds: 0.0,
+    }
+}
+
+/// The design of the design-file format's documentation: real catalog motors and gains.
+pub const EXAMPLE_DESIGN: &str = r#"
+[design]
+motors = ["abb-bsm100n-1250", "abb-bsm100c-5250", "abb-bsm100c-4250"]
+[gains]
+kp_q_v_per_a   = [0.0008, 0.0053, 0.107]
+kp_d_v_per_a   = [3.88, 3.24, 2.13]
+ki_q_v_per_a_s = [9.4203, 9.5654, 8.1114]
+ki_d_v_per_a_s = [4.5610, 2.8316, 7.6887]
+k1_per_s2      = [760.09, 810.376, 809.77]
+k2_per_s       = [785.81, 998.33, 850.88]
+"#;
+
+pub fn example_design(loaded: &Loaded) -> Design {
+    parse_design(EXAMPLE_DESIGN, "example.toml", &loaded.scenario, &loaded.catalog)
+        .expect("the example design parses")
+        .0
+}
+
+/// A report whose front holds `designs`, each evaluated for real as the optimizer would.
+pub fn real_report(loaded: &Loaded, designs: &[Design], generation: usize) -> GenerationReport {
+    let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("evaluator");
+    let problem = DesignProblem::new(evaluator, Mode::Fast);
+    let front: Vec<moo::Design> = designs
+        .iter()
+        .map(|d| {
+            let x = d.to_vector();
+            let e = problem.evaluate(&x);
+            let violation = e.constraints.iter().map(|c| (-c).max(0.0)).sum();
+            moo::Design {
+                x,
+                objectives: e.objectives,
+                constraints: e.constraints,
+                violation,
+            }
+        })
+        .collect();
+    let feasible = front.iter().filter(|d| d.is_feasible()).count();
+    GenerationReport {
+        generation,
+        evaluations: 100,
+        feasible,
+        no_feasible: feasible == 0,
+        front,
+        hypervolume: 0.5,
+        eval_seconds: 0.1,
+        engine_seconds: 0.0,
+    }
+}
