@@ -73,10 +73,12 @@ impl Outcome {
     }
     /// The smallest margin, or the completion penalty when the run did not complete.
     pub fn worst_margin(&self) -> f64 {
-        self.margins
-            .iter()
-            .map(|m| m.margin)
-            .fold(self.completion, f64::min)
+        let worst = self.margins.iter().map(|m| m.margin).fold(f64::INFINITY, f64::min);
+        if self.completion < 0.0 {
+            worst.min(self.completion)
+        } else {
+            worst
+        }
     }
 }
 
