@@ -11,8 +11,18 @@ use servopt::sim::Mode;
 use std::hint::black_box;
 
 fn feasible() -> Design {
-    let g = JointGains { kp_q: 5.0, kp_d: 5.0, ki_q: 500.0, ki_d: 500.0, k1: 1.5, k2: 3.0 };
-    Design { motors: vec![21, 21, 21], gains: vec![g; 3] }
+    let g = JointGains {
+        kp_q: 5.0,
+        kp_d: 5.0,
+        ki_q: 500.0,
+        ki_d: 500.0,
+        k1: 1.5,
+        k2: 3.0,
+    };
+    Design {
+        motors: vec![21, 21, 21],
+        gains: vec![g; 3],
+    }
 }
 
 /// Designs drawn log-uniformly in the scenario's bounds: what the first generations look like.
@@ -24,8 +34,19 @@ fn random(ev: &Evaluator, count: usize) -> Vec<Design> {
                 let b = gain_bounds(ev.scenario, f);
                 (b.lo.ln() + rng.random::<f64>() * (b.hi.ln() - b.lo.ln())).exp()
             };
-            let gains = (0..3).map(|_| JointGains { kp_q: draw(0), kp_d: draw(1), ki_q: draw(2), ki_d: draw(3), k1: draw(4), k2: draw(5) }).collect();
-            let motors = (0..3).map(|_| rng.random_range(0..ev.catalog.motors.len())).collect();
+            let gains = (0..3)
+                .map(|_| JointGains {
+                    kp_q: draw(0),
+                    kp_d: draw(1),
+                    ki_q: draw(2),
+                    ki_d: draw(3),
+                    k1: draw(4),
+                    k2: draw(5),
+                })
+                .collect();
+            let motors = (0..3)
+                .map(|_| rng.random_range(0..ev.catalog.motors.len()))
+                .collect();
             Design { motors, gains }
         })
         .collect()
@@ -36,12 +57,34 @@ fn bench(c: &mut Criterion) {
     let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     let d = feasible();
     let o = ev.evaluate(&d, Mode::Fast, None).expect("evaluates");
-    eprintln!("feasible design: {} steps, feasible = {}", o.steps, o.feasible());
-    c.bench_function("evaluate_feasible_fast", |b| b.iter(|| ev.evaluate(black_box(&d), Mode::Fast, None)));
+    eprintln!(
+        "feasible design: {} steps, feasible = {}",
+        o.steps,
+        o.feasible()
+    );
+    c.bench_function("evaluate_feasible_fast", |b| {
+        b.iter(|| ev.evaluate(black_box(&d), Mode::Fast, None))
+    });
     let designs = random(&ev, 32);
-    let steps: usize = designs.iter().map(|d| ev.evaluate(d, Mode::Fast, None).map_or(0, |o| o.steps)).sum();
-    eprintln!("32 random designs: {} steps on average", steps / designs.len());
-    c.bench_function("evaluate_random_fast_x32", |b| b.iter(|| designs.iter().map(|d| ev.evaluate(black_box(d), Mode::Fast, None).map_or(0, |o| o.steps)).sum::<usize>()));
+    let steps: usize = designs
+        .iter()
+        .map(|d| ev.evaluate(d, Mode::Fast, None).map_or(0, |o| o.steps))
+        .sum();
+    eprintln!(
+        "32 random designs: {} steps on average",
+        steps / designs.len()
+    );
+    c.bench_function("evaluate_random_fast_x32", |b| {
+        b.iter(|| {
+            designs
+                .iter()
+                .map(|d| {
+                    ev.evaluate(black_box(d), Mode::Fast, None)
+                        .map_or(0, |o| o.steps)
+                })
+                .sum::<usize>()
+        })
+    });
 }
 
 criterion_group! {

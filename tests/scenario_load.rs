@@ -65,6 +65,10 @@ fn assert_close<T: Debug>(a: &T, b: &T, rtol: f64) {
     let (ta, tb) = (tokens(&format!("{a:?}")), tokens(&format!("{b:?}")));
     assert_eq!(ta.len(), tb.len(), "different shapes:\n{a:?}\n{b:?}");
     for (x, y) in ta.iter().zip(&tb) {
+        // identical text is equal, even where it parses as a number it is not ("8e999" in a hash)
+        if x == y {
+            continue;
+        }
         match (x.parse::<f64>(), y.parse::<f64>()) {
             (Ok(x), Ok(y)) => assert!((x - y).abs() <= rtol * x.abs().max(y.abs()), "{x} != {y}"),
             _ => assert_eq!(x, y),

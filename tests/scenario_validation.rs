@@ -622,7 +622,7 @@ fn reference_tolerance_not_tighter() {
 #[test]
 fn divergence_factor_at_most_one() {
     refused(
-        "divergence_factor = 1000.0",
+        "divergence_factor = 100.0",
         "divergence_factor = 0.5",
         "simulation.divergence_factor",
         "> 1",

@@ -67,6 +67,7 @@ fn settings(mode: Mode, n: usize) -> RunSettings {
         settling_time: 7.0,
         current_limit: vec![1e4; n],
         speed_limit: vec![1e5; n],
+        max_steps: 1_000_000,
     }
 }
 

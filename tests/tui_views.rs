@@ -42,12 +42,20 @@ fn front_view_80x24_shows_the_focused_projection() {
 
 #[test]
 fn no_feasible_design_yet_80x24() {
-    insta::assert_snapshot!(render(&app_with_report(80, 24, synthetic_report(3, 10, true))));
+    insta::assert_snapshot!(render(&app_with_report(
+        80,
+        24,
+        synthetic_report(3, 10, true)
+    )));
 }
 
 #[test]
 fn no_feasible_design_yet_120x40() {
-    insta::assert_snapshot!(render(&app_with_report(120, 40, synthetic_report(3, 10, true))));
+    insta::assert_snapshot!(render(&app_with_report(
+        120,
+        40,
+        synthetic_report(3, 10, true)
+    )));
 }
 
 #[test]

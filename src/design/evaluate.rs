@@ -73,7 +73,11 @@ impl Outcome {
     }
     /// The smallest margin, or the completion penalty when the run did not complete.
     pub fn worst_margin(&self) -> f64 {
-        let worst = self.margins.iter().map(|m| m.margin).fold(f64::INFINITY, f64::min);
+        let worst = self
+            .margins
+            .iter()
+            .map(|m| m.margin)
+            .fold(f64::INFINITY, f64::min);
         if self.completion < 0.0 {
             worst.min(self.completion)
         } else {
@@ -249,6 +253,7 @@ impl<'a> Evaluator<'a> {
                 .map(|m| f * s.electrical.current_to_amplitude * m.max_current)
                 .collect(),
             speed_limit: motors.iter().map(|m| f * m.max_speed).collect(),
+            max_steps: s.simulation.max_steps,
         }
     }
 }

@@ -236,6 +236,7 @@ pub struct SimulationFile {
     pub rtol: f64,
     pub reference_rtol: f64,
     pub divergence_factor: f64,
+    pub max_steps: usize,
     pub output_interval_s: f64,
 }
 

@@ -240,6 +240,8 @@ pub struct SimulationSettings {
     /// A run stops as diverged once any |i_dq| exceeds this many times I_max (amplitude),
     /// or any motor speed exceeds this many times omega_max.
     pub divergence_factor: f64,
+    /// Step budget of one fast-mode run; a run that needs more counts as infeasible.
+    pub max_steps: usize,
     /// Sample interval for exported time series, s.
     pub output_interval: f64,
 }
@@ -320,7 +322,10 @@ impl Catalog {
 impl Robot {
     /// Number of revolute joints, n.
     pub fn dof(&self) -> usize {
-        self.links.iter().filter(|l| l.joint.kind == JointKind::Revolute).count()
+        self.links
+            .iter()
+            .filter(|l| l.joint.kind == JointKind::Revolute)
+            .count()
     }
     /// Number of actuated coordinates, n_a.
     pub fn actuated_dof(&self) -> usize {

@@ -187,6 +187,8 @@ struct Workspace {
     qref: Vec<f64>,
     dqref: Vec<f64>,
     ddqref: Vec<f64>,
+    h_inv: Vec<f64>,
+    col: Vec<f64>,
 }
 
 /// The closed loop (46)-(49): plant mechanics, PMSMs, FOC, and the controller's nominal model.
@@ -203,6 +205,10 @@ pub struct ClosedLoop<M: Mechanics> {
     motion: Motion,
     ws: Workspace,
     sig: Signals,
+    /// Where the last successful evaluation was, so the Jacobian can reuse it.
+    last_t: f64,
+    last_x: Vec<f64>,
+    scratch: Vec<f64>,
     /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
     scales: Vec<f64>,
 }
@@ -242,7 +248,12 @@ impl<M: Mechanics> ClosedLoop<M> {
                 qref: z(n),
                 dqref: z(n),
                 ddqref: z(n),
+                h_inv: z(n * n),
+                col: z(n),
             },
+            last_t: f64::NAN,
+            last_x: z(layout.dim()),
+            scratch: z(layout.dim()),
             sig: Signals::new(n),
         }
     }
@@ -305,6 +316,7 @@ impl<M: Mechanics> ClosedLoop<M> {
     /// The right-hand side and all signals at (t, x). Returns false when H is singular or the
     /// state is not finite, in which case `dx` is filled with NaN so the integrator rejects it.
     fn evaluate(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool {
+        self.last_t = f64::NAN;
         let l = self.layout;
         let n = l.n;
         let (q, w) = (&x[..n], &x[n..2 * n]);
@@ -373,7 +385,14 @@ impl<M: Mechanics> ClosedLoop<M> {
         }
         dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
         dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
-        dx.iter().all(|v| v.is_finite())
+        let ok = dx.iter().all(|v| v.is_finite());
+        if ok {
+            self.last_t = t;
+            self.last_x.copy_from_slice(x);
+        } else {
+            self.last_t = f64::NAN;
+        }
+        ok
     }
 }
 
@@ -396,18 +415,44 @@ impl<M: Mechanics> OdeSystem for ClosedLoop<M> {
 }
 
 impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
+    /// q, z_d, i_d and z_q first: each has a dominant diagonal in I/(gamma h) - J and few
+    /// off-diagonal entries, so eliminating them on their diagonals costs little fill-in and
+    /// leaves a dense 2 n_a block in (qdot, i_q), which is factored with pivoting.
+    fn elimination_order(&self) -> (Vec<usize>, usize) {
+        let l = self.layout;
+        let mut order = Vec::with_capacity(l.core());
+        for block in [
+            Layout::q,
+            Layout::zd,
+            Layout::id,
+            Layout::zq,
+            Layout::w,
+            Layout::iq,
+        ] {
+            order.extend((0..l.n).map(|k| block(l, k)));
+        }
+        (order, 4 * l.n)
+    }
+
     /// An approximate Jacobian of the core states, exact in the stiff electrical and control
     /// couplings and without the slow terms (dH/dq, Coriolis, gravity stiffness). A W-method
     /// keeps its order with any approximation; only its stability leans on the stiff part.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
         let l = self.layout;
         let (n, nc) = (l.n, l.core());
-        let mut dx = vec![0.0; l.dim()];
         jac.fill(0.0);
-        if !self.evaluate(t, x, &mut dx) {
-            return;
+        // The integrator asks for J right where it last evaluated f: reuse that evaluation.
+        if !(self.last_t == t && self.last_x == x) {
+            let mut dx = std::mem::take(&mut self.scratch);
+            let ok = self.evaluate(t, x, &mut dx);
+            self.scratch = dx;
+            if !ok {
+                return;
+            }
         }
-        let h_inv = plant_inverse(&self.ws.lu, &self.ws.piv, n);
+        let ws = &mut self.ws;
+        plant_inverse(&ws.lu, &ws.piv, &mut ws.col, &mut ws.h_inv);
+        let h_inv = &self.ws.h_inv;
         let at = |r: usize, c: usize| r * nc + c;
         for i in 0..n {
             let d = &self.drives[i];
@@ -453,17 +498,15 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
     }
 }
 
-/// H^{-1} from its LU factors, column by column.
-fn plant_inverse(lu: &[f64], piv: &[usize], n: usize) -> Vec<f64> {
-    let mut inv = vec![0.0; n * n];
-    let mut col = vec![0.0; n];
+/// H^{-1} from its LU factors, column by column, using `col` as the work column.
+fn plant_inverse(lu: &[f64], piv: &[usize], col: &mut [f64], inv: &mut [f64]) {
+    let n = col.len();
     for j in 0..n {
         col.fill(0.0);
         col[j] = 1.0;
-        crate::sim::linalg::lu_solve(lu, n, piv, &mut col);
+        crate::sim::linalg::lu_solve(lu, n, piv, col);
         for i in 0..n {
             inv[i * n + j] = col[i];
         }
     }
-    inv
 }

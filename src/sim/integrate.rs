@@ -21,6 +21,12 @@ pub trait OdeSystem {
 pub trait StiffSystem: OdeSystem {
     /// Row-major core_dim x core_dim.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]);
+    /// An order of the core states for eliminating (I/(gamma h) - J), and how many of the
+    /// first states in that order may be eliminated on their own diagonal without pivoting.
+    /// The default is the natural order with full partial pivoting.
+    fn elimination_order(&self) -> (Vec<usize>, usize) {
+        ((0..self.core_dim()).collect(), 0)
+    }
 }
 
 /// One method: takes a step of size h from (t, x) with f(t, x) = fx, writes the new state and

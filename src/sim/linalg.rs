@@ -8,10 +8,18 @@
 /// In-place LU factorization with partial pivoting of the n x n matrix `a`.
 /// Returns false when a pivot is zero or not finite (the matrix is singular or poisoned).
 pub fn lu_factor(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
+    lu_factor_from(a, n, piv, 0)
+}
+
+/// LU factorization that keeps the diagonal pivots of the first `fixed` columns and pivots
+/// partially in the rest. For a matrix ordered so that its first columns are sparse with
+/// dominant diagonals, this keeps their sparsity: rows are never swapped into them, and the
+/// zero entries of a pivot row are skipped, so elimination costs what the fill-in costs.
+pub fn lu_factor_from(a: &mut [f64], n: usize, piv: &mut [usize], fixed: usize) -> bool {
     for k in 0..n {
         let mut p = k;
         let mut best = a[k * n + k].abs();
-        for i in k + 1..n {
+        for i in (k + 1..n).filter(|_| k >= fixed) {
             let v = a[i * n + k].abs();
             if v > best {
                 best = v;
@@ -33,7 +41,10 @@ pub fn lu_factor(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
             a[i * n + k] = l;
             if l != 0.0 {
                 for j in k + 1..n {
-                    a[i * n + j] -= l * a[k * n + j];
+                    let u = a[k * n + j];
+                    if u != 0.0 {
+                        a[i * n + j] -= l * u;
+                    }
                 }
             }
         }
@@ -46,19 +57,21 @@ pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
     for k in 0..n {
         b.swap(k, piv[k]);
     }
+    // Row slices and zipped iterators instead of indexing: no bounds checks in the dot
+    // products, which the simulator runs a few thousand times per evaluation.
     for i in 1..n {
-        let mut s = b[i];
-        for j in 0..i {
-            s -= lu[i * n + j] * b[j];
-        }
-        b[i] = s;
+        let row = &lu[i * n..i * n + i];
+        let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+        b[i] -= s;
     }
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for j in i + 1..n {
-            s -= lu[i * n + j] * b[j];
-        }
-        b[i] = s / lu[i * n + i];
+        let row = &lu[i * n..(i + 1) * n];
+        let s: f64 = row[i + 1..]
+            .iter()
+            .zip(&b[i + 1..])
+            .map(|(u, x)| u * x)
+            .sum();
+        b[i] = (b[i] - s) / row[i];
     }
 }
 

@@ -35,6 +35,8 @@ pub struct RunSettings {
     pub current_limit: Vec<f64>,
     /// Per joint: ... or once the motor speed exceeds this (rad/s).
     pub speed_limit: Vec<f64>,
+    /// Step budget of the fast mode (the reference has none).
+    pub max_steps: usize,
 }
 
 /// How a run ended.
@@ -72,11 +74,11 @@ pub fn run<M: Mechanics>(
             let ctl = Control {
                 rtol: s.rtol,
                 h_init: 1e-6,
-                h_max: 0.05,
+                h_max: 0.5,
                 h_min: 1e-13,
-                max_steps: 200_000,
+                max_steps: s.max_steps,
             };
-            let mut st = rosenbrock::Rosenbrock::new(l.dim(), l.core());
+            let mut st = rosenbrock::Rosenbrock::new(cl);
             drive(cl, &mut st, &ctl, s, trace)
         }
         Mode::Reference => {

@@ -18,7 +18,7 @@
 //! m = b Gamma^-1.
 
 use crate::sim::integrate::{Stepper, StiffSystem};
-use crate::sim::linalg::{lu_factor, lu_solve};
+use crate::sim::linalg::{lu_factor_from, lu_solve};
 
 const S: usize = 4;
 const GAMMA: f64 = 4.3586652150845900e-1;
@@ -111,10 +111,16 @@ pub struct Rosenbrock {
     f: Vec<f64>,
     /// Step size that `w` was factored for (NaN when it must be refactored).
     h_factored: f64,
+    /// The system's elimination order and how many leading states need no pivoting.
+    order: Vec<usize>,
+    fixed: usize,
+    permuted: Vec<f64>,
 }
 
 impl Rosenbrock {
-    pub fn new(dim: usize, core: usize) -> Self {
+    pub fn new<Sys: StiffSystem>(sys: &Sys) -> Self {
+        let (dim, core) = (sys.dim(), sys.core_dim());
+        let (order, fixed) = sys.elimination_order();
         Rosenbrock {
             tab: transform(),
             jac: vec![0.0; core * core],
@@ -124,16 +130,34 @@ impl Rosenbrock {
             stage: vec![0.0; dim],
             f: vec![0.0; dim],
             h_factored: f64::NAN,
+            order,
+            fixed,
+            permuted: vec![0.0; core],
         }
     }
 
+    /// Factors W = I/(gamma h) - J, in the system's elimination order.
     fn factor(&mut self, h: f64, nc: usize) -> bool {
-        self.w.iter_mut().zip(&self.jac).for_each(|(w, j)| *w = -j);
-        for i in 0..nc {
-            self.w[i * nc + i] += 1.0 / (GAMMA * h);
+        let c = 1.0 / (GAMMA * h);
+        for (i, &pi) in self.order.iter().enumerate() {
+            for (j, &pj) in self.order.iter().enumerate() {
+                let diag = if i == j { c } else { 0.0 };
+                self.w[i * nc + j] = diag - self.jac[pi * nc + pj];
+            }
         }
         self.h_factored = h;
-        lu_factor(&mut self.w, nc, &mut self.piv)
+        lu_factor_from(&mut self.w, nc, &mut self.piv, self.fixed)
+    }
+}
+
+/// Solves W u = b in place, b in the natural order, W factored in `order`.
+fn solve(w: &[f64], piv: &[usize], order: &[usize], permuted: &mut [f64], b: &mut [f64]) {
+    for (i, &p) in order.iter().enumerate() {
+        permuted[i] = b[p];
+    }
+    lu_solve(w, b.len(), piv, permuted);
+    for (i, &p) in order.iter().enumerate() {
+        b[p] = permuted[i];
     }
 }
 
@@ -189,7 +213,7 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
             }
             // core: solve with W; quadratures: W is 1/(gamma h) there (zero Jacobian rows)
             let (core, quad) = self.f.split_at_mut(nc);
-            lu_solve(&self.w, nc, &self.piv, core);
+            solve(&self.w, &self.piv, &self.order, &mut self.permuted, core);
             quad.iter_mut().for_each(|q| *q *= GAMMA * h);
             self.u[i].copy_from_slice(&self.f);
         }

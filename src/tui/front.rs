@@ -74,7 +74,11 @@ impl Scale {
             0.5 * self.max.abs().max(1.0)
         };
         let lo = self.min - pad;
-        let lo = if !self.log && self.min >= 0.0 { lo.max(0.0) } else { lo };
+        let lo = if !self.log && self.min >= 0.0 {
+            lo.max(0.0)
+        } else {
+            lo
+        };
         [lo, self.max + pad]
     }
 }
@@ -173,7 +177,8 @@ impl Front {
 
     fn find_picks(&self) -> Picks {
         let argmin = |key: &dyn Fn(&Entry) -> f64| {
-            (0..self.entries.len()).min_by(|&a, &b| key(&self.entries[a]).total_cmp(&key(&self.entries[b])))
+            (0..self.entries.len())
+                .min_by(|&a, &b| key(&self.entries[a]).total_cmp(&key(&self.entries[b])))
         };
         let s = self.scales;
         Picks {

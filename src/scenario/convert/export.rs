@@ -52,6 +52,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             rtol: s.simulation.rtol,
             reference_rtol: s.simulation.reference_rtol,
             divergence_factor: s.simulation.divergence_factor,
+            max_steps: s.simulation.max_steps,
             output_interval_s: s.simulation.output_interval,
         },
         plant: PlantFile {

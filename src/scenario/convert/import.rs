@@ -532,6 +532,12 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         "> 1",
         factor,
     );
+    c.require(
+        f.max_steps >= 100,
+        "simulation.max_steps",
+        ">= 100 steps",
+        f.max_steps,
+    );
     let dt = c.positive("simulation.output_interval_s", f.output_interval_s, "s");
     c.require(
         dt <= final_time,
@@ -543,6 +549,7 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         rtol,
         reference_rtol,
         divergence_factor: factor,
+        max_steps: f.max_steps,
         output_interval: dt,
     }
 }
