@@ -513,7 +513,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             self.check_shape(&d.objectives, &d.constraints)
                 .map_err(|e| MooError::CheckpointCorrupt(e.to_string()))?;
             let consistent = self.codec.contains(&member.genome)
-                && key(&self.codec.decode(&member.genome)) == key(&d.x)
+                && same_bits(&self.codec.decode(&member.genome), &d.x)
                 && d.violation >= 0.0
                 && d.objectives
                     .iter()
@@ -540,36 +540,40 @@ fn flatten(members: &[Individual], m: usize) -> (Vec<f64>, Vec<f64>) {
     (objectives, violation)
 }
 
-/// Bit pattern of a decision vector, for exact duplicate detection (-0 counts as 0).
-fn key(x: &[f64]) -> Vec<u64> {
-    x.iter().map(|v| (v + 0.0).to_bits()).collect()
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
-/// Decision vectors seen in this generation, by [`key`].
-type KeySet = HashSet<Vec<u64>, BuildHasherDefault<KeyHasher>>;
-
-/// A multiply-rotate hash (as in rustc's FxHash) for [`KeySet`]: the keys come from our own
-/// operators, not from an adversary, so SipHash's flooding resistance would only cost time.
-#[derive(Default)]
-struct KeyHasher(u64);
-
-impl KeyHasher {
-    fn add(&mut self, word: u64) {
-        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x517c_c1b7_2722_0a95);
+/// A 64-bit fingerprint of a decision vector's bit pattern (-0 counts as 0), for duplicate
+/// detection without allocating. Two different vectors share a fingerprint with probability
+/// about 2^-64; the only effect would be one needless re-mutation.
+fn key(x: &[f64]) -> u64 {
+    let mut h = 0x9e37_79b9_7f4a_7c15_u64;
+    for v in x {
+        h = (h.rotate_left(5) ^ (v + 0.0).to_bits()).wrapping_mul(0x517c_c1b7_2722_0a95);
     }
+    // SplitMix64's finalizer: spreads every input bit over the whole word.
+    h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    h ^ (h >> 31)
 }
 
-impl Hasher for KeyHasher {
+/// Fingerprints of the decision vectors seen in this generation. They are already well
+/// mixed, so the set uses them as their own hash.
+type KeySet = HashSet<u64, BuildHasherDefault<PassThrough>>;
+
+#[derive(Default)]
+struct PassThrough(u64);
+
+impl Hasher for PassThrough {
     fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.add(u64::from_le_bytes(word));
+        for &b in bytes {
+            self.0 = (self.0 << 8) | u64::from(b);
         }
     }
 
     fn write_u64(&mut self, word: u64) {
-        self.add(word);
+        self.0 = word;
     }
 
     fn finish(&self) -> u64 {
