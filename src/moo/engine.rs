@@ -40,7 +40,7 @@ const RESAMPLES: usize = 10;
 /// One evaluated design, in the problem's units. Non-finite objectives are stored as
 /// `f64::MAX` and non-finite constraints as `-NON_FINITE_PENALTY`, with the penalty counted
 /// in `violation`, so every stored value is finite (and serializable).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Design {
     pub x: Vec<f64>,
     pub objectives: Vec<f64>,
@@ -56,7 +56,7 @@ impl Design {
 }
 
 /// A population member: its design plus the encoded genome the operators work on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Individual {
     genome: Vec<f64>,
     design: Design,
@@ -490,8 +490,11 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             &violation,
             self.config.population,
         );
-        let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
-        self.population = keep.iter().filter_map(|&i| slots[i].take()).collect();
+        // `keep` holds distinct indices, so each member is taken once.
+        self.population = keep
+            .iter()
+            .map(|&i| std::mem::take(&mut merged[i]))
+            .collect();
     }
 
     fn refresh_ranking(&mut self) {

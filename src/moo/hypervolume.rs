@@ -131,7 +131,7 @@ fn volume(points: Vec<Vec<f64>>, r: &[f64]) -> f64 {
 
 /// Sweep along f1: each point adds the strip between its f2 and the best f2 seen so far.
 fn area_2d(mut points: Vec<(f64, f64)>, r: (f64, f64)) -> f64 {
-    points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let mut best_y = r.1;
     let mut area = 0.0;
     for (x, y) in points {
@@ -146,7 +146,7 @@ fn area_2d(mut points: Vec<(f64, f64)>, r: (f64, f64)) -> f64 {
 /// Sweep along f3; between consecutive f3 levels the dominated slice is the area of the
 /// (f1, f2) staircase of all points seen so far.
 fn volume_3d(mut points: Vec<Vec<f64>>, r: &[f64]) -> f64 {
-    points.sort_by(|a, b| a[2].total_cmp(&b[2]));
+    points.sort_unstable_by(|a, b| a[2].total_cmp(&b[2]));
     let mut stair = Staircase::default();
     let mut vol = 0.0;
     for (i, p) in points.iter().enumerate() {
@@ -171,7 +171,7 @@ fn staircase_area(stair: &[(f64, f64)], r: (f64, f64)) -> f64 {
 /// volume of the non-dominated projection of the points below it times its thickness.
 fn volume_by_slicing(mut points: Vec<Vec<f64>>, r: &[f64]) -> f64 {
     let m = r.len();
-    points.sort_by(|a, b| a[m - 1].total_cmp(&b[m - 1]));
+    points.sort_unstable_by(|a, b| a[m - 1].total_cmp(&b[m - 1]));
     let mut vol = 0.0;
     for i in 0..points.len() {
         let top = points.get(i + 1).map_or(r[m - 1], |q| q[m - 1]);

@@ -54,8 +54,8 @@ pub(crate) fn survivors(
         let mut crowding = vec![0.0; violation.len()];
         crowding_distance(&front, objectives, m, &mut crowding);
         let mut last = front;
-        // Stable: equal distances keep their order, so the choice is reproducible.
-        last.sort_by(|&a, &b| crowding[b].total_cmp(&crowding[a]));
+        // Equal distances go by index, so the choice is reproducible.
+        last.sort_unstable_by(|&a, &b| crowding[b].total_cmp(&crowding[a]).then(a.cmp(&b)));
         chosen.extend_from_slice(&last[..keep - chosen.len()]);
         break;
     }
@@ -74,7 +74,7 @@ fn constrained_fronts(
 ) -> Vec<Vec<usize>> {
     let (feasible, mut infeasible): (Vec<usize>, Vec<usize>) =
         (0..violation.len()).partition(|&i| violation[i] <= 0.0);
-    infeasible.sort_by(|&a, &b| violation[a].total_cmp(&violation[b]));
+    infeasible.sort_unstable_by(|&a, &b| violation[a].total_cmp(&violation[b]).then(a.cmp(&b)));
     let by_violation = infeasible
         .chunk_by(|&a, &b| violation[a] == violation[b])
         .map(<[usize]>::to_vec);
@@ -99,7 +99,7 @@ fn constrained_fronts(
 fn pareto_fronts(ids: &[usize], objectives: &[f64], m: usize) -> Vec<Vec<usize>> {
     let row = |i: usize| &objectives[i * m..i * m + m];
     let mut order = ids.to_vec();
-    order.sort_by(|&a, &b| lexicographic(row(a), row(b)));
+    order.sort_unstable_by(|&a, &b| lexicographic(row(a), row(b)).then(a.cmp(&b)));
     let mut fronts: Vec<Front> = Vec::new();
     let mut previous: Option<(usize, usize)> = None;
     for &i in &order {

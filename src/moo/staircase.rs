@@ -29,7 +29,12 @@ impl Staircase {
                 .iter()
                 .take_while(|q| q.1 >= p.1)
                 .count();
-        self.steps.splice(start..end, [p]);
+        if start == end {
+            self.steps.insert(start, p);
+        } else {
+            self.steps[start] = p;
+            self.steps.drain(start + 1..end);
+        }
     }
 }
 
