@@ -34,7 +34,7 @@ pub const LEAST_INFEASIBLE_SHOWN: usize = 10;
 
 /// Tries to push a duplicate child away by mutating one more gene before resampling it.
 const REMUTATIONS: usize = 10;
-/// Uniform resamples of a duplicate child after that, before accepting the duplicate.
+/// Uniform resamples of a duplicate child after that, before dropping it.
 const RESAMPLES: usize = 10;
 
 /// One evaluated design, in the problem's units. Non-finite objectives are stored as
@@ -456,6 +456,8 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             .collect();
         let shortfall: f64 = constraints.iter().map(|&c| (-c).max(0.0)).sum();
         let penalty = NON_FINITE_PENALTY * non_finite_objectives as f64;
+        // `penalty` is +0 when there is none, which also turns a -0 shortfall into +0, so
+        // every feasible design compares equal in the tournament.
         let violation = (shortfall + penalty).min(f64::MAX);
         Ok(Design {
             x,
