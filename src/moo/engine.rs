@@ -5,8 +5,6 @@
 //! and only the evaluations run in parallel, collected in order; a seed therefore gives the
 //! same run bit for bit whatever the thread count.
 
-use std::collections::HashSet;
-use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::time::Instant;
 
@@ -20,6 +18,7 @@ use super::checkpoint::{setup_hash, Checkpoint, RngState};
 use super::config::Config;
 use super::encoding::Codec;
 use super::error::MooError;
+use super::fingerprint::{key, same_bits, KeySet};
 use super::hypervolume::normalized_volume;
 use super::operators::{mutate, mutate_one, sbx};
 use super::problem::{Evaluation, Problem};
@@ -543,47 +542,6 @@ fn flatten(members: &[Individual], m: usize) -> (Vec<f64>, Vec<f64>) {
         violation.push(member.design.violation);
     }
     (objectives, violation)
-}
-
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
-
-/// A 64-bit fingerprint of a decision vector's bit pattern (-0 counts as 0), for duplicate
-/// detection without allocating. Two different vectors share a fingerprint with probability
-/// about 2^-64; the only effect would be one needless re-mutation.
-fn key(x: &[f64]) -> u64 {
-    let mut h = 0x9e37_79b9_7f4a_7c15_u64;
-    for v in x {
-        h = (h.rotate_left(5) ^ (v + 0.0).to_bits()).wrapping_mul(0x517c_c1b7_2722_0a95);
-    }
-    // SplitMix64's finalizer: spreads every input bit over the whole word.
-    h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    h ^ (h >> 31)
-}
-
-/// Fingerprints of the decision vectors seen in this generation. They are already well
-/// mixed, so the set uses them as their own hash.
-type KeySet = HashSet<u64, BuildHasherDefault<PassThrough>>;
-
-#[derive(Default)]
-struct PassThrough(u64);
-
-impl Hasher for PassThrough {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 << 8) | u64::from(b);
-        }
-    }
-
-    fn write_u64(&mut self, word: u64) {
-        self.0 = word;
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
 }
 
 /// Tournament entrants drawn from successive shuffles of the population, as in Deb's code:

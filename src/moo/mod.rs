@@ -26,6 +26,7 @@ pub mod config;
 mod encoding;
 pub mod engine;
 pub mod error;
+mod fingerprint;
 pub mod hypervolume;
 mod operators;
 pub mod problem;
