@@ -5,8 +5,6 @@
 //! and only the evaluations run in parallel, collected in order; a seed therefore gives the
 //! same run bit for bit whatever the thread count.
 
-use std::collections::HashSet;
-use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::time::Instant;
 
@@ -20,6 +18,7 @@ use super::checkpoint::{setup_hash, Checkpoint, RngState};
 use super::config::Config;
 use super::encoding::Codec;
 use super::error::MooError;
+use super::fingerprint::{key, same_bits, KeySet};
 use super::hypervolume::normalized_volume;
 use super::operators::{mutate, mutate_one, sbx};
 use super::problem::{Evaluation, Problem};
@@ -34,13 +33,13 @@ pub const LEAST_INFEASIBLE_SHOWN: usize = 10;
 
 /// Tries to push a duplicate child away by mutating one more gene before resampling it.
 const REMUTATIONS: usize = 10;
-/// Uniform resamples of a duplicate child after that, before accepting the duplicate.
+/// Uniform resamples of a duplicate child after that, before dropping it.
 const RESAMPLES: usize = 10;
 
 /// One evaluated design, in the problem's units. Non-finite objectives are stored as
 /// `f64::MAX` and non-finite constraints as `-NON_FINITE_PENALTY`, with the penalty counted
 /// in `violation`, so every stored value is finite (and serializable).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Design {
     pub x: Vec<f64>,
     pub objectives: Vec<f64>,
@@ -56,7 +55,7 @@ impl Design {
 }
 
 /// A population member: its design plus the encoded genome the operators work on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Individual {
     genome: Vec<f64>,
     design: Design,
@@ -456,6 +455,8 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             .collect();
         let shortfall: f64 = constraints.iter().map(|&c| (-c).max(0.0)).sum();
         let penalty = NON_FINITE_PENALTY * non_finite_objectives as f64;
+        // `penalty` is +0 when there is none, which also turns a -0 shortfall into +0, so
+        // every feasible design compares equal in the tournament.
         let violation = (shortfall + penalty).min(f64::MAX);
         Ok(Design {
             x,
@@ -490,8 +491,11 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             &violation,
             self.config.population,
         );
-        let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
-        self.population = keep.iter().filter_map(|&i| slots[i].take()).collect();
+        // `keep` holds distinct indices, so each member is taken once.
+        self.population = keep
+            .iter()
+            .map(|&i| std::mem::take(&mut merged[i]))
+            .collect();
     }
 
     fn refresh_ranking(&mut self) {
@@ -513,7 +517,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             self.check_shape(&d.objectives, &d.constraints)
                 .map_err(|e| MooError::CheckpointCorrupt(e.to_string()))?;
             let consistent = self.codec.contains(&member.genome)
-                && key(&self.codec.decode(&member.genome)) == key(&d.x)
+                && same_bits(&self.codec.decode(&member.genome), &d.x)
                 && d.violation >= 0.0
                 && d.objectives
                     .iter()
@@ -538,43 +542,6 @@ fn flatten(members: &[Individual], m: usize) -> (Vec<f64>, Vec<f64>) {
         violation.push(member.design.violation);
     }
     (objectives, violation)
-}
-
-/// Bit pattern of a decision vector, for exact duplicate detection (-0 counts as 0).
-fn key(x: &[f64]) -> Vec<u64> {
-    x.iter().map(|v| (v + 0.0).to_bits()).collect()
-}
-
-/// Decision vectors seen in this generation, by [`key`].
-type KeySet = HashSet<Vec<u64>, BuildHasherDefault<KeyHasher>>;
-
-/// A multiply-rotate hash (as in rustc's FxHash) for [`KeySet`]: the keys come from our own
-/// operators, not from an adversary, so SipHash's flooding resistance would only cost time.
-#[derive(Default)]
-struct KeyHasher(u64);
-
-impl KeyHasher {
-    fn add(&mut self, word: u64) {
-        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x517c_c1b7_2722_0a95);
-    }
-}
-
-impl Hasher for KeyHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.add(u64::from_le_bytes(word));
-        }
-    }
-
-    fn write_u64(&mut self, word: u64) {
-        self.add(word);
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
 }
 
 /// Tournament entrants drawn from successive shuffles of the population, as in Deb's code:
