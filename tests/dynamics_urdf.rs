@@ -22,7 +22,7 @@ const ARM: &str = r#"<?xml version="1.0"?>
   </link>
   <link name="link1">
     <inertial>
-      <origin xyz="0.01 0.02 0.15" rpy="0 0 1.5707963267948966"/>
+      <origin xyz="0.01 0.02 0.15" rpy="0.4 0 0"/>
       <mass value="8"/>
       <inertia ixx="0.2" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.3"/>
     </inertial>
@@ -36,7 +36,7 @@ const ARM: &str = r#"<?xml version="1.0"?>
   </link>
   <link name="link3">
     <inertial>
-      <origin xyz="0.1 0.01 0"/>
+      <origin xyz="0.1 0.01 0" rpy="0 0 0.7"/>
       <mass value="2"/>
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/>
     </inertial>
@@ -66,9 +66,23 @@ const ARM: &str = r#"<?xml version="1.0"?>
 </robot>
 "#;
 
-/// The same arm, written by hand. Link 1's inertia is yawed by 90 degrees: diag(0.5, 0.2, 0.3).
+/// The same arm, written by hand. The inertial frames of links 1 and 3 are rolled by 0.4 rad and
+/// yawed by 0.7 rad: their tensors in the link frames are R D R^T with the rotations spelt out.
+fn rotated(d: [f64; 3], r: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| r[i][k] * d[k] * r[j][k]).sum()))
+}
 fn arm_by_hand() -> Robot {
     use JointKind::{Fixed, Revolute};
+    let (s1, c1) = 0.4f64.sin_cos();
+    let (s3, c3) = 0.7f64.sin_cos();
+    let link1_inertia = rotated(
+        [0.2, 0.5, 0.3],
+        [[1.0, 0.0, 0.0], [0.0, c1, -s1], [0.0, s1, c1]],
+    );
+    let link3_inertia = rotated(
+        [0.01, 0.03, 0.03],
+        [[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]],
+    );
     let mut link2 = link(
         "link2",
         Some(1),
@@ -102,7 +116,7 @@ fn arm_by_hand() -> Robot {
                 Revolute,
                 [0.0, 0.0, 0.3],
                 [0.0, 0.0, 1.0],
-                inertial(8.0, [0.01, 0.02, 0.15], diag(0.5, 0.2, 0.3)),
+                inertial(8.0, [0.01, 0.02, 0.15], link1_inertia),
             ),
             link2,
             link(
@@ -112,7 +126,7 @@ fn arm_by_hand() -> Robot {
                 Revolute,
                 [0.6, 0.0, 0.0],
                 [0.0, 0.0, 1.0],
-                inertial(2.0, [0.1, 0.01, 0.0], diag(0.01, 0.03, 0.03)),
+                inertial(2.0, [0.1, 0.01, 0.0], link3_inertia),
             ),
             link(
                 "tool0",
@@ -505,4 +519,14 @@ fn robot_command_prints_actuated_dynamics_with_mounted_motors() {
         err.to_string(),
         "--motors: no motor 'nope' in catalog 'test'"
     );
+}
+
+#[test]
+fn rpy_follows_the_urdf_convention() {
+    let (r, p, y) = (0.3, -0.7, 1.1);
+    let rx = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, r.cos(), -r.sin(), 0.0, r.sin(), r.cos());
+    let ry = nalgebra::Matrix3::new(p.cos(), 0.0, p.sin(), 0.0, 1.0, 0.0, -p.sin(), 0.0, p.cos());
+    let rz = nalgebra::Matrix3::new(y.cos(), -y.sin(), 0.0, y.sin(), y.cos(), 0.0, 0.0, 0.0, 1.0);
+    let expected = rz * ry * rx;
+    assert!((servopt::model::spatial::rpy_matrix([r, p, y]) - expected).amax() < 1e-15);
 }
