@@ -523,7 +523,7 @@ fn robot_command_prints_actuated_dynamics_with_mounted_motors() {
 
 #[test]
 fn rpy_follows_the_urdf_convention() {
-    let (r, p, y) = (0.3, -0.7, 1.1);
+    let (r, p, y): (f64, f64, f64) = (0.3, -0.7, 1.1);
     let rx = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, r.cos(), -r.sin(), 0.0, r.sin(), r.cos());
     let ry = nalgebra::Matrix3::new(p.cos(), 0.0, p.sin(), 0.0, 1.0, 0.0, -p.sin(), 0.0, p.cos());
     let rz = nalgebra::Matrix3::new(y.cos(), -y.sin(), 0.0, y.sin(), y.cos(), 0.0, 0.0, 0.0, 1.0);
