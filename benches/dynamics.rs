@@ -7,12 +7,12 @@ mod dynamics_common;
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dynamics_common::nachi_robot;
-use servopt::model::ActuatedModel;
+use dynamics_common::{nachi_robot, P1, SEED_P1};
+use servopt::model::{solve_ik, ActuatedModel};
 
 fn mass_and_bias(c: &mut Criterion) {
     let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
-    let qa = [-1.5708, 1.6176, 2.1925];
+    let qa = solve_ik(&mut model, P1, &SEED_P1, 1e-10).unwrap().qa;
     let dqa = [0.4, -0.3, 0.8];
     let (mut m_a, mut h_a) = ([0.0; 9], [0.0; 3]);
     c.bench_function("nachi mass_and_bias", |b| {

@@ -358,7 +358,7 @@ fn robot_command_prints_urdf_dynamics_as_json() {
     let robot = arm_by_hand();
     let mut model = ActuatedModel::new(&robot, &[]).unwrap();
     let (mut m, mut g, mut tau) = (vec![0.0; 9], vec![0.0; 3], vec![0.0; 3]);
-    model.mass_and_bias(&q, &qd, &mut m, &mut vec![0.0; 3]);
+    model.mass_and_bias(&q, &qd, &mut m, &mut [0.0; 3]);
     model.gravity(&q, &mut g);
     model.inverse_dynamics(&q, &qd, &qdd, &mut tau);
     let numbers = |v: &serde_json::Value| -> Vec<f64> {

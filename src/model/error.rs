@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
+use crate::scenario::Inertial;
+
 /// Why a model could not be built or solved. Every variant carries the values that failed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ModelError {
@@ -27,13 +29,14 @@ pub enum ModelError {
         axis: [f64; 3],
         norm: f64,
     },
-    #[error("link '{link}': {reason} (mass {mass} kg, com {com:?} m, inertia {inertia:?} kg m^2)")]
+    #[error(
+        "link '{link}': {reason} (mass {} kg, com {:?} m, inertia {:?} kg m^2)",
+        .inertial.mass, .inertial.com, .inertial.inertia
+    )]
     Inertial {
         link: String,
         reason: &'static str,
-        mass: f64,
-        com: [f64; 3],
-        inertia: [[f64; 3]; 3],
+        inertial: Box<Inertial>,
     },
     #[error("coupling: {what} is {got}, expected {expected}")]
     CouplingShape {

@@ -99,7 +99,11 @@ impl TreeModel {
         check_vector("gravity", robot.gravity)?;
         check_link(robot, "tcp", robot.tcp.link)?;
         check_vector("tcp offset", robot.tcp.offset)?;
-        let (links, mut bodies, joint_names) = place_links(robot)?;
+        let Placement {
+            links,
+            mut bodies,
+            joint_names,
+        } = place_links(robot)?;
         for (frame, inertial) in links.iter().zip(link_inertials(robot, extra)?) {
             if let Some(b) = frame.body {
                 let inertia =
@@ -181,8 +185,8 @@ impl TreeModel {
         assert_eq!(qd.len(), self.dof(), "joint velocity vector");
         self.update(q, true);
         let mut total = 0.0;
-        for i in 0..self.state.len() {
-            let v = self.parent_motion(i, |s| s.vel) + self.state[i].s.scaled(qd[i]);
+        for (i, &rate) in qd.iter().enumerate() {
+            let v = self.parent_motion(i, |s| s.vel) + self.state[i].s.scaled(rate);
             self.state[i].vel = v;
             total += 0.5 * v.dot(&self.state[i].inertia.apply(&v));
         }
@@ -349,9 +353,16 @@ impl TreeModel {
     }
 }
 
+/// The links placed on their moving bodies, with one body (and joint name) per revolute joint.
+struct Placement {
+    links: Vec<LinkFrame>,
+    bodies: Vec<Body>,
+    joint_names: Vec<String>,
+}
+
 /// Places every link on the moving body it rides on (or the world) and creates one body per
 /// revolute joint.
-fn place_links(robot: &Robot) -> Result<(Vec<LinkFrame>, Vec<Body>, Vec<String>), ModelError> {
+fn place_links(robot: &Robot) -> Result<Placement, ModelError> {
     let mut links: Vec<LinkFrame> = Vec::with_capacity(robot.links.len());
     let mut bodies = Vec::new();
     let mut names = Vec::new();
@@ -396,7 +407,11 @@ fn place_links(robot: &Robot) -> Result<(Vec<LinkFrame>, Vec<Body>, Vec<String>)
         };
         links.push(frame);
     }
-    Ok((links, bodies, names))
+    Ok(Placement {
+        links,
+        bodies,
+        joint_names: names,
+    })
 }
 
 /// Each link's inertial with the `extra` bodies on it folded in by eqs. (69)-(72).
@@ -471,9 +486,7 @@ pub(crate) fn check_inertial(link: &str, inertial: &Inertial) -> Result<(), Mode
         Err(ModelError::Inertial {
             link: link.to_string(),
             reason,
-            mass: inertial.mass,
-            com: inertial.com,
-            inertia: inertial.inertia,
+            inertial: Box::new(*inertial),
         })
     };
     let values = inertial.inertia.iter().flatten().chain(&inertial.com);
