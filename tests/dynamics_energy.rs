@@ -11,25 +11,28 @@ use servopt::model::{ActuatedModel, CouplingMap, TreeModel};
 const STEP: f64 = 1e-4;
 const DURATION: f64 = 1.0;
 
-/// Unforced dynamics as a first-order system: returns qdd = -M^{-1} h.
+/// Unforced dynamics as a first-order system: qdd = -M^{-1} h.
 trait Free {
     fn dim(&self) -> usize;
-    fn acceleration(&mut self, q: &[f64], qd: &[f64]) -> Vec<f64>;
+    fn mass_and_bias(&mut self, q: &[f64], qd: &[f64], m: &mut [f64], h: &mut [f64]);
     fn energy(&mut self, q: &[f64], qd: &[f64]) -> (f64, f64);
+
+    fn acceleration(&mut self, q: &[f64], qd: &[f64]) -> Vec<f64> {
+        let n = q.len();
+        let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+        self.mass_and_bias(q, qd, &mut m, &mut h);
+        let minus: Vec<f64> = h.iter().map(|x| -x).collect();
+        solve_spd(&m, &minus).expect("mass matrix positive definite")
+    }
 }
 
 impl Free for TreeModel {
     fn dim(&self) -> usize {
         self.dof()
     }
-    fn acceleration(&mut self, q: &[f64], qd: &[f64]) -> Vec<f64> {
-        let n = q.len();
-        let mut m = vec![0.0; n * n];
-        let mut h = vec![0.0; n];
-        self.mass_matrix(q, &mut m);
-        self.bias(q, qd, &mut h);
-        let minus: Vec<f64> = h.iter().map(|x| -x).collect();
-        solve_spd(&m, &minus).expect("M positive definite")
+    fn mass_and_bias(&mut self, q: &[f64], qd: &[f64], m: &mut [f64], h: &mut [f64]) {
+        self.mass_matrix(q, m);
+        self.bias(q, qd, h);
     }
     fn energy(&mut self, q: &[f64], qd: &[f64]) -> (f64, f64) {
         (self.kinetic_energy(q, qd), self.potential_energy(q))
@@ -40,13 +43,8 @@ impl<C: CouplingMap> Free for ActuatedModel<C> {
     fn dim(&self) -> usize {
         self.n_actuated()
     }
-    fn acceleration(&mut self, q: &[f64], qd: &[f64]) -> Vec<f64> {
-        let n = q.len();
-        let mut m = vec![0.0; n * n];
-        let mut h = vec![0.0; n];
-        self.mass_and_bias(q, qd, &mut m, &mut h);
-        let minus: Vec<f64> = h.iter().map(|x| -x).collect();
-        solve_spd(&m, &minus).expect("M_A positive definite")
+    fn mass_and_bias(&mut self, q: &[f64], qd: &[f64], m: &mut [f64], h: &mut [f64]) {
+        ActuatedModel::mass_and_bias(self, q, qd, m, h);
     }
     fn energy(&mut self, q: &[f64], qd: &[f64]) -> (f64, f64) {
         (self.kinetic_energy(q, qd), self.potential_energy(q))

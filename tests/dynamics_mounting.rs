@@ -2,37 +2,10 @@
 
 mod dynamics_common;
 
-use dynamics_common::{inertial, nachi_robot, Rng};
+use dynamics_common::{inertial, motor, nachi_robot, Rng};
 use nalgebra::{Matrix3, Vector3};
 use servopt::model::{combine_inertials, motor_inertial, ActuatedModel, ModelError};
-use servopt::scenario::{Inertial, Motor, MotorBody, Mount};
-
-fn motor(mass: f64, size: [f64; 3]) -> Motor {
-    Motor {
-        id: "test-motor".into(),
-        index: 1,
-        brand: "Test".into(),
-        model: "T1".into(),
-        rated_torque: 10.0,
-        max_torque: 30.0,
-        rated_speed: 300.0,
-        max_speed: 400.0,
-        rated_power: 3000.0,
-        bus_voltage: 320.0,
-        rated_current: 8.0,
-        max_current: 24.0,
-        rotor_inertia: 1e-3,
-        size,
-        shaft_diameter: 0.024,
-        mass,
-        inductance_q: 5e-3,
-        inductance_d: 5e-3,
-        flux_linkage: 0.2,
-        resistance: 0.5,
-        pole_pairs: 4,
-        back_emf_constant: 1.0,
-    }
-}
+use servopt::scenario::{Inertial, MotorBody, Mount};
 
 fn mount(link: usize, position: [f64; 3], axis: [f64; 3]) -> Mount {
     Mount {

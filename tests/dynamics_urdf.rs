@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::Path;
 
 use clap::Parser;
-use dynamics_common::{diag, inertial, link, nachi_robot, rel_diff, Rng, P1, SEED_P1};
+use dynamics_common::{diag, inertial, link, motor, nachi_robot, rel_diff, Rng, P1, SEED_P1};
 use servopt::cli::robot::{scenario_report, urdf_report, RobotArgs};
 use servopt::model::urdf::{robot_from_urdf_file, robot_from_urdf_str};
 use servopt::model::{solve_ik, ActuatedModel, ModelError};
@@ -398,33 +398,6 @@ fn robot_command_rejects_wrong_value_counts() {
     assert!(Cli::try_parse_from(["robot", "--urdf", path, "--q", "0,x,0"]).is_err());
 }
 
-fn test_motor(id: &str, mass: f64) -> Motor {
-    Motor {
-        id: id.into(),
-        index: 1,
-        brand: "Test".into(),
-        model: id.into(),
-        rated_torque: 10.0,
-        max_torque: 30.0,
-        rated_speed: 300.0,
-        max_speed: 400.0,
-        rated_power: 3000.0,
-        bus_voltage: 320.0,
-        rated_current: 8.0,
-        max_current: 24.0,
-        rotor_inertia: 1e-3,
-        size: [0.3, 0.15, 0.15],
-        shaft_diameter: 0.024,
-        mass,
-        inductance_q: 5e-3,
-        inductance_d: 5e-3,
-        flux_linkage: 0.2,
-        resistance: 0.5,
-        pole_pairs: 4,
-        back_emf_constant: 1.0,
-    }
-}
-
 fn nachi_actuators() -> Vec<Actuator> {
     let reducer = Reducer {
         ratio: 100.0,
@@ -463,7 +436,16 @@ fn robot_command_prints_actuated_dynamics_with_mounted_motors() {
         name: "test".into(),
         source: "test".into(),
         hash: String::new(),
-        motors: vec![test_motor("light", 10.0), test_motor("heavy", 30.0)],
+        motors: vec![
+            Motor {
+                id: "light".into(),
+                ..motor(10.0, [0.3, 0.15, 0.15])
+            },
+            Motor {
+                id: "heavy".into(),
+                ..motor(30.0, [0.3, 0.15, 0.15])
+            },
+        ],
     };
     let mut model = ActuatedModel::new(&robot, &[]).unwrap();
     let ik = solve_ik(&mut model, P1, &SEED_P1, 1e-12).unwrap();

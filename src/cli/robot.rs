@@ -94,11 +94,8 @@ pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
 pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
     let robot = robot_from_urdf_file(path)?;
     let names = &robot.coupling.actuated;
-    let state = State {
-        q: values("--q", &args.q, names, true)?,
-        dq: values("--dq", &args.dq, names, false)?,
-        ddq: values("--ddq", &args.ddq, names, false)?,
-    };
+    let given = [&args.q[..], &args.dq, &args.ddq];
+    let state = State::new(["--q", "--dq", "--ddq"], given, names)?;
     let result = evaluate(&robot, &[], &state)?;
     Ok(render(names, &result, false, args.json))
 }
@@ -113,11 +110,8 @@ pub fn scenario_report(
     args: &RobotArgs,
 ) -> anyhow::Result<String> {
     let names = &robot.coupling.actuated;
-    let state = State {
-        q: values("--qa", &args.qa, names, true)?,
-        dq: values("--dqa", &args.dqa, names, false)?,
-        ddq: values("--ddqa", &args.ddqa, names, false)?,
-    };
+    let given = [&args.qa[..], &args.dqa, &args.ddqa];
+    let state = State::new(["--qa", "--dqa", "--ddqa"], given, names)?;
     let extra = mounted_motors(actuators, body, catalog, &args.motors)?;
     let result = evaluate(robot, &extra, &state)?;
     Ok(render(names, &result, true, args.json))
@@ -140,6 +134,17 @@ struct State {
     q: Vec<f64>,
     dq: Vec<f64>,
     ddq: Vec<f64>,
+}
+
+impl State {
+    /// `flags` name the position, velocity and acceleration options; only positions are required.
+    fn new(flags: [&str; 3], given: [&[f64]; 3], names: &[String]) -> anyhow::Result<State> {
+        Ok(State {
+            q: values(flags[0], given[0], names, true)?,
+            dq: values(flags[1], given[1], names, false)?,
+            ddq: values(flags[2], given[2], names, false)?,
+        })
+    }
 }
 
 struct Evaluation {

@@ -4,7 +4,9 @@
 
 use std::f64::consts::PI;
 
-use servopt::scenario::{Coupling, Inertial, Joint, JointKind, Link, LoopClosure, Robot, Tcp};
+use servopt::scenario::{
+    Coupling, Inertial, Joint, JointKind, Link, LoopClosure, Motor, Robot, Tcp,
+};
 
 pub fn inertial(mass: f64, com: [f64; 3], inertia: [[f64; 3]; 3]) -> Inertial {
     Inertial { mass, com, inertia }
@@ -34,6 +36,34 @@ pub fn link(
             axis,
         },
         inertial,
+    }
+}
+
+/// A catalog motor with mass and size as given and plausible other ratings.
+pub fn motor(mass: f64, size: [f64; 3]) -> Motor {
+    Motor {
+        id: "test-motor".into(),
+        index: 1,
+        brand: "Test".into(),
+        model: "T1".into(),
+        rated_torque: 10.0,
+        max_torque: 30.0,
+        rated_speed: 300.0,
+        max_speed: 400.0,
+        rated_power: 3000.0,
+        bus_voltage: 320.0,
+        rated_current: 8.0,
+        max_current: 24.0,
+        rotor_inertia: 1e-3,
+        size,
+        shaft_diameter: 0.024,
+        mass,
+        inductance_q: 5e-3,
+        inductance_d: 5e-3,
+        flux_linkage: 0.2,
+        resistance: 0.5,
+        pole_pairs: 4,
+        back_emf_constant: 1.0,
     }
 }
 
