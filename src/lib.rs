@@ -10,5 +10,11 @@
 //! - [`tui`] and [`cli`]: the user-facing shells.
 
 pub mod cli;
+pub mod design;
 pub mod model;
+pub mod moo;
+pub mod report;
 pub mod scenario;
+pub mod sim;
+pub mod tui;
+pub mod util;

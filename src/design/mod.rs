@@ -1,0 +1,12 @@
+//! The design layer: decision vector, objectives, constraints and margins.
+
+pub mod constraints;
+pub mod decision;
+pub mod evaluate;
+pub mod file;
+pub mod front;
+pub mod problem;
+
+pub use constraints::{Constraint, Margin};
+pub use decision::Design;
+pub use evaluate::{DesignError, Evaluator, Objectives, Outcome};
