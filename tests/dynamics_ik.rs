@@ -68,3 +68,24 @@ fn ik_rejects_bad_seed_and_tolerance() {
         Err(ModelError::IkTolerance { .. })
     ));
 }
+
+#[test]
+fn fixture_agrees_with_the_shipped_scenario() {
+    let shipped = servopt::scenario::load_default().unwrap().scenario;
+    assert_eq!(shipped.task.p1, P1);
+    assert_eq!(shipped.task.p2, P2);
+    assert_eq!(shipped.task.ik_seed_p1, SEED_P1);
+    assert_eq!(shipped.task.ik_seed_p2, SEED_P2);
+    let mut fixture = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
+    let mut scenario = ActuatedModel::new(&shipped.robot, &[]).unwrap();
+    let mut rng = dynamics_common::Rng::new(61);
+    for _ in 0..20 {
+        let qa = rng.vector(3, -3.0, 3.0);
+        let dqa = rng.vector(3, -1.0, 1.0);
+        let (mut m1, mut h1, mut m2, mut h2) = ([0.0; 9], [0.0; 3], [0.0; 9], [0.0; 3]);
+        fixture.mass_and_bias(&qa, &dqa, &mut m1, &mut h1);
+        scenario.mass_and_bias(&qa, &dqa, &mut m2, &mut h2);
+        assert_eq!((m1, h1), (m2, h2));
+        assert_eq!(fixture.tcp_position(&qa), scenario.tcp_position(&qa));
+    }
+}

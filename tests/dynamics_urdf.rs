@@ -512,3 +512,43 @@ fn rpy_follows_the_urdf_convention() {
     let expected = rz * ry * rx;
     assert!((servopt::model::spatial::rpy_matrix([r, p, y]) - expected).amax() < 1e-15);
 }
+
+#[test]
+fn robot_command_runs_on_the_shipped_scenario() {
+    let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
+    let qa = solve_ik(&mut model, P1, &SEED_P1, 1e-12).unwrap().qa;
+    let qa = qa
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let run = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_servopt"))
+            .args(["robot", "--json", &format!("--qa={qa}")])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let bare = run(&[]);
+    let tcp: Vec<f64> = serde_json::from_value(bare["tcp_position"].clone()).unwrap();
+    assert!(rel_diff(&tcp, &P1) < 1e-10, "{tcp:?}");
+    // X* of the paper: motors 17, 28, 26; the last two ride the turret.
+    let xstar = run(&[
+        "--motors",
+        "abb-bsm100n-1250,abb-bsm100c-5250,abb-bsm100c-4250",
+    ]);
+    let m00 = |v: &serde_json::Value| v["mass_matrix"][0][0].as_f64().unwrap();
+    assert!(
+        m00(&xstar) > m00(&bare) + 12.0,
+        "{} vs {}",
+        m00(&xstar),
+        m00(&bare)
+    );
+    assert_eq!(xstar["gravity"], bare["gravity"]);
+}

@@ -10,17 +10,15 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use serde_json::json;
 
+use super::ScenarioArgs;
 use crate::model::urdf::robot_from_urdf_file;
 use crate::model::{motor_inertial, ActuatedModel};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
 
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct RobotArgs {
-    /// Scenario file; the embedded default when omitted.
-    pub scenario: Option<PathBuf>,
-    /// Catalog file to use instead of the one the scenario names.
-    #[arg(long, value_name = "FILE", conflicts_with = "urdf")]
-    pub catalog: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Actuated coordinates q_a, rad, comma-separated.
     #[arg(
         long,
@@ -49,7 +47,7 @@ pub struct RobotArgs {
     #[arg(long, value_delimiter = ',', conflicts_with = "urdf")]
     pub motors: Vec<String>,
     /// Evaluate a URDF robot instead of a scenario.
-    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "catalog"])]
     pub urdf: Option<PathBuf>,
     /// URDF joint positions, rad, in the file's order of movable joints.
     #[arg(
@@ -81,12 +79,15 @@ pub struct RobotArgs {
 }
 
 pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
-    let Some(urdf) = &args.urdf else {
-        bail!(
-            "servopt robot: scenario files need the scenario loader, not in this build; use --urdf"
-        );
+    let text = match &args.urdf {
+        Some(path) => urdf_report(path, args)?,
+        None => {
+            let loaded = args.scenario.load()?;
+            let s = &loaded.scenario;
+            scenario_report(&s.robot, &s.actuators, s.motor_body, &loaded.catalog, args)?
+        }
     };
-    print!("{}", urdf_report(urdf, args)?);
+    print!("{text}");
     Ok(())
 }
 
