@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::Path;
 
 use clap::Parser;
-use dynamics_common::{diag, inertial, link, nachi_robot, rel_diff, Rng, P1, SEED_P1};
+use dynamics_common::{diag, inertial, link, motor, nachi_robot, rel_diff, Rng, P1, SEED_P1};
 use servopt::cli::robot::{scenario_report, urdf_report, RobotArgs};
 use servopt::model::urdf::{robot_from_urdf_file, robot_from_urdf_str};
 use servopt::model::{solve_ik, ActuatedModel, ModelError};
@@ -22,7 +22,7 @@ const ARM: &str = r#"<?xml version="1.0"?>
   </link>
   <link name="link1">
     <inertial>
-      <origin xyz="0.01 0.02 0.15" rpy="0 0 1.5707963267948966"/>
+      <origin xyz="0.01 0.02 0.15" rpy="0.4 0 0"/>
       <mass value="8"/>
       <inertia ixx="0.2" ixy="0" ixz="0" iyy="0.5" iyz="0" izz="0.3"/>
     </inertial>
@@ -36,7 +36,7 @@ const ARM: &str = r#"<?xml version="1.0"?>
   </link>
   <link name="link3">
     <inertial>
-      <origin xyz="0.1 0.01 0"/>
+      <origin xyz="0.1 0.01 0" rpy="0 0 0.7"/>
       <mass value="2"/>
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/>
     </inertial>
@@ -66,9 +66,23 @@ const ARM: &str = r#"<?xml version="1.0"?>
 </robot>
 "#;
 
-/// The same arm, written by hand. Link 1's inertia is yawed by 90 degrees: diag(0.5, 0.2, 0.3).
+/// The same arm, written by hand. The inertial frames of links 1 and 3 are rolled by 0.4 rad and
+/// yawed by 0.7 rad: their tensors in the link frames are R D R^T with the rotations spelt out.
+fn rotated(d: [f64; 3], r: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| r[i][k] * d[k] * r[j][k]).sum()))
+}
 fn arm_by_hand() -> Robot {
     use JointKind::{Fixed, Revolute};
+    let (s1, c1) = 0.4f64.sin_cos();
+    let (s3, c3) = 0.7f64.sin_cos();
+    let link1_inertia = rotated(
+        [0.2, 0.5, 0.3],
+        [[1.0, 0.0, 0.0], [0.0, c1, -s1], [0.0, s1, c1]],
+    );
+    let link3_inertia = rotated(
+        [0.01, 0.03, 0.03],
+        [[c3, -s3, 0.0], [s3, c3, 0.0], [0.0, 0.0, 1.0]],
+    );
     let mut link2 = link(
         "link2",
         Some(1),
@@ -102,7 +116,7 @@ fn arm_by_hand() -> Robot {
                 Revolute,
                 [0.0, 0.0, 0.3],
                 [0.0, 0.0, 1.0],
-                inertial(8.0, [0.01, 0.02, 0.15], diag(0.5, 0.2, 0.3)),
+                inertial(8.0, [0.01, 0.02, 0.15], link1_inertia),
             ),
             link2,
             link(
@@ -112,7 +126,7 @@ fn arm_by_hand() -> Robot {
                 Revolute,
                 [0.6, 0.0, 0.0],
                 [0.0, 0.0, 1.0],
-                inertial(2.0, [0.1, 0.01, 0.0], diag(0.01, 0.03, 0.03)),
+                inertial(2.0, [0.1, 0.01, 0.0], link3_inertia),
             ),
             link(
                 "tool0",
@@ -344,7 +358,7 @@ fn robot_command_prints_urdf_dynamics_as_json() {
     let robot = arm_by_hand();
     let mut model = ActuatedModel::new(&robot, &[]).unwrap();
     let (mut m, mut g, mut tau) = (vec![0.0; 9], vec![0.0; 3], vec![0.0; 3]);
-    model.mass_and_bias(&q, &qd, &mut m, &mut vec![0.0; 3]);
+    model.mass_and_bias(&q, &qd, &mut m, &mut [0.0; 3]);
     model.gravity(&q, &mut g);
     model.inverse_dynamics(&q, &qd, &qdd, &mut tau);
     let numbers = |v: &serde_json::Value| -> Vec<f64> {
@@ -382,33 +396,6 @@ fn robot_command_rejects_wrong_value_counts() {
     .unwrap_err();
     assert!(err.to_string().starts_with("--ddq: expected 3"), "{err}");
     assert!(Cli::try_parse_from(["robot", "--urdf", path, "--q", "0,x,0"]).is_err());
-}
-
-fn test_motor(id: &str, mass: f64) -> Motor {
-    Motor {
-        id: id.into(),
-        index: 1,
-        brand: "Test".into(),
-        model: id.into(),
-        rated_torque: 10.0,
-        max_torque: 30.0,
-        rated_speed: 300.0,
-        max_speed: 400.0,
-        rated_power: 3000.0,
-        bus_voltage: 320.0,
-        rated_current: 8.0,
-        max_current: 24.0,
-        rotor_inertia: 1e-3,
-        size: [0.3, 0.15, 0.15],
-        shaft_diameter: 0.024,
-        mass,
-        inductance_q: 5e-3,
-        inductance_d: 5e-3,
-        flux_linkage: 0.2,
-        resistance: 0.5,
-        pole_pairs: 4,
-        back_emf_constant: 1.0,
-    }
 }
 
 fn nachi_actuators() -> Vec<Actuator> {
@@ -449,7 +436,16 @@ fn robot_command_prints_actuated_dynamics_with_mounted_motors() {
         name: "test".into(),
         source: "test".into(),
         hash: String::new(),
-        motors: vec![test_motor("light", 10.0), test_motor("heavy", 30.0)],
+        motors: vec![
+            Motor {
+                id: "light".into(),
+                ..motor(10.0, [0.3, 0.15, 0.15])
+            },
+            Motor {
+                id: "heavy".into(),
+                ..motor(30.0, [0.3, 0.15, 0.15])
+            },
+        ],
     };
     let mut model = ActuatedModel::new(&robot, &[]).unwrap();
     let ik = solve_ik(&mut model, P1, &SEED_P1, 1e-12).unwrap();
@@ -505,4 +501,54 @@ fn robot_command_prints_actuated_dynamics_with_mounted_motors() {
         err.to_string(),
         "--motors: no motor 'nope' in catalog 'test'"
     );
+}
+
+#[test]
+fn rpy_follows_the_urdf_convention() {
+    let (r, p, y): (f64, f64, f64) = (0.3, -0.7, 1.1);
+    let rx = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, r.cos(), -r.sin(), 0.0, r.sin(), r.cos());
+    let ry = nalgebra::Matrix3::new(p.cos(), 0.0, p.sin(), 0.0, 1.0, 0.0, -p.sin(), 0.0, p.cos());
+    let rz = nalgebra::Matrix3::new(y.cos(), -y.sin(), 0.0, y.sin(), y.cos(), 0.0, 0.0, 0.0, 1.0);
+    let expected = rz * ry * rx;
+    assert!((servopt::model::spatial::rpy_matrix([r, p, y]) - expected).amax() < 1e-15);
+}
+
+#[test]
+fn robot_command_runs_on_the_shipped_scenario() {
+    let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
+    let qa = solve_ik(&mut model, P1, &SEED_P1, 1e-12).unwrap().qa;
+    let qa = qa
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let run = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_servopt"))
+            .args(["robot", "--json", &format!("--qa={qa}")])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let bare = run(&[]);
+    let tcp: Vec<f64> = serde_json::from_value(bare["tcp_position"].clone()).unwrap();
+    assert!(rel_diff(&tcp, &P1) < 1e-10, "{tcp:?}");
+    // X* of the paper: motors 17, 28, 26; the last two ride the turret.
+    let xstar = run(&[
+        "--motors",
+        "abb-bsm100n-1250,abb-bsm100c-5250,abb-bsm100c-4250",
+    ]);
+    let m00 = |v: &serde_json::Value| v["mass_matrix"][0][0].as_f64().unwrap();
+    assert!(
+        m00(&xstar) > m00(&bare) + 12.0,
+        "{} vs {}",
+        m00(&xstar),
+        m00(&bare)
+    );
+    assert_eq!(xstar["gravity"], bare["gravity"]);
 }

@@ -10,17 +10,15 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use serde_json::json;
 
+use super::ScenarioArgs;
 use crate::model::urdf::robot_from_urdf_file;
 use crate::model::{motor_inertial, ActuatedModel};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
 
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct RobotArgs {
-    /// Scenario file; the embedded default when omitted.
-    pub scenario: Option<PathBuf>,
-    /// Catalog file to use instead of the one the scenario names.
-    #[arg(long, value_name = "FILE", conflicts_with = "urdf")]
-    pub catalog: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Actuated coordinates q_a, rad, comma-separated.
     #[arg(
         long,
@@ -49,7 +47,7 @@ pub struct RobotArgs {
     #[arg(long, value_delimiter = ',', conflicts_with = "urdf")]
     pub motors: Vec<String>,
     /// Evaluate a URDF robot instead of a scenario.
-    #[arg(long, value_name = "FILE", conflicts_with = "scenario")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["scenario", "catalog"])]
     pub urdf: Option<PathBuf>,
     /// URDF joint positions, rad, in the file's order of movable joints.
     #[arg(
@@ -81,12 +79,15 @@ pub struct RobotArgs {
 }
 
 pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
-    let Some(urdf) = &args.urdf else {
-        bail!(
-            "servopt robot: scenario files need the scenario loader, not in this build; use --urdf"
-        );
+    let text = match &args.urdf {
+        Some(path) => urdf_report(path, args)?,
+        None => {
+            let loaded = args.scenario.load()?;
+            let s = &loaded.scenario;
+            scenario_report(&s.robot, &s.actuators, s.motor_body, &loaded.catalog, args)?
+        }
     };
-    print!("{}", urdf_report(urdf, args)?);
+    print!("{text}");
     Ok(())
 }
 
@@ -94,11 +95,8 @@ pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
 pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
     let robot = robot_from_urdf_file(path)?;
     let names = &robot.coupling.actuated;
-    let state = State {
-        q: values("--q", &args.q, names, true)?,
-        dq: values("--dq", &args.dq, names, false)?,
-        ddq: values("--ddq", &args.ddq, names, false)?,
-    };
+    let given = [&args.q[..], &args.dq, &args.ddq];
+    let state = State::new(["--q", "--dq", "--ddq"], given, names)?;
     let result = evaluate(&robot, &[], &state)?;
     Ok(render(names, &result, false, args.json))
 }
@@ -113,11 +111,8 @@ pub fn scenario_report(
     args: &RobotArgs,
 ) -> anyhow::Result<String> {
     let names = &robot.coupling.actuated;
-    let state = State {
-        q: values("--qa", &args.qa, names, true)?,
-        dq: values("--dqa", &args.dqa, names, false)?,
-        ddq: values("--ddqa", &args.ddqa, names, false)?,
-    };
+    let given = [&args.qa[..], &args.dqa, &args.ddqa];
+    let state = State::new(["--qa", "--dqa", "--ddqa"], given, names)?;
     let extra = mounted_motors(actuators, body, catalog, &args.motors)?;
     let result = evaluate(robot, &extra, &state)?;
     Ok(render(names, &result, true, args.json))
@@ -140,6 +135,17 @@ struct State {
     q: Vec<f64>,
     dq: Vec<f64>,
     ddq: Vec<f64>,
+}
+
+impl State {
+    /// `flags` name the position, velocity and acceleration options; only positions are required.
+    fn new(flags: [&str; 3], given: [&[f64]; 3], names: &[String]) -> anyhow::Result<State> {
+        Ok(State {
+            q: values(flags[0], given[0], names, true)?,
+            dq: values(flags[1], given[1], names, false)?,
+            ddq: values(flags[2], given[2], names, false)?,
+        })
+    }
 }
 
 struct Evaluation {
