@@ -11,9 +11,7 @@ use ratatui::Terminal;
 
 fn front_view(c: &mut Criterion) {
     let app = tui_common::app_with_report(120, 40, tui_common::synthetic_report(57, 100, false));
-    let Ok(mut terminal) = Terminal::new(TestBackend::new(120, 40)) else {
-        return;
-    };
+    let Ok(mut terminal) = Terminal::new(TestBackend::new(120, 40));
     c.bench_function("front_view_120x40_100_designs", |b| {
         b.iter(|| {
             // A full redraw each time: clear, so that the diff against the last frame does not

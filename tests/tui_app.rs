@@ -30,7 +30,11 @@ fn start_asks_for_run_zero_with_the_seed() {
 #[test]
 fn key_releases_do_nothing() {
     let mut app = front_app();
-    let release = KeyEvent::new_with_kind(KeyCode::Char('q'), KeyModifiers::NONE, KeyEventKind::Release);
+    let release = KeyEvent::new_with_kind(
+        KeyCode::Char('q'),
+        KeyModifiers::NONE,
+        KeyEventKind::Release,
+    );
     assert!(app.handle(Event::Key(release)).is_empty());
 }
 
@@ -55,14 +59,23 @@ fn space_pauses_and_resumes() {
 #[test]
 fn restart_takes_the_next_seed_and_ignores_the_old_run() {
     let mut app = front_app();
-    assert_eq!(app.handle(ch('r')), vec![Effect::StartRun { run: 1, seed: 8 }]);
+    assert_eq!(
+        app.handle(ch('r')),
+        vec![Effect::StartRun { run: 1, seed: 8 }]
+    );
     assert!(app.front.is_none());
     app.handle(Event::Report {
         run: 0,
         report: Box::new(synthetic_report(6, 24, false)),
     });
-    assert!(app.front.is_none(), "a report of the cancelled run is stale");
-    app.handle(Event::RunEnded { run: 1, error: None });
+    assert!(
+        app.front.is_none(),
+        "a report of the cancelled run is stale"
+    );
+    app.handle(Event::RunEnded {
+        run: 1,
+        error: None,
+    });
     assert_eq!(app.run.state, RunState::Finished);
 }
 
@@ -108,7 +121,11 @@ fn sorting_and_moving_through_the_table() {
     app.handle(ch('2'));
     app.handle(press(KeyCode::Home));
     let front = app.front.as_ref().expect("a front");
-    let largest = front.entries.iter().map(|e| e.objectives[1]).fold(0.0, f64::max);
+    let largest = front
+        .entries
+        .iter()
+        .map(|e| e.objectives[1])
+        .fold(0.0, f64::max);
     assert_eq!(selected_objectives(&app)[1], largest);
 }
 
@@ -165,7 +182,10 @@ fn a_click_on_a_plot_selects_the_nearest_design() {
 fn enter_opens_the_design_and_asks_for_a_simulation_then_esc_returns() {
     let mut app = front_app();
     let effects = app.handle(press(KeyCode::Enter));
-    assert!(matches!(effects.as_slice(), [Effect::Simulate { request: 0, .. }]));
+    assert!(matches!(
+        effects.as_slice(),
+        [Effect::Simulate { request: 0, .. }]
+    ));
     assert_eq!(app.view, View::Design);
     assert!(app.animating());
     app.handle(Event::Simulated {
@@ -193,7 +213,13 @@ fn export_prompt_defaults_to_generation_and_number_and_is_editable() {
         app.handle(ch(c)); // 'q' types, it does not quit
     }
     let effects = app.handle(press(KeyCode::Enter));
-    let [Effect::Export { path, seed, generation, .. }] = effects.as_slice() else {
+    let [Effect::Export {
+        path,
+        seed,
+        generation,
+        ..
+    }] = effects.as_slice()
+    else {
         panic!("expected one export, got {effects:?}");
     };
     assert_eq!(path, &PathBuf::from(format!("design-g5-{number}-q.toml")));
@@ -202,7 +228,10 @@ fn export_prompt_defaults_to_generation_and_number_and_is_editable() {
         path: path.clone(),
         result: Err("disk full".into()),
     });
-    assert!(app.message.as_ref().is_some_and(|m| m.error && m.text.contains("disk full")));
+    assert!(app
+        .message
+        .as_ref()
+        .is_some_and(|m| m.error && m.text.contains("disk full")));
 }
 
 #[test]
@@ -215,7 +244,10 @@ fn mouse_capture_toggles() {
 #[test]
 fn resize_changes_the_layout() {
     let mut app = front_app();
-    app.handle(Event::Resize { width: 80, height: 24 });
+    app.handle(Event::Resize {
+        width: 80,
+        height: 24,
+    });
     assert_eq!(render(&app).lines().count(), 24);
 }
 

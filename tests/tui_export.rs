@@ -26,7 +26,13 @@ fn export_then_load_and_resimulate_reproduces_the_objectives_shown() {
     app.handle(ch('e'));
     app.prompt.as_mut().expect("a prompt").path = path.display().to_string();
     let effects = app.handle(press(ratatui::crossterm::event::KeyCode::Enter));
-    let [Effect::Export { path: to, design, seed, generation }] = effects.as_slice() else {
+    let [Effect::Export {
+        path: to,
+        design,
+        seed,
+        generation,
+    }] = effects.as_slice()
+    else {
         panic!("expected one export, got {effects:?}");
     };
     worker::export(&loaded, to, design, *seed, *generation).expect("exports");
@@ -34,8 +40,14 @@ fn export_then_load_and_resimulate_reproduces_the_objectives_shown() {
     let (reloaded, file) = load_design(&path, &loaded.scenario, &loaded.catalog).expect("loads");
     assert_eq!(file.design.generation, Some(42));
     assert_eq!(file.design.seed, Some(7));
-    assert_eq!(file.design.scenario.as_deref(), Some(loaded.scenario.name.as_str()));
-    assert_eq!(file.design.scenario_hash.as_deref(), Some(loaded.scenario.hash.as_str()));
+    assert_eq!(
+        file.design.scenario.as_deref(),
+        Some(loaded.scenario.name.as_str())
+    );
+    assert_eq!(
+        file.design.scenario_hash.as_deref(),
+        Some(loaded.scenario.hash.as_str())
+    );
     assert_eq!(file.margins.len(), 30);
     let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("evaluator");
     let again = evaluator
@@ -44,11 +56,23 @@ fn export_then_load_and_resimulate_reproduces_the_objectives_shown() {
         .objectives
         .as_array();
     let recorded = file.objectives.expect("objectives recorded");
-    let written = [recorded.energy_w2_s, recorded.tracking_rad2_s, recorded.weight_kg];
+    let written = [
+        recorded.energy_w2_s,
+        recorded.tracking_rad2_s,
+        recorded.weight_kg,
+    ];
     for k in 0..3 {
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
-        assert!(rel(again[k], shown[k]) <= 1e-9, "objective {k}: {} vs shown {}", again[k], shown[k]);
-        assert!(rel(written[k], shown[k]) <= 1e-9, "objective {k} as written");
+        assert!(
+            rel(again[k], shown[k]) <= 1e-9,
+            "objective {k}: {} vs shown {}",
+            again[k],
+            shown[k]
+        );
+        assert!(
+            rel(written[k], shown[k]) <= 1e-9,
+            "objective {k} as written"
+        );
     }
 }
 
@@ -56,6 +80,12 @@ fn export_then_load_and_resimulate_reproduces_the_objectives_shown() {
 fn export_reports_an_unwritable_path() {
     let loaded = loaded();
     let design = example_design(&loaded);
-    let err = worker::export(&loaded, std::path::Path::new("/nonexistent-dir/x.toml"), &design, 1, 0);
+    let err = worker::export(
+        &loaded,
+        std::path::Path::new("/nonexistent-dir/x.toml"),
+        &design,
+        1,
+        0,
+    );
     assert!(err.is_err());
 }

@@ -42,12 +42,20 @@ fn front_view_80x24_shows_the_focused_projection() {
 
 #[test]
 fn no_feasible_design_yet_80x24() {
-    insta::assert_snapshot!(render(&app_with_report(80, 24, synthetic_report(3, 10, true))));
+    insta::assert_snapshot!(render(&app_with_report(
+        80,
+        24,
+        synthetic_report(3, 10, true)
+    )));
 }
 
 #[test]
 fn no_feasible_design_yet_120x40() {
-    insta::assert_snapshot!(render(&app_with_report(120, 40, synthetic_report(3, 10, true))));
+    insta::assert_snapshot!(render(&app_with_report(
+        120,
+        40,
+        synthetic_report(3, 10, true)
+    )));
 }
 
 #[test]
@@ -80,7 +88,7 @@ fn export_prompt() {
 fn design_app(width: u16, height: u16) -> servopt::tui::App {
     let loaded = loaded();
     let design = example_design(&loaded);
-    let report = real_report(&loaded, &[design.clone()], 12);
+    let report = real_report(&loaded, std::slice::from_ref(&design), 12);
     let mut app = app_with(loaded.clone(), width, height, true);
     app.handle(Event::Report {
         run: 0,

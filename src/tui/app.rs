@@ -259,7 +259,11 @@ impl App {
 
     fn on_report(&mut self, report: &crate::moo::GenerationReport) {
         let r = &mut self.run;
-        let previous = if report.generation == 0 { 0 } else { r.evaluations };
+        let previous = if report.generation == 0 {
+            0
+        } else {
+            r.evaluations
+        };
         let seconds = report.eval_seconds + report.engine_seconds;
         let done = report.evaluations.saturating_sub(previous);
         r.rate = (seconds > 0.0).then(|| done as f64 / seconds);
@@ -273,12 +277,13 @@ impl App {
         let kept = self.selected_entry().map(|e| e.x.clone());
         let old_row = self.selected_row();
         let front = Front::new(report, self.sort);
-        self.selected = kept
-            .and_then(|x| front.find(&x))
-            .or_else(|| match old_row {
-                Some(row) => front.order.get(row.min(front.order.len().saturating_sub(1))).copied(),
-                None => front.picks.knee,
-            });
+        self.selected = kept.and_then(|x| front.find(&x)).or_else(|| match old_row {
+            Some(row) => front
+                .order
+                .get(row.min(front.order.len().saturating_sub(1)))
+                .copied(),
+            None => front.picks.knee,
+        });
         self.front = Some(front);
     }
 
@@ -298,6 +303,8 @@ impl App {
         if ctrl && key.code == KeyCode::Char('c') {
             return vec![Effect::Quit];
         }
+        // A message stays until the user does something else.
+        self.message = None;
         if self.help {
             self.help = false;
             return Vec::new();
@@ -343,7 +350,6 @@ impl App {
             (KeyCode::Char('t'), _) => self.pick(|f| f.picks.s2),
             (KeyCode::Char('n'), _) => self.pick(|f| f.picks.knee),
             (KeyCode::Enter, _) => return self.open_design(),
-            (KeyCode::Esc, _) => self.message = None,
             _ => {}
         }
         Vec::new()
@@ -420,7 +426,11 @@ impl App {
         let front = self.front.as_ref()?;
         let i = self.selected?;
         let e = front.entries.get(i)?;
-        Some((Design::from_vector(&e.x, self.n_joints()), front.generation, i + 1))
+        Some((
+            Design::from_vector(&e.x, self.n_joints()),
+            front.generation,
+            i + 1,
+        ))
     }
 
     fn open_design(&mut self) -> Vec<Effect> {
@@ -479,7 +489,11 @@ impl App {
             View::Front => (&mut self.front_focus, FRONT_PANES.len()),
             View::Design => (&mut self.design_focus, DESIGN_PANES.len()),
         };
-        *focus = if forward { (*focus + 1) % n } else { (*focus + n - 1) % n };
+        *focus = if forward {
+            (*focus + 1) % n
+        } else {
+            (*focus + n - 1) % n
+        };
         if self.view == View::Front && self.front_focus > 0 {
             self.shown_plot = self.front_focus - 1;
         }

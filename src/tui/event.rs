@@ -13,11 +13,20 @@ use crate::sim::trace::Trace;
 pub enum Event {
     Key(KeyEvent),
     Mouse(MouseEvent),
-    Resize { width: u16, height: u16 },
+    Resize {
+        width: u16,
+        height: u16,
+    },
     /// A generation of run `run` finished.
-    Report { run: u64, report: Box<GenerationReport> },
+    Report {
+        run: u64,
+        report: Box<GenerationReport>,
+    },
     /// Run `run` stopped: reached its last generation, or failed with the message.
-    RunEnded { run: u64, error: Option<String> },
+    RunEnded {
+        run: u64,
+        error: Option<String>,
+    },
     /// The re-simulation asked for under `request` finished.
     Simulated {
         request: u64,
@@ -44,10 +53,16 @@ pub struct Simulation {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Effect {
     /// Stop any run under way and start run `run` with `seed`.
-    StartRun { run: u64, seed: u64 },
+    StartRun {
+        run: u64,
+        seed: u64,
+    },
     Pause,
     Resume,
-    Simulate { request: u64, design: Design },
+    Simulate {
+        request: u64,
+        design: Design,
+    },
     Export {
         path: PathBuf,
         design: Design,

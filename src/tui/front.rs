@@ -3,9 +3,12 @@
 
 use crate::moo::GenerationReport;
 
-/// An objective axis switches to log10 once its values span this ratio: energy easily spans
-/// decades, which would squash a linear plot into one corner.
+/// An objective axis switches to log10 once its values span this ratio: a few outliers
+/// decades away would squash a linear plot into one corner.
 const LOG_SPAN: f64 = 10.0;
+/// Energy (f1) is always plotted on a log axis: it spans decades across a typical front,
+/// and an axis that changed scale from one generation to the next would be confusing.
+const ALWAYS_LOG: [bool; 3] = [true, false, false];
 
 /// One front member, by its position in the report.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,9 +38,9 @@ pub struct Scale {
 }
 
 impl Scale {
-    fn fit(values: impl Iterator<Item = f64> + Clone) -> Self {
+    fn fit(values: impl Iterator<Item = f64> + Clone, always_log: bool) -> Self {
         let (lo, hi) = min_max(values.clone());
-        let log = lo > 0.0 && hi / lo >= LOG_SPAN;
+        let log = lo > 0.0 && (always_log || hi / lo >= LOG_SPAN);
         let (min, max) = if log {
             min_max(values.map(f64::log10))
         } else {
@@ -74,7 +77,11 @@ impl Scale {
             0.5 * self.max.abs().max(1.0)
         };
         let lo = self.min - pad;
-        let lo = if !self.log && self.min >= 0.0 { lo.max(0.0) } else { lo };
+        let lo = if !self.log && self.min >= 0.0 {
+            lo.max(0.0)
+        } else {
+            lo
+        };
         [lo, self.max + pad]
     }
 }
@@ -107,7 +114,8 @@ pub struct Front {
 impl Front {
     pub fn new(report: &GenerationReport, sort: Sort) -> Self {
         let entries: Vec<Entry> = report.front.iter().map(entry).collect();
-        let scales = [0, 1, 2].map(|k| Scale::fit(entries.iter().map(move |e| e.objectives[k])));
+        let scales = [0, 1, 2]
+            .map(|k| Scale::fit(entries.iter().map(move |e| e.objectives[k]), ALWAYS_LOG[k]));
         let mut front = Front {
             generation: report.generation,
             no_feasible: report.no_feasible,
@@ -173,7 +181,8 @@ impl Front {
 
     fn find_picks(&self) -> Picks {
         let argmin = |key: &dyn Fn(&Entry) -> f64| {
-            (0..self.entries.len()).min_by(|&a, &b| key(&self.entries[a]).total_cmp(&key(&self.entries[b])))
+            (0..self.entries.len())
+                .min_by(|&a, &b| key(&self.entries[a]).total_cmp(&key(&self.entries[b])))
         };
         let s = self.scales;
         Picks {

@@ -33,7 +33,8 @@ pub struct FrontLayout {
 pub fn front(area: Rect, shown: usize) -> FrontLayout {
     let [status, body] = split_status(area);
     if is_wide(area) {
-        let [row, table] = Layout::vertical([Constraint::Percentage(55), Constraint::Fill(1)]).areas(body);
+        let [row, table] =
+            Layout::vertical([Constraint::Percentage(55), Constraint::Fill(1)]).areas(body);
         let cells: [Rect; 3] = Layout::horizontal([Constraint::Ratio(1, 3); 3]).areas(row);
         FrontLayout {
             status,
@@ -42,7 +43,8 @@ pub fn front(area: Rect, shown: usize) -> FrontLayout {
         }
     } else {
         let [plot, table] =
-            Layout::horizontal([Constraint::Fill(1), Constraint::Length(COMPACT_TABLE_WIDTH)]).areas(body);
+            Layout::horizontal([Constraint::Fill(1), Constraint::Length(COMPACT_TABLE_WIDTH)])
+                .areas(body);
         FrontLayout {
             status,
             plots: vec![(shown, plot)],
@@ -68,7 +70,8 @@ pub fn plot(inner: Rect) -> PlotLayout {
         Constraint::Fill(1),
     ])
     .areas(top);
-    let [_, x_ticks] = Layout::horizontal([Constraint::Length(Y_TICKS_WIDTH), Constraint::Fill(1)]).areas(x_row);
+    let [_, x_ticks] =
+        Layout::horizontal([Constraint::Length(Y_TICKS_WIDTH), Constraint::Fill(1)]).areas(x_row);
     PlotLayout {
         y_ticks,
         y_axis,
@@ -108,7 +111,8 @@ pub fn design(area: Rect, n_joints: usize, focus: usize) -> DesignLayout {
             panes: [Some(a), Some(b), Some(c)],
         }
     } else {
-        let [tabs, pane] = Layout::vertical([Constraint::Length(1), Constraint::Fill(1)]).areas(body);
+        let [tabs, pane] =
+            Layout::vertical([Constraint::Length(1), Constraint::Fill(1)]).areas(body);
         let mut panes = [None; 3];
         panes[focus.min(2)] = Some(pane);
         DesignLayout {
@@ -123,7 +127,12 @@ pub fn design(area: Rect, n_joints: usize, focus: usize) -> DesignLayout {
 pub fn centered(area: Rect, width: u16, height: u16) -> Rect {
     let w = width.min(area.width);
     let h = height.min(area.height);
-    Rect::new(area.x + (area.width - w) / 2, area.y + (area.height - h) / 2, w, h)
+    Rect::new(
+        area.x + (area.width - w) / 2,
+        area.y + (area.height - h) / 2,
+        w,
+        h,
+    )
 }
 
 fn split_status(area: Rect) -> [Rect; 2] {

@@ -70,7 +70,12 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
     result
 }
 
-fn event_loop(app: &mut App, shell: &mut Shell, terminal: &mut Term, rx: &Receiver<Event>) -> anyhow::Result<()> {
+fn event_loop(
+    app: &mut App,
+    shell: &mut Shell,
+    terminal: &mut Term,
+    rx: &Receiver<Event>,
+) -> anyhow::Result<()> {
     let size = terminal.size()?;
     app.handle(Event::Resize {
         width: size.width,
@@ -140,7 +145,12 @@ impl Shell {
                     seed,
                     ..self.config.clone()
                 };
-                self.optimizer = Some(Optimizer::spawn(self.loaded.clone(), config, run, self.tx.clone())?);
+                self.optimizer = Some(Optimizer::spawn(
+                    self.loaded.clone(),
+                    config,
+                    run,
+                    self.tx.clone(),
+                )?);
             }
             Effect::Pause => self.optimizer.iter().for_each(Optimizer::pause),
             Effect::Resume => self.optimizer.iter().for_each(Optimizer::resume),
@@ -224,11 +234,13 @@ fn spawn_input(tx: Sender<Event>, stop: Arc<AtomicBool>) -> io::Result<JoinHandl
 /// SIGTERM and SIGHUP (the SSH session went away) quit like `q` does, so that the terminal
 /// is restored and the optimizer joined.
 fn spawn_signals(mut signals: Signals, tx: Sender<Event>) -> io::Result<JoinHandle<()>> {
-    thread::Builder::new().name("signals".into()).spawn(move || {
-        if signals.forever().next().is_some() {
-            let _ = tx.send(Event::Terminate);
-        }
-    })
+    thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if signals.forever().next().is_some() {
+                let _ = tx.send(Event::Terminate);
+            }
+        })
 }
 
 /// Raw mode, the alternate screen and mouse capture, undone on drop.
@@ -255,7 +267,12 @@ impl Drop for TerminalGuard {
 fn restore_terminal() {
     // Best effort: each step is worth trying even if another failed.
     let _ = disable_raw_mode();
-    let _ = execute!(io::stdout(), DisableMouseCapture, LeaveAlternateScreen, ratatui::crossterm::cursor::Show);
+    let _ = execute!(
+        io::stdout(),
+        DisableMouseCapture,
+        LeaveAlternateScreen,
+        ratatui::crossterm::cursor::Show
+    );
 }
 
 /// Restores the terminal before the panic message prints, whichever thread panicked. A

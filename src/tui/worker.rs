@@ -29,7 +29,12 @@ pub struct Optimizer {
 }
 
 impl Optimizer {
-    pub fn spawn(loaded: Arc<Loaded>, config: Config, run: u64, tx: Sender<Event>) -> std::io::Result<Self> {
+    pub fn spawn(
+        loaded: Arc<Loaded>,
+        config: Config,
+        run: u64,
+        tx: Sender<Event>,
+    ) -> std::io::Result<Self> {
         let cancel = Arc::new(AtomicBool::new(false));
         let paused = Arc::new(AtomicBool::new(false));
         let flags = (cancel.clone(), paused.clone());
@@ -119,7 +124,10 @@ fn wait_while_paused(paused: &AtomicBool, cancel: &AtomicBool) -> bool {
 /// Re-simulates a design with the optimizer's integrator, recording its signals.
 pub fn simulate(loaded: &Loaded, design: &Design) -> Result<Simulation, String> {
     let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog).map_err(|e| e.to_string())?;
-    let mut trace = Trace::new(evaluator.n_joints(), loaded.scenario.simulation.output_interval);
+    let mut trace = Trace::new(
+        evaluator.n_joints(),
+        loaded.scenario.simulation.output_interval,
+    );
     let outcome = evaluator
         .evaluate(design, Mode::Fast, Some(&mut trace))
         .map_err(|e| e.to_string())?;
@@ -138,7 +146,11 @@ pub fn thin(trace: &Trace, max: usize) -> Trace {
     if n > 0 && keep.last() != Some(&(n - 1)) {
         keep.push(n - 1);
     }
-    let pick = |v: &Vec<f64>| keep.iter().filter_map(|&i| v.get(i).copied()).collect::<Vec<f64>>();
+    let pick = |v: &Vec<f64>| {
+        keep.iter()
+            .filter_map(|&i| v.get(i).copied())
+            .collect::<Vec<f64>>()
+    };
     Trace {
         interval: trace.interval * step as f64,
         t: pick(&trace.t),
@@ -178,7 +190,13 @@ pub fn export(
         seed: Some(seed),
         generation: Some(generation),
     };
-    let file = DesignFile::new(design, &loaded.scenario, &loaded.catalog, Some(&outcome), &provenance);
+    let file = DesignFile::new(
+        design,
+        &loaded.scenario,
+        &loaded.catalog,
+        Some(&outcome),
+        &provenance,
+    );
     crate::util::write_atomic(path, file.to_toml().as_bytes()).map_err(|e| e.to_string())?;
     Ok(outcome)
 }

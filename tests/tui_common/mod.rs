@@ -49,7 +49,11 @@ pub fn app_with_report(width: u16, height: u16, report: GenerationReport) -> App
 }
 
 pub fn press(code: KeyCode) -> Event {
-    Event::Key(KeyEvent::new_with_kind(code, KeyModifiers::NONE, KeyEventKind::Press))
+    Event::Key(KeyEvent::new_with_kind(
+        code,
+        KeyModifiers::NONE,
+        KeyEventKind::Press,
+    ))
 }
 
 pub fn ch(c: char) -> Event {
@@ -88,10 +92,18 @@ pub fn synthetic_report(generation: usize, n: usize, infeasible: bool) -> Genera
             let u = i as f64 / (n.max(2) - 1) as f64;
             let mut x: Vec<f64> = (0..joints).map(|k| ((i + 3 * k) % motors) as f64).collect();
             x.extend((0..6 * joints).map(|g| 1.0 + (g + i) as f64 * 0.5));
-            let violation = if infeasible { 0.05 + 0.01 * i as f64 } else { 0.0 };
+            let violation = if infeasible {
+                0.05 + 0.01 * i as f64
+            } else {
+                0.0
+            };
             let mut constraints = vec![0.25; margins + 1];
             constraints[margins] = 0.0;
-            constraints[0] = if infeasible { -violation } else { 0.1 + 0.001 * i as f64 };
+            constraints[0] = if infeasible {
+                -violation
+            } else {
+                0.1 + 0.001 * i as f64
+            };
             moo::Design {
                 x,
                 objectives: vec![
@@ -130,9 +142,14 @@ k2_per_s       = [785.81, 998.33, 850.88]
 "#;
 
 pub fn example_design(loaded: &Loaded) -> Design {
-    parse_design(EXAMPLE_DESIGN, "example.toml", &loaded.scenario, &loaded.catalog)
-        .expect("the example design parses")
-        .0
+    parse_design(
+        EXAMPLE_DESIGN,
+        "example.toml",
+        &loaded.scenario,
+        &loaded.catalog,
+    )
+    .expect("the example design parses")
+    .0
 }
 
 /// A report whose front holds `designs`, each evaluated for real as the optimizer would.

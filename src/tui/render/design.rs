@@ -37,6 +37,9 @@ const DETAILED_TEXT_WIDTH: u16 = 24;
 const THIN_MARGIN: f64 = 0.1;
 const SPINNER: [&str; 4] = ["-", "\\", "|", "/"];
 
+/// The named signals of one time plot.
+type Series<'a> = Vec<(&'static str, &'a Vec<f64>)>;
+
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let l = layout::design(area, app.n_joints(), app.design_focus);
     status::draw(frame, app, l.status);
@@ -79,8 +82,10 @@ fn draw_summary(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect, wid
         .areas(area);
         (m, g, o)
     } else {
-        let [m, rest] = Layout::vertical([Constraint::Length(2 * n + 2), Constraint::Fill(1)]).areas(area);
-        let [g, o] = Layout::horizontal([Constraint::Length(gains_width), Constraint::Fill(1)]).areas(rest);
+        let [m, rest] =
+            Layout::vertical([Constraint::Length(2 * n + 2), Constraint::Fill(1)]).areas(area);
+        let [g, o] =
+            Layout::horizontal([Constraint::Length(gains_width), Constraint::Fill(1)]).areas(rest);
         (m, g, o)
     };
     let title = format!(" Design #{} · gen {} ", inspect.number, inspect.generation);
@@ -113,7 +118,11 @@ fn motor_table(app: &App, inspect: &Inspect) -> Table<'static> {
         };
         Row::new(cells).height(2)
     });
-    let widths = [Constraint::Length(2), Constraint::Fill(1), Constraint::Length(9)];
+    let widths = [
+        Constraint::Length(2),
+        Constraint::Fill(1),
+        Constraint::Length(9),
+    ];
     Table::new(rows, widths)
 }
 
@@ -144,7 +153,10 @@ fn objective_lines(app: &App, inspect: &Inspect) -> Vec<Line<'static>> {
     for (k, (name, unit)) in AXES.iter().enumerate() {
         let shown = got.map(|g| num(g[k])).unwrap_or_else(|| "...".into());
         let label = format!("{} {unit}", &name[..2]);
-        lines.push(Line::raw(format!("{label:<8}{:>10}{shown:>11}", num(inspect.entry.objectives[k]))));
+        lines.push(Line::raw(format!(
+            "{label:<8}{:>10}{shown:>11}",
+            num(inspect.entry.objectives[k])
+        )));
     }
     match sim {
         Some(o) => lines.extend(verdict(app, o)),
@@ -169,7 +181,11 @@ fn verdict(app: &App, o: &Outcome) -> [Line<'static>; 3] {
 /// The smallest constraint margin, or the completion penalty when the run did not complete.
 /// (A completed run's completion margin is 0, which would otherwise always be the worst.)
 fn worst_margin(o: &Outcome) -> f64 {
-    let worst = o.margins.iter().map(|m| m.margin).fold(f64::INFINITY, f64::min);
+    let worst = o
+        .margins
+        .iter()
+        .map(|m| m.margin)
+        .fold(f64::INFINITY, f64::min);
     if o.completion < 0.0 {
         worst.min(o.completion)
     } else {
@@ -198,12 +214,19 @@ fn progress(inspect: &Inspect) -> String {
 }
 
 fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
-    let title = format!(" Signals · joint J{} of {} (←/→) ", app.joint + 1, app.n_joints());
+    let title = format!(
+        " Signals · joint J{} of {} (←/→) ",
+        app.joint + 1,
+        app.n_joints()
+    );
     let block = pane(app, title, focused(app, 1));
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let SimState::Done(sim) = &inspect.sim else {
-        frame.render_widget(Paragraph::new(progress(inspect)).style(style(app, Role::Warn)), inner);
+        frame.render_widget(
+            Paragraph::new(progress(inspect)).style(style(app, Role::Warn)),
+            inner,
+        );
         return;
     };
     let Some(joint) = sim.trace.joints.get(app.joint) else {
@@ -213,7 +236,7 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let [a, b] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(top);
     let [c, d] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(bottom);
     let t = &sim.trace.t;
-    let charts: [(&str, Vec<(&str, &Vec<f64>)>, Rect); 4] = [
+    let charts: [(&str, Series, Rect); 4] = [
         ("rad", vec![("e", &joint.e)], a),
         ("A", vec![("i_q", &joint.iq), ("i_d", &joint.id)], b),
         ("V", phases(joint), c),
@@ -224,8 +247,12 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     }
 }
 
-fn phases(j: &JointSeries) -> Vec<(&'static str, &Vec<f64>)> {
-    vec![("v_a", &j.v_abc[0]), ("v_b", &j.v_abc[1]), ("v_c", &j.v_abc[2])]
+fn phases(j: &JointSeries) -> Series<'_> {
+    vec![
+        ("v_a", &j.v_abc[0]),
+        ("v_b", &j.v_abc[1]),
+        ("v_c", &j.v_abc[2]),
+    ]
 }
 
 fn time_chart(
@@ -255,10 +282,19 @@ fn time_chart(
                 .data(points)
         })
         .collect();
-    let end = trace.t.last().copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
+    let end = trace
+        .t
+        .last()
+        .copied()
+        .unwrap_or(1.0)
+        .max(f64::MIN_POSITIVE);
     let x = Axis::default()
         .bounds([0.0, end])
-        .labels(["0 s".to_string(), format!("{} s", tick(end / 2.0)), format!("{} s", tick(end))])
+        .labels([
+            "0 s".to_string(),
+            format!("{} s", tick(end / 2.0)),
+            format!("{} s", tick(end)),
+        ])
         .style(style(app, Role::Dim));
     let y = Axis::default()
         .bounds([lo, hi])
@@ -268,7 +304,10 @@ fn time_chart(
     // the lines in a small chart.
     let mut title = vec![Span::raw(" ")];
     for (i, (name, _)) in series.iter().enumerate() {
-        title.push(Span::styled(name.to_string(), style(app, Role::Series(i as u8))));
+        title.push(Span::styled(
+            name.to_string(),
+            style(app, Role::Series(i as u8)),
+        ));
         title.push(Span::raw(" "));
     }
     title.push(Span::styled(format!("[{unit}] "), style(app, Role::Title)));
@@ -287,12 +326,18 @@ fn time_chart(
 fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
     let span = hi - lo;
-    let pad = if span > 0.0 { 0.05 * span } else { lo.abs().max(1e-9) * 0.1 };
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        lo.abs().max(1e-9) * 0.1
+    };
     (lo - pad, hi + pad)
 }
 
@@ -301,7 +346,10 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         let block = pane(app, " Margins ", focused(app, 2));
         let inner = block.inner(area);
         frame.render_widget(block, area);
-        frame.render_widget(Paragraph::new(progress(inspect)).style(style(app, Role::Warn)), inner);
+        frame.render_widget(
+            Paragraph::new(progress(inspect)).style(style(app, Role::Warn)),
+            inner,
+        );
         return;
     };
     let o = &sim.outcome;
@@ -317,16 +365,33 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let mut columns = vec![Constraint::Length(LIMIT_NAME_WIDTH)];
     columns.extend((0..n).map(|_| Constraint::Ratio(1, n as u32)));
     let rows = Layout::vertical(vec![Constraint::Length(1); Limit::ALL.len() + 1]).split(inner);
-    let header = Layout::horizontal(columns.clone()).spacing(1).split(rows[0]);
-    frame.render_widget(Paragraph::new("constraint (eq.)").style(style(app, Role::Title)), header[0]);
+    let header = Layout::horizontal(columns.clone())
+        .spacing(1)
+        .split(rows[0]);
+    frame.render_widget(
+        Paragraph::new("constraint (eq.)").style(style(app, Role::Title)),
+        header[0],
+    );
     for k in 0..n {
-        frame.render_widget(Paragraph::new(format!("J{}", k + 1)).centered().style(style(app, Role::Title)), header[k + 1]);
+        frame.render_widget(
+            Paragraph::new(format!("J{}", k + 1))
+                .centered()
+                .style(style(app, Role::Title)),
+            header[k + 1],
+        );
     }
     for (c, row) in Limit::ALL.iter().zip(rows.iter().skip(1)) {
         let cells = Layout::horizontal(columns.clone()).spacing(1).split(*row);
-        frame.render_widget(Paragraph::new(format!("{} {}", c.key(), c.equation())), cells[0]);
+        frame.render_widget(
+            Paragraph::new(format!("{} {}", c.key(), c.equation())),
+            cells[0],
+        );
         for k in 0..n {
-            if let Some(m) = o.margins.iter().find(|m| m.constraint == *c && m.joint == k) {
+            if let Some(m) = o
+                .margins
+                .iter()
+                .find(|m| m.constraint == *c && m.joint == k)
+            {
                 margin_cell(frame, app, m, cells[k + 1]);
             }
         }
@@ -355,7 +420,13 @@ fn margin_cell(frame: &mut Frame, app: &App, m: &Margin, area: Rect) {
     };
     let detailed = area.width >= DETAILED_CELL_WIDTH;
     let text = if detailed {
-        format!("{} {}/{} {}", signed(m.margin), tick(m.value), tick(m.limit), m.constraint.unit())
+        format!(
+            "{} {}/{} {}",
+            signed(m.margin),
+            tick(m.value),
+            tick(m.limit),
+            m.constraint.unit()
+        )
     } else {
         signed(m.margin)
     };
@@ -365,6 +436,10 @@ fn margin_cell(frame: &mut Frame, app: &App, m: &Margin, area: Rect) {
         .areas(area);
     let gauge = Paragraph::new(gauge(m.margin.clamp(0.0, 1.0), bar.width)).style(style(app, role));
     frame.render_widget(gauge, bar);
-    let label_role = if m.margin < 0.0 { Role::Bad } else { Role::Plain };
+    let label_role = if m.margin < 0.0 {
+        Role::Bad
+    } else {
+        Role::Plain
+    };
     frame.render_widget(Paragraph::new(text).style(style(app, label_role)), label);
 }

@@ -14,7 +14,11 @@ use crate::tui::layout::{self, PlotLayout, PROJECTIONS};
 use crate::tui::theme::Role;
 
 /// Axis names and units of the objectives.
-pub const AXES: [(&str, &str); 3] = [("f1 energy", "W²s"), ("f2 tracking", "rad²s"), ("f3 weight", "kg")];
+pub const AXES: [(&str, &str); 3] = [
+    ("f1 energy", "W²s"),
+    ("f2 tracking", "rad²s"),
+    ("f3 weight", "kg"),
+];
 
 /// How S1, S2 and the knee are marked on the plots and in the table.
 pub const PICK_MARKS: [&str; 3] = ["1", "2", "K"];
@@ -34,7 +38,11 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
 
 fn axis_title(objective: usize, scale: Option<Scale>) -> String {
     let (name, unit) = AXES[objective];
-    let log = if scale.is_some_and(|s| s.log) { " log" } else { "" };
+    let log = if scale.is_some_and(|s| s.log) {
+        " log"
+    } else {
+        ""
+    };
     format!(" {name} [{unit}]{log} ")
 }
 
@@ -42,12 +50,17 @@ fn plot(frame: &mut Frame, app: &App, projection: usize, rect: Rect) {
     let (a, b) = PROJECTIONS[projection];
     let front = app.front.as_ref();
     let scale = |k: usize| front.map(|f| f.scales[k]);
-    let block = pane(app, axis_title(b, scale(b)), app.front_focus == projection + 1)
-        .title_bottom(Line::from(axis_title(a, scale(a))).right_aligned());
+    let block = pane(
+        app,
+        axis_title(b, scale(b)),
+        app.front_focus == projection + 1,
+    )
+    .title_bottom(Line::from(axis_title(a, scale(a))).right_aligned());
     let inner = block.inner(rect);
     frame.render_widget(block, rect);
     let Some(front) = front else {
-        let wait = Paragraph::new("waiting for the first generation...").style(style(app, Role::Dim));
+        let wait =
+            Paragraph::new("waiting for the first generation...").style(style(app, Role::Dim));
         frame.render_widget(wait, inner);
         return;
     };
@@ -61,7 +74,11 @@ fn axes(frame: &mut Frame, app: &App, l: &PlotLayout, x: Scale, y: Scale) {
     let dim = style(app, Role::Dim);
     let h = l.canvas.height;
     let [y0, y1] = y.bounds();
-    let rows: Vec<u16> = if h >= 3 { vec![0, h / 2, h - 1] } else { vec![0] };
+    let rows: Vec<u16> = if h >= 3 {
+        vec![0, h / 2, h - 1]
+    } else {
+        vec![0]
+    };
     let mut labels = vec![Line::raw(""); usize::from(h)];
     let mut axis = vec![Line::styled("│", dim); usize::from(h)];
     for &r in &rows {
@@ -71,7 +88,10 @@ fn axes(frame: &mut Frame, app: &App, l: &PlotLayout, x: Scale, y: Scale) {
     }
     frame.render_widget(Paragraph::new(labels).style(dim), l.y_ticks);
     frame.render_widget(Paragraph::new(axis), l.y_axis);
-    frame.render_widget(Paragraph::new(x_ticks(l.canvas.width, x)).style(dim), l.x_ticks);
+    frame.render_widget(
+        Paragraph::new(x_ticks(l.canvas.width, x)).style(dim),
+        l.x_ticks,
+    );
 }
 
 /// The x tick row: left, middle and right labels under their columns, after the corner.
@@ -102,8 +122,14 @@ fn scatter(frame: &mut Frame, app: &App, front: &Front, projection: usize, area:
     let (a, b) = PROJECTIONS[projection];
     let at = |i: usize| (front.plot_value(i, a), front.plot_value(i, b));
     let n = front.entries.len();
-    let feasible: Vec<(f64, f64)> = (0..n).filter(|&i| front.entries[i].feasible).map(at).collect();
-    let infeasible: Vec<(f64, f64)> = (0..n).filter(|&i| !front.entries[i].feasible).map(at).collect();
+    let feasible: Vec<(f64, f64)> = (0..n)
+        .filter(|&i| front.entries[i].feasible)
+        .map(at)
+        .collect();
+    let infeasible: Vec<(f64, f64)> = (0..n)
+        .filter(|&i| !front.entries[i].feasible)
+        .map(at)
+        .collect();
     let p = front.picks;
     let mut marks: Vec<((f64, f64), &'static str, Role)> = [p.s1, p.s2, p.knee]
         .into_iter()
@@ -125,7 +151,11 @@ fn scatter(frame: &mut Frame, app: &App, front: &Front, projection: usize, area:
                 color: theme.color(Role::Feasible),
             });
             for &(x, y) in &infeasible {
-                ctx.print(x, y, Span::styled(INFEASIBLE_MARK, theme.style(Role::Infeasible)));
+                ctx.print(
+                    x,
+                    y,
+                    Span::styled(INFEASIBLE_MARK, theme.style(Role::Infeasible)),
+                );
             }
             for &((x, y), mark, role) in &marks {
                 ctx.print(x, y, Span::styled(mark, theme.style(role)));
@@ -142,11 +172,19 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
     };
     let title = if front.no_feasible {
         Line::styled(
-            format!(" Least infeasible · gen {} · {} designs ", front.generation, front.entries.len()),
+            format!(
+                " Least infeasible · gen {} · {} designs ",
+                front.generation,
+                front.entries.len()
+            ),
             style(app, Role::Bad),
         )
     } else {
-        Line::from(format!(" Front · gen {} · {} designs ", front.generation, front.entries.len()))
+        Line::from(format!(
+            " Front · gen {} · {} designs ",
+            front.generation,
+            front.entries.len()
+        ))
     };
     let wide = rect.width > layout::COMPACT_TABLE_WIDTH;
     let visible = usize::from(layout::table_body(rect).height);
@@ -184,7 +222,11 @@ fn header(front: &Front) -> Row<'static> {
         };
         format!("f{} {unit}{arrow}", k + 1)
     };
-    let last = if front.no_feasible { "violat." } else { "worst" };
+    let last = if front.no_feasible {
+        "violat."
+    } else {
+        "worst"
+    };
     Row::new(vec![
         "#".to_string(),
         String::new(),
@@ -221,7 +263,11 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
     if wide {
         cells.push(Cell::from(motor_ids(app, &e.x)));
     }
-    let role = if e.feasible { Role::Plain } else { Role::Infeasible };
+    let role = if e.feasible {
+        Role::Plain
+    } else {
+        Role::Infeasible
+    };
     Row::new(cells).style(style(app, role))
 }
 

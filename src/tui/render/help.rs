@@ -18,15 +18,24 @@ pub const KEYS: &[(&str, &str)] = &[
     ("q  Ctrl-C", "quit (stops the optimizer cleanly)"),
     ("space", "pause / resume the optimizer"),
     ("r", "restart the optimizer with the next seed"),
-    ("e", "export the selected design as TOML (edit the path, Enter)"),
+    (
+        "e",
+        "export the selected design as TOML (edit the path, Enter)",
+    ),
     ("Tab  S-Tab", "next / previous pane"),
     ("m", "toggle mouse capture (off: the terminal selects text)"),
     ("", "Front view"),
-    ("↑↓  j k", "table: previous / next row; plot: along its y axis"),
+    (
+        "↑↓  j k",
+        "table: previous / next row; plot: along its y axis",
+    ),
     ("←→  h l", "plot: along its x axis"),
     ("PgUp PgDn g G", "table: page up / down, first / last row"),
     ("1 2 3", "sort by f1 / f2 / f3 (again: reverse)"),
-    ("s  t  n", "select S1 (least energy) / S2 (least tracking) / knee"),
+    (
+        "s  t  n",
+        "select S1 (least energy) / S2 (least tracking) / knee",
+    ),
     ("Enter", "open the selected design (re-simulates it)"),
     ("click", "select the nearest design or the clicked row"),
     ("", "Design view"),
@@ -43,7 +52,10 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
             if keys.is_empty() {
                 Line::styled(what, style(app, Role::Title))
             } else {
-                Line::from(vec![Span::styled(format!("  {keys:<15}"), key_style), Span::raw(what)])
+                Line::from(vec![
+                    Span::styled(format!("  {keys:<15}"), key_style),
+                    Span::raw(what),
+                ])
             }
         })
         .collect();

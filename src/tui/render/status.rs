@@ -71,7 +71,13 @@ fn sparkline(app: &App, width: u16) -> Sparkline<'static> {
     let top = recent.iter().copied().fold(0.0, f64::max);
     let bars: Vec<u64> = recent
         .iter()
-        .map(|v| if top > 0.0 { (v / top * SPARK_SCALE) as u64 } else { 0 })
+        .map(|v| {
+            if top > 0.0 {
+                (v / top * SPARK_SCALE) as u64
+            } else {
+                0
+            }
+        })
         .collect();
     Sparkline::default()
         .data(bars)
@@ -121,7 +127,10 @@ fn second_line(app: &App) -> Line<'static> {
     };
     Line::from(vec![
         Span::styled(" ? help · q quit · ", style(app, Role::Dim)),
-        Span::styled(format!("{} · seed {}", s.name, app.run.seed), style(app, Role::Dim)),
+        Span::styled(
+            format!("{} · seed {}", s.name, app.run.seed),
+            style(app, Role::Dim),
+        ),
         Span::raw(selected),
     ])
 }
