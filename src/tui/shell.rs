@@ -55,6 +55,7 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
         config: settings.config,
         tx,
         optimizer: None,
+        retired: Vec::new(),
         jobs: Vec::new(),
     };
     let result = event_loop(&mut app, &mut shell, &mut terminal.0, &rx);
@@ -119,6 +120,8 @@ struct Shell {
     config: Config,
     tx: Sender<Event>,
     optimizer: Option<Optimizer>,
+    /// Cancelled runs still finishing their last generation.
+    retired: Vec<Optimizer>,
     /// Simulations and exports under way.
     jobs: Vec<JoinHandle<()>>,
 }
@@ -136,10 +139,14 @@ impl Shell {
 
     fn execute(&mut self, effect: Effect, terminal: &mut Term) -> anyhow::Result<bool> {
         self.jobs.retain(|j| !j.is_finished());
+        self.retired.retain(|o| !o.is_finished());
         match effect {
             Effect::StartRun { run, seed } => {
+                // The old run finishes its generation on its own, so that a restart never
+                // waits for it; its reports carry the old run id, which the app ignores.
                 if let Some(old) = self.optimizer.take() {
-                    old.stop();
+                    old.cancel();
+                    self.retired.push(old);
                 }
                 let config = Config {
                     seed,
@@ -196,9 +203,14 @@ impl Shell {
         Ok(())
     }
 
-    /// Stops the optimizer after its current generation and waits for every thread.
+    /// Stops the optimizers after their current generation and waits for every thread.
     fn shutdown(&mut self) {
-        if let Some(optimizer) = self.optimizer.take() {
+        for optimizer in self
+            .optimizer
+            .take()
+            .into_iter()
+            .chain(self.retired.drain(..))
+        {
             optimizer.stop();
         }
         for job in self.jobs.drain(..) {

@@ -65,10 +65,19 @@ impl Optimizer {
         self.thread.thread().unpark();
     }
 
-    /// Cancels the run after the generation under way and waits for the thread.
-    pub fn stop(self) {
+    /// Asks the run to end after the generation under way, without waiting for it.
+    pub fn cancel(&self) {
         self.cancel.store(true, Ordering::SeqCst);
         self.thread.thread().unpark();
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.thread.is_finished()
+    }
+
+    /// Cancels the run and waits for its thread.
+    pub fn stop(self) {
+        self.cancel();
         // A panic in the thread has already been reported by the panic hook.
         let _ = self.thread.join();
     }

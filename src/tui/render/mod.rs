@@ -73,15 +73,12 @@ fn style(app: &App, role: Role) -> Style {
 
 /// Four significant digits, in scientific notation outside 0.001..100000.
 pub fn num(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 {
-        "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.3e}")
-    } else {
-        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
-        format!("{v:.decimals$}")
-    }
+    significant(v, 4, 1e-3..1e5)
+}
+
+/// A short axis label: two significant digits, scientific outside 0.01..10000.
+pub fn tick(v: f64) -> String {
+    significant(v, 2, 1e-2..1e4)
 }
 
 /// A margin with its sign, four significant digits at most and never wider than 7.
@@ -99,15 +96,16 @@ pub fn signed(v: f64) -> String {
     }
 }
 
-/// A short axis label: two significant digits.
-pub fn tick(v: f64) -> String {
+/// `v` to `digits` significant digits, in plain notation when its magnitude is in `plain`.
+fn significant(v: f64, digits: i32, plain: std::ops::Range<f64>) -> String {
     let a = v.abs();
     if v == 0.0 {
         "0".into()
-    } else if !(1e-2..1e4).contains(&a) {
-        format!("{v:.1e}")
+    } else if !plain.contains(&a) {
+        let mantissa = (digits - 1) as usize;
+        format!("{v:.mantissa$e}")
     } else {
-        let decimals = (1 - a.log10().floor() as i32).clamp(0, 3) as usize;
+        let decimals = (digits - 1 - a.log10().floor() as i32).max(0) as usize;
         format!("{v:.decimals$}")
     }
 }
