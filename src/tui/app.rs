@@ -356,7 +356,7 @@ impl App {
     }
 
     fn on_design_key(&mut self, code: KeyCode) {
-        let n = self.n_joints();
+        let n = self.n_joints().max(1);
         match code {
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,

@@ -261,6 +261,14 @@ struct TerminalGuard(Term);
 impl TerminalGuard {
     fn enter(mouse: bool) -> io::Result<Self> {
         enable_raw_mode()?;
+        let entered = Self::screen(mouse);
+        if entered.is_err() {
+            restore_terminal();
+        }
+        entered
+    }
+
+    fn screen(mouse: bool) -> io::Result<Self> {
         let mut out = io::stdout();
         execute!(out, EnterAlternateScreen)?;
         if mouse {
