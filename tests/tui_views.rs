@@ -88,7 +88,7 @@ fn export_prompt() {
 fn design_app(width: u16, height: u16) -> servopt::tui::App {
     let loaded = loaded();
     let design = example_design(&loaded);
-    let report = real_report(&loaded, &[design.clone()], 12);
+    let report = real_report(&loaded, std::slice::from_ref(&design), 12);
     let mut app = app_with(loaded.clone(), width, height, true);
     app.handle(Event::Report {
         run: 0,

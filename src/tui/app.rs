@@ -303,6 +303,8 @@ impl App {
         if ctrl && key.code == KeyCode::Char('c') {
             return vec![Effect::Quit];
         }
+        // A message stays until the user does something else.
+        self.message = None;
         if self.help {
             self.help = false;
             return Vec::new();
@@ -348,14 +350,13 @@ impl App {
             (KeyCode::Char('t'), _) => self.pick(|f| f.picks.s2),
             (KeyCode::Char('n'), _) => self.pick(|f| f.picks.knee),
             (KeyCode::Enter, _) => return self.open_design(),
-            (KeyCode::Esc, _) => self.message = None,
             _ => {}
         }
         Vec::new()
     }
 
     fn on_design_key(&mut self, code: KeyCode) {
-        let n = self.n_joints();
+        let n = self.n_joints().max(1);
         match code {
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,

@@ -37,6 +37,9 @@ const DETAILED_TEXT_WIDTH: u16 = 24;
 const THIN_MARGIN: f64 = 0.1;
 const SPINNER: [&str; 4] = ["-", "\\", "|", "/"];
 
+/// The named signals of one time plot.
+type Series<'a> = Vec<(&'static str, &'a Vec<f64>)>;
+
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let l = layout::design(area, app.n_joints(), app.design_focus);
     status::draw(frame, app, l.status);
@@ -233,7 +236,7 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let [a, b] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(top);
     let [c, d] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(bottom);
     let t = &sim.trace.t;
-    let charts: [(&str, Vec<(&str, &Vec<f64>)>, Rect); 4] = [
+    let charts: [(&str, Series, Rect); 4] = [
         ("rad", vec![("e", &joint.e)], a),
         ("A", vec![("i_q", &joint.iq), ("i_d", &joint.id)], b),
         ("V", phases(joint), c),
@@ -244,7 +247,7 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     }
 }
 
-fn phases(j: &JointSeries) -> Vec<(&'static str, &Vec<f64>)> {
+fn phases(j: &JointSeries) -> Series<'_> {
     vec![
         ("v_a", &j.v_abc[0]),
         ("v_b", &j.v_abc[1]),
