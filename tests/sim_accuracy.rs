@@ -87,15 +87,6 @@ fn check(what: &str, fast: f64, reference: f64, failures: &mut Vec<String>) {
 }
 
 fn compare(k: usize, fast: &Outcome, reference: &Outcome, failures: &mut Vec<String>) {
-    if matches!(fast.end, RunEnd::StepLimit { .. }) {
-        // past its step budget the fast mode gives up: only a far-from-feasible design may
-        if reference.feasible() {
-            failures.push(format!(
-                "design {k}: fast mode ran out of steps on a feasible design"
-            ));
-        }
-        return;
-    }
     let diverged = |o: &Outcome| !matches!(o.end, RunEnd::Completed);
     if diverged(fast) || diverged(reference) {
         // a runaway is exponential: only the verdict has to agree

@@ -17,9 +17,6 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::scenario::{self, Loaded, ScenarioError};
 
-/// Exit status of a subcommand that this build does not provide yet.
-const NOT_AVAILABLE: u8 = 2;
-
 #[derive(Debug, Parser)]
 #[command(
     name = "servopt",
@@ -98,10 +95,4 @@ pub fn print_error(err: &anyhow::Error) {
         Some(e) => eprintln!("{e}"),
         None => eprintln!("servopt: error: {err:#}"),
     }
-}
-
-/// What a subcommand that has not landed yet does.
-fn not_available(command: &str) -> anyhow::Result<ExitCode> {
-    eprintln!("servopt {command}: not available in this build yet");
-    Ok(ExitCode::from(NOT_AVAILABLE))
 }

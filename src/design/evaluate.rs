@@ -13,6 +13,9 @@ use crate::sim::motion::Motion;
 use crate::sim::trace::Trace;
 use crate::sim::{run, Mode, RunEnd, RunSettings};
 
+/// Steps of an unbudgeted fast run: only a runaway the divergence test misses gets here.
+const UNBUDGETED_STEPS: usize = 10_000_000;
+
 /// Inverse kinematics must land this close to P1 and P2, m.
 const IK_TOLERANCE: f64 = 1e-9;
 
@@ -94,6 +97,10 @@ pub struct Evaluator<'a> {
     pub goal: Vec<f64>,
     /// IK residuals at P1 and P2, m.
     pub ik_residuals: [f64; 2],
+    /// Step budget of a fast-mode run; `None` runs every design to the end. The search sets
+    /// it (`simulation.max_steps`): there a design that rings for the whole task is not worth
+    /// its 10^5 steps, while a user re-simulating one design wants its real margins.
+    pub step_budget: Option<usize>,
 }
 
 impl<'a> Evaluator<'a> {
@@ -118,6 +125,7 @@ impl<'a> Evaluator<'a> {
             ik_residuals: [p1.residual, p2.residual],
             start: p1.qa,
             goal: p2.qa,
+            step_budget: None,
         })
     }
 
@@ -253,7 +261,7 @@ impl<'a> Evaluator<'a> {
                 .map(|m| f * s.electrical.current_to_amplitude * m.max_current)
                 .collect(),
             speed_limit: motors.iter().map(|m| f * m.max_speed).collect(),
-            max_steps: s.simulation.max_steps,
+            max_steps: self.step_budget.unwrap_or(UNBUDGETED_STEPS),
         }
     }
 }

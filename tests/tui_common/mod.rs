@@ -128,17 +128,19 @@ pub fn synthetic_report(generation: usize, n: usize, infeasible: bool) -> Genera
     }
 }
 
-/// The design of the design-file format's documentation: real catalog motors and gains.
+/// A feasible design with real catalog motors and moderate gains (the kind a short search
+/// finds), so the optimizer, the design view and the export all run it to the end.
 pub const EXAMPLE_DESIGN: &str = r#"
 [design]
-motors = ["abb-bsm100n-1250", "abb-bsm100c-5250", "abb-bsm100c-4250"]
+motors = ["abb-bsm100n-4150", "abb-bsm100n-4150", "abb-bsm100n-4150"]
+
 [gains]
-kp_q_v_per_a   = [0.0008, 0.0053, 0.107]
-kp_d_v_per_a   = [3.88, 3.24, 2.13]
-ki_q_v_per_a_s = [9.4203, 9.5654, 8.1114]
-ki_d_v_per_a_s = [4.5610, 2.8316, 7.6887]
-k1_per_s2      = [760.09, 810.376, 809.77]
-k2_per_s       = [785.81, 998.33, 850.88]
+kp_q_v_per_a   = [5.0, 5.0, 5.0]
+kp_d_v_per_a   = [5.0, 5.0, 5.0]
+ki_q_v_per_a_s = [500.0, 500.0, 500.0]
+ki_d_v_per_a_s = [500.0, 500.0, 500.0]
+k1_per_s2      = [1.5, 1.5, 1.5]
+k2_per_s       = [3.0, 3.0, 3.0]
 "#;
 
 pub fn example_design(loaded: &Loaded) -> Design {
