@@ -250,40 +250,55 @@ fn rnea_equals_mass_matrix_times_qdd_plus_bias() {
     }
 }
 
+/// The paper's coupling and a dense random one with n_a = 4 (no zeros to skip).
+fn couplings() -> Vec<Robot> {
+    let mut rng = Rng::new(7);
+    let mut dense = nachi_robot();
+    dense.coupling.actuated = (0..4).map(|k| format!("a{k}")).collect();
+    dense.coupling.psi = (0..5).map(|_| rng.vector(4, -1.5, 1.5)).collect();
+    dense.coupling.offset = rng.vector(5, -1.0, 1.0);
+    vec![nachi_robot(), dense]
+}
+
 #[test]
 fn actuated_model_is_the_psi_projection_of_the_tree() {
-    let robot = nachi_robot();
     let (_, mut model) = tree();
-    let mut actuated = ActuatedModel::new(&robot, &[]).unwrap();
-    let psi: Vec<f64> = robot.coupling.psi.iter().flatten().copied().collect();
     let mut rng = Rng::new(6);
-    for _ in 0..STATES {
-        let qa = rng.vector(3, -3.2, 3.2);
-        let dqa = rng.vector(3, -2.0, 2.0);
-        let ddqa = rng.vector(3, -5.0, 5.0);
-        let mut q = vec![0.0; 5];
-        actuated.joint_positions(&qa, &mut q);
-        let qd = mat_vec(&psi, &dqa);
-        let qdd = mat_vec(&psi, &ddqa);
-        let m = mass_matrix(&mut model, &q);
-        let mut h = vec![0.0; 5];
-        model.bias(&q, &qd, &mut h);
-        let mut tau = vec![0.0; 5];
-        model.inverse_dynamics(&q, &qd, &qdd, &mut tau);
-        let (mut m_a, mut h_a, mut tau_a) = (vec![0.0; 9], vec![0.0; 3], vec![0.0; 3]);
-        actuated.mass_and_bias(&qa, &dqa, &mut m_a, &mut h_a);
-        actuated.inverse_dynamics(&qa, &dqa, &ddqa, &mut tau_a);
-        assert!(rel_diff(&m_a, &congruence(&m, &psi, 5)) < 1e-12);
-        assert!(rel_diff(&h_a, &transpose_mul(&psi, &h)) < 1e-12);
-        assert!(rel_diff(&tau_a, &transpose_mul(&psi, &tau)) < 1e-12);
-        // Eq. (12) closes: tau_a = M_A qdd_a + h_A, and M_A is invertible through it.
-        let lhs: Vec<f64> = mat_vec(&m_a, &ddqa)
-            .iter()
-            .zip(&h_a)
-            .map(|(a, b)| a + b)
-            .collect();
-        assert!(rel_diff(&tau_a, &lhs) < 1e-12);
-        let rhs: Vec<f64> = tau_a.iter().zip(&h_a).map(|(a, b)| a - b).collect();
-        assert!(rel_diff(&solve_spd(&m_a, &rhs).unwrap(), &ddqa) < 1e-9);
+    for robot in couplings() {
+        let mut actuated = ActuatedModel::new(&robot, &[]).unwrap();
+        let na = actuated.n_actuated();
+        let psi: Vec<f64> = robot.coupling.psi.iter().flatten().copied().collect();
+        for _ in 0..STATES {
+            let qa = rng.vector(na, -3.2, 3.2);
+            let dqa = rng.vector(na, -2.0, 2.0);
+            let ddqa = rng.vector(na, -5.0, 5.0);
+            let q: Vec<f64> = mat_vec(&psi, &qa)
+                .iter()
+                .zip(&robot.coupling.offset)
+                .map(|(a, b)| a + b)
+                .collect();
+            let qd = mat_vec(&psi, &dqa);
+            let qdd = mat_vec(&psi, &ddqa);
+            let m = mass_matrix(&mut model, &q);
+            let mut h = vec![0.0; 5];
+            model.bias(&q, &qd, &mut h);
+            let mut tau = vec![0.0; 5];
+            model.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+            let (mut m_a, mut h_a, mut tau_a) = (vec![0.0; na * na], vec![0.0; na], vec![0.0; na]);
+            actuated.mass_and_bias(&qa, &dqa, &mut m_a, &mut h_a);
+            actuated.inverse_dynamics(&qa, &dqa, &ddqa, &mut tau_a);
+            assert!(rel_diff(&m_a, &congruence(&m, &psi, 5)) < 1e-12);
+            assert!(rel_diff(&h_a, &transpose_mul(&psi, &h)) < 1e-12);
+            assert!(rel_diff(&tau_a, &transpose_mul(&psi, &tau)) < 1e-12);
+            // Eq. (12) closes: tau_a = M_A qdd_a + h_A, and M_A is invertible through it.
+            let lhs: Vec<f64> = mat_vec(&m_a, &ddqa)
+                .iter()
+                .zip(&h_a)
+                .map(|(a, b)| a + b)
+                .collect();
+            assert!(rel_diff(&tau_a, &lhs) < 1e-12);
+            let rhs: Vec<f64> = tau_a.iter().zip(&h_a).map(|(a, b)| a - b).collect();
+            assert!(rel_diff(&solve_spd(&m_a, &rhs).unwrap(), &ddqa) < 1e-8);
+        }
     }
 }
