@@ -1,5 +1,8 @@
-//! One evaluation of M_A, C_A qdot_a + g_A for the Nachi arm (five moving bodies, n_a = 3):
-//! what the closed-loop simulator pays per right-hand side.
+//! One evaluation of M_A, C_A qdot_a + g_A for the Nachi arm (five moving bodies, n_a = 3) at
+//! IK(P1): what the closed-loop simulator pays per right-hand side.
+//!
+//! `cargo bench --bench dynamics`: median 485 ns on this machine (2 cores shared with other
+//! builds, load average 2.5; 770 ns at load 5). Callgrind: 7750 instructions per call.
 
 #[path = "../tests/dynamics_common/mod.rs"]
 mod dynamics_common;

@@ -9,10 +9,12 @@
 //!
 //! Measured before choosing (min of 30 x 1e5 calls, Nachi tree, five moving bodies, on this
 //! shared 2-core machine): M + C qd + g in world coordinates 347 ns; the same algorithms in body
-//! coordinates (Featherstone's default, with a Plücker transform per joint) 420 ns; the paper's
-//! Jacobian form of eq. (66) took 365 ns for M alone, against 215 ns for the CRBA, before
-//! any Christoffel symbols for C. 6x6 Plücker matrices were not tried: each product costs
-//! 216 multiplies against the 20-odd of the compact form.
+//! coordinates (Featherstone's default, a Plücker transform per joint) 420 ns as two calls, or
+//! about 365 ns with one kinematic pass (less the 55 ns of five `sin_cos`). World coordinates
+//! won narrowly and need no transforms in the CRBA, hence the choice. The paper's Jacobian form
+//! of eq. (66) took 365 ns for M alone against 215 ns for the CRBA, before any Christoffel
+//! symbols for C. 6x6 Plücker matrices were not tried: each product costs 216 multiplies
+//! against the 20-odd of the compact form.
 //!
 //! # Fixed joints
 //! Links on fixed joints are merged into the moving body they ride on (their inertias summed
