@@ -97,13 +97,10 @@ impl<Sys: OdeSystem> Stepper<Sys> for DormandPrince {
         self.k[0].copy_from_slice(fx);
         for i in 1..7 {
             self.stage.copy_from_slice(x);
-            for j in 0..i {
-                let a = h * A[i][j];
+            for (a_ij, k_j) in A[i][..i].iter().zip(&self.k) {
+                let a = h * a_ij;
                 if a != 0.0 {
-                    self.stage
-                        .iter_mut()
-                        .zip(&self.k[j])
-                        .for_each(|(s, k)| *s += a * k);
+                    self.stage.iter_mut().zip(k_j).for_each(|(s, k)| *s += a * k);
                 }
             }
             let (_, rest) = self.k.split_at_mut(i);

@@ -35,6 +35,8 @@ pub trait Stepper<S: OdeSystem> {
     /// Order of the embedded (lower-order) solution: the step-size exponent is 1/(order + 1).
     fn embedded_order(&self) -> f64;
     /// `new_point` is true for the first attempt from a point (a Jacobian may be formed then).
+    // Inputs and outputs are the loop's own buffers; bundling them would only rename them.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         sys: &mut S,

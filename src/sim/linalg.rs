@@ -54,8 +54,8 @@ pub fn lu_factor_from(a: &mut [f64], n: usize, piv: &mut [usize], fixed: usize) 
 
 /// Solves A x = b in place with the factors from [`lu_factor`].
 pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
-    for k in 0..n {
-        b.swap(k, piv[k]);
+    for (k, &p) in piv.iter().enumerate().take(n) {
+        b.swap(k, p);
     }
     // Row slices and zipped iterators instead of indexing: no bounds checks in the dot
     // products, which the simulator runs a few thousand times per evaluation.

@@ -17,6 +17,9 @@
 //! x_new = x + sum_i m_i u_i, with A' = A Gamma^-1, C' = -Gamma^-1 (below the diagonal) and
 //! m = b Gamma^-1.
 
+// The tableau keeps the digits as published.
+#![allow(clippy::excessive_precision)]
+
 use crate::sim::integrate::{Stepper, StiffSystem};
 use crate::sim::linalg::{lu_factor_from, lu_solve};
 
@@ -63,6 +66,8 @@ struct Transformed {
     m_hat: [f64; S],
 }
 
+// The index form mirrors the matrix formulas of the module docs.
+#[allow(clippy::needless_range_loop)]
 fn transform() -> Transformed {
     // Gamma is lower triangular with GAMMA on the diagonal: invert by forward substitution.
     let mut gam = G;
