@@ -100,7 +100,10 @@ impl<Sys: OdeSystem> Stepper<Sys> for DormandPrince {
             for (a_ij, k_j) in A[i][..i].iter().zip(&self.k) {
                 let a = h * a_ij;
                 if a != 0.0 {
-                    self.stage.iter_mut().zip(k_j).for_each(|(s, k)| *s += a * k);
+                    self.stage
+                        .iter_mut()
+                        .zip(k_j)
+                        .for_each(|(s, k)| *s += a * k);
                 }
             }
             let (_, rest) = self.k.split_at_mut(i);
