@@ -1,0 +1,61 @@
+//! `servopt optimize` end to end on a small run: the same seed gives the same front at any
+//! thread count, and a resumed run equals an uninterrupted one.
+
+use std::path::Path;
+use std::process::Command;
+
+fn optimize(out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "optimize",
+        "--seed",
+        "5",
+        "--population",
+        "12",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ];
+    args.extend_from_slice(extra);
+    let o = Command::new(env!("CARGO_BIN_EXE_servopt"))
+        .args(&args)
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn read(dir: &Path, file: &str) -> String {
+    std::fs::read_to_string(dir.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+#[test]
+fn same_seed_same_front_at_one_and_two_threads() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    optimize(&a, &["--generations", "4", "--threads", "1"]);
+    optimize(&b, &["--generations", "4", "--threads", "2"]);
+    assert_eq!(read(&a, "front.csv"), read(&b, "front.csv"));
+    assert_eq!(read(&a, "history.csv"), read(&b, "history.csv"));
+    let front = read(&a, "front.toml");
+    assert!(
+        front.contains("[[designs]]") && front.contains("scenario_hash"),
+        "{front}"
+    );
+}
+
+#[test]
+fn resumed_run_equals_an_uninterrupted_one() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (straight, split) = (dir.path().join("straight"), dir.path().join("split"));
+    optimize(&straight, &["--generations", "6"]);
+    optimize(&split, &["--generations", "3"]);
+    optimize(
+        &split,
+        &[
+            "--generations",
+            "6",
+            "--resume",
+            split.to_str().expect("utf-8"),
+        ],
+    );
+    assert_eq!(read(&straight, "front.csv"), read(&split, "front.csv"));
+    assert_eq!(read(&straight, "history.csv"), read(&split, "history.csv"));
+}
