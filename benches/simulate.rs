@@ -2,9 +2,9 @@
 //! optimizer pays 130,000 times in the paper's run (issue goal: median <= 1 ms).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use servopt::design::decision::{gain_bounds, Design};
+use servopt::design::decision::Design;
 use servopt::design::Evaluator;
 use servopt::model::control::JointGains;
 use servopt::sim::Mode;
@@ -29,26 +29,7 @@ fn feasible() -> Design {
 fn random(ev: &Evaluator, count: usize) -> Vec<Design> {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     (0..count)
-        .map(|_| {
-            let mut draw = |f: usize| {
-                let b = gain_bounds(ev.scenario, f);
-                (b.lo.ln() + rng.random::<f64>() * (b.hi.ln() - b.lo.ln())).exp()
-            };
-            let gains = (0..3)
-                .map(|_| JointGains {
-                    kp_q: draw(0),
-                    kp_d: draw(1),
-                    ki_q: draw(2),
-                    ki_d: draw(3),
-                    k1: draw(4),
-                    k2: draw(5),
-                })
-                .collect();
-            let motors = (0..3)
-                .map(|_| rng.random_range(0..ev.catalog.motors.len()))
-                .collect();
-            Design { motors, gains }
-        })
+        .map(|_| Design::random(ev.scenario, ev.catalog, &mut rng))
         .collect()
 }
 

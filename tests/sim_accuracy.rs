@@ -4,33 +4,13 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use servopt::design::decision::{gain_bounds, Design};
+use servopt::design::decision::Design;
 use servopt::design::{Evaluator, Outcome};
 use servopt::model::control::JointGains;
 use servopt::sim::{Mode, RunEnd};
 
-/// A design drawn log-uniformly inside the scenario's gain bounds, with random motors.
 fn random_design(rng: &mut ChaCha8Rng, ev: &Evaluator) -> Design {
-    let s = ev.scenario;
-    let n = ev.n_joints();
-    let mut draw = |family: usize| {
-        let b = gain_bounds(s, family);
-        (b.lo.ln() + rng.random::<f64>() * (b.hi.ln() - b.lo.ln())).exp()
-    };
-    let gains = (0..n)
-        .map(|_| JointGains {
-            kp_q: draw(0),
-            kp_d: draw(1),
-            ki_q: draw(2),
-            ki_d: draw(3),
-            k1: draw(4),
-            k2: draw(5),
-        })
-        .collect();
-    let motors = (0..n)
-        .map(|_| rng.random_range(0..ev.catalog.motors.len()))
-        .collect();
-    Design { motors, gains }
+    Design::random(ev.scenario, ev.catalog, rng)
 }
 
 /// A design near the feasible region: mid-size motors, moderate gains.

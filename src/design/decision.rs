@@ -59,3 +59,29 @@ pub fn gain_bounds(s: &Scenario, family: usize) -> Bounds {
     let b = &s.gains;
     [b.kp_q, b.kp_d, b.ki_q, b.ki_d, b.k1, b.k2][family]
 }
+
+impl Design {
+    /// A design drawn uniformly over the catalog and log-uniformly inside each gain family's
+    /// bounds: what a first generation looks like. For tests, benchmarks and sampling studies.
+    pub fn random<R: rand::Rng>(s: &Scenario, catalog: &Catalog, rng: &mut R) -> Self {
+        let n = s.actuators.len();
+        let mut draw = |family: usize| {
+            let b = gain_bounds(s, family);
+            (b.lo.ln() + rng.random::<f64>() * (b.hi.ln() - b.lo.ln())).exp()
+        };
+        let gains = (0..n)
+            .map(|_| JointGains {
+                kp_q: draw(0),
+                kp_d: draw(1),
+                ki_q: draw(2),
+                ki_d: draw(3),
+                k1: draw(4),
+                k2: draw(5),
+            })
+            .collect();
+        let motors = (0..n)
+            .map(|_| rng.random_range(0..catalog.motors.len()))
+            .collect();
+        Design { motors, gains }
+    }
+}
