@@ -34,13 +34,19 @@ pub struct Scale {
     pub duration: f64,
 }
 
+/// The RMS quadratures are measured against this fraction of their limit: the margins they
+/// feed must agree with the reference within 0.5 % of the limit, and 2 % is the loosest floor
+/// at which `tests/sim_accuracy.rs` still passes (5 % and 3 % fail on a ringing design, 1 %
+/// costs 27 % more steps).
+const RMS_FLOOR: f64 = 0.02;
+
 /// Error-control magnitudes of every state. The quadratures are controlled too: the RMS
 /// constraints (57), (60), (62) and f1 are integrals of fast signals (the PI voltages spike
 /// with each current transient), and a step that is accurate for the states can still
-/// misjudge them. Their floors are 1 % of the limit's RMS over the run.
+/// misjudge them. Their floors are [`RMS_FLOOR`] of the limit's RMS over the run (1 % for f1).
 fn error_scales(l: Layout, motion: &Motion, scales: &[Scale]) -> Vec<f64> {
     let mut out = vec![0.0; l.dim()];
-    let sq = |x: f64, t: f64| (0.01 * x).powi(2) * t;
+    let sq = |x: f64, t: f64, frac: f64| (frac * x).powi(2) * t;
     let mut power = 0.0;
     let mut travel_sq = 0.0;
     for (k, s) in scales.iter().enumerate() {
@@ -52,13 +58,13 @@ fn error_scales(l: Layout, motion: &Motion, scales: &[Scale]) -> Vec<f64> {
         // z is an integral of current error: a current times the electrical time scale
         out[l.zq(k)] = 1e-3 * s.current;
         out[l.zd(k)] = 1e-3 * s.current;
-        out[l.torque_sq(k)] = sq(s.torque, s.duration);
-        out[l.current_sq(k)] = sq(s.current, s.duration);
-        out[l.voltage_sq(k)] = sq(s.voltage, s.duration);
+        out[l.torque_sq(k)] = sq(s.torque, s.duration, RMS_FLOOR);
+        out[l.current_sq(k)] = sq(s.current, s.duration, RMS_FLOOR);
+        out[l.voltage_sq(k)] = sq(s.voltage, s.duration, RMS_FLOOR);
         power += s.voltage * s.current;
         travel_sq += travel * travel;
     }
-    out[l.energy()] = sq(power, scales.first().map_or(1.0, |s| s.duration));
+    out[l.energy()] = sq(power, scales.first().map_or(1.0, |s| s.duration), 0.01);
     out[l.tracking()] = 0.01 * travel_sq;
     out
 }
