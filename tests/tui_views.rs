@@ -85,6 +85,9 @@ fn export_prompt() {
 }
 
 /// The app with the example design opened and its real re-simulation delivered.
+/// The design view after a real re-simulation: these snapshots are golden outputs of the
+/// whole pipeline, so a change to the model or the integrator changes their numbers and
+/// plots. Review such a diff as a physics change, then accept it.
 fn design_app(width: u16, height: u16) -> servopt::tui::App {
     let loaded = loaded();
     let design = example_design(&loaded);
