@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::ValueEnum;
 
 use super::ScenarioArgs;
+use crate::design::problem::{engine_config, Overrides};
 use crate::moo::Config;
 use crate::scenario::Scenario;
 use crate::tui::{self, Options, Settings, Theme};
@@ -55,18 +56,12 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
 /// The run settings: the scenario's `[optimizer]` table, with the command line's seed and
 /// thread count over it.
 pub fn config(scenario: &Scenario, args: &Args) -> Config {
-    let o = &scenario.optimizer;
-    Config {
-        population: o.population,
-        generations: o.generations,
-        crossover_probability: o.crossover_probability,
-        eta_c: o.crossover_eta,
-        mutation_probability: o.mutation_probability,
-        eta_m: o.mutation_eta,
-        seed: args.seed.unwrap_or(o.seed),
-        threads: args.threads.unwrap_or(0),
-        hv_bounds: None,
-    }
+    let overrides = Overrides {
+        seed: args.seed,
+        threads: args.threads,
+        ..Overrides::default()
+    };
+    engine_config(scenario, overrides)
 }
 
 impl Marker {

@@ -101,6 +101,8 @@ pub struct Evaluator<'a> {
     /// it (`simulation.max_steps`): there a design that rings for the whole task is not worth
     /// its 10^5 steps, while a user re-simulating one design wants its real margins.
     pub step_budget: Option<usize>,
+    /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
+    plant: Option<Robot>,
 }
 
 impl<'a> Evaluator<'a> {
@@ -126,6 +128,7 @@ impl<'a> Evaluator<'a> {
             start: p1.qa,
             goal: p2.qa,
             step_budget: None,
+            plant: plant_robot(scenario),
         })
     }
 
@@ -208,12 +211,12 @@ impl<'a> Evaluator<'a> {
     ) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
         let s = self.scenario;
         let bodies = self.motor_bodies(motors)?;
-        let plant_robot = plant_robot(s);
-        let plant = ActuatedModel::new(&plant_robot, &bodies).map_err(DesignError::Mechanism)?;
-        let nominal = if plant_robot == s.robot {
-            None
-        } else {
-            Some(ActuatedModel::new(&s.robot, &bodies).map_err(DesignError::Mechanism)?)
+        let model =
+            |robot: &Robot| ActuatedModel::new(robot, &bodies).map_err(DesignError::Mechanism);
+        // The controller's model is the scenario's robot; the plant differs only by mismatch.
+        let (plant, nominal) = match &self.plant {
+            Some(robot) => (model(robot)?, Some(model(&s.robot)?)),
+            None => (model(&s.robot)?, None),
         };
         let drives: Vec<Drive> = (0..self.n_joints())
             .map(|k| {
@@ -275,20 +278,22 @@ impl Mechanics for ActuatedModel {
     }
 }
 
-/// The robot as the plant has it: the payload scaled by the scenario's mismatch.
-fn plant_robot(s: &Scenario) -> Robot {
-    let mut robot = s.robot.clone();
-    if let Some(link) = s.plant.payload_link {
-        let scale = s.plant.payload_scale;
-        let inertial = &mut robot.links[link].inertial;
-        inertial.mass *= scale;
-        inertial
-            .inertia
-            .iter_mut()
-            .flatten()
-            .for_each(|v| *v *= scale);
+/// The robot as the plant has it, when the scenario's payload mismatch makes it differ.
+fn plant_robot(s: &Scenario) -> Option<Robot> {
+    let link = s.plant.payload_link?;
+    let scale = s.plant.payload_scale;
+    if scale == 1.0 {
+        return None;
     }
-    robot
+    let mut robot = s.robot.clone();
+    let inertial = &mut robot.links[link].inertial;
+    inertial.mass *= scale;
+    inertial
+        .inertia
+        .iter_mut()
+        .flatten()
+        .for_each(|v| *v *= scale);
+    Some(robot)
 }
 
 fn completion_margin(end: &RunEnd, final_time: f64) -> f64 {
