@@ -149,6 +149,6 @@ fn sync_parent(path: &Path) {
 fn io_error(path: &Path, source: std::io::Error) -> MooError {
     MooError::Io {
         path: path.to_path_buf(),
-        source,
+        reason: source,
     }
 }

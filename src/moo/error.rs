@@ -26,10 +26,12 @@ pub enum MooError {
     Dimension { expected: usize, found: usize },
     #[error("cannot build the evaluation thread pool: {0}")]
     ThreadPool(String),
-    #[error("checkpoint {path}: {source}")]
+    // `reason`, not `source`: the message already carries it, and a `source` would make
+    // error chains print it twice.
+    #[error("checkpoint {path}: {reason}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     #[error("checkpoint is not valid JSON: {0}")]
     Json(#[from] serde_json::Error),
