@@ -56,7 +56,12 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         .csv
         .as_ref()
         .map(|_| Trace::new(evaluator.n_joints(), scenario.simulation.output_interval));
-    let outcome = evaluator.evaluate(&design, mode, trace.as_mut())?;
+    // A ringing design under the reference integrator can take seconds: show that it works.
+    let spinner = indicatif::ProgressBar::new_spinner().with_message("simulating");
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let outcome = evaluator.evaluate(&design, mode, trace.as_mut());
+    spinner.finish_and_clear();
+    let outcome = outcome?;
     if let (Some(path), Some(trace)) = (&args.csv, &trace) {
         write_atomic(path, trace_csv(trace)?.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
