@@ -15,9 +15,6 @@ struct Lumped {
 }
 
 impl Mechanics for Lumped {
-    fn n_actuated(&self) -> usize {
-        self.g.len()
-    }
     fn mass_and_bias(&mut self, _qa: &[f64], _dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
         m_a.copy_from_slice(&self.m);
         h_a.copy_from_slice(&self.g);

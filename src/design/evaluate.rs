@@ -270,9 +270,6 @@ impl<'a> Evaluator<'a> {
 }
 
 impl Mechanics for ActuatedModel {
-    fn n_actuated(&self) -> usize {
-        ActuatedModel::n_actuated(self)
-    }
     fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
         ActuatedModel::mass_and_bias(self, qa, dqa, m_a, h_a)
     }

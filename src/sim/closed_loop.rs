@@ -14,7 +14,6 @@ use crate::sim::motion::Motion;
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
 pub trait Mechanics {
-    fn n_actuated(&self) -> usize;
     /// M_A (n x n, row-major) and h_A = C_A qdot_a + g_A.
     fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]);
 }
@@ -266,10 +265,6 @@ impl<M: Mechanics> ClosedLoop<M> {
 
     pub fn layout(&self) -> Layout {
         self.layout
-    }
-
-    pub fn drives(&self) -> &[Drive] {
-        &self.drives
     }
 
     pub fn motion(&self) -> &Motion {
