@@ -4,7 +4,9 @@
 //! `[q_a, qdot_a, i_q, i_d, z_q, z_d | quadratures]`, where z are the PI integrator states of
 //! (38)-(39). The quadratures are running integrals of what the objectives and the RMS
 //! constraints need (50)-(52), (57), (60), (62), (76), (77); they ride along as ODE states so
-//! that both integrators integrate them to their own order, and they never feed back.
+//! that both integrators integrate them to their own order, and they never feed back. The
+//! stiff integrator gets their Jacobian rows too (how each integrand moves with the currents,
+//! voltages and speeds), which is what makes its quadratures as accurate as its states.
 
 use crate::model::control::{computed_torque, pi_voltage, JointGains};
 use crate::model::pmsm::Pmsm;
@@ -34,9 +36,9 @@ pub struct Scale {
 }
 
 /// The RMS quadratures are measured against this fraction of their limit: the margins they
-/// feed must agree with the reference within 0.5 % of the limit, and 2 % is the loosest floor
-/// at which `tests/sim_accuracy.rs` still passes (5 % and 3 % fail on a ringing design, 1 %
-/// costs 27 % more steps).
+/// feed must agree with the reference within 0.5 % of the limit. 2 % passes
+/// `tests/sim_accuracy.rs`; 5 % and 10 % save 20-30 % of the steps but miss by up to 0.3 %
+/// more on the RMS voltage of a ringing design (design 11 there).
 const RMS_FLOOR: f64 = 0.02;
 
 /// Error-control magnitudes of every state. The quadratures are controlled too: the RMS
@@ -439,8 +441,7 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
     /// couplings and without the slow terms (dH/dq, Coriolis, gravity stiffness). A W-method
     /// keeps its order with any approximation; only its stability leans on the stiff part.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
-        let l = self.layout;
-        let (n, nc) = (l.n, l.core());
+        let nc = self.layout.core();
         jac.fill(0.0);
         // The integrator asks for J right where it last evaluated f: reuse that evaluation.
         if !(self.last_t == t && self.last_x == x) {
@@ -453,25 +454,46 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
         }
         let ws = &mut self.ws;
         plant_inverse(&ws.lu, &ws.piv, &mut ws.col, &mut ws.h_inv);
+        self.jacobian_entries(x, |r, c, v| jac[r * nc + c] += v);
+    }
+
+    /// Every entry [`StiffSystem::jacobian`] writes, whatever its value here.
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        let mut pattern = Vec::new();
+        self.jacobian_entries(&self.initial_state(), |r, c, _| pattern.push((r, c)));
+        pattern.sort_unstable();
+        pattern.dedup();
+        pattern
+    }
+}
+
+impl<M: Mechanics> ClosedLoop<M> {
+    /// The Jacobian's entries as (row, col, value) contributions, to be summed. Reads H^-1 and
+    /// the signals of the last evaluation; the positions do not depend on them, so the same
+    /// walk gives [`StiffSystem::jacobian_pattern`].
+    fn jacobian_entries(&self, x: &[f64], mut emit: impl FnMut(usize, usize, f64)) {
+        let l = self.layout;
+        let n = l.n;
         let h_inv = &self.ws.h_inv;
-        let at = |r: usize, c: usize| r * nc + c;
         for i in 0..n {
             let d = &self.drives[i];
             let (m, g) = (d.motor, d.gains);
             let (iq, id) = (x[l.iq(i)], x[l.id(i)]);
             let omega_e = m.pole_pairs * self.sig.motor_speed[i];
             let back_emf = m.pole_pairs * d.plant.ratio;
-            jac[at(l.q(i), l.w(i))] = 1.0;
+            emit(l.q(i), l.w(i), 1.0);
             for j in 0..n {
                 let dj = &self.drives[j];
                 let (xiq, xid) = (x[l.iq(j)], x[l.id(j)]);
-                jac[at(l.w(i), l.iq(j))] = h_inv[i * n + j] * dj.motor.torque_per_iq(xid);
-                jac[at(l.w(i), l.id(j))] = h_inv[i * n + j]
-                    * 1.5
-                    * dj.motor.pole_pairs
-                    * (dj.motor.ld - dj.motor.lq)
-                    * xiq;
-                jac[at(l.w(i), l.w(j))] = -h_inv[i * n + j] * dj.plant.friction * dj.plant.ratio;
+                let hij_inv = h_inv[i * n + j];
+                emit(l.w(i), l.iq(j), hij_inv * dj.motor.torque_per_iq(xid));
+                let reluctance = 1.5 * dj.motor.pole_pairs * (dj.motor.ld - dj.motor.lq) * xiq;
+                emit(l.w(i), l.id(j), hij_inv * reluctance);
+                emit(
+                    l.w(i),
+                    l.w(j),
+                    -hij_inv * dj.plant.friction * dj.plant.ratio,
+                );
                 // I_q* = T_m*/k_t with T_m* from (44): its pull on q and qdot is -H K_1, -H K_2 (+F)
                 let c = 1.0 / m.torque_per_iq(0.0);
                 let hij = self.ws.h_nom[i * n + j];
@@ -480,22 +502,62 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
                 if i == j {
                     diq_dw += c * d.nominal.friction * d.nominal.ratio;
                 }
-                jac[at(l.iq(i), l.q(j))] = g.kp_q * diq_dq / m.lq;
-                jac[at(l.iq(i), l.w(j))] = g.kp_q * diq_dw / m.lq;
-                jac[at(l.zq(i), l.q(j))] = diq_dq;
-                jac[at(l.zq(i), l.w(j))] = diq_dw;
+                emit(l.iq(i), l.q(j), g.kp_q * diq_dq / m.lq);
+                emit(l.iq(i), l.w(j), g.kp_q * diq_dw / m.lq);
+                emit(l.zq(i), l.q(j), diq_dq);
+                emit(l.zq(i), l.w(j), diq_dw);
+                let vq2 = 2.0 * self.sig.vq[i] * g.kp_q;
+                emit(l.voltage_sq(i), l.q(j), vq2 * diq_dq);
+                emit(l.voltage_sq(i), l.w(j), vq2 * diq_dw);
             }
-            jac[at(l.iq(i), l.w(i))] -= back_emf * (m.ld * id + m.flux) / m.lq;
-            jac[at(l.iq(i), l.iq(i))] = -(g.kp_q + m.resistance) / m.lq;
-            jac[at(l.iq(i), l.id(i))] = -omega_e * m.ld / m.lq;
-            jac[at(l.iq(i), l.zq(i))] = g.ki_q / m.lq;
-            jac[at(l.id(i), l.id(i))] = -(g.kp_d + m.resistance) / m.ld;
-            jac[at(l.id(i), l.iq(i))] = omega_e * m.lq / m.ld;
-            jac[at(l.id(i), l.w(i))] = back_emf * m.lq * iq / m.ld;
-            jac[at(l.id(i), l.zd(i))] = g.ki_d / m.ld;
-            jac[at(l.zq(i), l.iq(i))] = -1.0;
-            jac[at(l.zd(i), l.id(i))] = -1.0;
+            self.quadrature_entries(i, x, &mut emit);
+            emit(l.iq(i), l.w(i), -back_emf * (m.ld * id + m.flux) / m.lq);
+            emit(l.iq(i), l.iq(i), -(g.kp_q + m.resistance) / m.lq);
+            emit(l.iq(i), l.id(i), -omega_e * m.ld / m.lq);
+            emit(l.iq(i), l.zq(i), g.ki_q / m.lq);
+            emit(l.id(i), l.id(i), -(g.kp_d + m.resistance) / m.ld);
+            emit(l.id(i), l.iq(i), omega_e * m.lq / m.ld);
+            emit(l.id(i), l.w(i), back_emf * m.lq * iq / m.ld);
+            emit(l.id(i), l.zd(i), g.ki_d / m.ld);
+            emit(l.zq(i), l.iq(i), -1.0);
+            emit(l.zd(i), l.id(i), -1.0);
         }
+    }
+
+    /// How the integrands of joint i's quadratures move with its own states (the rows the
+    /// stiff integrator needs to integrate them as accurately as the states, see
+    /// [`StiffSystem::jacobian`]); the outer loop's pull on v_q is added by the caller.
+    fn quadrature_entries(&self, i: usize, x: &[f64], emit: &mut impl FnMut(usize, usize, f64)) {
+        let l = self.layout;
+        let (d, sig) = (&self.drives[i], &self.sig);
+        let (m, g) = (d.motor, d.gains);
+        let (iq, id) = (x[l.iq(i)], x[l.id(i)]);
+        let dtm_diq = m.torque_per_iq(id);
+        let dtm_did = 1.5 * m.pole_pairs * (m.ld - m.lq) * iq;
+        emit(l.torque_sq(i), l.iq(i), 2.0 * sig.tm[i] * dtm_diq);
+        emit(l.torque_sq(i), l.id(i), 2.0 * sig.tm[i] * dtm_did);
+        emit(l.current_sq(i), l.iq(i), 2.0 * iq);
+        emit(l.current_sq(i), l.id(i), 2.0 * id);
+        let (vq2, vd2) = (2.0 * sig.vq[i], 2.0 * sig.vd[i]);
+        emit(l.voltage_sq(i), l.iq(i), -vq2 * g.kp_q);
+        emit(l.voltage_sq(i), l.zq(i), vq2 * g.ki_q);
+        emit(l.voltage_sq(i), l.id(i), -vd2 * g.kp_d);
+        emit(l.voltage_sq(i), l.zd(i), vd2 * g.ki_d);
+        // (75): P = 1.5 R |i|^2 + T_m n_r qdot
+        let p2 = 2.0 * sig.power[i];
+        let speed = sig.motor_speed[i];
+        emit(
+            l.energy(),
+            l.iq(i),
+            p2 * (3.0 * m.resistance * iq + dtm_diq * speed),
+        );
+        emit(
+            l.energy(),
+            l.id(i),
+            p2 * (3.0 * m.resistance * id + dtm_did * speed),
+        );
+        emit(l.energy(), l.w(i), p2 * sig.tm[i] * d.plant.ratio);
+        emit(l.tracking(), l.q(i), -2.0 * sig.e[i]);
     }
 }
 

@@ -6,7 +6,7 @@
 //! the two modes differ in the method alone.
 
 /// A first-order system x' = f(t, x). The first `core_dim` components are dynamic states;
-/// the rest are quadratures that never feed back (no Jacobian rows, but error-controlled).
+/// the rest are quadratures that never feed back (no Jacobian columns, but error-controlled).
 pub trait OdeSystem {
     fn dim(&self) -> usize;
     fn core_dim(&self) -> usize;
@@ -19,13 +19,23 @@ pub trait OdeSystem {
 
 /// A system that can also give (an approximation of) its Jacobian over the core states.
 pub trait StiffSystem: OdeSystem {
-    /// Row-major core_dim x core_dim.
+    /// df/dx over the core states: row-major dim x core_dim. The quadratures' rows say how
+    /// their integrands move with the core states; without them a quadrature would be summed
+    /// from the stiff stages' values, which a Rosenbrock method does not make accurate.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]);
     /// An order of the core states for eliminating (I/(gamma h) - J), and how many of the
     /// first states in that order may be eliminated on their own diagonal without pivoting.
     /// The default is the natural order with full partial pivoting.
     fn elimination_order(&self) -> (Vec<usize>, usize) {
         ((0..self.core_dim()).collect(), 0)
+    }
+    /// The (row, col) entries that [`StiffSystem::jacobian`] may set; the rest stay zero.
+    /// The default is dense.
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        let core = self.core_dim();
+        (0..self.dim())
+            .flat_map(|i| (0..core).map(move |j| (i, j)))
+            .collect()
     }
 }
 

@@ -16,12 +16,19 @@
 //! (I/(gamma h) - J) u_i = f(t + alpha_i h, x + sum_j a'_ij u_j) + sum_j (c'_ij / h) u_j,
 //! x_new = x + sum_i m_i u_i, with A' = A Gamma^-1, C' = -Gamma^-1 (below the diagonal) and
 //! m = b Gamma^-1.
+//!
+//! The quadratures (integrands g(x) that nothing depends on) are integrated as rows of the
+//! same system with Jacobian G = dg/dx: their rows of W are I/(gamma h) - G, so each stage
+//! costs u = gamma h (rhs + G u_core) and no solve. Without G they would be plain
+//! Runge-Kutta sums of g at the stage points, whose stiff components a Rosenbrock method
+//! does not make accurate; on the paper's case that made the RMS voltage's error estimate
+//! bind, and a feasible design took 274 steps where it now takes 111.
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
 
 use crate::sim::integrate::{Stepper, StiffSystem};
-use crate::sim::linalg::{lu_factor_from, lu_solve};
+use crate::sim::linalg::SparseLu;
 
 const S: usize = 4;
 const GAMMA: f64 = 4.3586652150845900e-1;
@@ -109,16 +116,19 @@ fn transform() -> Transformed {
 pub struct Rosenbrock {
     tab: Transformed,
     jac: Vec<f64>,
-    w: Vec<f64>,
-    piv: Vec<usize>,
+    /// W = I/(gamma h) - J in the system's elimination order, and its factors.
+    w: SparseLu,
+    /// Where each core entry of J goes in W: (index in W, index in J).
+    entries: Vec<(usize, usize)>,
+    /// The quadratures' rows of J: (quadrature, core state, index in J).
+    quadrature_entries: Vec<(usize, usize, usize)>,
     u: Vec<Vec<f64>>,
     stage: Vec<f64>,
     f: Vec<f64>,
     /// Step size that `w` was factored for (NaN when it must be refactored).
     h_factored: f64,
-    /// The system's elimination order and how many leading states need no pivoting.
+    /// The system's elimination order.
     order: Vec<usize>,
-    fixed: usize,
     permuted: Vec<f64>,
 }
 
@@ -126,17 +136,37 @@ impl Rosenbrock {
     pub fn new<Sys: StiffSystem>(sys: &Sys) -> Self {
         let (dim, core) = (sys.dim(), sys.core_dim());
         let (order, fixed) = sys.elimination_order();
+        let mut position = vec![0; core];
+        for (i, &p) in order.iter().enumerate() {
+            position[p] = i;
+        }
+        let (pattern, quadratures): (Vec<_>, Vec<_>) = sys
+            .jacobian_pattern()
+            .into_iter()
+            .partition(|&(r, _)| r < core);
+        let entries = pattern
+            .iter()
+            .map(|&(r, c)| (position[r] * core + position[c], r * core + c))
+            .collect();
+        let permuted_pattern: Vec<(usize, usize)> = pattern
+            .iter()
+            .map(|&(r, c)| (position[r], position[c]))
+            .collect();
+        let quadrature_entries = quadratures
+            .iter()
+            .map(|&(r, c)| (r - core, c, r * core + c))
+            .collect();
         Rosenbrock {
             tab: transform(),
-            jac: vec![0.0; core * core],
-            w: vec![0.0; core * core],
-            piv: vec![0; core],
+            jac: vec![0.0; dim * core],
+            w: SparseLu::new(core, fixed, &permuted_pattern),
+            entries,
+            quadrature_entries,
             u: vec![vec![0.0; dim]; S],
             stage: vec![0.0; dim],
             f: vec![0.0; dim],
             h_factored: f64::NAN,
             order,
-            fixed,
             permuted: vec![0.0; core],
         }
     }
@@ -144,25 +174,27 @@ impl Rosenbrock {
     /// Factors W = I/(gamma h) - J, in the system's elimination order.
     fn factor(&mut self, h: f64, nc: usize) -> bool {
         let c = 1.0 / (GAMMA * h);
-        for (i, &pi) in self.order.iter().enumerate() {
-            for (j, &pj) in self.order.iter().enumerate() {
-                let diag = if i == j { c } else { 0.0 };
-                self.w[i * nc + j] = diag - self.jac[pi * nc + pj];
-            }
+        let w = self.w.matrix_mut();
+        w.fill(0.0);
+        for &(dst, src) in &self.entries {
+            w[dst] = -self.jac[src];
+        }
+        for i in 0..nc {
+            w[i * nc + i] += c;
         }
         self.h_factored = h;
-        lu_factor_from(&mut self.w, nc, &mut self.piv, self.fixed)
+        self.w.factor()
     }
-}
 
-/// Solves W u = b in place, b in the natural order, W factored in `order`.
-fn solve(w: &[f64], piv: &[usize], order: &[usize], permuted: &mut [f64], b: &mut [f64]) {
-    for (i, &p) in order.iter().enumerate() {
-        permuted[i] = b[p];
-    }
-    lu_solve(w, b.len(), piv, permuted);
-    for (i, &p) in order.iter().enumerate() {
-        b[p] = permuted[i];
+    /// Solves W u = b in place, b in the natural order.
+    fn solve(&mut self, b: &mut [f64]) {
+        for (i, &p) in self.order.iter().enumerate() {
+            self.permuted[i] = b[p];
+        }
+        self.w.solve(&mut self.permuted);
+        for (i, &p) in self.order.iter().enumerate() {
+            b[p] = self.permuted[i];
+        }
     }
 }
 
@@ -216,11 +248,18 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
                     .zip(&self.u[j])
                     .for_each(|(f, u)| *f += c * u);
             }
-            // core: solve with W; quadratures: W is 1/(gamma h) there (zero Jacobian rows)
-            let (core, quad) = self.f.split_at_mut(nc);
-            solve(&self.w, &self.piv, &self.order, &mut self.permuted, core);
+            // core: solve with W. Quadratures: their rows of W are I/(gamma h) - G with G
+            // their Jacobian over the core, and nothing depends on them, so
+            // u = gamma h (rhs + G u_core).
+            let mut f = std::mem::take(&mut self.f);
+            let (core, quad) = f.split_at_mut(nc);
+            self.solve(core);
+            for &(q, c, k) in &self.quadrature_entries {
+                quad[q] += self.jac[k] * core[c];
+            }
             quad.iter_mut().for_each(|q| *q *= GAMMA * h);
-            self.u[i].copy_from_slice(&self.f);
+            self.u[i].copy_from_slice(&f);
+            self.f = f;
         }
         for k in 0..dim {
             let (mut xn, mut e) = (x[k], 0.0);
