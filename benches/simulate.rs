@@ -1,5 +1,7 @@
 //! One full evaluation of a design on the paper's scenario in fast mode, one core: what the
-//! optimizer pays 130,000 times in the paper's run (issue goal: median <= 1 ms).
+//! optimizer pays 130,000 times in the paper's run (issue goal: median <= 1 ms, 5 ms worst).
+//! Besides a hand-picked feasible design: the random design of median step count, the one
+//! with the most steps, and all 32 in a row.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
@@ -47,14 +49,25 @@ fn bench(c: &mut Criterion) {
         b.iter(|| ev.evaluate(black_box(&d), Mode::Fast, None))
     });
     let designs = random(&ev, 32);
-    let steps: usize = designs
+    let mut by_steps: Vec<(usize, &Design)> = designs
         .iter()
-        .map(|d| ev.evaluate(d, Mode::Fast, None).map_or(0, |o| o.steps))
-        .sum();
+        .map(|d| (ev.evaluate(d, Mode::Fast, None).map_or(0, |o| o.steps), d))
+        .collect();
+    by_steps.sort_by_key(|&(steps, _)| steps);
+    let total: usize = by_steps.iter().map(|&(steps, _)| steps).sum();
+    let (median, worst) = (by_steps[by_steps.len() / 2], by_steps[by_steps.len() - 1]);
     eprintln!(
-        "32 random designs: {} steps on average",
-        steps / designs.len()
+        "32 random designs: {} steps on average, median {}, most {}",
+        total / designs.len(),
+        median.0,
+        worst.0
     );
+    c.bench_function("evaluate_random_median_fast", |b| {
+        b.iter(|| ev.evaluate(black_box(median.1), Mode::Fast, None))
+    });
+    c.bench_function("evaluate_random_worst_fast", |b| {
+        b.iter(|| ev.evaluate(black_box(worst.1), Mode::Fast, None))
+    });
     c.bench_function("evaluate_random_fast_x32", |b| {
         b.iter(|| {
             designs

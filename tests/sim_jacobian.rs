@@ -1,8 +1,5 @@
-//! The stiff integrator's Jacobian against central differences of the right-hand side.
-//!
-//! On a mechanism with constant inertia and constant gravity the terms the Jacobian leaves
-//! out (dH/dq, Coriolis, gravity stiffness) are zero, so every entry, the quadratures' rows
-//! included, must match the differences.
+//! The stiff integrator's Jacobian against central differences of the right-hand side, in
+//! every row: states and quadratures, electrical and mechanical terms.
 
 use servopt::model::control::JointGains;
 use servopt::model::pmsm::Pmsm;
@@ -12,15 +9,30 @@ use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use servopt::sim::integrate::{OdeSystem, StiffSystem};
 use servopt::sim::motion::Motion;
 
-struct Lumped {
-    m: Vec<f64>,
-    g: Vec<f64>,
+/// A mechanism whose inertia, gravity and velocity terms all vary with the state (not a
+/// physical arm: only smoothness matters here); `load` scales it, for a plant that differs
+/// from the controller's model.
+struct Swinging {
+    load: f64,
 }
 
-impl Mechanics for Lumped {
-    fn mass_and_bias(&mut self, _qa: &[f64], _dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
-        m_a.copy_from_slice(&self.m);
-        h_a.copy_from_slice(&self.g);
+impl Mechanics for Swinging {
+    fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
+        let (c1, s2) = (qa[1].cos(), qa[2].sin());
+        let m = [
+            [2.0 + 0.5 * c1, 0.3 + 0.2 * c1, 0.1 * s2],
+            [0.3 + 0.2 * c1, 1.5, 0.2],
+            [0.1 * s2, 0.2, 0.8 + 0.1 * s2],
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                m_a[i * 3 + j] = self.load * m[i][j];
+            }
+        }
+        h_a[0] = 5.0 * qa[0].sin() - 0.5 * qa[1].sin() * dqa[0] * dqa[1];
+        h_a[1] = -3.0 * (qa[1] + qa[2]).cos() + 0.25 * qa[1].sin() * dqa[0] * dqa[0];
+        h_a[2] = 1.0 * qa[2].cos() + 0.1 * dqa[2] * dqa[1];
+        h_a.iter_mut().for_each(|h| *h *= self.load);
     }
 }
 
@@ -54,13 +66,8 @@ fn drive(k: usize) -> Drive {
     }
 }
 
-fn closed_loop() -> ClosedLoop<Lumped> {
+fn closed_loop(nominal: Option<Swinging>) -> ClosedLoop<Swinging> {
     let n = 3;
-    let m = vec![2.0, 0.3, 0.1, 0.3, 1.5, 0.2, 0.1, 0.2, 0.8];
-    let plant = Lumped {
-        m,
-        g: vec![5.0, -3.0, 1.0],
-    };
     let motion = Motion {
         start: vec![0.1, 0.2, -0.3],
         goal: vec![1.0, -0.5, 0.4],
@@ -74,8 +81,8 @@ fn closed_loop() -> ClosedLoop<Lumped> {
         duration: 8.0,
     };
     ClosedLoop::new(
-        plant,
-        None,
+        Swinging { load: 1.0 },
+        nominal,
         (0..n).map(drive).collect(),
         motion,
         &[scale; 3],
@@ -84,7 +91,15 @@ fn closed_loop() -> ClosedLoop<Lumped> {
 
 #[test]
 fn jacobian_matches_central_differences_in_every_row() {
-    let mut cl = closed_loop();
+    check_against_differences(closed_loop(None));
+}
+
+#[test]
+fn jacobian_matches_central_differences_with_a_mismatched_plant() {
+    check_against_differences(closed_loop(Some(Swinging { load: 0.8 })));
+}
+
+fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
     let (dim, core) = (cl.dim(), cl.core_dim());
     // a state away from rest: moving joints, currents of both signs, wound-up integrators
     let x: Vec<f64> = (0..dim)
@@ -111,9 +126,10 @@ fn jacobian_matches_central_differences_in_every_row() {
         for r in 0..dim {
             let fd = (fp[r] - fm[r]) / (2.0 * h);
             let j = jac[r * core + c];
-            // truncation is nil for the linear entries; rounding is eps |f| / h
+            // the Jacobian's mechanism terms are forward differences with sqrt(eps) steps;
+            // the rounding of these central ones is eps |f| / h
             let rounding = 1e-14 * fp[r].abs().max(fm[r].abs()) / h;
-            let tol = 1e-7 * fd.abs().max(j.abs()) + rounding + 1e-9;
+            let tol = 2e-5 * fd.abs().max(j.abs()) + rounding + 1e-9;
             assert!(
                 (fd - j).abs() <= tol,
                 "d f[{r}] / d x[{c}]: Jacobian {j:.9e}, differences {fd:.9e}"

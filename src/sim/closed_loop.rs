@@ -13,6 +13,7 @@ use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StiffSystem};
 use crate::sim::motion::Motion;
+use crate::sim::slopes::{Evaluated, Slopes};
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
 pub trait Mechanics {
@@ -196,6 +197,23 @@ struct Workspace {
     ddqref: Vec<f64>,
     h_inv: Vec<f64>,
     col: Vec<f64>,
+    slopes: Slopes,
+}
+
+impl Workspace {
+    /// What [`ClosedLoop::mechanics`] fills: plant H and bias, nominal H and bias.
+    fn evaluated(&self) -> Evaluated<'_> {
+        [&self.h_plant, &self.bias_plant, &self.h_nom, &self.bias_nom]
+    }
+
+    fn evaluated_mut(&mut self) -> [&mut Vec<f64>; 4] {
+        [
+            &mut self.h_plant,
+            &mut self.bias_plant,
+            &mut self.h_nom,
+            &mut self.bias_nom,
+        ]
+    }
 }
 
 /// The closed loop (46)-(49): plant mechanics, PMSMs, FOC, and the controller's nominal model.
@@ -257,6 +275,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 ddqref: z(n),
                 h_inv: z(n * n),
                 col: z(n),
+                slopes: Slopes::new(n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
@@ -437,9 +456,15 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
         (order, 4 * l.n)
     }
 
-    /// An approximate Jacobian of the core states, exact in the stiff electrical and control
-    /// couplings and without the slow terms (dH/dq, Coriolis, gravity stiffness). A W-method
-    /// keeps its order with any approximation; only its stability leans on the stiff part.
+    /// The Jacobian of the core states and the quadratures: analytic in the electrical and
+    /// control terms, and the mechanism's terms (dH/dq, Coriolis, gravity stiffness) by
+    /// forward differences of [`Mechanics::mass_and_bias`], 2 n_a more evaluations per step.
+    ///
+    /// A W-method keeps its order without the mechanism's terms, and this Jacobian once left
+    /// them out. But through the computed torque they reach the current loops multiplied by
+    /// K_p/L_q, so they are not small there: without them random designs took twice the
+    /// steps (up to 6 times on ringing ones) and one design's RMS voltage quadrature came out
+    /// 10 % high while its states were right.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
         let nc = self.layout.core();
         jac.fill(0.0);
@@ -454,6 +479,7 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
         }
         let ws = &mut self.ws;
         plant_inverse(&ws.lu, &ws.piv, &mut ws.col, &mut ws.h_inv);
+        self.mechanism_slopes(x);
         self.jacobian_entries(x, |r, c, v| jac[r * nc + c] += v);
     }
 
@@ -468,6 +494,31 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
+    /// Fills `ws.slopes` at x, right after an evaluation there.
+    fn mechanism_slopes(&mut self, x: &[f64]) {
+        let n = self.layout.n;
+        let mut sl = std::mem::take(&mut self.ws.slopes);
+        let (q, w) = (&x[..n], &x[n..2 * n]);
+        if sl.stale(q, w) {
+            sl.keep_base(self.ws.evaluated());
+            sl.differentiate(q, w, |q, w, out| {
+                self.mechanics(q, w);
+                for (o, from) in out.iter_mut().zip(self.ws.evaluated()) {
+                    o.copy_from_slice(from);
+                }
+            });
+            for (to, from) in self.ws.evaluated_mut().into_iter().zip(sl.base()) {
+                to.copy_from_slice(from);
+            }
+        }
+        for (k, a) in sl.accel_ref_mut().iter_mut().enumerate() {
+            let g = self.gains[k];
+            *a = self.ws.ddqref[k] + g.k1 * self.sig.e[k] + g.k2 * self.sig.de[k];
+        }
+        sl.combine(&self.ws.h_nom, &self.ws.h_inv, &self.sig.qdd, &self.gains);
+        self.ws.slopes = sl;
+    }
+
     /// The Jacobian's entries as (row, col, value) contributions, to be summed. Reads H^-1 and
     /// the signals of the last evaluation; the positions do not depend on them, so the same
     /// walk gives [`StiffSystem::jacobian_pattern`].
@@ -475,6 +526,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         let l = self.layout;
         let n = l.n;
         let h_inv = &self.ws.h_inv;
+        let sl = &self.ws.slopes;
         for i in 0..n {
             let d = &self.drives[i];
             let (m, g) = (d.motor, d.gains);
@@ -489,19 +541,12 @@ impl<M: Mechanics> ClosedLoop<M> {
                 emit(l.w(i), l.iq(j), hij_inv * dj.motor.torque_per_iq(xid));
                 let reluctance = 1.5 * dj.motor.pole_pairs * (dj.motor.ld - dj.motor.lq) * xiq;
                 emit(l.w(i), l.id(j), hij_inv * reluctance);
-                emit(
-                    l.w(i),
-                    l.w(j),
-                    -hij_inv * dj.plant.friction * dj.plant.ratio,
-                );
-                // I_q* = T_m*/k_t with T_m* from (44): its pull on q and qdot is -H K_1, -H K_2 (+F)
+                emit(l.w(i), l.q(j), sl.accel_dq[i * n + j]);
+                emit(l.w(i), l.w(j), sl.accel_dw[i * n + j]);
+                // I_q* = T_m*/k_t, eq. (40), with T_m* from (44)
                 let c = 1.0 / m.torque_per_iq(0.0);
-                let hij = self.ws.h_nom[i * n + j];
-                let diq_dq = -c * hij * dj.gains.k1;
-                let mut diq_dw = -c * hij * dj.gains.k2;
-                if i == j {
-                    diq_dw += c * d.nominal.friction * d.nominal.ratio;
-                }
+                let diq_dq = c * sl.torque_ref_dq[i * n + j];
+                let diq_dw = c * sl.torque_ref_dw[i * n + j];
                 emit(l.iq(i), l.q(j), g.kp_q * diq_dq / m.lq);
                 emit(l.iq(i), l.w(j), g.kp_q * diq_dw / m.lq);
                 emit(l.zq(i), l.q(j), diq_dq);

@@ -7,6 +7,7 @@ pub mod linalg;
 pub mod metrics;
 pub mod motion;
 pub mod rosenbrock;
+pub mod slopes;
 pub mod trace;
 
 use closed_loop::{ClosedLoop, Mechanics};
