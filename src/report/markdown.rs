@@ -56,7 +56,8 @@ fn run_section(p: &Parts) -> String {
 
 fn front_section(p: &Parts) -> String {
     let mut s = String::from("## Pareto front\n\n");
-    s += "f1 is the energy W_E (W^2 s), f2 the tracking error (rad^2 s), f3 the motors' \
+    s += "f1 is the energy objective (76), the integral of |P_M|^2 with P_M = W_E + W_M \
+          (W^2 s), f2 the tracking error (rad^2 s), f3 the motors' \
           weight (kg). S1 is the feasible member with the least energy, S2 the one with the \
           least tracking error, and the knee the feasible member whose objective vector, \
           min-max normalized over the feasible members, lies closest (Euclidean) to the \

@@ -38,8 +38,9 @@ pub struct Scale {
 
 /// The RMS quadratures are measured against this fraction of their limit: the margins they
 /// feed must agree with the reference within 0.5 % of the limit. 2 % passes
-/// `tests/sim_accuracy.rs`; 5 % and 10 % save 20-30 % of the steps but miss by up to 0.3 %
-/// more on the RMS voltage of a ringing design (design 11 there).
+/// `tests/sim_accuracy.rs` with room to spare. (With the Jacobian of an earlier version, which
+/// lacked the mechanism's terms, 5 % and 10 % missed on the RMS voltage of a ringing design,
+/// design 11 there; with the full Jacobian that design's error is 100 times smaller.)
 const RMS_FLOOR: f64 = 0.02;
 
 /// Error-control magnitudes of every state. The quadratures are controlled too: the RMS

@@ -60,7 +60,12 @@ pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
         let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
         b[i] -= s;
     }
-    for i in (0..n).rev() {
+    back_substitute(lu, n, 0, b);
+}
+
+/// The back substitution of rows `from..n` of a dense U, last row first.
+fn back_substitute(lu: &[f64], n: usize, from: usize, b: &mut [f64]) {
+    for i in (from..n).rev() {
         let row = &lu[i * n..(i + 1) * n];
         let s: f64 = row[i + 1..]
             .iter()
@@ -241,15 +246,7 @@ impl SparseLu {
             let s: f64 = row.iter().zip(&b[f..i]).map(|(l, x)| l * x).sum();
             b[i] -= lead + s;
         }
-        for i in (f..n).rev() {
-            let row = &lu[i * n..(i + 1) * n];
-            let s: f64 = row[i + 1..]
-                .iter()
-                .zip(&b[i + 1..])
-                .map(|(u, x)| u * x)
-                .sum();
-            b[i] = (b[i] - s) / row[i];
-        }
+        back_substitute(lu, n, f, b);
         for i in (0..f).rev() {
             let r = self.upper.range(i);
             let s = sparse_dot(&self.upper.index[r.clone()], &self.upper_values[r], b);

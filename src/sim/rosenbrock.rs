@@ -8,8 +8,10 @@
 //! - it is L-stable and stiffly accurate, so the fast electrical modes are damped, not rung;
 //! - it is linearly implicit: one LU of (I/(gamma h) - J) per step and no Newton iteration,
 //!   which matters when each evaluation must cost well under a millisecond;
-//! - as a W-method it keeps order 3 with an *approximate* Jacobian, so J can leave out the
-//!   slow mechanical terms (dH/dq, Coriolis, gravity stiffness) that are expensive to form.
+//! - as a W-method it keeps order 3 with an *approximate* Jacobian, so the expensive part of
+//!   J (the mechanism's dH/dq, Coriolis and gravity stiffness) can be kept over several steps
+//!   (`crate::sim::slopes`). Leaving those terms out altogether is also legal, and was tried:
+//!   it took twice the steps.
 //!
 //! Implemented in the transformed variables u_i = sum_j gamma_ij k_j of Hairer & Wanner,
 //! Solving ODEs II, §IV.7 (7.24)-(7.25), so that J is never multiplied by a vector:
@@ -22,7 +24,8 @@
 //! costs u = gamma h (rhs + G u_core) and no solve. Without G they would be plain
 //! Runge-Kutta sums of g at the stage points, whose stiff components a Rosenbrock method
 //! does not make accurate; on the paper's case that made the RMS voltage's error estimate
-//! bind, and a feasible design took 274 steps where it now takes 111.
+//! bind: a feasible design took 274 steps, and 111 with G (at rtol 2e-5, before the Jacobian
+//! had the mechanism's terms).
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
