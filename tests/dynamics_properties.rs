@@ -302,3 +302,31 @@ fn actuated_model_is_the_psi_projection_of_the_tree() {
         }
     }
 }
+
+/// The tree reuses its kinematics when q repeats; whatever came before, every call must equal
+/// a fresh model's, bit for bit (including after a call that skipped the inertias).
+#[test]
+fn calls_at_a_repeated_position_equal_a_fresh_models() {
+    let robot = nachi_robot();
+    let mut warm = ActuatedModel::new(&robot, &[]).unwrap();
+    let mut rng = Rng::new(11);
+    let (q1, q2) = (rng.vector(3, -1.0, 1.0), rng.vector(3, -1.0, 1.0));
+    let (w1, w2) = ([0.3, -0.2, 0.5], [-0.7, 0.1, 0.4]);
+    let eval = |model: &mut ActuatedModel, q: &[f64], w: &[f64]| {
+        let (mut m, mut h) = (vec![0.0; 9], vec![0.0; 3]);
+        model.mass_and_bias(q, w, &mut m, &mut h);
+        (m, h)
+    };
+    let fresh = |q: &[f64], w: &[f64]| eval(&mut ActuatedModel::new(&robot, &[]).unwrap(), q, w);
+    warm.potential_energy(&q1); // poses without inertias at q1
+    for (q, w) in [(&q1, &w1), (&q1, &w2), (&q2, &w2), (&q1, &w1), (&q1, &w1)] {
+        assert_eq!(eval(&mut warm, q, w), fresh(q, w), "at q {q:?}, qdot {w:?}");
+    }
+    let mut g_warm = vec![0.0; 3];
+    warm.gravity(&q1, &mut g_warm);
+    let mut g_fresh = vec![0.0; 3];
+    ActuatedModel::new(&robot, &[])
+        .unwrap()
+        .gravity(&q1, &mut g_fresh);
+    assert_eq!(g_warm, g_fresh);
+}

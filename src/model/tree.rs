@@ -92,6 +92,22 @@ pub struct TreeModel {
     tcp_link: usize,
     tcp_offset: Vec3,
     state: Vec<State>,
+    /// What `state` and `mass` hold, so that a call at the same q skips the kinematics.
+    memo: Memo,
+}
+
+/// The position the body states were last computed at. The closed loop's Jacobian
+/// differentiates the dynamics in the joint velocities at a fixed q (src/sim/slopes.rs);
+/// those calls reuse the poses, inertias and M of the call before, bit for bit.
+#[derive(Debug, Clone, Default)]
+struct Memo {
+    q: Vec<f64>,
+    /// The poses at `q` are valid, and with them the world-frame inertias if `inertias`.
+    posed: bool,
+    inertias: bool,
+    /// M at `q`, when `has_mass` (the last CRBA ran there).
+    mass: Vec<f64>,
+    has_mass: bool,
 }
 
 impl TreeModel {
@@ -122,6 +138,7 @@ impl TreeModel {
             tcp_link: robot.tcp.link,
             tcp_offset: vec3(robot.tcp.offset),
             state: vec![State::default(); n],
+            memo: Memo::default(),
         })
     }
 
@@ -264,6 +281,15 @@ impl TreeModel {
     /// Body poses, joint subspaces and (if `inertias`) world-frame inertias at q.
     fn update(&mut self, q: &[f64], inertias: bool) {
         assert_eq!(q.len(), self.bodies.len(), "joint position vector");
+        let memo = &mut self.memo;
+        if memo.posed && memo.q == q && (memo.inertias || !inertias) {
+            return;
+        }
+        memo.q.clear();
+        memo.q.extend_from_slice(q);
+        memo.posed = true;
+        memo.inertias = inertias;
+        memo.has_mass = false;
         for (i, (b, &qi)) in self.bodies.iter().zip(q).enumerate() {
             let (rot, org) = match b.parent {
                 Some(p) => (self.state[p].rotation, self.state[p].origin),
@@ -295,6 +321,10 @@ impl TreeModel {
     fn crba(&mut self, m: &mut [f64]) {
         let n = self.bodies.len();
         assert_eq!(m.len(), n * n, "mass matrix buffer");
+        if self.memo.has_mass {
+            m.copy_from_slice(&self.memo.mass);
+            return;
+        }
         for s in &mut self.state {
             s.composite = s.inertia;
         }
@@ -316,6 +346,9 @@ impl TreeModel {
                 m[j * n + i] = mij;
             }
         }
+        self.memo.mass.clear();
+        self.memo.mass.extend_from_slice(m);
+        self.memo.has_mass = true;
     }
 
     /// Recursive Newton-Euler algorithm (Featherstone 2008, table 5.1) in world coordinates,

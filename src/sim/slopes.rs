@@ -97,7 +97,9 @@ impl Slopes {
         mut eval: impl FnMut(&[f64], &[f64], &mut [Vec<f64>; 4]),
     ) {
         let n = self.n;
-        for j in 0..2 * n {
+        // qdot first: at the evaluated q the dynamics reuse their kinematics (see
+        // `crate::model::tree`), which only holds while no q has been perturbed yet
+        for j in (n..2 * n).chain(0..n) {
             self.q.copy_from_slice(q);
             self.w.copy_from_slice(w);
             let var = if j < n {
