@@ -1,4 +1,4 @@
-//! The paper's optimization problem (80) as a generic [`moo::Problem`]: the engine sees
+//! The paper's optimization problem (80) as a generic [`crate::moo::Problem`]: the engine sees
 //! numbers only, this adapter knows they are motors and gains.
 
 use crate::design::constraints::{Constraint, MARGIN_FLOOR};

@@ -81,7 +81,7 @@ pub struct GenerationReport {
     /// The population's first non-dominated front, or up to [`LEAST_INFEASIBLE_SHOWN`]
     /// designs of lowest violation when `no_feasible`.
     pub front: Vec<Design>,
-    /// Exact hypervolume of the normalized front (see [`super::hypervolume`]); 0 when
+    /// Exact hypervolume of the normalized front (see [`mod@super::hypervolume`]); 0 when
     /// `no_feasible`.
     pub hypervolume: f64,
     /// Wall time spent in the problem's `evaluate`, seconds.

@@ -2,7 +2,7 @@
 //!
 //! A scenario (`scenarios/*.toml`) describes the robot, its powertrains, the task and the
 //! search settings; a catalog (`catalog/*.toml`) lists the candidate motors (Appendix,
-//! Tables 4-7). Both are read with unit-suffixed keys ([`file`]), validated, and converted to
+//! Tables 4-7). Both are read with unit-suffixed keys ([`mod@file`]), validated, and converted to
 //! the SI types of [`types`] once, here. Every error names its file, key path, line and
 //! column ([`ScenarioError`], [`Issue`]).
 //!

@@ -459,7 +459,8 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
 
     /// The Jacobian of the core states and the quadratures: analytic in the electrical and
     /// control terms, and the mechanism's terms (dH/dq, Coriolis, gravity stiffness) by
-    /// forward differences of [`Mechanics::mass_and_bias`], 2 n_a more evaluations per step.
+    /// forward differences of [`Mechanics::mass_and_bias`]: 2 n_a more evaluations each time
+    /// the arm has moved enough since the last ones (`crate::sim::slopes`).
     ///
     /// A W-method keeps its order without the mechanism's terms, and this Jacobian once left
     /// them out. But through the computed torque they reach the current loops multiplied by

@@ -7,7 +7,7 @@
 //! while the mechanism has moved little since, because they change on the arm's time scale
 //! while the integrator steps on the currents'; the products with a*, qdd and H^-1 are formed
 //! fresh at every step. A W-method keeps its order with any Jacobian, so reuse costs at
-//! most a few more steps, and it saved more than it cost (see [`REFRESH`]).
+//! most a few more steps, and it saved more than it cost (see `REFRESH`).
 
 use crate::model::control::JointGains;
 

@@ -127,7 +127,7 @@ fn inductances(f: &MotorFile, key: &str, c: &mut Checker) -> (f64, f64) {
     }
 }
 
-/// SI -> file types for a catalog, the inverse of [`catalog_from_file`].
+/// SI -> file types for a catalog, the inverse of `catalog_from_file`.
 pub fn catalog_to_file(c: &Catalog) -> CatalogFile {
     CatalogFile {
         catalog: CatalogHeader {

@@ -6,7 +6,7 @@ use super::{RAD_S_PER_RPM, WORLD};
 use crate::scenario::file::*;
 use crate::scenario::types::*;
 
-/// SI -> file types, the inverse of [`scenario_from_file`] (used for export and round trips).
+/// SI -> file types, the inverse of `scenario_from_file` (used for export and round trips).
 pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
     let link_name = |i: usize| {
         s.robot
