@@ -168,11 +168,12 @@ fn chart_svg(axes: &Axes, xr: (f64, f64), yr: (f64, f64), content: Content) -> R
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(err)?;
         let log_fmt = |v: &f64| format!("{:.1e}", 10f64.powf(*v));
+        let (x_tick, y_tick) = (|v: &f64| tick(*v, xr), |v: &f64| tick(*v, yr));
         let mut mesh = chart.configure_mesh();
         mesh.x_desc(axes.x_label.as_str())
             .y_desc(axes.y_label.as_str())
-            .y_label_formatter(&number)
-            .x_label_formatter(&number);
+            .y_label_formatter(&y_tick)
+            .x_label_formatter(&x_tick);
         if axes.log_x {
             mesh.x_label_formatter(&log_fmt);
         }
@@ -253,8 +254,15 @@ where
     Ok(())
 }
 
+/// A tick label on an axis spanning `range`: a tick that is zero but for the rounding of the
+/// tick arithmetic (-5.55e-17 on a 0..1 axis) reads 0.
+fn tick(v: f64, range: (f64, f64)) -> String {
+    let span = (range.1 - range.0).abs();
+    number(if v.abs() <= 1e-9 * span { 0.0 } else { v })
+}
+
 /// Tick labels: plain for moderate magnitudes, scientific otherwise.
-fn number(v: &f64) -> String {
+fn number(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 || (1e-2..1e4).contains(&a) {
         let s = format!("{v:.3}");
@@ -328,5 +336,12 @@ mod tests {
         let d = decimate(&pts);
         assert!(d.len() <= MAX_LINE_POINTS + 1);
         assert_eq!(d.last(), pts.last());
+    }
+
+    #[test]
+    fn rounding_noise_at_zero_reads_zero_but_small_axes_keep_their_ticks() {
+        assert_eq!(tick(-5.551115123125783e-17, (-0.5, 1.5)), "0");
+        assert_eq!(tick(0.25, (0.0, 1.0)), "0.25");
+        assert_eq!(tick(2e-12, (0.0, 1e-11)), "2.00e-12");
     }
 }
