@@ -18,8 +18,8 @@ pub type Evaluated<'a> = [&'a [f64]; 4];
 /// far (rad/s) from where they were taken. On the paper's case (`benches/simulate.rs`'s
 /// designs): refreshing at every step, a feasible design took 77 steps and 0.74 ms, and 32
 /// random designs 13,700 steps; at 0.05, 78 steps and 0.53 ms, and 13,850 steps in 30 % less
-/// time. Thresholds of 0.1-0.2 (also relative in qdot) add 5-10 % steps and save nothing
-/// measurable.
+/// time (all at rtol 2e-5). Thresholds of 0.1-0.2 (also relative in qdot) add 5-10 % steps
+/// and save nothing measurable.
 const REFRESH: f64 = 0.05;
 
 #[derive(Debug, Clone, Default)]
@@ -29,8 +29,9 @@ pub struct Slopes {
     dh_dq: [Vec<f64>; 2],
     db_dq: [Vec<f64>; 2],
     db_dw: [Vec<f64>; 2],
-    /// Where the differences were taken; `None` before the first time.
-    at: Option<(Vec<f64>, Vec<f64>)>,
+    /// Where the differences were taken (q_a, then qdot_a); `taken` is false before the first.
+    at: [Vec<f64>; 2],
+    taken: bool,
     /// dT_m*/dq_a and dT_m*/dqdot_a, n x n row-major.
     pub torque_ref_dq: Vec<f64>,
     pub torque_ref_dw: Vec<f64>,
@@ -40,6 +41,7 @@ pub struct Slopes {
     base: [Vec<f64>; 4],
     now: [Vec<f64>; 4],
     accel_ref: Vec<f64>,
+    pull: Vec<f64>,
     q: Vec<f64>,
     w: Vec<f64>,
 }
@@ -53,7 +55,8 @@ impl Slopes {
             dh_dq: per_model(n * n * n),
             db_dq: per_model(n * n),
             db_dw: per_model(n * n),
-            at: None,
+            at: [z(n), z(n)],
+            taken: false,
             torque_ref_dq: z(n * n),
             torque_ref_dw: z(n * n),
             accel_dq: z(n * n),
@@ -61,6 +64,7 @@ impl Slopes {
             base: [z(n * n), z(n), z(n * n), z(n)],
             now: [z(n * n), z(n), z(n * n), z(n)],
             accel_ref: z(n),
+            pull: z(n),
             q: z(n),
             w: z(n),
         }
@@ -69,9 +73,7 @@ impl Slopes {
     /// True when the differences must be taken (again) at (q, w).
     pub fn stale(&self, q: &[f64], w: &[f64]) -> bool {
         let moved = |a: &[f64], b: &[f64]| a.iter().zip(b).any(|(x, y)| (x - y).abs() > REFRESH);
-        self.at
-            .as_ref()
-            .is_none_or(|(q0, w0)| moved(q, q0) || moved(w, w0))
+        !self.taken || moved(q, &self.at[0]) || moved(w, &self.at[1])
     }
 
     /// Keeps what the mechanism evaluated to at the point to differentiate at (and to
@@ -128,7 +130,9 @@ impl Slopes {
                 }
             }
         }
-        self.at = Some((q.to_vec(), w.to_vec()));
+        self.at[0].copy_from_slice(q);
+        self.at[1].copy_from_slice(w);
+        self.taken = true;
     }
 
     /// Where to write a* = qdd* + K_1 e + K_2 edot, the acceleration (44) asks of the
@@ -157,19 +161,24 @@ impl Slopes {
                 self.torque_ref_dw[i * n + j] = self.db_dw[NOMINAL][i * n + j] - h * gains[j].k2;
             }
         }
-        // dqdd/dx_j = -H^-1 (dH/dx_j qdd + db/dx_j)
+        // dqdd/dx_j = -H^-1 (dH/dx_j qdd + db/dx_j), the bracket formed once per column
+        let mut pull = std::mem::take(&mut self.pull);
         for j in 0..n {
+            for (k, p) in pull.iter_mut().enumerate() {
+                *p = along(PLANT, j, k, qdd) + self.db_dq[PLANT][k * n + j];
+            }
             for i in 0..n {
                 let (mut dq, mut dw) = (0.0, 0.0);
                 for k in 0..n {
                     let inv = h_inv[i * n + k];
-                    dq += inv * (along(PLANT, j, k, qdd) + self.db_dq[PLANT][k * n + j]);
+                    dq += inv * pull[k];
                     dw += inv * self.db_dw[PLANT][k * n + j];
                 }
                 self.accel_dq[i * n + j] = -dq;
                 self.accel_dw[i * n + j] = -dw;
             }
         }
+        self.pull = pull;
     }
 }
 
