@@ -92,12 +92,8 @@ impl Lists {
         self.start.push(self.index.len());
     }
 
-    fn range(&self, k: usize) -> std::ops::Range<usize> {
-        self.start[k]..self.start[k + 1]
-    }
-
     fn get(&self, k: usize) -> &[usize] {
-        &self.index[self.range(k)]
+        &self.index[self.start[k]..self.start[k + 1]]
     }
 }
 
@@ -107,7 +103,7 @@ impl Lists {
 /// The first `fixed` columns are eliminated on their own diagonals in the pattern's symbolic
 /// order (no pivoting, so their fill-in is known in advance and the loops visit only
 /// entries that can be nonzero); the trailing block, dense after fill-in, is factored with
-/// partial pivoting. The solves read the factors gathered into contiguous arrays. On the
+/// partial pivoting. On the
 /// closed loop (n_a = 3) this took a full evaluation from 1.57 to about 1.2 ms against the
 /// dense loops it replaced (`cargo bench --bench simulate`, same steps).
 #[derive(Debug, Clone)]
@@ -124,12 +120,8 @@ pub struct SparseLu {
     trailing_lower: Vec<usize>,
     lu: Vec<f64>,
     piv: Vec<usize>,
-    /// The factors gathered for the solves: L by `lower_rows`, U by `upper` (its diagonal
-    /// inverted in `inv_diag`), and the leading part of the trailing rows of L.
-    lower_values: Vec<f64>,
-    upper_values: Vec<f64>,
+    /// 1 / U_kk of the leading columns.
     inv_diag: Vec<f64>,
-    trailing_values: Vec<f64>,
 }
 
 impl SparseLu {
@@ -165,10 +157,7 @@ impl SparseLu {
         SparseLu {
             n,
             fixed,
-            lower_values: vec![0.0; lower_rows.index.len()],
-            upper_values: vec![0.0; upper.index.len()],
             inv_diag: vec![0.0; fixed],
-            trailing_values: vec![0.0; (n - fixed) * trailing_lower.len()],
             lower,
             upper,
             lower_rows,
@@ -202,29 +191,7 @@ impl SparseLu {
                 }
             }
         }
-        if !dense_factor(a, n, &mut self.piv, self.fixed) {
-            return false;
-        }
-        self.gather();
-        true
-    }
-
-    fn gather(&mut self) {
-        let (n, f, a) = (self.n, self.fixed, &self.lu);
-        for i in 0..f {
-            for p in self.lower_rows.range(i) {
-                self.lower_values[p] = a[i * n + self.lower_rows.index[p]];
-            }
-            for p in self.upper.range(i) {
-                self.upper_values[p] = a[i * n + self.upper.index[p]];
-            }
-        }
-        let width = self.trailing_lower.len();
-        for (r, i) in (f..n).enumerate() {
-            for (c, &k) in self.trailing_lower.iter().enumerate() {
-                self.trailing_values[r * width + c] = a[i * n + k];
-            }
-        }
+        dense_factor(a, n, &mut self.piv, self.fixed)
     }
 
     /// Solves A x = b in place with the factors.
@@ -233,30 +200,25 @@ impl SparseLu {
         for k in f..n {
             b.swap(k, self.piv[k]);
         }
+        let row = |i: usize| &lu[i * n..(i + 1) * n];
         for i in 1..f {
-            let r = self.lower_rows.range(i);
-            let s = sparse_dot(&self.lower_rows.index[r.clone()], &self.lower_values[r], b);
-            b[i] -= s;
+            b[i] -= sparse_dot(row(i), self.lower_rows.get(i), b);
         }
-        let width = self.trailing_lower.len();
-        for (r, i) in (f..n).enumerate() {
-            let values = &self.trailing_values[r * width..(r + 1) * width];
-            let lead = sparse_dot(&self.trailing_lower, values, b);
-            let row = &lu[i * n + f..i * n + i];
-            let s: f64 = row.iter().zip(&b[f..i]).map(|(l, x)| l * x).sum();
+        for i in f..n {
+            let lead = sparse_dot(row(i), &self.trailing_lower, b);
+            let s: f64 = row(i)[f..i].iter().zip(&b[f..i]).map(|(l, x)| l * x).sum();
             b[i] -= lead + s;
         }
         back_substitute(lu, n, f, b);
         for i in (0..f).rev() {
-            let r = self.upper.range(i);
-            let s = sparse_dot(&self.upper.index[r.clone()], &self.upper_values[r], b);
-            b[i] = (b[i] - s) * self.inv_diag[i];
+            b[i] = (b[i] - sparse_dot(row(i), self.upper.get(i), b)) * self.inv_diag[i];
         }
     }
 }
 
-fn sparse_dot(index: &[usize], values: &[f64], x: &[f64]) -> f64 {
-    index.iter().zip(values).map(|(&k, v)| v * x[k]).sum()
+/// The entries `index` of `row` dotted with the same entries of `x`.
+fn sparse_dot(row: &[f64], index: &[usize], x: &[f64]) -> f64 {
+    index.iter().map(|&k| row[k] * x[k]).sum()
 }
 
 #[cfg(test)]
