@@ -103,9 +103,9 @@ impl Lists {
 /// The first `fixed` columns are eliminated on their own diagonals in the pattern's symbolic
 /// order (no pivoting, so their fill-in is known in advance and the loops visit only
 /// entries that can be nonzero); the trailing block, dense after fill-in, is factored with
-/// partial pivoting. On the
-/// closed loop (n_a = 3) this took a full evaluation from 1.57 to about 1.2 ms against the
-/// dense loops it replaced (`cargo bench --bench simulate`, same steps).
+/// partial pivoting. On the closed loop (n_a = 3) this took a full evaluation from 1.57 to
+/// about 1.2 ms against the dense loops it replaced (`cargo bench --bench simulate`, same
+/// steps). Hand-written: nalgebra's LU is dense and allocates per call.
 #[derive(Debug, Clone)]
 pub struct SparseLu {
     n: usize,
