@@ -59,6 +59,7 @@ impl<C: CouplingMap> ActuatedModel<C> {
             dense: vec![0.0; n * na],
             psi: SparsePsi {
                 entries: Vec::with_capacity(n * na),
+                taken: false,
                 n,
                 na,
             },
@@ -87,8 +88,13 @@ impl<C: CouplingMap> ActuatedModel<C> {
     /// M_A (eq. 13) and h_A = C_A qdot_a + g_A (eqs. 14-16) in one pass.
     pub fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
         self.map_state(qa, dqa);
-        self.coupling.jacobian_rate(qa, dqa, &mut self.ddq);
-        let ddq = Some(&self.ddq[..]);
+        // a constant Psi has Psi_dot = 0: no C_0 term (16)
+        let ddq = if self.coupling.is_constant() {
+            None
+        } else {
+            self.coupling.jacobian_rate(qa, dqa, &mut self.ddq);
+            Some(&self.ddq[..])
+        };
         self.tree
             .mass_and_bias(&self.q, &self.dq, ddq, &mut self.m, &mut self.h);
         self.psi.congruence(&self.m, m_a);
@@ -142,8 +148,10 @@ impl<C: CouplingMap> ActuatedModel<C> {
     fn set_position(&mut self, qa: &[f64]) {
         assert_eq!(qa.len(), self.n_actuated(), "actuated position vector");
         self.coupling.joint_positions(qa, &mut self.q);
-        self.coupling.jacobian(qa, &mut self.dense);
-        self.psi.refresh(&self.dense);
+        if !(self.coupling.is_constant() && self.psi.taken) {
+            self.coupling.jacobian(qa, &mut self.dense);
+            self.psi.refresh(&self.dense);
+        }
     }
 
     /// q and qdot = Psi qdot_a (eq. 8).
@@ -162,6 +170,8 @@ impl<C: CouplingMap> ActuatedModel<C> {
 #[derive(Debug, Clone)]
 struct SparsePsi {
     entries: Vec<(usize, usize, f64)>,
+    /// False until the first refresh.
+    taken: bool,
     n: usize,
     na: usize,
 }
@@ -169,6 +179,7 @@ struct SparsePsi {
 impl SparsePsi {
     /// Within the capacity reserved at construction: no allocation.
     fn refresh(&mut self, dense: &[f64]) {
+        self.taken = true;
         self.entries.clear();
         for (k, &p) in dense.iter().enumerate() {
             if p != 0.0 {

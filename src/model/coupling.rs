@@ -18,6 +18,11 @@ pub trait CouplingMap {
     fn jacobian(&self, qa: &[f64], psi: &mut [f64]);
     /// Psi_dot(q_a, qdot_a) qdot_a, the velocity term of eq. (9) behind C_0 of eq. (16).
     fn jacobian_rate(&self, qa: &[f64], dqa: &[f64], out: &mut [f64]);
+    /// True when Psi does not depend on q_a (so Psi_dot = 0): the dynamics then take Psi
+    /// once instead of at every call.
+    fn is_constant(&self) -> bool {
+        false
+    }
 }
 
 /// q = Psi q_a + offset with constant Psi.
@@ -92,5 +97,9 @@ impl CouplingMap for AffineCoupling {
 
     fn jacobian_rate(&self, _qa: &[f64], _dqa: &[f64], out: &mut [f64]) {
         out.fill(0.0);
+    }
+
+    fn is_constant(&self) -> bool {
+        true
     }
 }

@@ -13,7 +13,7 @@ use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StiffSystem};
 use crate::sim::motion::Motion;
-use crate::sim::slopes::{Evaluated, Slopes};
+use crate::sim::slopes::{Evaluated, Refresh, Slopes};
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
 pub trait Mechanics {
@@ -196,8 +196,8 @@ struct Workspace {
     qref: Vec<f64>,
     dqref: Vec<f64>,
     ddqref: Vec<f64>,
+    /// The plant's H^{-1} at the last evaluation.
     h_inv: Vec<f64>,
-    col: Vec<f64>,
     slopes: Slopes,
 }
 
@@ -237,6 +237,8 @@ pub struct ClosedLoop<M: Mechanics> {
     scratch: Vec<f64>,
     /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
     scales: Vec<f64>,
+    /// Where [`StiffSystem::jacobian`] writes, as indices into J: only these are cleared.
+    pattern: Vec<usize>,
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
@@ -252,7 +254,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         let z = |len: usize| vec![0.0; len];
         let layout = Layout { n };
         let scales = error_scales(layout, &motion, scales);
-        ClosedLoop {
+        let mut cl = ClosedLoop {
             layout,
             plant,
             nominal,
@@ -269,20 +271,27 @@ impl<M: Mechanics> ClosedLoop<M> {
                 bias_plant: z(n),
                 h_nom: z(n * n),
                 bias_nom: z(n),
-                lu: z(n * n),
+                lu: z(n * (n + 1)),
                 piv: vec![0; n],
                 qref: z(n),
                 dqref: z(n),
                 ddqref: z(n),
                 h_inv: z(n * n),
-                col: z(n),
                 slopes: Slopes::new(n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
             scratch: z(layout.dim()),
             sig: Signals::new(n),
-        }
+            pattern: Vec::new(),
+        };
+        let core = layout.core();
+        cl.pattern = cl
+            .jacobian_pattern()
+            .iter()
+            .map(|&(r, c)| r * core + c)
+            .collect();
+        cl
     }
 
     pub fn layout(&self) -> Layout {
@@ -387,16 +396,20 @@ impl<M: Mechanics> ClosedLoop<M> {
                 1.5 * d.motor.resistance * (iq * iq + id * id) + sig.tm[k] * sig.motor_speed[k];
         }
         // (46): qdd = H^{-1} (T_m - D qdot - F qdot - G)
+        // H^{-1} itself rather than its factors: the Jacobian needs it too
         let ws = &mut self.ws;
-        ws.lu.copy_from_slice(&ws.h_plant);
-        if !crate::sim::linalg::lu_factor(&mut ws.lu, n, &mut ws.piv) {
+        if !crate::sim::linalg::invert(&ws.h_plant, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
             dx.fill(f64::NAN);
             return false;
         }
-        for k in 0..n {
-            sig.qdd[k] = sig.tm[k] - ws.bias_plant[k];
+        for (i, row) in ws.h_inv.chunks_exact(n).enumerate() {
+            sig.qdd[i] = row
+                .iter()
+                .zip(&sig.tm)
+                .zip(&ws.bias_plant)
+                .map(|((a, tm), b)| a * (tm - b))
+                .sum();
         }
-        crate::sim::linalg::lu_solve(&ws.lu, n, &ws.piv, &mut sig.qdd);
         for (k, d) in self.drives.iter().enumerate() {
             dx[l.q(k)] = w[k];
             dx[l.w(k)] = sig.qdd[k];
@@ -438,9 +451,12 @@ impl<M: Mechanics> OdeSystem for ClosedLoop<M> {
 }
 
 impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
-    /// q, z_d, i_d and z_q first: each has a dominant diagonal in I/(gamma h) - J and few
-    /// off-diagonal entries, so eliminating them on their diagonals costs little fill-in and
-    /// leaves a dense 2 n_a block in (qdot, i_q), which is factored with pivoting.
+    /// q, z_d, i_d, z_q and i_q on their diagonals, then the dense n_a x n_a block of qdot
+    /// with pivoting. With c = 1/(gamma h), the pivots are c for q, z_d and z_q (their rows
+    /// of J have no diagonal), c + (K_p + R)/L + K_I/(L c) for i_d, and for i_q that plus
+    /// the omega_e^2 term i_d leaves behind: never below c, whatever the gains (all >= 0).
+    /// The fill-in stays inside each joint's chain and the qdot columns. With i_q in the
+    /// pivoted block instead (a 2 n_a block), a solve took 120 updates instead of 93.
     fn elimination_order(&self) -> (Vec<usize>, usize) {
         let l = self.layout;
         let mut order = Vec::with_capacity(l.core());
@@ -449,12 +465,12 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
             Layout::zd,
             Layout::id,
             Layout::zq,
-            Layout::w,
             Layout::iq,
+            Layout::w,
         ] {
             order.extend((0..l.n).map(|k| block(l, k)));
         }
-        (order, 4 * l.n)
+        (order, 5 * l.n)
     }
 
     /// The Jacobian of the core states and the quadratures: analytic in the electrical and
@@ -469,7 +485,10 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
     /// 10 % high while its states were right.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
         let nc = self.layout.core();
-        jac.fill(0.0);
+        // the rest of J is never written, so it keeps the zeros it started with
+        for &k in &self.pattern {
+            jac[k] = 0.0;
+        }
         // The integrator asks for J right where it last evaluated f: reuse that evaluation.
         if !(self.last_t == t && self.last_x == x) {
             let mut dx = std::mem::take(&mut self.scratch);
@@ -479,8 +498,6 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
                 return;
             }
         }
-        let ws = &mut self.ws;
-        plant_inverse(&ws.lu, &ws.piv, &mut ws.col, &mut ws.h_inv);
         self.mechanism_slopes(x);
         self.jacobian_entries(x, |r, c, v| jac[r * nc + c] += v);
     }
@@ -501,9 +518,10 @@ impl<M: Mechanics> ClosedLoop<M> {
         let n = self.layout.n;
         let mut sl = std::mem::take(&mut self.ws.slopes);
         let (q, w) = (&x[..n], &x[n..2 * n]);
-        if sl.stale(q, w) {
+        let which = sl.stale(q, w);
+        if which != Refresh::Keep {
             sl.keep_base(self.ws.evaluated());
-            sl.differentiate(q, w, |q, w, out| {
+            sl.differentiate(q, w, which, |q, w, out| {
                 self.mechanics(q, w);
                 for (o, from) in out.iter_mut().zip(self.ws.evaluated()) {
                     o.copy_from_slice(from);
@@ -605,18 +623,5 @@ impl<M: Mechanics> ClosedLoop<M> {
         );
         emit(l.energy(), l.w(i), p2 * sig.tm[i] * d.plant.ratio);
         emit(l.tracking(), l.q(i), -2.0 * sig.e[i]);
-    }
-}
-
-/// H^{-1} from its LU factors, column by column, using `col` as the work column.
-fn plant_inverse(lu: &[f64], piv: &[usize], col: &mut [f64], inv: &mut [f64]) {
-    let n = col.len();
-    for j in 0..n {
-        col.fill(0.0);
-        col[j] = 1.0;
-        crate::sim::linalg::lu_solve(lu, n, piv, col);
-        for i in 0..n {
-            inv[i * n + j] = col[i];
-        }
     }
 }

@@ -22,6 +22,8 @@ pub trait StiffSystem: OdeSystem {
     /// df/dx over the core states: row-major dim x core_dim. The quadratures' rows say how
     /// their integrands move with the core states; without them a quadrature would be summed
     /// from the stiff stages' values, which a Rosenbrock method does not make accurate.
+    /// Only the entries of [`StiffSystem::jacobian_pattern`] are read: the others may be left
+    /// as they are.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]);
     /// An order of the core states for eliminating (I/(gamma h) - J), and how many of the
     /// first states in that order may be eliminated on their own diagonal without pivoting.
@@ -172,6 +174,8 @@ impl Integration {
         O: FnMut(&mut S, &StepView) -> Flow,
     {
         let mut new_point = true;
+        // (h, error) of the last rejected attempt from the current point
+        let mut rejected: Option<(f64, f64)> = None;
         while self.t < t_end {
             if self.stats.accepted + self.stats.rejected >= ctl.max_steps {
                 return Ending::TooManySteps;
@@ -214,6 +218,10 @@ impl Integration {
                 std::mem::swap(&mut self.fx, &mut self.f_new);
                 self.t = t1;
                 self.h = next_step(h, e, stepper.embedded_order(), ctl.h_max);
+                if rejected.take().is_some() {
+                    // no growth right after a rejection (Hairer & Wanner II, IV.8)
+                    self.h = self.h.min(h);
+                }
                 new_point = true;
                 if flow == Flow::Stop {
                     return Ending::Stopped;
@@ -221,10 +229,11 @@ impl Integration {
             } else {
                 self.stats.rejected += 1;
                 self.h = if e.is_finite() {
-                    next_step(h, e, stepper.embedded_order(), ctl.h_max)
+                    retry_step(h, e, rejected, stepper.embedded_order())
                 } else {
                     0.1 * h
                 };
+                rejected = Some((h, e));
                 if self.h < ctl.h_min {
                     return Ending::StepTooSmall;
                 }
@@ -249,6 +258,26 @@ fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol
     } else {
         f64::INFINITY
     }
+}
+
+/// The step to retry with after a rejection at (h, err). The classical controller assumes
+/// err ~ h^(q+1), but where a component is stiff or rings faster than the step (a lightly
+/// damped current loop, say), the error falls far slower until h nears that mode's time
+/// scale: on the paper's case a design rejected 13 steps in a row there, shrinking h by 0.85
+/// each time. From the second rejection on, the exponent is the one observed between the
+/// last two attempts (at least 1/4; an error that did not fall gets the largest cut).
+fn retry_step(h: f64, err: f64, previous: Option<(f64, f64)>, order: f64) -> f64 {
+    let Some((h0, e0)) = previous.filter(|&(h0, _)| h0 > h) else {
+        return next_step(h, err, order, f64::INFINITY);
+    };
+    let observed = (e0 / err).ln() / (h0 / h).ln();
+    // NaN (an error that did not move) takes the smallest exponent too
+    let exponent = if observed.is_nan() {
+        0.25
+    } else {
+        observed.clamp(0.25, order + 1.0)
+    };
+    h * (0.9 * err.powf(-1.0 / exponent)).clamp(0.2, 0.9)
 }
 
 /// The classical controller h_new = h * 0.9 * err^(-1/(q+1)), limited to [0.2, 5] h.

@@ -127,12 +127,8 @@ pub struct Rosenbrock {
     quadrature_entries: Vec<(usize, usize, usize)>,
     u: Vec<Vec<f64>>,
     stage: Vec<f64>,
-    f: Vec<f64>,
     /// Step size that `w` was factored for (NaN when it must be refactored).
     h_factored: f64,
-    /// The system's elimination order.
-    order: Vec<usize>,
-    permuted: Vec<f64>,
 }
 
 impl Rosenbrock {
@@ -162,23 +158,20 @@ impl Rosenbrock {
         Rosenbrock {
             tab: transform(),
             jac: vec![0.0; dim * core],
-            w: SparseLu::new(core, fixed, &permuted_pattern),
+            w: SparseLu::new(core, fixed, &permuted_pattern).with_slots(&order),
             entries,
             quadrature_entries,
             u: vec![vec![0.0; dim]; S],
             stage: vec![0.0; dim],
-            f: vec![0.0; dim],
             h_factored: f64::NAN,
-            order,
-            permuted: vec![0.0; core],
         }
     }
 
     /// Factors W = I/(gamma h) - J, in the system's elimination order.
     fn factor(&mut self, h: f64, nc: usize) -> bool {
         let c = 1.0 / (GAMMA * h);
+        self.w.clear();
         let w = self.w.matrix_mut();
-        w.fill(0.0);
         for &(dst, src) in &self.entries {
             w[dst] = -self.jac[src];
         }
@@ -187,17 +180,6 @@ impl Rosenbrock {
         }
         self.h_factored = h;
         self.w.factor()
-    }
-
-    /// Solves W u = b in place, b in the natural order.
-    fn solve(&mut self, b: &mut [f64]) {
-        for (i, &p) in self.order.iter().enumerate() {
-            self.permuted[i] = b[p];
-        }
-        self.w.solve(&mut self.permuted);
-        for (i, &p) in self.order.iter().enumerate() {
-            b[p] = self.permuted[i];
-        }
     }
 }
 
@@ -217,7 +199,7 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
         x_new: &mut [f64],
         err: &mut [f64],
     ) -> bool {
-        let (dim, nc) = (sys.dim(), sys.core_dim());
+        let nc = sys.core_dim();
         if new_point {
             sys.jacobian(t, x, &mut self.jac);
             self.h_factored = f64::NAN;
@@ -226,54 +208,54 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
             return false;
         }
         for i in 0..S {
-            // right-hand side of stage i
+            let (done, rest) = self.u.split_at_mut(i);
+            let ui = &mut rest[0];
+            // right-hand side of stage i, then its sum_j (c'_ij / h) u_j
             if i == 0 {
-                self.f.copy_from_slice(fx);
+                ui.copy_from_slice(fx);
             } else {
-                self.stage.copy_from_slice(x);
-                for j in 0..i {
-                    let a = self.tab.a[i][j];
-                    if a != 0.0 {
-                        self.stage
-                            .iter_mut()
-                            .zip(&self.u[j])
-                            .for_each(|(s, u)| *s += a * u);
-                    }
-                }
-                if !sys.rhs(t + self.tab.alpha[i] * h, &self.stage, &mut self.f) {
+                let a = self.tab.a[i];
+                combine(&mut self.stage, Some(x), &a[..i], done);
+                if !sys.rhs(t + self.tab.alpha[i] * h, &self.stage, ui) {
                     return false;
                 }
-            }
-            for j in 0..i {
-                let c = self.tab.c[i][j] / h;
-                self.f
-                    .iter_mut()
-                    .zip(&self.u[j])
-                    .for_each(|(f, u)| *f += c * u);
+                let c = self.tab.c[i].map(|c| c / h);
+                combine(ui, None, &c[..i], done);
             }
             // core: solve with W. Quadratures: their rows of W are I/(gamma h) - G with G
             // their Jacobian over the core, and nothing depends on them, so
             // u = gamma h (rhs + G u_core).
-            let mut f = std::mem::take(&mut self.f);
-            let (core, quad) = f.split_at_mut(nc);
-            self.solve(core);
+            let (core, quad) = ui.split_at_mut(nc);
+            self.w.solve(core);
             for &(q, c, k) in &self.quadrature_entries {
                 quad[q] += self.jac[k] * core[c];
             }
             quad.iter_mut().for_each(|q| *q *= GAMMA * h);
-            self.u[i].copy_from_slice(&f);
-            self.f = f;
         }
-        for k in 0..dim {
-            let (mut xn, mut e) = (x[k], 0.0);
-            for i in 0..S {
-                xn += self.tab.m[i] * self.u[i][k];
-                e += (self.tab.m[i] - self.tab.m_hat[i]) * self.u[i][k];
-            }
-            x_new[k] = xn;
-            err[k] = e;
-        }
+        combine(x_new, Some(x), &self.tab.m, &self.u);
+        let diff: [f64; S] = std::array::from_fn(|i| self.tab.m[i] - self.tab.m_hat[i]);
+        err.fill(0.0);
+        combine(err, None, &diff, &self.u);
         true
+    }
+}
+
+/// out = (base, or out itself) + sum_j coef_j v_j, skipping zero coefficients. Two terms per
+/// pass over `out`, added in order, so the sums are those of one pass per term.
+fn combine(out: &mut [f64], base: Option<&[f64]>, coef: &[f64], v: &[Vec<f64>]) {
+    if let Some(b) = base {
+        out.copy_from_slice(b);
+    }
+    let mut terms = coef.iter().zip(v).filter(|(c, _)| **c != 0.0);
+    while let Some((&a, u)) = terms.next() {
+        match terms.next() {
+            Some((&b, w)) => {
+                for ((o, u), w) in out.iter_mut().zip(u).zip(w) {
+                    *o = *o + a * u + b * w;
+                }
+            }
+            None => out.iter_mut().zip(u).for_each(|(o, u)| *o += a * u),
+        }
     }
 }
 

@@ -22,6 +22,25 @@ pub type Evaluated<'a> = [&'a [f64]; 4];
 /// and save nothing measurable.
 const REFRESH: f64 = 0.05;
 
+/// When only qdot_a has moved, only the qdot columns are taken again: at an unchanged q the
+/// dynamics reuse their kinematics and M, so those columns cost about a third of the q ones.
+/// The q columns also depend on qdot (through the Coriolis terms, quadratically), so they are
+/// taken again once qdot_a has moved this much further from where they were taken (rad/s).
+/// On ringing designs qdot swings by more than `REFRESH` every step or two while q barely
+/// moves: there most refreshes need the qdot columns only.
+const REFRESH_Q_BY_SPEED: f64 = 4.0 * REFRESH;
+
+/// Which of the differences must be taken again at a point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refresh {
+    /// Both kept: the mechanism has moved little.
+    Keep,
+    /// Only qdot_a has moved: the qdot columns.
+    Speed,
+    /// All columns.
+    All,
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct Slopes {
     n: usize,
@@ -29,8 +48,9 @@ pub struct Slopes {
     dh_dq: [Vec<f64>; 2],
     db_dq: [Vec<f64>; 2],
     db_dw: [Vec<f64>; 2],
-    /// Where the differences were taken (q_a, then qdot_a); `taken` is false before the first.
-    at: [Vec<f64>; 2],
+    /// Where the differences were taken: q_a and qdot_a of the q columns, and qdot_a of the
+    /// qdot columns; `taken` is false before the first.
+    at: [Vec<f64>; 3],
     taken: bool,
     /// dT_m*/dq_a and dT_m*/dqdot_a, n x n row-major.
     pub torque_ref_dq: Vec<f64>,
@@ -55,7 +75,7 @@ impl Slopes {
             dh_dq: per_model(n * n * n),
             db_dq: per_model(n * n),
             db_dw: per_model(n * n),
-            at: [z(n), z(n)],
+            at: [z(n), z(n), z(n)],
             taken: false,
             torque_ref_dq: z(n * n),
             torque_ref_dw: z(n * n),
@@ -70,10 +90,20 @@ impl Slopes {
         }
     }
 
-    /// True when the differences must be taken (again) at (q, w).
-    pub fn stale(&self, q: &[f64], w: &[f64]) -> bool {
-        let moved = |a: &[f64], b: &[f64]| a.iter().zip(b).any(|(x, y)| (x - y).abs() > REFRESH);
-        !self.taken || moved(q, &self.at[0]) || moved(w, &self.at[1])
+    /// Which differences must be taken (again) at (q, w).
+    pub fn stale(&self, q: &[f64], w: &[f64]) -> Refresh {
+        let moved =
+            |a: &[f64], b: &[f64], by: f64| a.iter().zip(b).any(|(x, y)| (x - y).abs() > by);
+        if !self.taken
+            || moved(q, &self.at[0], REFRESH)
+            || moved(w, &self.at[1], REFRESH_Q_BY_SPEED)
+        {
+            Refresh::All
+        } else if moved(w, &self.at[2], REFRESH) {
+            Refresh::Speed
+        } else {
+            Refresh::Keep
+        }
     }
 
     /// Keeps what the mechanism evaluated to at the point to differentiate at (and to
@@ -89,19 +119,22 @@ impl Slopes {
         &self.base
     }
 
-    /// Takes the differences at (q, w), whose evaluation [`Slopes::keep_base`] has kept;
-    /// `eval` evaluates the mechanism at a perturbed point into the four buffers it is given.
-    /// Steps of sqrt(eps) relative: J is needed to a few digits only.
+    /// Takes the differences `which` asks for at (q, w), whose evaluation
+    /// [`Slopes::keep_base`] has kept; `eval` evaluates the mechanism at a perturbed point into
+    /// the four buffers it is given. Steps of sqrt(eps) relative: J is needed to a few digits
+    /// only.
     pub fn differentiate(
         &mut self,
         q: &[f64],
         w: &[f64],
+        which: Refresh,
         mut eval: impl FnMut(&[f64], &[f64], &mut [Vec<f64>; 4]),
     ) {
         let n = self.n;
+        let q_columns = if which == Refresh::All { 0..n } else { 0..0 };
         // qdot first: at the evaluated q the dynamics reuse their kinematics (see
         // `crate::model::tree`), which only holds while no q has been perturbed yet
-        for j in (n..2 * n).chain(0..n) {
+        for j in (n..2 * n).chain(q_columns) {
             self.q.copy_from_slice(q);
             self.w.copy_from_slice(w);
             let var = if j < n {
@@ -130,8 +163,11 @@ impl Slopes {
                 }
             }
         }
-        self.at[0].copy_from_slice(q);
-        self.at[1].copy_from_slice(w);
+        if which == Refresh::All {
+            self.at[0].copy_from_slice(q);
+            self.at[1].copy_from_slice(w);
+        }
+        self.at[2].copy_from_slice(w);
         self.taken = true;
     }
 
@@ -202,11 +238,11 @@ mod tests {
     fn differences_are_kept_until_the_mechanism_moves() {
         let (q, w) = ([0.5, -1.0], [2.0, 0.5]);
         let mut sl = Slopes::new(2);
-        assert!(sl.stale(&q, &w));
+        assert_eq!(sl.stale(&q, &w), Refresh::All);
         let mut base = [vec![0.0; 4], vec![0.0; 2], vec![0.0; 4], vec![0.0; 2]];
         eval(&q, &w, &mut base);
         sl.keep_base([&base[0], &base[1], &base[2], &base[3]]);
-        sl.differentiate(&q, &w, eval);
+        sl.differentiate(&q, &w, Refresh::All, eval);
         for model in 0..2 {
             // dH_00/dq_0 = 2 q_0, db_1/dq_1 = qdot_1^2, db_0/dqdot_0 = 2 q_0 qdot_0
             assert!((sl.dh_dq[model][0] - 1.0).abs() < 1e-6);
@@ -214,7 +250,26 @@ mod tests {
             assert!((sl.db_dw[model][0] - 2.0).abs() < 1e-6);
             assert!(sl.db_dq[model][1].abs() < 1e-12, "no cross terms");
         }
-        assert!(!sl.stale(&[0.5 + 0.9 * REFRESH, -1.0], &w));
-        assert!(sl.stale(&[0.5, -1.0], &[2.0 + 1.1 * REFRESH, 0.5]));
+        assert_eq!(sl.stale(&[0.5 + 0.9 * REFRESH, -1.0], &w), Refresh::Keep);
+        assert_eq!(sl.stale(&[0.5, -1.1], &w), Refresh::All);
+        let faster = [2.0 + 1.1 * REFRESH, 0.5];
+        assert_eq!(sl.stale(&q, &faster), Refresh::Speed);
+        // only the qdot columns move; the q columns stay where they were taken
+        let mut base_faster = base.clone();
+        eval(&q, &faster, &mut base_faster);
+        let kept = [
+            &base_faster[0][..],
+            &base_faster[1],
+            &base_faster[2],
+            &base_faster[3],
+        ];
+        sl.keep_base(kept);
+        sl.differentiate(&q, &faster, Refresh::Speed, eval);
+        for model in 0..2 {
+            assert!((sl.db_dw[model][0] - 2.0 * 0.5 * faster[0]).abs() < 1e-6);
+            assert!((sl.db_dq[model][0] - 4.0).abs() < 1e-6, "q columns kept");
+        }
+        assert_eq!(sl.stale(&q, &faster), Refresh::Keep);
+        assert_eq!(sl.stale(&q, &[2.0 + 4.1 * REFRESH, 0.5]), Refresh::All);
     }
 }
