@@ -59,6 +59,7 @@ impl<C: CouplingMap> ActuatedModel<C> {
             dense: vec![0.0; n * na],
             psi: SparsePsi {
                 entries: Vec::with_capacity(n * na),
+                terms: Vec::with_capacity(n * na * (n * na + 1) / 2),
                 taken: false,
                 n,
                 na,
@@ -170,10 +171,24 @@ impl<C: CouplingMap> ActuatedModel<C> {
 #[derive(Debug, Clone)]
 struct SparsePsi {
     entries: Vec<(usize, usize, f64)>,
+    /// The terms of Psi^T M Psi in the order the sums take them: the diagonal one of each
+    /// entry (`mirror` = None) and one per unordered pair of entries, added at (j, k) and at
+    /// (k, j) (twice when j = k). Formed with the entries, so the congruence does no index
+    /// arithmetic.
+    terms: Vec<Term>,
     /// False until the first refresh.
     taken: bool,
     n: usize,
     na: usize,
+}
+
+/// One product of [`SparsePsi::congruence`]: coef M[from] added at `at` (and `mirror`).
+#[derive(Debug, Clone, Copy)]
+struct Term {
+    at: usize,
+    mirror: Option<usize>,
+    from: usize,
+    coef: f64,
 }
 
 impl SparsePsi {
@@ -184,6 +199,24 @@ impl SparsePsi {
         for (k, &p) in dense.iter().enumerate() {
             if p != 0.0 {
                 self.entries.push((k / self.na, k % self.na, p));
+            }
+        }
+        let (n, na) = (self.n, self.na);
+        self.terms.clear();
+        for (a, &(i, j, p)) in self.entries.iter().enumerate() {
+            self.terms.push(Term {
+                at: j * na + j,
+                mirror: None,
+                from: i * n + i,
+                coef: p * p,
+            });
+            for &(l, k, r) in &self.entries[a + 1..] {
+                self.terms.push(Term {
+                    at: j * na + k,
+                    mirror: Some(k * na + j),
+                    from: i * n + l,
+                    coef: p * r,
+                });
             }
         }
     }
@@ -215,15 +248,13 @@ impl SparsePsi {
 
     /// out = Psi^T M Psi (eq. 13) for symmetric M: each unordered pair of entries once.
     fn congruence(&self, m: &[f64], out: &mut [f64]) {
-        let (n, na) = (self.n, self.na);
-        assert_eq!(out.len(), na * na, "actuated mass matrix buffer");
+        assert_eq!(out.len(), self.na * self.na, "actuated mass matrix buffer");
         out.fill(0.0);
-        for (a, &(i, j, p)) in self.entries.iter().enumerate() {
-            out[j * na + j] += p * p * m[i * n + i];
-            for &(l, k, r) in &self.entries[a + 1..] {
-                let v = p * r * m[i * n + l];
-                out[j * na + k] += v;
-                out[k * na + j] += v;
+        for t in &self.terms {
+            let v = t.coef * m[t.from];
+            out[t.at] += v;
+            if let Some(mirror) = t.mirror {
+                out[mirror] += v;
             }
         }
     }
