@@ -373,7 +373,10 @@ impl TreeModel {
             let state = &mut self.state[i];
             let joint = state.s.scaled(rate(qd, i));
             let v = v_parent + joint;
-            let a = a_parent + state.s.scaled(rate(qdd, i)) + v.cross_motion(&joint);
+            let a = match qdd {
+                Some(qdd) => a_parent + state.s.scaled(qdd[i]),
+                None => a_parent,
+            } + v.cross_motion(&joint);
             state.force = state.inertia.apply(&a) + v.cross_force(&state.inertia.apply(&v));
             state.vel = v;
             state.acc = a;
