@@ -265,7 +265,10 @@ fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol
 /// damped current loop, say), the error falls far slower until h nears that mode's time
 /// scale: on the paper's case a design rejected 13 steps in a row there, shrinking h by 0.85
 /// each time. From the second rejection on, the exponent is the one observed between the
-/// last two attempts (at least 1/4; an error that did not fall gets the largest cut).
+/// last two attempts (at least 1/4; an error that did not fall gets the largest cut). On that
+/// design (the most-rejecting of `benches/simulate.rs`'s 32) rejections went from 575 to 285.
+/// Aiming the cut at an error of 0.7 instead of 0.9^(q+1) overshot (more accepted steps), and
+/// Gustafsson's predictive controller on accepted steps took 5 % more steps over the 32.
 fn retry_step(h: f64, err: f64, previous: Option<(f64, f64)>, order: f64) -> f64 {
     let Some((h0, e0)) = previous.filter(|&(h0, _)| h0 > h) else {
         return next_step(h, err, order, f64::INFINITY);

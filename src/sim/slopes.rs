@@ -27,7 +27,10 @@ const REFRESH: f64 = 0.05;
 /// The q columns also depend on qdot (through the Coriolis terms, quadratically), so they are
 /// taken again once qdot_a has moved this much further from where they were taken (rad/s).
 /// On ringing designs qdot swings by more than `REFRESH` every step or two while q barely
-/// moves: there most refreshes need the qdot columns only.
+/// moves: there most refreshes need the qdot columns only (one of `benches/simulate.rs`'s
+/// designs: 1,270 of its 1,302 refreshes). Other thresholds (0.02-0.2 rad for q, 0.1-0.2 rad/s
+/// for qdot, 0.4-1 rad/s here) move the instructions of those 32 designs by -2.4 to +2.3 %
+/// (callgrind), so the round numbers stay.
 const REFRESH_Q_BY_SPEED: f64 = 4.0 * REFRESH;
 
 /// Which of the differences must be taken again at a point.
