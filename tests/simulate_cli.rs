@@ -27,6 +27,18 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Simulates `text`, which must be refused, and returns the error after checking that it
+/// names the file and the line of `key`'s first occurrence.
+fn refused_at(text: &str, key: &str) -> String {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let o = simulate_text(dir.path(), text, &[]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    let line = line_of(text, key);
+    assert!(err.contains(&format!("design.toml:{line}:")), "{err}");
+    err
+}
+
 /// The 1-based line of the first occurrence of `needle` in `text`.
 fn line_of(text: &str, needle: &str) -> usize {
     text[..text.find(needle).expect("needle in text")]
@@ -37,13 +49,8 @@ fn line_of(text: &str, needle: &str) -> usize {
 
 #[test]
 fn unknown_motor_is_refused_with_key_and_line() {
-    let dir = tempfile::tempdir().expect("temp dir");
     let text = XSTAR.replace("abb-bsm100c-5250", "abb-bsm999");
-    let o = simulate_text(dir.path(), &text, &[]);
-    assert!(!o.status.success());
-    let err = stderr(&o);
-    let line = line_of(&text, "motors =");
-    assert!(err.contains(&format!("design.toml:{line}:")), "{err}");
+    let err = refused_at(&text, "motors =");
     assert!(
         err.contains("design.motors[1]") && err.contains("abb-bsm999"),
         "{err}"
@@ -52,34 +59,20 @@ fn unknown_motor_is_refused_with_key_and_line() {
 
 #[test]
 fn missing_gain_is_refused_with_key_and_line() {
-    let dir = tempfile::tempdir().expect("temp dir");
     let text = XSTAR.replace(
         "k2_per_s = [785.81, 998.33, 850.88]",
         "k2_per_s = [785.81, 998.33]",
     );
-    let o = simulate_text(dir.path(), &text, &[]);
-    assert!(!o.status.success());
-    let err = stderr(&o);
-    let line = line_of(&text, "k2_per_s");
-    assert!(
-        err.contains(&format!("design.toml:{line}:")) && err.contains("gains.k2_per_s"),
-        "{err}"
-    );
+    let err = refused_at(&text, "k2_per_s");
+    assert!(err.contains("gains.k2_per_s"), "{err}");
     assert!(err.contains("expected 3 gains"), "{err}");
 }
 
 #[test]
 fn negative_gain_is_refused_with_key_and_line() {
-    let dir = tempfile::tempdir().expect("temp dir");
     let text = XSTAR.replace("kp_d_v_per_a = [3.88,", "kp_d_v_per_a = [-3.88,");
-    let o = simulate_text(dir.path(), &text, &[]);
-    assert!(!o.status.success());
-    let err = stderr(&o);
-    let line = line_of(&text, "kp_d_v_per_a");
-    assert!(
-        err.contains(&format!("design.toml:{line}:")) && err.contains("gains.kp_d_v_per_a[0]"),
-        "{err}"
-    );
+    let err = refused_at(&text, "kp_d_v_per_a");
+    assert!(err.contains("gains.kp_d_v_per_a[0]"), "{err}");
     assert!(err.contains("positive") && err.contains("-3.88"), "{err}");
 }
 
