@@ -330,3 +330,35 @@ fn calls_at_a_repeated_position_equal_a_fresh_models() {
         .gravity(&q1, &mut g_fresh);
     assert_eq!(g_warm, g_fresh);
 }
+
+/// The waist turns the whole arm about the vertical: M_A and h_A do not depend on q_1, and
+/// the model says so. With gravity tilted off its axis the waist is no longer cyclic.
+#[test]
+fn waist_is_a_cyclic_coordinate_only_under_vertical_gravity() {
+    let robot = nachi_robot();
+    let mut actuated = ActuatedModel::new(&robot, &[]).unwrap();
+    assert_eq!(actuated.cyclic_coordinates(), vec![0]);
+    let mut rng = Rng::new(7);
+    let at = |model: &mut ActuatedModel, q: &[f64], w: &[f64]| {
+        let (mut m, mut h) = (vec![0.0; 9], vec![0.0; 3]);
+        model.mass_and_bias(q, w, &mut m, &mut h);
+        (m, h)
+    };
+    for _ in 0..STATES {
+        let (q, w) = (rng.vector(3, -3.2, 3.2), rng.vector(3, -2.0, 2.0));
+        let mut turned = q.clone();
+        turned[0] += rng.vector(1, -3.0, 3.0)[0];
+        let (m0, h0) = at(&mut actuated, &q, &w);
+        let (m1, h1) = at(&mut actuated, &turned, &w);
+        assert!(rel_diff(&m0, &m1) < 1e-12, "M_A moved with the waist");
+        assert!(rel_diff(&h0, &h1) < 1e-12, "h_A moved with the waist");
+    }
+    let mut tilted = robot.clone();
+    tilted.gravity = [1.0, 0.0, -9.81];
+    let mut actuated = ActuatedModel::new(&tilted, &[]).unwrap();
+    assert!(actuated.cyclic_coordinates().is_empty());
+    let q = [0.2, 0.4, -0.3];
+    let (_, h0) = at(&mut actuated, &q, &[0.0; 3]);
+    let (_, h1) = at(&mut actuated, &[1.2, 0.4, -0.3], &[0.0; 3]);
+    assert!(rel_diff(&h0, &h1) > 1e-3, "tilted gravity pulls the waist");
+}

@@ -10,29 +10,45 @@ use servopt::sim::integrate::{OdeSystem, StiffSystem};
 use servopt::sim::motion::Motion;
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (not a
-/// physical arm: only smoothness matters here); `load` scales it, for a plant that differs
-/// from the controller's model.
+/// physical arm: only smoothness and the Lagrangian form matter here); `load` scales it, for a
+/// plant that differs from the controller's model.
 struct Swinging {
     load: f64,
 }
 
-impl Mechanics for Swinging {
-    fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
-        let (c1, s2) = (qa[1].cos(), qa[2].sin());
+impl Swinging {
+    /// M(q) and dM/dq_j, j = 0..3.
+    fn mass(qa: &[f64]) -> ([[f64; 3]; 3], [[[f64; 3]; 3]; 3]) {
+        let (s1, c1) = qa[1].sin_cos();
+        let (s2, c2) = qa[2].sin_cos();
         let m = [
             [2.0 + 0.5 * c1, 0.3 + 0.2 * c1, 0.1 * s2],
             [0.3 + 0.2 * c1, 1.5, 0.2],
             [0.1 * s2, 0.2, 0.8 + 0.1 * s2],
         ];
-        for i in 0..3 {
-            for j in 0..3 {
-                m_a[i * 3 + j] = self.load * m[i][j];
+        let d1 = [[-0.5 * s1, -0.2 * s1, 0.0], [-0.2 * s1, 0.0, 0.0], [0.0; 3]];
+        let d2 = [[0.0, 0.0, 0.1 * c2], [0.0; 3], [0.1 * c2, 0.0, 0.1 * c2]];
+        (m, [[[0.0; 3]; 3], d1, d2])
+    }
+}
+
+impl Mechanics for Swinging {
+    /// h = C qdot + g with C from the Christoffel symbols of M, as the closed loop's Jacobian
+    /// assumes of every mechanism.
+    fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
+        let (m, dm) = Swinging::mass(qa);
+        let g = [5.0 * qa[0].sin(), -3.0 * (qa[1] + qa[2]).cos(), qa[2].cos()];
+        for k in 0..3 {
+            let mut c = 0.0;
+            for i in 0..3 {
+                m_a[k * 3 + i] = self.load * m[k][i];
+                for j in 0..3 {
+                    let gamma = 0.5 * (dm[j][k][i] + dm[i][k][j] - dm[k][i][j]);
+                    c += gamma * dqa[i] * dqa[j];
+                }
             }
+            h_a[k] = self.load * (c + g[k]);
         }
-        h_a[0] = 5.0 * qa[0].sin() - 0.5 * qa[1].sin() * dqa[0] * dqa[1];
-        h_a[1] = -3.0 * (qa[1] + qa[2]).cos() + 0.25 * qa[1].sin() * dqa[0] * dqa[0];
-        h_a[2] = 1.0 * qa[2].cos() + 0.1 * dqa[2] * dqa[1];
-        h_a.iter_mut().for_each(|h| *h *= self.load);
     }
 }
 

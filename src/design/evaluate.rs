@@ -273,6 +273,10 @@ impl Mechanics for ActuatedModel {
     fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
         ActuatedModel::mass_and_bias(self, qa, dqa, m_a, h_a)
     }
+
+    fn cyclic_coordinates(&self) -> Vec<usize> {
+        ActuatedModel::cyclic_coordinates(self)
+    }
 }
 
 /// The robot as the plant has it, when the scenario's payload mismatch makes it differ.

@@ -86,6 +86,26 @@ impl<C: CouplingMap> ActuatedModel<C> {
         &self.coupling
     }
 
+    /// The actuated coordinates that M_A and h_A do not depend on: each drives a single tree
+    /// joint that is cyclic ([`TreeModel::is_cyclic`]) through a constant Psi.
+    pub fn cyclic_coordinates(&self) -> Vec<usize> {
+        if !self.coupling.is_constant() {
+            return Vec::new();
+        }
+        let (n, na) = (self.tree.dof(), self.n_actuated());
+        let mut psi = vec![0.0; n * na];
+        self.coupling.jacobian(&vec![0.0; na], &mut psi);
+        (0..na)
+            .filter(|&k| {
+                let mut driven = (0..n).filter(|&r| psi[r * na + k] != 0.0);
+                match (driven.next(), driven.next()) {
+                    (Some(r), None) => self.tree.is_cyclic(r),
+                    _ => false,
+                }
+            })
+            .collect()
+    }
+
     /// M_A (eq. 13) and h_A = C_A qdot_a + g_A (eqs. 14-16) in one pass.
     pub fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
         self.map_state(qa, dqa);

@@ -30,15 +30,19 @@ impl Powertrain {
     }
 
     /// (n_r eta)^{-1}: what the reducer divides the load torque by on its way to the motor.
-    fn load_factor(&self) -> f64 {
+    pub fn load_factor(&self) -> f64 {
         1.0 / (self.ratio * self.efficiency)
+    }
+
+    /// F_R of (21): the motor-side viscous torque per joint speed, b_eq n_r.
+    pub fn viscous(&self) -> f64 {
+        self.friction * self.ratio
     }
 
     /// Load torque tau_a that the motor torque leaves over for the mechanism: eq. (2) solved
     /// for tau_a.
     pub fn load_torque(&self, tm: f64, dqa: f64, ddqa: f64) -> f64 {
-        (tm - self.inertia * self.ratio * ddqa - self.friction * self.ratio * dqa)
-            / self.load_factor()
+        (tm - self.inertia * self.ratio * ddqa - self.viscous() * dqa) / self.load_factor()
     }
 }
 
@@ -60,7 +64,7 @@ pub fn motor_side(
             h[i * n + j] = f * m_a[i * n + j];
         }
         h[i * n + i] += pt[i].inertia * pt[i].ratio;
-        bias[i] = f * h_a[i] + pt[i].friction * pt[i].ratio * dqa[i];
+        bias[i] = f * h_a[i] + pt[i].viscous() * dqa[i];
     }
 }
 

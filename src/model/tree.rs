@@ -96,18 +96,15 @@ pub struct TreeModel {
     memo: Memo,
 }
 
-/// The position the body states were last computed at. The closed loop's Jacobian
-/// differentiates the dynamics in the joint velocities at a fixed q (src/sim/slopes.rs);
-/// those calls reuse the poses, inertias and M of the call before, bit for bit.
+/// The position the body states were last computed at: calls at the same q (inverse
+/// kinematics asks for the tool point and its Jacobian there, say) reuse the poses and
+/// inertias of the call before, bit for bit.
 #[derive(Debug, Clone, Default)]
 struct Memo {
     q: Vec<f64>,
     /// The poses at `q` are valid, and with them the world-frame inertias if `inertias`.
     posed: bool,
     inertias: bool,
-    /// M at `q`, when `has_mass` (the last CRBA ran there).
-    mass: Vec<f64>,
-    has_mass: bool,
 }
 
 impl TreeModel {
@@ -150,6 +147,27 @@ impl TreeModel {
     /// Names of the revolute joints, in coordinate order.
     pub fn joint_names(&self) -> &[String] {
         &self.joint_names
+    }
+
+    /// Whether joint `j` turns the whole mechanism rigidly about an axis along gravity: a joint
+    /// on the world that every moving body hangs from, its axis parallel to gravity (or no
+    /// gravity at all). Such a turn changes neither the kinetic nor the potential energy, so
+    /// M, the Coriolis terms and g do not depend on q_j: it is a cyclic coordinate.
+    pub fn is_cyclic(&self, j: usize) -> bool {
+        let root = |mut i: usize| {
+            while let Some(p) = self.bodies[i].parent {
+                i = p;
+            }
+            i
+        };
+        let b = &self.bodies[j];
+        // with no moving parent the joint frame is the body's at q = 0, and turning about
+        // the axis leaves it in place
+        let axis = b.p0 * b.axis;
+        let g = self.gravity.norm();
+        b.parent.is_none()
+            && (0..self.dof()).all(|i| root(i) == j)
+            && axis.cross(&self.gravity).norm() <= 1e-12 * g
     }
 
     /// M(q) of eq. (1), row-major `dof x dof`.
@@ -289,7 +307,6 @@ impl TreeModel {
         memo.q.extend_from_slice(q);
         memo.posed = true;
         memo.inertias = inertias;
-        memo.has_mass = false;
         for (i, (b, &qi)) in self.bodies.iter().zip(q).enumerate() {
             let (rot, org) = match b.parent {
                 Some(p) => (self.state[p].rotation, self.state[p].origin),
@@ -321,10 +338,6 @@ impl TreeModel {
     fn crba(&mut self, m: &mut [f64]) {
         let n = self.bodies.len();
         assert_eq!(m.len(), n * n, "mass matrix buffer");
-        if self.memo.has_mass {
-            m.copy_from_slice(&self.memo.mass);
-            return;
-        }
         for s in &mut self.state {
             s.composite = s.inertia;
         }
@@ -346,9 +359,6 @@ impl TreeModel {
                 m[j * n + i] = mij;
             }
         }
-        self.memo.mass.clear();
-        self.memo.mass.extend_from_slice(m);
-        self.memo.has_mass = true;
     }
 
     /// Recursive Newton-Euler algorithm (Featherstone 2008, table 5.1) in world coordinates,

@@ -13,12 +13,19 @@ use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StiffSystem};
 use crate::sim::motion::Motion;
-use crate::sim::slopes::{Evaluated, Refresh, Slopes};
+use crate::sim::slopes::{Evaluated, MotorSide, Slopes};
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
 pub trait Mechanics {
-    /// M_A (n x n, row-major) and h_A = C_A qdot_a + g_A.
+    /// M_A (n x n, row-major) and h_A = C_A qdot_a + g_A. C_A must be the Christoffel form
+    /// of M_A, as it is for any mechanism (eqs. 12-16): the Jacobian's speed columns are
+    /// formed from dM_A/dq_a on that ground (`crate::sim::slopes`).
     fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]);
+    /// Coordinates that M_A and h_A do not depend on at all (a waist turning about the
+    /// vertical, say): the Jacobian takes no differences along them.
+    fn cyclic_coordinates(&self) -> Vec<usize> {
+        Vec::new()
+    }
 }
 
 /// Per-joint magnitudes (the motor's limits, say) that set what "accurate" means.
@@ -217,6 +224,14 @@ impl Workspace {
     }
 }
 
+/// How a model's motor-side H and bias are made, for the Jacobian's speed columns.
+fn motor_side_form(drives: &[Drive], pick: impl Fn(&Drive) -> Powertrain) -> MotorSide {
+    MotorSide {
+        load_factor: drives.iter().map(|d| pick(d).load_factor()).collect(),
+        viscous: drives.iter().map(|d| pick(d).viscous()).collect(),
+    }
+}
+
 /// The closed loop (46)-(49): plant mechanics, PMSMs, FOC, and the controller's nominal model.
 pub struct ClosedLoop<M: Mechanics> {
     layout: Layout,
@@ -254,6 +269,17 @@ impl<M: Mechanics> ClosedLoop<M> {
         let z = |len: usize| vec![0.0; len];
         let layout = Layout { n };
         let scales = error_scales(layout, &motion, scales);
+        let mut cyclic = plant.cyclic_coordinates();
+        if let Some(nom) = &nominal {
+            let also = nom.cyclic_coordinates();
+            cyclic.retain(|k| also.contains(k));
+        }
+        let forms = [
+            motor_side_form(&drives, |d| d.plant),
+            motor_side_form(&drives, |d| d.nominal),
+        ];
+        let shared = nominal.is_none() && drives.iter().all(|d| d.plant == d.nominal);
+        let slopes = Slopes::new(forms, cyclic, shared);
         let mut cl = ClosedLoop {
             layout,
             plant,
@@ -277,7 +303,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 dqref: z(n),
                 ddqref: z(n),
                 h_inv: z(n * n),
-                slopes: Slopes::new(n),
+                slopes,
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
@@ -475,8 +501,9 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
 
     /// The Jacobian of the core states and the quadratures: analytic in the electrical and
     /// control terms, and the mechanism's terms (dH/dq, Coriolis, gravity stiffness) by
-    /// forward differences of [`Mechanics::mass_and_bias`]: 2 n_a more evaluations each time
-    /// the arm has moved enough since the last ones (`crate::sim::slopes`).
+    /// forward differences of [`Mechanics::mass_and_bias`] in q_a: n_a more evaluations (one
+    /// fewer per cyclic coordinate) each time the arm has moved enough since the last ones;
+    /// the qdot terms follow from dH/dq (`crate::sim::slopes`).
     ///
     /// A W-method keeps its order without the mechanism's terms, and this Jacobian once left
     /// them out. But through the computed torque they reach the current loops multiplied by
@@ -518,10 +545,9 @@ impl<M: Mechanics> ClosedLoop<M> {
         let n = self.layout.n;
         let mut sl = std::mem::take(&mut self.ws.slopes);
         let (q, w) = (&x[..n], &x[n..2 * n]);
-        let which = sl.stale(q, w);
-        if which != Refresh::Keep {
+        if sl.stale(q, w) {
             sl.keep_base(self.ws.evaluated());
-            sl.differentiate(q, w, which, |q, w, out| {
+            sl.differentiate(q, w, |q, w, out| {
                 self.mechanics(q, w);
                 for (o, from) in out.iter_mut().zip(self.ws.evaluated()) {
                     o.copy_from_slice(from);
@@ -535,7 +561,13 @@ impl<M: Mechanics> ClosedLoop<M> {
             let g = self.gains[k];
             *a = self.ws.ddqref[k] + g.k1 * self.sig.e[k] + g.k2 * self.sig.de[k];
         }
-        sl.combine(&self.ws.h_nom, &self.ws.h_inv, &self.sig.qdd, &self.gains);
+        sl.combine(
+            w,
+            &self.ws.h_nom,
+            &self.ws.h_inv,
+            &self.sig.qdd,
+            &self.gains,
+        );
         self.ws.slopes = sl;
     }
 

@@ -2,57 +2,77 @@
 //! plant's acceleration (46) move with q_a and qdot_a.
 //!
 //! T_m* = H(q) a* + b(q, qdot) with a* = qdd* + K_1 e + K_2 edot, and qdd = H^-1 (T_m - b), so
-//! both need dH/dq_j and db/dq_j, db/dqdot_j. These come from forward differences of
-//! [`crate::sim::closed_loop::Mechanics::mass_and_bias`] (2 n_a evaluations) and are kept
-//! while the mechanism has moved little since, because they change on the arm's time scale
-//! while the integrator steps on the currents'; the products with a*, qdd and H^-1 are formed
-//! fresh at every step. A W-method keeps its order with any Jacobian, so reuse costs at
-//! most a few more steps, and it saved more than it cost (see `REFRESH`).
+//! both need dH/dq_j and db/dq_j, db/dqdot_j.
+//! - dH/dq_j and db/dq_j come from forward differences of
+//!   [`crate::sim::closed_loop::Mechanics::mass_and_bias`] (n_a evaluations). They are kept
+//!   while the mechanism has moved little since, because they change on the arm's time scale
+//!   while the integrator steps on the currents'.
+//! - db/dqdot needs no evaluation: the reduced dynamics are Lagrangian in q_a (eqs. 12-16 are
+//!   those of the kinetic energy 1/2 qdot_a^T M_A qdot_a for any holonomic coupling), so
+//!   h_A = C_A qdot_a + g_A is quadratic in qdot_a with the Christoffel symbols of M_A, and
+//!   d h_A,i / d qdot_m = sum_j (dM_im/dq_j + dM_ij/dq_m - dM_mj/dq_i) qdot_j.
+//!   It is formed from the kept dH/dq, again whenever qdot_a has moved `REFRESH` since (at
+//!   no evaluation's cost; forming it at every step cost more instructions than it saved).
+//!   Before, these columns were differences too: n_a more evaluations (at the kept
+//!   kinematics) whenever qdot_a moved.
+//! - Coordinates the dynamics do not depend on (the waist about the vertical) take no
+//!   differences, and when the controller's model is the plant one set serves both.
+//!
+//! These three cut the instructions of `benches/simulate.rs`'s 32 random designs by 7.6 %,
+//! and of its most-stepping design by 10 % (callgrind).
+//!
+//! The products with a*, qdd and H^-1 are formed fresh at every step too. A W-method keeps its
+//! order with any Jacobian, so reuse costs at most a few more steps, and it saved more than it
+//! cost (see `REFRESH`).
 
 use crate::model::control::JointGains;
 
 /// H and bias at one (q, qdot) on the motor side: plant H, plant bias, nominal H, nominal bias.
 pub type Evaluated<'a> = [&'a [f64]; 4];
 
-/// The differences are taken again once any q_a has moved this far (rad) or any qdot_a this
-/// far (rad/s) from where they were taken. On the paper's case (`benches/simulate.rs`'s
-/// designs): refreshing at every step, a feasible design took 77 steps and 0.74 ms, and 32
-/// random designs 13,700 steps; at 0.05, 78 steps and 0.53 ms, and 13,850 steps in 30 % less
-/// time (all at rtol 2e-5). Thresholds of 0.1-0.2 (also relative in qdot) add 5-10 % steps
-/// and save nothing measurable.
+/// How one model's motor-side H and bias are made from M_A and h_A (eqs. 18-21), per joint i:
+/// H_ik = f_i M_A,ik (+ a constant on the diagonal), b_i = f_i h_A,i + c_i qdot_i.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MotorSide {
+    /// f_i = (n_r eta)^-1
+    pub load_factor: Vec<f64>,
+    /// c_i, the viscous torque per joint speed
+    pub viscous: Vec<f64>,
+}
+
+/// The differences are taken again once any q_a has moved this far (rad) from where they
+/// were taken. On the paper's case (`benches/simulate.rs`'s designs): refreshing at every
+/// step, a feasible design took 77 steps and 0.74 ms, and 32 random designs 13,700 steps; at
+/// 0.05, 78 steps and 0.53 ms, and 13,850 steps in 30 % less time (all at rtol 2e-5).
+/// Thresholds of 0.1-0.2 add 5-10 % steps and save nothing measurable.
 const REFRESH: f64 = 0.05;
 
-/// When only qdot_a has moved, only the qdot columns are taken again: at an unchanged q the
-/// dynamics reuse their kinematics and M, so those columns cost about a third of the q ones.
-/// The q columns also depend on qdot (through the Coriolis terms, quadratically), so they are
-/// taken again once qdot_a has moved this much further from where they were taken (rad/s).
-/// On ringing designs qdot swings by more than `REFRESH` every step or two while q barely
-/// moves: there most refreshes need the qdot columns only (one of `benches/simulate.rs`'s
-/// designs: 1,270 of its 1,302 refreshes). Other thresholds (0.02-0.2 rad for q, 0.1-0.2 rad/s
-/// for qdot, 0.4-1 rad/s here) move the instructions of those 32 designs by -2.4 to +2.3 %
-/// (callgrind), so the round numbers stay.
-const REFRESH_Q_BY_SPEED: f64 = 4.0 * REFRESH;
+/// db/dq depends on qdot too (through the Coriolis terms, quadratically), so the differences
+/// are also taken again once any qdot_a has moved this far from where they were taken (rad/s).
+/// Other thresholds (0.02-0.2 rad for q, 0.4-1 rad/s here) moved the instructions of
+/// `benches/simulate.rs`'s 32 designs by -2.4 to +2.3 % (callgrind), so the round numbers stay.
+const REFRESH_BY_SPEED: f64 = 4.0 * REFRESH;
 
-/// Which of the differences must be taken again at a point.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Refresh {
-    /// Both kept: the mechanism has moved little.
-    Keep,
-    /// Only qdot_a has moved: the qdot columns.
-    Speed,
-    /// All columns.
-    All,
+fn moved(a: &[f64], b: &[f64], by: f64) -> bool {
+    a.iter().zip(b).any(|(x, y)| (x - y).abs() > by)
 }
 
 #[derive(Debug, Clone, Default)]
 pub struct Slopes {
     n: usize,
-    /// Per model (plant, nominal): dH/dq_j as [j][i][k], db/dq_j and db/dqdot_j as [i][j].
+    /// Per model (plant, nominal).
+    forms: [MotorSide; 2],
+    /// How many models differ: 1 when the controller's model is the plant, whose slopes then
+    /// serve both.
+    models: usize,
+    /// The q_a that neither model depends on: their columns stay zero.
+    varied: Vec<usize>,
+    /// Per model: dH/dq_j as [j][i][k], db/dq_j and db/dqdot_j as [i][j].
     dh_dq: [Vec<f64>; 2],
     db_dq: [Vec<f64>; 2],
     db_dw: [Vec<f64>; 2],
-    /// Where the differences were taken: q_a and qdot_a of the q columns, and qdot_a of the
-    /// qdot columns; `taken` is false before the first.
+    /// q_a and qdot_a where the differences were taken, and qdot_a where db/dqdot was formed;
+    /// `taken` is false before the first.
     at: [Vec<f64>; 3],
     taken: bool,
     /// dT_m*/dq_a and dT_m*/dqdot_a, n x n row-major.
@@ -66,15 +86,20 @@ pub struct Slopes {
     accel_ref: Vec<f64>,
     pull: Vec<f64>,
     q: Vec<f64>,
-    w: Vec<f64>,
 }
 
 impl Slopes {
-    pub fn new(n: usize) -> Self {
+    /// `forms`: how the plant's and the nominal model's H and bias are made; `cyclic`: the
+    /// coordinates neither depends on; `shared`: the nominal model is the plant.
+    pub fn new(forms: [MotorSide; 2], cyclic: Vec<usize>, shared: bool) -> Self {
+        let n = forms[0].load_factor.len();
         let z = |len: usize| vec![0.0; len];
         let per_model = |len: usize| [z(len), z(len)];
         Slopes {
             n,
+            models: if shared { 1 } else { 2 },
+            forms,
+            varied: (0..n).filter(|j| !cyclic.contains(j)).collect(),
             dh_dq: per_model(n * n * n),
             db_dq: per_model(n * n),
             db_dw: per_model(n * n),
@@ -89,24 +114,12 @@ impl Slopes {
             accel_ref: z(n),
             pull: z(n),
             q: z(n),
-            w: z(n),
         }
     }
 
-    /// Which differences must be taken (again) at (q, w).
-    pub fn stale(&self, q: &[f64], w: &[f64]) -> Refresh {
-        let moved =
-            |a: &[f64], b: &[f64], by: f64| a.iter().zip(b).any(|(x, y)| (x - y).abs() > by);
-        if !self.taken
-            || moved(q, &self.at[0], REFRESH)
-            || moved(w, &self.at[1], REFRESH_Q_BY_SPEED)
-        {
-            Refresh::All
-        } else if moved(w, &self.at[2], REFRESH) {
-            Refresh::Speed
-        } else {
-            Refresh::Keep
-        }
+    /// Whether the differences must be taken (again) at (q, w).
+    pub fn stale(&self, q: &[f64], w: &[f64]) -> bool {
+        !self.taken || moved(q, &self.at[0], REFRESH) || moved(w, &self.at[1], REFRESH_BY_SPEED)
     }
 
     /// Keeps what the mechanism evaluated to at the point to differentiate at (and to
@@ -122,56 +135,63 @@ impl Slopes {
         &self.base
     }
 
-    /// Takes the differences `which` asks for at (q, w), whose evaluation
-    /// [`Slopes::keep_base`] has kept; `eval` evaluates the mechanism at a perturbed point into
-    /// the four buffers it is given. Steps of sqrt(eps) relative: J is needed to a few digits
-    /// only.
+    /// Takes the q differences at (q, w), whose evaluation [`Slopes::keep_base`] has kept;
+    /// `eval` evaluates the mechanism at a perturbed q into the four buffers it is given.
+    /// Steps of sqrt(eps) relative: J is needed to a few digits only.
     pub fn differentiate(
         &mut self,
         q: &[f64],
         w: &[f64],
-        which: Refresh,
         mut eval: impl FnMut(&[f64], &[f64], &mut [Vec<f64>; 4]),
     ) {
         let n = self.n;
-        let q_columns = if which == Refresh::All { 0..n } else { 0..0 };
-        // qdot first: at the evaluated q the dynamics reuse their kinematics (see
-        // `crate::model::tree`), which only holds while no q has been perturbed yet
-        for j in (n..2 * n).chain(q_columns) {
+        for &j in &self.varied {
             self.q.copy_from_slice(q);
-            self.w.copy_from_slice(w);
-            let var = if j < n {
-                &mut self.q[j]
-            } else {
-                &mut self.w[j - n]
-            };
-            let delta = 1.5e-8 * var.abs().max(1.0);
-            *var += delta;
-            eval(&self.q, &self.w, &mut self.now);
-            let col = j % n;
-            for model in 0..2 {
+            let delta = 1.5e-8 * q[j].abs().max(1.0);
+            self.q[j] += delta;
+            eval(&self.q, w, &mut self.now);
+            for model in 0..self.models {
                 let (h, bias) = (&self.now[2 * model], &self.now[2 * model + 1]);
                 let (h0, bias0) = (&self.base[2 * model], &self.base[2 * model + 1]);
-                let db = if j < n {
-                    let dh = &mut self.dh_dq[model][col * n * n..(col + 1) * n * n];
-                    for (d, (a, b)) in dh.iter_mut().zip(h.iter().zip(h0)) {
-                        *d = (a - b) / delta;
-                    }
-                    &mut self.db_dq[model]
-                } else {
-                    &mut self.db_dw[model]
-                };
+                let dh = &mut self.dh_dq[model][j * n * n..(j + 1) * n * n];
+                for (d, (a, b)) in dh.iter_mut().zip(h.iter().zip(h0)) {
+                    *d = (a - b) / delta;
+                }
                 for i in 0..n {
-                    db[i * n + col] = (bias[i] - bias0[i]) / delta;
+                    self.db_dq[model][i * n + j] = (bias[i] - bias0[i]) / delta;
                 }
             }
         }
-        if which == Refresh::All {
-            self.at[0].copy_from_slice(q);
-            self.at[1].copy_from_slice(w);
-        }
-        self.at[2].copy_from_slice(w);
+        self.at[0].copy_from_slice(q);
+        self.at[1].copy_from_slice(w);
         self.taken = true;
+        self.speed_columns(w);
+    }
+
+    /// db/dqdot at `w` from the kept dH/dq by the Christoffel symbols (module docs). With
+    /// D_jik = dH_ik/dq_j = f_i dM_ik/dq_j: db_i/dqdot_m = sum_j (D_jim + D_mij - (f_i/f_m)
+    /// D_imj) qdot_j + c_i [i = m].
+    fn speed_columns(&mut self, w: &[f64]) {
+        self.at[2].copy_from_slice(w);
+        let n = self.n;
+        let nn = n * n;
+        for model in 0..self.models {
+            let (dh, form) = (&self.dh_dq[model], &self.forms[model]);
+            let db = &mut self.db_dw[model];
+            for i in 0..n {
+                for m in 0..n {
+                    let (mut p, mut t, mut t_mirror) = (0.0, 0.0, 0.0);
+                    for (j, wj) in w.iter().enumerate() {
+                        p += dh[j * nn + i * n + m] * wj;
+                        t += dh[m * nn + i * n + j] * wj;
+                        t_mirror += dh[i * nn + m * n + j] * wj;
+                    }
+                    let ratio = form.load_factor[i] / form.load_factor[m];
+                    db[i * n + m] = p + t - ratio * t_mirror;
+                }
+                db[i * n + i] += form.viscous[i];
+            }
+        }
     }
 
     /// Where to write a* = qdd* + K_1 e + K_2 edot, the acceleration (44) asks of the
@@ -180,13 +200,23 @@ impl Slopes {
         &mut self.accel_ref
     }
 
-    /// Forms the slopes from the differences at the current point: `h_nom` and `h_inv` (the
+    /// Forms the slopes at the current point: its joint speeds `w`, `h_nom` and `h_inv` (the
     /// plant's H^-1) there, the plant's qdd, and the outer-loop gains' own pull (e = q* - q
     /// gives -H K_1 and -H K_2).
-    pub fn combine(&mut self, h_nom: &[f64], h_inv: &[f64], qdd: &[f64], gains: &[JointGains]) {
+    pub fn combine(
+        &mut self,
+        w: &[f64],
+        h_nom: &[f64],
+        h_inv: &[f64],
+        qdd: &[f64],
+        gains: &[JointGains],
+    ) {
+        if moved(w, &self.at[2], REFRESH) {
+            self.speed_columns(w);
+        }
         let n = self.n;
         const PLANT: usize = 0;
-        const NOMINAL: usize = 1;
+        let nominal = self.models - 1;
         let along = |model: usize, j: usize, i: usize, a: &[f64]| -> f64 {
             let dh = &self.dh_dq[model][j * n * n + i * n..j * n * n + (i + 1) * n];
             dh.iter().zip(a).map(|(d, a)| d * a).sum()
@@ -194,10 +224,10 @@ impl Slopes {
         for i in 0..n {
             for j in 0..n {
                 let h = h_nom[i * n + j];
-                self.torque_ref_dq[i * n + j] = along(NOMINAL, j, i, &self.accel_ref)
-                    + self.db_dq[NOMINAL][i * n + j]
+                self.torque_ref_dq[i * n + j] = along(nominal, j, i, &self.accel_ref)
+                    + self.db_dq[nominal][i * n + j]
                     - h * gains[j].k1;
-                self.torque_ref_dw[i * n + j] = self.db_dw[NOMINAL][i * n + j] - h * gains[j].k2;
+                self.torque_ref_dw[i * n + j] = self.db_dw[nominal][i * n + j] - h * gains[j].k2;
             }
         }
         // dqdd/dx_j = -H^-1 (dH/dx_j qdd + db/dx_j), the bracket formed once per column
@@ -225,54 +255,114 @@ impl Slopes {
 mod tests {
     use super::*;
 
-    /// H = diag(1 + q_j^2), b = q_j qdot_j^2: dH/dq_j, db/dq_j and db/dqdot_j are known.
+    /// A two-link planar arm (Lagrangian: M11 = a + 2 b cos q2, M12 = c + b cos q2, M22 = c)
+    /// seen through motor-side factors f and viscous terms c like those of eqs. (18)-(21):
+    /// the plant with f = (0.5, 2), c = (0.1, 0.3), the nominal model with f = 1, c = 0.
+    const ARM: (f64, f64, f64, f64) = (3.0, 0.8, 1.1, 9.0);
+
+    fn forms() -> [MotorSide; 2] {
+        [
+            MotorSide {
+                load_factor: vec![0.5, 2.0],
+                viscous: vec![0.1, 0.3],
+            },
+            MotorSide {
+                load_factor: vec![1.0, 1.0],
+                viscous: vec![0.0, 0.0],
+            },
+        ]
+    }
+
     fn eval(q: &[f64], w: &[f64], out: &mut [Vec<f64>; 4]) {
-        let n = q.len();
-        for model in 0..2 {
-            out[2 * model].fill(0.0);
-            for j in 0..n {
-                out[2 * model][j * n + j] = 1.0 + q[j] * q[j];
-                out[2 * model + 1][j] = q[j] * w[j] * w[j];
+        let (a, b, c, g) = ARM;
+        let (s2, c2) = q[1].sin_cos();
+        let m = [a + 2.0 * b * c2, c + b * c2, c + b * c2, c];
+        let h = [
+            -b * s2 * (2.0 * w[0] * w[1] + w[1] * w[1]) + g * q[0].cos(),
+            b * s2 * w[0] * w[0],
+        ];
+        for (model, form) in forms().iter().enumerate() {
+            for i in 0..2 {
+                let f = form.load_factor[i];
+                for k in 0..2 {
+                    out[2 * model][i * 2 + k] = f * m[i * 2 + k] + if i == k { 0.7 } else { 0.0 };
+                }
+                out[2 * model + 1][i] = f * h[i] + form.viscous[i] * w[i];
             }
         }
+    }
+
+    /// db/dqdot of the arm, by hand, row-major.
+    fn speed_slopes(q: &[f64], w: &[f64], form: &MotorSide) -> [f64; 4] {
+        let bs = ARM.1 * q[1].sin();
+        let dh = [
+            -2.0 * bs * w[1],
+            -2.0 * bs * (w[0] + w[1]),
+            2.0 * bs * w[0],
+            0.0,
+        ];
+        std::array::from_fn(|k| {
+            let (i, m) = (k / 2, k % 2);
+            form.load_factor[i] * dh[k] + if i == m { form.viscous[i] } else { 0.0 }
+        })
+    }
+
+    fn base_at(q: &[f64], w: &[f64]) -> [Vec<f64>; 4] {
+        let mut base = [vec![0.0; 4], vec![0.0; 2], vec![0.0; 4], vec![0.0; 2]];
+        eval(q, w, &mut base);
+        base
+    }
+
+    fn taken_at(q: &[f64], w: &[f64], cyclic: Vec<usize>) -> Slopes {
+        let mut sl = Slopes::new(forms(), cyclic, false);
+        let base = base_at(q, w);
+        sl.keep_base([&base[0], &base[1], &base[2], &base[3]]);
+        sl.differentiate(q, w, eval);
+        sl
+    }
+
+    #[test]
+    fn speed_columns_follow_from_the_mass_matrix() {
+        let (q, w) = ([0.3, 0.9], [1.5, -0.7]);
+        let mut sl = taken_at(&q, &w, Vec::new());
+        for faster in [w, [-0.4, 2.5]] {
+            sl.speed_columns(&faster);
+            for (model, form) in forms().iter().enumerate() {
+                let want = speed_slopes(&q, &faster, form);
+                for (got, want) in sl.db_dw[model].iter().zip(want) {
+                    assert!((got - want).abs() < 1e-6, "model {model}: {got} vs {want}");
+                }
+            }
+        }
+        // and the q columns are the differences: dH_00/dq_1 = -2 b f_0 sin q_1
+        let want = -2.0 * ARM.1 * 0.5 * q[1].sin();
+        assert!((sl.dh_dq[0][4] - want).abs() < 1e-6);
+    }
+
+    #[test]
+    fn cyclic_coordinates_take_no_differences() {
+        let (q, w) = ([0.3, 0.9], [1.5, -0.7]);
+        let mut sl = Slopes::new(forms(), vec![0], false);
+        let base = base_at(&q, &w);
+        sl.keep_base([&base[0], &base[1], &base[2], &base[3]]);
+        let mut perturbed = Vec::new();
+        sl.differentiate(&q, &w, |q, w, out| {
+            perturbed.push(q.to_vec());
+            eval(q, w, out);
+        });
+        assert_eq!(perturbed.len(), 1);
+        assert_eq!(perturbed[0][0], q[0], "q_0 is never moved");
+        assert!(sl.dh_dq[0][..4].iter().all(|d| *d == 0.0));
     }
 
     #[test]
     fn differences_are_kept_until_the_mechanism_moves() {
         let (q, w) = ([0.5, -1.0], [2.0, 0.5]);
-        let mut sl = Slopes::new(2);
-        assert_eq!(sl.stale(&q, &w), Refresh::All);
-        let mut base = [vec![0.0; 4], vec![0.0; 2], vec![0.0; 4], vec![0.0; 2]];
-        eval(&q, &w, &mut base);
-        sl.keep_base([&base[0], &base[1], &base[2], &base[3]]);
-        sl.differentiate(&q, &w, Refresh::All, eval);
-        for model in 0..2 {
-            // dH_00/dq_0 = 2 q_0, db_1/dq_1 = qdot_1^2, db_0/dqdot_0 = 2 q_0 qdot_0
-            assert!((sl.dh_dq[model][0] - 1.0).abs() < 1e-6);
-            assert!((sl.db_dq[model][3] - 0.25).abs() < 1e-6);
-            assert!((sl.db_dw[model][0] - 2.0).abs() < 1e-6);
-            assert!(sl.db_dq[model][1].abs() < 1e-12, "no cross terms");
-        }
-        assert_eq!(sl.stale(&[0.5 + 0.9 * REFRESH, -1.0], &w), Refresh::Keep);
-        assert_eq!(sl.stale(&[0.5, -1.1], &w), Refresh::All);
-        let faster = [2.0 + 1.1 * REFRESH, 0.5];
-        assert_eq!(sl.stale(&q, &faster), Refresh::Speed);
-        // only the qdot columns move; the q columns stay where they were taken
-        let mut base_faster = base.clone();
-        eval(&q, &faster, &mut base_faster);
-        let kept = [
-            &base_faster[0][..],
-            &base_faster[1],
-            &base_faster[2],
-            &base_faster[3],
-        ];
-        sl.keep_base(kept);
-        sl.differentiate(&q, &faster, Refresh::Speed, eval);
-        for model in 0..2 {
-            assert!((sl.db_dw[model][0] - 2.0 * 0.5 * faster[0]).abs() < 1e-6);
-            assert!((sl.db_dq[model][0] - 4.0).abs() < 1e-6, "q columns kept");
-        }
-        assert_eq!(sl.stale(&q, &faster), Refresh::Keep);
-        assert_eq!(sl.stale(&q, &[2.0 + 4.1 * REFRESH, 0.5]), Refresh::All);
+        assert!(Slopes::new(forms(), Vec::new(), false).stale(&q, &w));
+        let sl = taken_at(&q, &w, Vec::new());
+        assert!(!sl.stale(&[0.5 + 0.9 * REFRESH, -1.0], &w));
+        assert!(sl.stale(&[0.5, -1.1], &w));
+        assert!(!sl.stale(&q, &[2.0 + 3.9 * REFRESH, 0.5]));
+        assert!(sl.stale(&q, &[2.0 + 4.1 * REFRESH, 0.5]));
     }
 }
