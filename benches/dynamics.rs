@@ -1,10 +1,10 @@
 //! One evaluation of M_A, C_A qdot_a + g_A for the Nachi arm (five moving bodies, n_a = 3) at
 //! IK(P1): what the closed-loop simulator pays per right-hand side.
 //!
-//! `cargo bench --bench dynamics`: median 485 ns on this machine (2 cores shared with other
-//! builds, load average 2.5; 770 ns at load 5). Callgrind: 7750 instructions per call.
-//! Alternating between two positions, as here since the tree skips its kinematics when q
-//! repeats: 524 ns; at a repeated q (the Jacobian's velocity differences): 201 ns.
+//! `cargo bench --bench dynamics`: median 456 ns on this machine (473 ns for the previous
+//! version, which also kept M for calls at a repeated q, in the same session). Alternating
+//! between two positions, as here, since the tree skips its kinematics when q repeats, which
+//! a right-hand side never does.
 
 #[path = "../tests/dynamics_common/mod.rs"]
 mod dynamics_common;
@@ -18,8 +18,8 @@ use servopt::model::{solve_ik, ActuatedModel};
 fn mass_and_bias(c: &mut Criterion) {
     let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
     let qa = solve_ik(&mut model, P1, &SEED_P1, 1e-10).unwrap().qa;
-    // two positions in turn: the tree skips its kinematics when q repeats (the Jacobian's
-    // velocity differences), which a right-hand side never does
+    // two positions in turn: the tree skips its kinematics when q repeats, which a
+    // right-hand side never does
     let nearby: Vec<f64> = qa.iter().map(|q| q + 1e-3).collect();
     let positions = [qa, nearby];
     let dqa = [0.4, -0.3, 0.8];
@@ -30,17 +30,6 @@ fn mass_and_bias(c: &mut Criterion) {
             k ^= 1;
             let qa = &positions[k];
             model.mass_and_bias(black_box(qa), black_box(&dqa), &mut m_a, &mut h_a);
-            black_box((&m_a, &h_a));
-        })
-    });
-    c.bench_function("nachi mass_and_bias, same q", |b| {
-        b.iter(|| {
-            model.mass_and_bias(
-                black_box(&positions[0]),
-                black_box(&dqa),
-                &mut m_a,
-                &mut h_a,
-            );
             black_box((&m_a, &h_a));
         })
     });

@@ -1,7 +1,9 @@
 //! One full evaluation of a design on the paper's scenario in fast mode, one core: what the
 //! optimizer pays 130,000 times in the paper's run (issue goal: median <= 1 ms, 5 ms worst).
 //! Besides a hand-picked feasible design: the random design of median step count, the one
-//! with the most steps, and all 32 in a row.
+//! with the most steps, all 32 in a row, and each of the 32 on its own (`random_each/k`, whose
+//! median over k is the median random design's time; `target/criterion/random_each/*/new/
+//! estimates.json` hold the per-design medians).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
@@ -68,6 +70,15 @@ fn bench(c: &mut Criterion) {
     c.bench_function("evaluate_random_worst_fast", |b| {
         b.iter(|| ev.evaluate(black_box(worst.1), Mode::Fast, None))
     });
+    let mut each = c.benchmark_group("random_each");
+    each.warm_up_time(std::time::Duration::from_millis(300))
+        .measurement_time(std::time::Duration::from_secs(1));
+    for (k, d) in designs.iter().enumerate() {
+        each.bench_function(k.to_string(), |b| {
+            b.iter(|| ev.evaluate(black_box(d), Mode::Fast, None))
+        });
+    }
+    each.finish();
     c.bench_function("evaluate_random_fast_x32", |b| {
         b.iter(|| {
             designs
