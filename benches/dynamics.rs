@@ -3,8 +3,7 @@
 //!
 //! `cargo bench --bench dynamics`: median 456 ns on this machine (473 ns for the previous
 //! version, which also kept M for calls at a repeated q, in the same session). Alternating
-//! between two positions, as here, since the tree skips its kinematics when q repeats, which
-//! a right-hand side never does.
+//! between two positions, as a right-hand side sees them.
 
 #[path = "../tests/dynamics_common/mod.rs"]
 mod dynamics_common;
@@ -18,8 +17,7 @@ use servopt::model::{solve_ik, ActuatedModel};
 fn mass_and_bias(c: &mut Criterion) {
     let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
     let qa = solve_ik(&mut model, P1, &SEED_P1, 1e-10).unwrap().qa;
-    // two positions in turn: the tree skips its kinematics when q repeats, which a
-    // right-hand side never does
+    // two positions in turn, as the integrator's stages give them
     let nearby: Vec<f64> = qa.iter().map(|q| q + 1e-3).collect();
     let positions = [qa, nearby];
     let dqa = [0.4, -0.3, 0.8];

@@ -303,8 +303,8 @@ fn actuated_model_is_the_psi_projection_of_the_tree() {
     }
 }
 
-/// The tree reuses its kinematics when q repeats; whatever came before, every call must equal
-/// a fresh model's, bit for bit (including after a call that skipped the inertias).
+/// The model keeps work buffers between calls; whatever came before (the same q again, or a
+/// call that skipped the inertias), every call must equal a fresh model's, bit for bit.
 #[test]
 fn calls_at_a_repeated_position_equal_a_fresh_models() {
     let robot = nachi_robot();

@@ -92,19 +92,6 @@ pub struct TreeModel {
     tcp_link: usize,
     tcp_offset: Vec3,
     state: Vec<State>,
-    /// What `state` and `mass` hold, so that a call at the same q skips the kinematics.
-    memo: Memo,
-}
-
-/// The position the body states were last computed at: calls at the same q (inverse
-/// kinematics asks for the tool point and its Jacobian there, say) reuse the poses and
-/// inertias of the call before, bit for bit.
-#[derive(Debug, Clone, Default)]
-struct Memo {
-    q: Vec<f64>,
-    /// The poses at `q` are valid, and with them the world-frame inertias if `inertias`.
-    posed: bool,
-    inertias: bool,
 }
 
 impl TreeModel {
@@ -135,7 +122,6 @@ impl TreeModel {
             tcp_link: robot.tcp.link,
             tcp_offset: vec3(robot.tcp.offset),
             state: vec![State::default(); n],
-            memo: Memo::default(),
         })
     }
 
@@ -299,14 +285,6 @@ impl TreeModel {
     /// Body poses, joint subspaces and (if `inertias`) world-frame inertias at q.
     fn update(&mut self, q: &[f64], inertias: bool) {
         assert_eq!(q.len(), self.bodies.len(), "joint position vector");
-        let memo = &mut self.memo;
-        if memo.posed && memo.q == q && (memo.inertias || !inertias) {
-            return;
-        }
-        memo.q.clear();
-        memo.q.extend_from_slice(q);
-        memo.posed = true;
-        memo.inertias = inertias;
         for (i, (b, &qi)) in self.bodies.iter().zip(q).enumerate() {
             let (rot, org) = match b.parent {
                 Some(p) => (self.state[p].rotation, self.state[p].origin),
