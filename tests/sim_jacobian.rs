@@ -8,6 +8,7 @@ use servopt::scenario::Reference;
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use servopt::sim::integrate::{OdeSystem, StiffSystem};
 use servopt::sim::motion::Motion;
+use servopt::sim::step_matrix::BlockStep;
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (not a
 /// physical arm: only smoothness and the Lagrangian form matter here); `load` scales it, for a
@@ -132,6 +133,13 @@ fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
     let mut jac = vec![0.0; dim * core];
     cl.jacobian(t, &x, &mut jac);
     let pattern = cl.jacobian_pattern();
+    // the step matrix's block elimination reads the core rows of J at these entries only
+    for &(r, c) in pattern.iter().filter(|(r, _)| *r < core) {
+        assert!(
+            BlockStep::covers(cl.layout(), r, c),
+            "({r}, {c}) is outside the step matrix's blocks"
+        );
+    }
     let (mut fp, mut fm) = (vec![0.0; dim], vec![0.0; dim]);
     for c in 0..core {
         let h = 1e-6 * (1.0 + x[c].abs());

@@ -14,6 +14,7 @@ use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StiffSystem};
 use crate::sim::motion::Motion;
 use crate::sim::slopes::{Evaluated, MotorSide, Slopes};
+use crate::sim::step_matrix::BlockStep;
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
 pub trait Mechanics {
@@ -477,26 +478,11 @@ impl<M: Mechanics> OdeSystem for ClosedLoop<M> {
 }
 
 impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
-    /// q, z_d, i_d, z_q and i_q on their diagonals, then the dense n_a x n_a block of qdot
-    /// with pivoting. With c = 1/(gamma h), the pivots are c for q, z_d and z_q (their rows
-    /// of J have no diagonal), c + (K_p + R)/L + K_I/(L c) for i_d, and for i_q that plus
-    /// the omega_e^2 term i_d leaves behind: never below c, whatever the gains (all >= 0).
-    /// The fill-in stays inside each joint's chain and the qdot columns. With i_q in the
-    /// pivoted block instead (a 2 n_a block), a solve took 120 updates instead of 93.
-    fn elimination_order(&self) -> (Vec<usize>, usize) {
-        let l = self.layout;
-        let mut order = Vec::with_capacity(l.core());
-        for block in [
-            Layout::q,
-            Layout::zd,
-            Layout::id,
-            Layout::zq,
-            Layout::iq,
-            Layout::w,
-        ] {
-            order.extend((0..l.n).map(|k| block(l, k)));
-        }
-        (order, 5 * l.n)
+    type StepMatrix = BlockStep;
+
+    /// Block elimination onto the joint speeds (`crate::sim::step_matrix`).
+    fn step_matrix(&self) -> BlockStep {
+        BlockStep::new(self.layout)
     }
 
     /// The Jacobian of the core states and the quadratures: analytic in the electrical and

@@ -19,26 +19,28 @@ pub trait OdeSystem {
 
 /// A system that can also give (an approximation of) its Jacobian over the core states.
 pub trait StiffSystem: OdeSystem {
+    type StepMatrix: StepMatrix;
     /// df/dx over the core states: row-major dim x core_dim. The quadratures' rows say how
     /// their integrands move with the core states; without them a quadrature would be summed
     /// from the stiff stages' values, which a Rosenbrock method does not make accurate.
     /// Only the entries of [`StiffSystem::jacobian_pattern`] are read: the others may be left
     /// as they are.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]);
-    /// An order of the core states for eliminating (I/(gamma h) - J), and how many of the
-    /// first states in that order may be eliminated on their own diagonal without pivoting.
-    /// The default is the natural order with full partial pivoting.
-    fn elimination_order(&self) -> (Vec<usize>, usize) {
-        ((0..self.core_dim()).collect(), 0)
-    }
+    /// The solver of (c I - J) over the core states, for J as [`StiffSystem::jacobian`]
+    /// writes it: the system knows its structure.
+    fn step_matrix(&self) -> Self::StepMatrix;
     /// The (row, col) entries that [`StiffSystem::jacobian`] may set; the rest stay zero.
-    /// The default is dense.
-    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        let core = self.core_dim();
-        (0..self.dim())
-            .flat_map(|i| (0..core).map(move |j| (i, j)))
-            .collect()
-    }
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)>;
+}
+
+/// The step matrix of a linearly implicit method, c I - J (c = 1/(gamma h)), over the core
+/// states.
+pub trait StepMatrix {
+    /// Factors c I - J, with J row-major `dim x core_dim` as [`StiffSystem::jacobian`] wrote
+    /// it. Returns false when the matrix is singular or not finite.
+    fn factor(&mut self, c: f64, jac: &[f64]) -> bool;
+    /// Solves (c I - J) x = b in place over the core states, with the last factors.
+    fn solve(&mut self, b: &mut [f64]);
 }
 
 /// One method: takes a step of size h from (t, x) with f(t, x) = fx, writes the new state and

@@ -8,6 +8,7 @@ pub mod metrics;
 pub mod motion;
 pub mod rosenbrock;
 pub mod slopes;
+pub mod step_matrix;
 pub mod trace;
 
 use closed_loop::{ClosedLoop, Mechanics};

@@ -6,7 +6,8 @@
 //! - the current loops are stiff (L/(R + K_p) down to microseconds) while the task lasts 8 s,
 //!   so an explicit method would be bound by stability, not accuracy, to 10^5+ steps;
 //! - it is L-stable and stiffly accurate, so the fast electrical modes are damped, not rung;
-//! - it is linearly implicit: one LU of (I/(gamma h) - J) per step and no Newton iteration,
+//! - it is linearly implicit: one factorization of (I/(gamma h) - J) per step (by the
+//!   system's own block elimination, `crate::sim::step_matrix`) and no Newton iteration,
 //!   which matters when each evaluation must cost well under a millisecond;
 //! - as a W-method it keeps order 3 with an *approximate* Jacobian, so the expensive part of
 //!   J (the mechanism's dH/dq, Coriolis and gravity stiffness) can be kept over several steps
@@ -30,8 +31,7 @@
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
 
-use crate::sim::integrate::{Stepper, StiffSystem};
-use crate::sim::linalg::SparseLu;
+use crate::sim::integrate::{StepMatrix, Stepper, StiffSystem};
 
 const S: usize = 4;
 const GAMMA: f64 = 4.3586652150845900e-1;
@@ -116,13 +116,11 @@ fn transform() -> Transformed {
 }
 
 /// ROS34PW2 with its work buffers.
-pub struct Rosenbrock {
+pub struct Rosenbrock<W> {
     tab: Transformed,
     jac: Vec<f64>,
-    /// W = I/(gamma h) - J in the system's elimination order, and its factors.
-    w: SparseLu,
-    /// Where each core entry of J goes in W: (index in W, index in J).
-    entries: Vec<(usize, usize)>,
+    /// W = I/(gamma h) - J, factored by the system's own solver.
+    w: W,
     /// The quadratures' rows of J: (quadrature, core state, index in J).
     quadrature_entries: Vec<(usize, usize, usize)>,
     u: Vec<Vec<f64>>,
@@ -131,59 +129,28 @@ pub struct Rosenbrock {
     h_factored: f64,
 }
 
-impl Rosenbrock {
-    pub fn new<Sys: StiffSystem>(sys: &Sys) -> Self {
+impl<W: StepMatrix> Rosenbrock<W> {
+    pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys) -> Self {
         let (dim, core) = (sys.dim(), sys.core_dim());
-        let (order, fixed) = sys.elimination_order();
-        let mut position = vec![0; core];
-        for (i, &p) in order.iter().enumerate() {
-            position[p] = i;
-        }
-        let (pattern, quadratures): (Vec<_>, Vec<_>) = sys
+        let quadrature_entries = sys
             .jacobian_pattern()
             .into_iter()
-            .partition(|&(r, _)| r < core);
-        let entries = pattern
-            .iter()
-            .map(|&(r, c)| (position[r] * core + position[c], r * core + c))
-            .collect();
-        let permuted_pattern: Vec<(usize, usize)> = pattern
-            .iter()
-            .map(|&(r, c)| (position[r], position[c]))
-            .collect();
-        let quadrature_entries = quadratures
-            .iter()
-            .map(|&(r, c)| (r - core, c, r * core + c))
+            .filter(|&(r, _)| r >= core)
+            .map(|(r, c)| (r - core, c, r * core + c))
             .collect();
         Rosenbrock {
             tab: transform(),
             jac: vec![0.0; dim * core],
-            w: SparseLu::new(core, fixed, &permuted_pattern).with_slots(&order),
-            entries,
+            w: sys.step_matrix(),
             quadrature_entries,
             u: vec![vec![0.0; dim]; S],
             stage: vec![0.0; dim],
             h_factored: f64::NAN,
         }
     }
-
-    /// Factors W = I/(gamma h) - J, in the system's elimination order.
-    fn factor(&mut self, h: f64, nc: usize) -> bool {
-        let c = 1.0 / (GAMMA * h);
-        self.w.clear();
-        let w = self.w.matrix_mut();
-        for &(dst, src) in &self.entries {
-            w[dst] = -self.jac[src];
-        }
-        for i in 0..nc {
-            w[i * nc + i] += c;
-        }
-        self.h_factored = h;
-        self.w.factor()
-    }
 }
 
-impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
+impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
     fn embedded_order(&self) -> f64 {
         2.0
     }
@@ -204,8 +171,12 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock {
             sys.jacobian(t, x, &mut self.jac);
             self.h_factored = f64::NAN;
         }
-        if self.h_factored != h && !self.factor(h, nc) {
-            return false;
+        if self.h_factored != h {
+            if !self.w.factor(1.0 / (GAMMA * h), &self.jac) {
+                self.h_factored = f64::NAN;
+                return false;
+            }
+            self.h_factored = h;
         }
         for i in 0..S {
             let (done, rest) = self.u.split_at_mut(i);
