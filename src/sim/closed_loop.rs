@@ -253,7 +253,8 @@ pub struct ClosedLoop<M: Mechanics> {
     scratch: Vec<f64>,
     /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
     scales: Vec<f64>,
-    /// Where [`StiffSystem::jacobian`] writes, as indices into J: only these are cleared.
+    /// Where [`StiffSystem::jacobian`] writes, as indices into J (zeroed when J cannot be
+    /// formed).
     pattern: Vec<usize>,
 }
 
@@ -498,29 +499,34 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
     /// 10 % high while its states were right.
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
         let nc = self.layout.core();
-        // the rest of J is never written, so it keeps the zeros it started with
-        for &k in &self.pattern {
-            jac[k] = 0.0;
-        }
         // The integrator asks for J right where it last evaluated f: reuse that evaluation.
         if !(self.last_t == t && self.last_x == x) {
             let mut dx = std::mem::take(&mut self.scratch);
             let ok = self.evaluate(t, x, &mut dx);
             self.scratch = dx;
             if !ok {
+                // no J here: a zero one, and the step that follows fails on f anyway
+                for &k in &self.pattern {
+                    jac[k] = 0.0;
+                }
                 return;
             }
         }
         self.mechanism_slopes(x);
-        self.jacobian_entries(x, |r, c, v| jac[r * nc + c] += v);
+        // every entry of the pattern is emitted exactly once, and the rest of J keeps the
+        // zeros it started with
+        self.jacobian_entries(x, |r, c, v| jac[r * nc + c] = v);
     }
 
     /// Every entry [`StiffSystem::jacobian`] writes, whatever its value here.
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
         let mut pattern = Vec::new();
         self.jacobian_entries(&self.initial_state(), |r, c, _| pattern.push((r, c)));
+        let emitted = pattern.len();
         pattern.sort_unstable();
         pattern.dedup();
+        // `jacobian` writes each entry rather than adding to it
+        assert_eq!(pattern.len(), emitted, "a Jacobian entry emitted twice");
         pattern
     }
 }
@@ -557,7 +563,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         self.ws.slopes = sl;
     }
 
-    /// The Jacobian's entries as (row, col, value) contributions, to be summed. Reads H^-1 and
+    /// The Jacobian's entries as (row, col, value), each once. Reads H^-1 and
     /// the signals of the last evaluation; the positions do not depend on them, so the same
     /// walk gives [`StiffSystem::jacobian_pattern`].
     fn jacobian_entries(&self, x: &[f64], mut emit: impl FnMut(usize, usize, f64)) {
@@ -571,6 +577,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             let (iq, id) = (x[l.iq(i)], x[l.id(i)]);
             let omega_e = m.pole_pairs * self.sig.motor_speed[i];
             let back_emf = m.pole_pairs * d.plant.ratio;
+            let back_emf_row = -back_emf * (m.ld * id + m.flux) / m.lq;
             emit(l.q(i), l.w(i), 1.0);
             for j in 0..n {
                 let dj = &self.drives[j];
@@ -586,7 +593,9 @@ impl<M: Mechanics> ClosedLoop<M> {
                 let diq_dq = c * sl.torque_ref_dq[i * n + j];
                 let diq_dw = c * sl.torque_ref_dw[i * n + j];
                 emit(l.iq(i), l.q(j), g.kp_q * diq_dq / m.lq);
-                emit(l.iq(i), l.w(j), g.kp_q * diq_dw / m.lq);
+                // on its own speed, i_q's row also has the back-EMF term
+                let own = if i == j { back_emf_row } else { 0.0 };
+                emit(l.iq(i), l.w(j), g.kp_q * diq_dw / m.lq + own);
                 emit(l.zq(i), l.q(j), diq_dq);
                 emit(l.zq(i), l.w(j), diq_dw);
                 let vq2 = 2.0 * self.sig.vq[i] * g.kp_q;
@@ -594,7 +603,6 @@ impl<M: Mechanics> ClosedLoop<M> {
                 emit(l.voltage_sq(i), l.w(j), vq2 * diq_dw);
             }
             self.quadrature_entries(i, x, &mut emit);
-            emit(l.iq(i), l.w(i), -back_emf * (m.ld * id + m.flux) / m.lq);
             emit(l.iq(i), l.iq(i), -(g.kp_q + m.resistance) / m.lq);
             emit(l.iq(i), l.id(i), -omega_e * m.ld / m.lq);
             emit(l.iq(i), l.zq(i), g.ki_q / m.lq);
