@@ -121,8 +121,10 @@ pub struct Rosenbrock<W> {
     jac: Vec<f64>,
     /// W = I/(gamma h) - J, factored by the system's own solver.
     w: W,
-    /// The quadratures' rows of J: (quadrature, core state, index in J).
+    /// The quadratures' rows of J: (quadrature, core state, index in J), and their values
+    /// at the current point, gathered once for the four stages.
     quadrature_entries: Vec<(usize, usize, usize)>,
+    quadrature_jac: Vec<f64>,
     u: Vec<Vec<f64>>,
     stage: Vec<f64>,
     /// Step size that `w` was factored for (NaN when it must be refactored).
@@ -137,8 +139,9 @@ impl<W: StepMatrix> Rosenbrock<W> {
             .into_iter()
             .filter(|&(r, _)| r >= core)
             .map(|(r, c)| (r - core, c, r * core + c))
-            .collect();
+            .collect::<Vec<_>>();
         Rosenbrock {
+            quadrature_jac: vec![0.0; quadrature_entries.len()],
             tab: transform(),
             jac: vec![0.0; dim * core],
             w: sys.step_matrix(),
@@ -169,6 +172,9 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
         let nc = sys.core_dim();
         if new_point {
             sys.jacobian(t, x, &mut self.jac);
+            for (g, &(_, _, k)) in self.quadrature_jac.iter_mut().zip(&self.quadrature_entries) {
+                *g = self.jac[k];
+            }
             self.h_factored = f64::NAN;
         }
         if self.h_factored != h {
@@ -185,8 +191,9 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
             if i == 0 {
                 ui.copy_from_slice(fx);
             } else {
+                // only the core: f never reads the quadratures (`OdeSystem`)
                 let a = self.tab.a[i];
-                combine(&mut self.stage, Some(x), &a[..i], done);
+                combine(&mut self.stage[..nc], Some(&x[..nc]), &a[..i], done);
                 if !sys.rhs(t + self.tab.alpha[i] * h, &self.stage, ui) {
                     return false;
                 }
@@ -198,8 +205,8 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
             // u = gamma h (rhs + G u_core).
             let (core, quad) = ui.split_at_mut(nc);
             self.w.solve(core);
-            for &(q, c, k) in &self.quadrature_entries {
-                quad[q] += self.jac[k] * core[c];
+            for (&(q, c, _), g) in self.quadrature_entries.iter().zip(&self.quadrature_jac) {
+                quad[q] += g * core[c];
             }
             quad.iter_mut().for_each(|q| *q *= GAMMA * h);
         }
