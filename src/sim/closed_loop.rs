@@ -253,9 +253,6 @@ pub struct ClosedLoop<M: Mechanics> {
     scratch: Vec<f64>,
     /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
     scales: Vec<f64>,
-    /// Where [`StiffSystem::jacobian`] writes, as indices into J (zeroed when J cannot be
-    /// formed).
-    pattern: Vec<usize>,
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
@@ -282,7 +279,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         ];
         let shared = nominal.is_none() && drives.iter().all(|d| d.plant == d.nominal);
         let slopes = Slopes::new(forms, cyclic, shared);
-        let mut cl = ClosedLoop {
+        ClosedLoop {
             layout,
             plant,
             nominal,
@@ -311,15 +308,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             last_x: z(layout.dim()),
             scratch: z(layout.dim()),
             sig: Signals::new(n),
-            pattern: Vec::new(),
-        };
-        let core = layout.core();
-        cl.pattern = cl
-            .jacobian_pattern()
-            .iter()
-            .map(|&(r, c)| r * core + c)
-            .collect();
-        cl
+        }
     }
 
     pub fn layout(&self) -> Layout {
@@ -505,10 +494,8 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
             let ok = self.evaluate(t, x, &mut dx);
             self.scratch = dx;
             if !ok {
-                // no J here: a zero one, and the step that follows fails on f anyway
-                for &k in &self.pattern {
-                    jac[k] = 0.0;
-                }
+                // J stays the last point's: any J serves a W-method, and the step that
+                // follows fails on f anyway
                 return;
             }
         }
