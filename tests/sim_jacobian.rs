@@ -8,7 +8,7 @@ use servopt::scenario::Reference;
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use servopt::sim::integrate::{OdeSystem, StiffSystem};
 use servopt::sim::motion::Motion;
-use servopt::sim::step_matrix::BlockStep;
+use servopt::sim::step_matrix;
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (not a
 /// physical arm: only smoothness and the Lagrangian form matter here); `load` scales it, for a
@@ -136,7 +136,7 @@ fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
     // the step matrix's block elimination reads the core rows of J at these entries only
     for &(r, c) in pattern.iter().filter(|(r, _)| *r < core) {
         assert!(
-            BlockStep::covers(cl.layout(), r, c),
+            step_matrix::covers(cl.layout(), r, c),
             "({r}, {c}) is outside the step matrix's blocks"
         );
     }

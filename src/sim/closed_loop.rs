@@ -11,10 +11,9 @@
 use crate::model::control::{computed_torque, pi_voltage, JointGains};
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
-use crate::sim::integrate::{OdeSystem, StiffSystem};
+use crate::sim::integrate::{OdeSystem, StepMatrix, StiffSystem};
 use crate::sim::motion::Motion;
 use crate::sim::slopes::{Evaluated, MotorSide, Slopes};
-use crate::sim::step_matrix::BlockStep;
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
 pub trait Mechanics {
@@ -468,11 +467,11 @@ impl<M: Mechanics> OdeSystem for ClosedLoop<M> {
 }
 
 impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
-    type StepMatrix = BlockStep;
+    type StepMatrix = Box<dyn StepMatrix>;
 
     /// Block elimination onto the joint speeds (`crate::sim::step_matrix`).
-    fn step_matrix(&self) -> BlockStep {
-        BlockStep::new(self.layout)
+    fn step_matrix(&self) -> Box<dyn StepMatrix> {
+        crate::sim::step_matrix::for_layout(self.layout)
     }
 
     /// The Jacobian of the core states and the quadratures: analytic in the electrical and

@@ -43,6 +43,17 @@ pub trait StepMatrix {
     fn solve(&mut self, b: &mut [f64]);
 }
 
+/// A step matrix chosen at run time (its size picks the compiled one).
+impl<T: StepMatrix + ?Sized> StepMatrix for Box<T> {
+    fn factor(&mut self, c: f64, jac: &[f64]) -> bool {
+        (**self).factor(c, jac)
+    }
+
+    fn solve(&mut self, b: &mut [f64]) {
+        (**self).solve(b)
+    }
+}
+
 /// One method: takes a step of size h from (t, x) with f(t, x) = fx, writes the new state and
 /// the local error estimate.
 pub trait Stepper<S: OdeSystem> {

@@ -52,9 +52,12 @@ struct Chain {
     inv_pq: f64,
 }
 
-/// Factors of W for one c, in the closed loop's state layout.
+/// Factors of W for one c, in the closed loop's state layout. `N` is the number of joints
+/// when it is known at compile time, and 0 for any number: with it known the small loops
+/// unroll, which took the factorizations and solves of `benches/simulate.rs`'s 32 designs
+/// from 107 to 44 million instructions (callgrind). [`for_layout`] picks N.
 #[derive(Debug, Clone)]
-pub struct BlockStep {
+pub struct BlockStep<const N: usize> {
     l: Layout,
     /// 1/c
     c_inv: f64,
@@ -83,8 +86,42 @@ pub struct BlockStep {
     y: Vec<f64>,
 }
 
-impl BlockStep {
+/// The step matrix for `l`: compiled for its number of joints up to 7, the general one beyond.
+pub fn for_layout(l: Layout) -> Box<dyn StepMatrix> {
+    match l.n {
+        1 => Box::new(BlockStep::<1>::new(l)),
+        2 => Box::new(BlockStep::<2>::new(l)),
+        3 => Box::new(BlockStep::<3>::new(l)),
+        4 => Box::new(BlockStep::<4>::new(l)),
+        5 => Box::new(BlockStep::<5>::new(l)),
+        6 => Box::new(BlockStep::<6>::new(l)),
+        7 => Box::new(BlockStep::<7>::new(l)),
+        _ => Box::new(BlockStep::<0>::new(l)),
+    }
+}
+
+/// Whether J may hold an entry at (row, col) of the core states: the structure above.
+pub fn covers(l: Layout, row: usize, col: usize) -> bool {
+    let n = l.n;
+    let (block, i) = (row / n, row % n);
+    let (to, j) = (col / n, col % n);
+    let own = i == j;
+    // blocks in layout order: q, w, iq, id, zq, zd
+    match block {
+        0 => own && to == 1,
+        1 => matches!(to, 0..=3),
+        2 => matches!(to, 0 | 1) || (own && matches!(to, 2..=4)),
+        3 => own && matches!(to, 1 | 2 | 3 | 5),
+        4 => matches!(to, 0 | 1) || (own && to == 2),
+        5 => own && to == 3,
+        _ => false,
+    }
+}
+
+impl<const N: usize> BlockStep<N> {
+    /// Panics if `N` is neither 0 nor the layout's number of joints (a programming error).
     pub fn new(l: Layout) -> Self {
+        assert!(N == 0 || N == l.n, "BlockStep::<{N}> for {} joints", l.n);
         let n = l.n;
         let z = |len: usize| vec![0.0; len];
         BlockStep {
@@ -109,21 +146,10 @@ impl BlockStep {
         }
     }
 
-    /// Whether J may hold an entry at (row, col) of the core states: the structure above.
-    pub fn covers(l: Layout, row: usize, col: usize) -> bool {
-        let n = l.n;
-        let (block, i) = (row / n, row % n);
-        let (to, j) = (col / n, col % n);
-        let own = i == j;
-        // blocks in layout order: q, w, iq, id, zq, zd
-        match block {
-            0 => own && to == 1,
-            1 => matches!(to, 0..=3),
-            2 => matches!(to, 0 | 1) || (own && matches!(to, 2..=4)),
-            3 => own && matches!(to, 1 | 2 | 3 | 5),
-            4 => matches!(to, 0 | 1) || (own && to == 2),
-            5 => own && to == 3,
-            _ => false,
+    /// The layout, with its number of joints a constant when N is one.
+    fn layout(&self) -> Layout {
+        Layout {
+            n: if N == 0 { self.l.n } else { N },
         }
     }
 
@@ -154,9 +180,9 @@ impl BlockStep {
     }
 }
 
-impl StepMatrix for BlockStep {
+impl<const N: usize> StepMatrix for BlockStep<N> {
     fn factor(&mut self, c: f64, jac: &[f64]) -> bool {
-        let l = self.l;
+        let l = self.layout();
         let (n, nc) = (l.n, l.core());
         self.c_inv = 1.0 / c;
         for i in 0..n {
@@ -198,13 +224,14 @@ impl StepMatrix for BlockStep {
     }
 
     fn solve(&mut self, b: &mut [f64]) {
-        let n = self.l.n;
+        let l = self.layout();
+        let n = l.n;
         if n == 0 {
             return;
         }
         let ci = self.c_inv;
         // every per-joint slice cut to n once, so the loops below index without checks
-        let [q, w, iq, id, zq, zd] = blocks(self.l, b);
+        let [q, w, iq, id, zq, zd] = blocks(l, b);
         let ch = &self.chains[..n];
         let (rq, rid) = (&mut self.rq[..n], &mut self.rid[..n]);
         let (rho, y) = (&mut self.rho[..n], &mut self.y[..n]);
@@ -303,7 +330,7 @@ mod tests {
         let mut jac = vec![0.0; nc * nc];
         for r in 0..nc {
             for col in 0..nc {
-                if BlockStep::covers(l, r, col) {
+                if covers(l, r, col) {
                     jac[r * nc + col] = next() * if r == col { 1e4 } else { 50.0 };
                 }
             }
@@ -318,7 +345,7 @@ mod tests {
 
     #[test]
     fn solves_like_a_dense_lu() {
-        for (n, seed) in [(3, 1), (3, 2), (1, 3), (2, 4), (5, 5)] {
+        for (n, seed) in [(3, 1), (3, 2), (1, 3), (2, 4), (5, 5), (9, 6)] {
             let l = Layout { n };
             let nc = l.core();
             let jac = random_jacobian(l, seed);
@@ -333,18 +360,18 @@ mod tests {
                 let mut piv = vec![0; nc];
                 assert!(lu_factor(&mut lu, nc, &mut piv));
                 lu_solve(&lu, nc, &piv, &mut dense);
-                let mut block = BlockStep::new(l);
-                assert!(block.factor(c, &jac));
-                let mut x = b0.clone();
-                block.solve(&mut x);
-                for i in 0..nc {
-                    let r: f64 = (0..nc).map(|k| w[i * nc + k] * x[k]).sum::<f64>() - b0[i];
-                    assert!(r.abs() < 1e-9, "n={n} c={c} row {i}: residual {r}");
-                    let scale = dense[i].abs().max(1e-12);
-                    assert!(
-                        (x[i] - dense[i]).abs() <= 1e-8 * scale.max(1.0),
-                        "n={n} c={c} {i}"
-                    );
+                // the one compiled for n, and the general one
+                let general: Box<dyn StepMatrix> = Box::new(BlockStep::<0>::new(l));
+                for mut block in [for_layout(l), general] {
+                    assert!(block.factor(c, &jac));
+                    let mut x = b0.clone();
+                    block.solve(&mut x);
+                    for i in 0..nc {
+                        let r: f64 = (0..nc).map(|k| w[i * nc + k] * x[k]).sum::<f64>() - b0[i];
+                        assert!(r.abs() < 1e-9, "n={n} c={c} row {i}: residual {r}");
+                        let scale = dense[i].abs().max(1e-12).max(1.0);
+                        assert!((x[i] - dense[i]).abs() <= 1e-8 * scale, "n={n} c={c} {i}");
+                    }
                 }
             }
         }
@@ -356,6 +383,7 @@ mod tests {
         let mut jac = random_jacobian(l, 9);
         let nc = l.core();
         jac[l.iq(1) * nc + l.iq(1)] = f64::NAN;
-        assert!(!BlockStep::new(l).factor(1e3, &jac));
+        assert!(!for_layout(l).factor(1e3, &jac));
+        assert!(!BlockStep::<0>::new(l).factor(1e3, &jac));
     }
 }
