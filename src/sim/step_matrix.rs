@@ -153,7 +153,7 @@ impl<const N: usize> BlockStep<N> {
         }
     }
 
-    /// Reads joint i's chain from J and eliminates it; false when a pivot is not usable.
+    /// Reads joint i's chain from J and eliminates it; `None` when a pivot is not usable.
     fn chain(l: Layout, i: usize, c: f64, jac: &[f64]) -> Option<Chain> {
         let j = |r: usize, col: usize| jac[r * l.core() + col];
         let mut ch = Chain {
