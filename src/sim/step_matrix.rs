@@ -277,26 +277,8 @@ fn row_of(n: usize) -> impl Fn(&[f64], usize) -> &[f64] {
     move |m, i| &m[i * n..(i + 1) * n]
 }
 
-/// a . b over the shorter length. The lengths the paper's arms and most others have get a
-/// fixed-size body that the compiler unrolls: the loop for a runtime length cost more than
-/// its three products (the solve went from 1,360
-/// to 1,150 instructions, callgrind)..
+/// a . b over the shorter length (n for every caller: unrolled when N is compiled).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    match (a.len(), b.len()) {
-        (2, 2) => fixed::<2>(a, b),
-        (3, 3) => fixed::<3>(a, b),
-        (4, 4) => fixed::<4>(a, b),
-        (6, 6) => fixed::<6>(a, b),
-        _ => a.iter().zip(b).map(|(a, b)| a * b).sum(),
-    }
-}
-
-/// The same sum, in the same order, for slices of length N.
-fn fixed<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
-    let (a, b): (&[f64; N], &[f64; N]) = match (a.try_into(), b.try_into()) {
-        (Ok(a), Ok(b)) => (a, b),
-        _ => return a.iter().zip(b).map(|(a, b)| a * b).sum(),
-    };
     a.iter().zip(b).map(|(a, b)| a * b).sum()
 }
 
