@@ -3,7 +3,9 @@
 //! Besides a hand-picked feasible design: the random design of median step count, the one
 //! with the most steps, all 32 in a row, and each of the 32 on its own (`random_each/k`, whose
 //! median over k is the median random design's time; `target/criterion/random_each/*/new/
-//! estimates.json` hold the per-design medians).
+//! estimates.json` hold the per-design medians). All as the search evaluates them, with the
+//! scenario's step budgets; `evaluate_random_worst_unbudgeted` runs the most-stepping design
+//! to the end, as `servopt simulate` does.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
@@ -39,7 +41,9 @@ fn random(ev: &Evaluator, count: usize) -> Vec<Design> {
 
 fn bench(c: &mut Criterion) {
     let loaded = servopt::scenario::load_default().expect("embedded scenario");
-    let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
+    let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
+    ev.budgeted = true;
+    let unbudgeted = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     let d = feasible();
     let o = ev.evaluate(&d, Mode::Fast, None).expect("evaluates");
     eprintln!(
@@ -69,6 +73,13 @@ fn bench(c: &mut Criterion) {
     });
     c.bench_function("evaluate_random_worst_fast", |b| {
         b.iter(|| ev.evaluate(black_box(worst.1), Mode::Fast, None))
+    });
+    let full = unbudgeted
+        .evaluate(worst.1, Mode::Fast, None)
+        .map_or(0, |o| o.steps);
+    eprintln!("most-stepping design without the budgets: {full} steps");
+    c.bench_function("evaluate_random_worst_unbudgeted", |b| {
+        b.iter(|| unbudgeted.evaluate(black_box(worst.1), Mode::Fast, None))
     });
     let mut each = c.benchmark_group("random_each");
     each.warm_up_time(std::time::Duration::from_millis(300))

@@ -630,6 +630,16 @@ fn divergence_factor_at_most_one() {
 }
 
 #[test]
+fn early_stop_beyond_the_step_budget() {
+    refused(
+        "max_steps_infeasible = 1000",
+        "max_steps_infeasible = 30000",
+        "simulation.max_steps_infeasible",
+        "<= simulation.max_steps = 20000 steps",
+    );
+}
+
+#[test]
 fn output_interval_zero() {
     refused(
         "output_interval_s = 0.002",

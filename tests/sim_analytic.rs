@@ -5,8 +5,9 @@ use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::scenario::Reference;
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
+use servopt::sim::metrics::Metrics;
 use servopt::sim::motion::Motion;
-use servopt::sim::{run, Mode, RunEnd, RunSettings};
+use servopt::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
 /// A mechanism with constant inertia and constant gravity torque.
 struct Lumped {
@@ -91,7 +92,7 @@ fn fast_current_loop_recovers_the_second_order_error_dynamics() {
         kind: Reference::Step,
     };
     let mut cl = ClosedLoop::new(mech, None, vec![drive(gains)], motion, &[scale()]);
-    let r = run(&mut cl, &settings(Mode::Fast, 1), None);
+    let r = run(&mut cl, &settings(Mode::Fast, 1), None, None);
     assert_eq!(r.end, RunEnd::Completed);
     let expected = 0.25 * (k2 * k2 + k1) / (2.0 * k1 * k2);
     let rel = (r.metrics.tracking - expected).abs() / expected;
@@ -103,11 +104,11 @@ fn fast_current_loop_recovers_the_second_order_error_dynamics() {
     assert!(r.metrics.joints[0].final_error < 1e-6);
 }
 
-#[test]
-fn fast_and_reference_agree_on_a_coupled_three_joint_plant() {
+/// Three coupled joints with different gains, stepped from rest.
+fn three_joints() -> ClosedLoop<Lumped> {
     let m = vec![320.0, 40.0, -15.0, 40.0, 210.0, 25.0, -15.0, 25.0, 150.0];
-    let mech = || Lumped {
-        m: m.clone(),
+    let mech = Lumped {
+        m,
         g: vec![0.0, 1500.0, -700.0],
     };
     let gains = [
@@ -142,10 +143,14 @@ fn fast_and_reference_agree_on_a_coupled_three_joint_plant() {
         kind: Reference::Step,
     };
     let drives: Vec<Drive> = gains.iter().map(|g| drive(*g)).collect();
-    let mut a = ClosedLoop::new(mech(), None, drives.clone(), motion.clone(), &[scale(); 3]);
-    let mut b = ClosedLoop::new(mech(), None, drives, motion, &[scale(); 3]);
-    let fast = run(&mut a, &settings(Mode::Fast, 3), None);
-    let reference = run(&mut b, &settings(Mode::Reference, 3), None);
+    ClosedLoop::new(mech, None, drives, motion, &[scale(); 3])
+}
+
+#[test]
+fn fast_and_reference_agree_on_a_coupled_three_joint_plant() {
+    let (mut a, mut b) = (three_joints(), three_joints());
+    let fast = run(&mut a, &settings(Mode::Fast, 3), None, None);
+    let reference = run(&mut b, &settings(Mode::Reference, 3), None, None);
     eprintln!(
         "fast: {} steps ({} rejected); reference: {} steps",
         fast.steps, fast.rejected, reference.steps
@@ -169,4 +174,72 @@ fn fast_and_reference_agree_on_a_coupled_three_joint_plant() {
         assert!(close(f.peak_voltage, r.peak_voltage), "{f:?}\n{r:?}");
         assert!(close(f.rms_torque, r.rms_torque), "{f:?}\n{r:?}");
     }
+}
+
+#[test]
+fn metrics_so_far_only_grow_so_an_early_stop_is_sound() {
+    // EarlyStop rests on this: peaks, RMS integrals over [0, t_f] and the settling error can
+    // only grow during a run, so a constraint broken part-way stays broken.
+    let seen = std::cell::RefCell::new(Vec::<Metrics>::new());
+    let record = |m: &Metrics| {
+        seen.borrow_mut().push(m.clone());
+        false
+    };
+    let early = EarlyStop {
+        after: 5,
+        infeasible: &record,
+    };
+    let plain = run(&mut three_joints(), &settings(Mode::Fast, 3), None, None);
+    let watched = run(
+        &mut three_joints(),
+        &settings(Mode::Fast, 3),
+        None,
+        Some(early),
+    );
+    assert_eq!(watched, plain, "a check that never fires changes nothing");
+    let mut seen = seen.into_inner();
+    assert!(seen.len() > 10, "{} checks", seen.len());
+    seen.push(plain.metrics);
+    for pair in seen.windows(2) {
+        assert!(pair[0].t_end < pair[1].t_end);
+        for (a, b) in pair[0].joints.iter().zip(&pair[1].joints) {
+            let grow = [
+                (a.rms_torque, b.rms_torque),
+                (a.peak_torque, b.peak_torque),
+                (a.peak_motor_speed, b.peak_motor_speed),
+                (a.rms_current, b.rms_current),
+                (a.peak_current, b.peak_current),
+                (a.rms_voltage, b.rms_voltage),
+                (a.peak_voltage, b.peak_voltage),
+                (a.peak_load_torque, b.peak_load_torque),
+                (a.settling_error, b.settling_error),
+            ];
+            assert!(grow.iter().all(|(x, y)| x <= y), "{a:?}\n{b:?}");
+        }
+    }
+}
+
+#[test]
+fn an_early_stop_that_fires_ends_the_run_at_its_first_check() {
+    let stop = |_: &Metrics| true;
+    let early = EarlyStop {
+        after: 40,
+        infeasible: &stop,
+    };
+    let r = run(
+        &mut three_joints(),
+        &settings(Mode::Fast, 3),
+        None,
+        Some(early),
+    );
+    let RunEnd::StepLimit { t } = r.end else {
+        panic!("{:?}", r.end)
+    };
+    assert!(t > 0.0 && t < 8.0, "t = {t}");
+    // the first accepted step at or past 40 attempts
+    let attempts = r.steps + r.rejected;
+    assert!(
+        (40..=40 + r.rejected).contains(&attempts),
+        "{attempts} attempts"
+    );
 }

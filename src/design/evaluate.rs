@@ -11,7 +11,7 @@ use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::Metrics;
 use crate::sim::motion::Motion;
 use crate::sim::trace::Trace;
-use crate::sim::{run, Mode, RunEnd, RunSettings};
+use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
 /// Steps of an unbudgeted fast run: only a runaway the divergence test misses gets here.
 const UNBUDGETED_STEPS: usize = 10_000_000;
@@ -59,8 +59,9 @@ impl Objectives {
 pub struct Outcome {
     pub objectives: Objectives,
     pub margins: Vec<Margin>,
-    /// 0 when the run reached t_f; a large negative number when it diverged, scaled by how
-    /// early, so that among unstable designs the longer-lived ones rank better.
+    /// 0 when the run reached t_f; a large negative number when it diverged or a step budget
+    /// stopped it, scaled by how early, so that among such designs the longer-lived ones rank
+    /// better.
     pub completion: f64,
     pub end: RunEnd,
     pub metrics: Metrics,
@@ -97,10 +98,12 @@ pub struct Evaluator<'a> {
     pub goal: Vec<f64>,
     /// IK residuals at P1 and P2, m.
     pub ik_residuals: [f64; 2],
-    /// Step budget of a fast-mode run; `None` runs every design to the end. The search sets
-    /// it (`simulation.max_steps`): there a design that rings for the whole task is not worth
-    /// its 10^5 steps, while a user re-simulating one design wants its real margins.
-    pub step_budget: Option<usize>,
+    /// Whether fast-mode runs keep the search's step budgets; otherwise every design runs to
+    /// the end. The search sets it: there a design that rings for the whole task is not worth
+    /// its 10^4 steps (`simulation.max_steps`), nor one already known to be infeasible its
+    /// thousandth (`simulation.max_steps_infeasible`), while a user re-simulating one design
+    /// wants its real margins.
+    pub budgeted: bool,
     /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
     plant: Option<Robot>,
 }
@@ -127,7 +130,7 @@ impl<'a> Evaluator<'a> {
             ik_residuals: [p1.residual, p2.residual],
             start: p1.qa,
             goal: p2.qa,
-            step_budget: None,
+            budgeted: false,
             plant: plant_robot(scenario),
         })
     }
@@ -146,14 +149,20 @@ impl<'a> Evaluator<'a> {
         let motors = self.motors(design)?;
         let mut cl = self.closed_loop(design, &motors)?;
         let settings = self.run_settings(mode, &motors);
-        let r = run(&mut cl, &settings, trace);
         let travel: Vec<f64> = self
             .start
             .iter()
             .zip(&self.goal)
             .map(|(a, b)| (b - a).abs())
             .collect();
-        let margins = margins(&r.metrics.joints, &motors, self.scenario, &travel);
+        let margins_of = |m: &Metrics| margins(&m.joints, &motors, self.scenario, &travel);
+        let infeasible = |m: &Metrics| margins_of(m).iter().any(|m| m.margin < 0.0);
+        let early = (self.budgeted && mode == Mode::Fast).then_some(EarlyStop {
+            after: self.scenario.simulation.max_steps_infeasible,
+            infeasible: &infeasible,
+        });
+        let r = run(&mut cl, &settings, trace, early);
+        let margins = margins_of(&r.metrics);
         let completion = completion_margin(&r.end, self.scenario.task.final_time);
         let objectives = Objectives {
             energy: finite(r.metrics.energy),
@@ -264,7 +273,11 @@ impl<'a> Evaluator<'a> {
                 .map(|m| f * s.electrical.current_to_amplitude * m.max_current)
                 .collect(),
             speed_limit: motors.iter().map(|m| f * m.max_speed).collect(),
-            max_steps: self.step_budget.unwrap_or(UNBUDGETED_STEPS),
+            max_steps: if self.budgeted {
+                s.simulation.max_steps
+            } else {
+                UNBUDGETED_STEPS
+            },
         }
     }
 }

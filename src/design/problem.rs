@@ -24,7 +24,7 @@ pub struct DesignProblem<'a> {
 impl<'a> DesignProblem<'a> {
     pub fn new(mut evaluator: Evaluator<'a>, mode: Mode) -> Self {
         let s = evaluator.scenario;
-        evaluator.step_budget = Some(s.simulation.max_steps);
+        evaluator.budgeted = true;
         let n = evaluator.n_joints();
         let last = (evaluator.catalog.motors.len() - 1) as f64;
         let mut variables: Vec<Variable> = (0..n)

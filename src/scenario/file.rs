@@ -237,6 +237,9 @@ pub struct SimulationFile {
     pub reference_rtol: f64,
     pub divergence_factor: f64,
     pub max_steps: usize,
+    /// Absent: `max_steps`, i.e. no earlier stop.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps_infeasible: Option<usize>,
     pub output_interval_s: f64,
 }
 

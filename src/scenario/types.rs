@@ -242,6 +242,9 @@ pub struct SimulationSettings {
     pub divergence_factor: f64,
     /// Step budget of one fast-mode run; a run that needs more counts as infeasible.
     pub max_steps: usize,
+    /// During the search, a run that has taken this many steps stops as soon as its margins
+    /// so far show the design infeasible (`crate::sim::EarlyStop`); at most `max_steps`.
+    pub max_steps_infeasible: usize,
     /// Sample interval for exported time series, s.
     pub output_interval: f64,
 }

@@ -93,6 +93,8 @@ pub struct StepView<'a> {
     pub t1: f64,
     pub x1: &'a [f64],
     pub f1: &'a [f64],
+    /// Attempts so far, accepted and rejected, this step's included: what the run has cost.
+    pub attempts: usize,
 }
 
 impl StepView<'_> {
@@ -225,6 +227,7 @@ impl Integration {
                     t1,
                     x1: &self.x_new,
                     f1: &self.f_new,
+                    attempts: self.stats.accepted + self.stats.rejected,
                 };
                 let flow = observe(sys, &view);
                 std::mem::swap(&mut self.x, &mut self.x_new);

@@ -49,7 +49,8 @@ pub enum RunEnd {
     Diverged {
         t: f64,
     },
-    /// The integrator's step budget ran out at time t.
+    /// The integrator's step budget ran out at time t, or the run was stopped by its
+    /// [`EarlyStop`].
     StepLimit {
         t: f64,
     },
@@ -64,11 +65,27 @@ pub struct RunResult {
     pub rejected: usize,
 }
 
+/// Stops a run whose design is already known to be infeasible once it has cost `after`
+/// attempts: the search's budget for the designs it will reject anyway.
+///
+/// Sound because every constraint bounds a quantity that can only grow during a run: a peak,
+/// an integral of a square over [0, t_f] (the RMS of (50)-(52) divides by t_f, not by the time
+/// so far), or the settling error from t_e on. A constraint broken at t is broken at t_f, so
+/// the stop never loses a feasible design.
+pub struct EarlyStop<'a> {
+    /// Attempts (accepted and rejected) after which the metrics so far are first checked, and
+    /// then again after each as many more.
+    pub after: usize,
+    /// Whether metrics so far already break a constraint.
+    pub infeasible: &'a dyn Fn(&Metrics) -> bool,
+}
+
 /// Simulates [0, t_f]; `trace` (if given) is filled at its sampling interval.
 pub fn run<M: Mechanics>(
     cl: &mut ClosedLoop<M>,
     s: &RunSettings,
     trace: Option<&mut Trace>,
+    early: Option<EarlyStop>,
 ) -> RunResult {
     let l = cl.layout();
     match s.mode {
@@ -81,7 +98,7 @@ pub fn run<M: Mechanics>(
                 max_steps: s.max_steps,
             };
             let mut st = rosenbrock::Rosenbrock::new(cl);
-            drive(cl, &mut st, &ctl, s, trace)
+            drive(cl, &mut st, &ctl, s, trace, early)
         }
         Mode::Reference => {
             let ctl = Control {
@@ -92,7 +109,7 @@ pub fn run<M: Mechanics>(
                 max_steps: 100_000_000,
             };
             let mut st = dopri::DormandPrince::new(l.dim());
-            drive(cl, &mut st, &ctl, s, trace)
+            drive(cl, &mut st, &ctl, s, trace, early)
         }
     }
 }
@@ -103,6 +120,7 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
     ctl: &Control,
     s: &RunSettings,
     mut trace: Option<&mut Trace>,
+    early: Option<EarlyStop>,
 ) -> RunResult {
     let l = cl.layout();
     let mut peaks = Peaks::new(l.n);
@@ -117,6 +135,8 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
     let mut scratch = vec![0.0; l.dim()];
     let mut interp = vec![0.0; l.dim()];
     let mut runaway = false;
+    let mut next_check = early.as_ref().map(|e| e.after);
+    let mut known_infeasible = false;
     let mut observe = |sys: &mut ClosedLoop<M>, v: &StepView| {
         peaks.record(
             sys.signals(),
@@ -137,7 +157,14 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
                 tr.push(t, &interp, sys.signals(), l);
             }
         }
-        if runaway {
+        if let (Some(e), Some(at)) = (&early, next_check) {
+            if v.attempts >= at {
+                let so_far = metrics_at(sys, v.x1, &peaks, s.final_time, v.t1);
+                known_infeasible = (e.infeasible)(&so_far);
+                next_check = Some(at + e.after);
+            }
+        }
+        if runaway || known_infeasible {
             Flow::Stop
         } else {
             Flow::Continue
@@ -153,18 +180,29 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
     let end = match ending {
         Ending::Reached => RunEnd::Completed,
         Ending::TooManySteps => RunEnd::StepLimit { t: run.t },
+        Ending::Stopped if known_infeasible => RunEnd::StepLimit { t: run.t },
         Ending::Stopped | Ending::StepTooSmall => RunEnd::Diverged { t: run.t },
     };
-    let final_error: Vec<f64> = (0..l.n)
-        .map(|k| cl.motion().goal[k] - run.x[l.q(k)])
-        .collect();
-    let metrics = Metrics::from_run(&run.x, l, &peaks, s.final_time, run.t, &final_error);
+    let metrics = metrics_at(cl, &run.x, &peaks, s.final_time, run.t);
     RunResult {
         metrics,
         end,
         steps: run.stats.accepted,
         rejected: run.stats.rejected,
     }
+}
+
+/// The metrics of a run that has reached (t, x).
+fn metrics_at<M: Mechanics>(
+    cl: &ClosedLoop<M>,
+    x: &[f64],
+    peaks: &Peaks,
+    final_time: f64,
+    t: f64,
+) -> Metrics {
+    let l = cl.layout();
+    let final_error: Vec<f64> = (0..l.n).map(|k| cl.motion().goal[k] - x[l.q(k)]).collect();
+    Metrics::from_run(x, l, peaks, final_time, t, &final_error)
 }
 
 /// Times the integrator must land on: the end of the reference motion, t_e, and t_f.
@@ -184,11 +222,8 @@ fn breakpoints<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> Vec<f64> {
 }
 
 fn diverged_at_start<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> RunResult {
-    let l = cl.layout();
-    let peaks = Peaks::new(l.n);
-    let x = cl.initial_state();
-    let err: Vec<f64> = (0..l.n).map(|k| cl.motion().goal[k] - x[k]).collect();
-    let metrics = Metrics::from_run(&x, l, &peaks, s.final_time, 0.0, &err);
+    let peaks = Peaks::new(cl.layout().n);
+    let metrics = metrics_at(cl, &cl.initial_state(), &peaks, s.final_time, 0.0);
     RunResult {
         metrics,
         end: RunEnd::Diverged { t: 0.0 },

@@ -53,6 +53,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             reference_rtol: s.simulation.reference_rtol,
             divergence_factor: s.simulation.divergence_factor,
             max_steps: s.simulation.max_steps,
+            max_steps_infeasible: Some(s.simulation.max_steps_infeasible),
             output_interval_s: s.simulation.output_interval,
         },
         plant: PlantFile {

@@ -538,6 +538,13 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         ">= 100 steps",
         f.max_steps,
     );
+    let max_steps_infeasible = f.max_steps_infeasible.unwrap_or(f.max_steps);
+    c.require(
+        (100..=f.max_steps).contains(&max_steps_infeasible),
+        "simulation.max_steps_infeasible",
+        format!(">= 100 and <= simulation.max_steps = {} steps", f.max_steps),
+        max_steps_infeasible,
+    );
     let dt = c.positive("simulation.output_interval_s", f.output_interval_s, "s");
     c.require(
         dt <= final_time,
@@ -550,6 +557,7 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         reference_rtol,
         divergence_factor: factor,
         max_steps: f.max_steps,
+        max_steps_infeasible,
         output_interval: dt,
     }
 }
