@@ -7,28 +7,19 @@
 //! scenario's step budgets; `evaluate_random_worst_unbudgeted` runs the most-stepping design
 //! to the end, as `servopt simulate` does.
 
+#[path = "../tests/design_common/mod.rs"]
+mod design_common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use servopt::design::decision::Design;
 use servopt::design::Evaluator;
-use servopt::model::control::JointGains;
 use servopt::sim::Mode;
 use std::hint::black_box;
 
 fn feasible() -> Design {
-    let g = JointGains {
-        kp_q: 5.0,
-        kp_d: 5.0,
-        ki_q: 500.0,
-        ki_d: 500.0,
-        k1: 1.5,
-        k2: 3.0,
-    };
-    Design {
-        motors: vec![21, 21, 21],
-        gains: vec![g; 3],
-    }
+    design_common::tuned(1.5, 3.0)
 }
 
 /// Designs drawn log-uniformly in the scenario's bounds: what the first generations look like.

@@ -2,24 +2,14 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+mod design_common;
+
 use servopt::design::decision::Design;
 use servopt::design::Evaluator;
-use servopt::model::control::JointGains;
 use servopt::sim::{Mode, RunEnd};
 
 fn feasible() -> Design {
-    let g = JointGains {
-        kp_q: 5.0,
-        kp_d: 5.0,
-        ki_q: 500.0,
-        ki_d: 500.0,
-        k1: 1.5,
-        k2: 3.0,
-    };
-    Design {
-        motors: vec![21, 21, 21],
-        gains: vec![g; 3],
-    }
+    design_common::tuned(1.5, 3.0)
 }
 
 #[test]

@@ -1,25 +1,15 @@
 //! A plant that differs from the controller's model: a heavier payload than the computed-torque
 //! law compensates leaves the steady-state error that (45) predicts is zero for a perfect model.
 
+mod design_common;
+
 use servopt::design::{Design, Evaluator};
-use servopt::model::control::JointGains;
 use servopt::scenario::{parse_catalog, parse_scenario, DEFAULT_SCENARIO_TOML, EMBEDDED_CATALOGS};
 use servopt::sim::Mode;
 
 /// A fast outer loop (poles at -4 and -5 1/s), so the nominal run has settled by t_f.
 fn design() -> Design {
-    let g = JointGains {
-        kp_q: 5.0,
-        kp_d: 5.0,
-        ki_q: 500.0,
-        ki_d: 500.0,
-        k1: 20.0,
-        k2: 9.0,
-    };
-    Design {
-        motors: vec![21, 21, 21],
-        gains: vec![g; 3],
-    }
+    design_common::tuned(20.0, 9.0)
 }
 
 #[test]
