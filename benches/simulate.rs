@@ -5,7 +5,8 @@
 //! median over k is the median random design's time; `target/criterion/random_each/*/new/
 //! estimates.json` hold the per-design medians). All as the search evaluates them, with the
 //! scenario's step budgets; `evaluate_random_worst_unbudgeted` runs the most-stepping design
-//! to the end, as `servopt simulate` does.
+//! to the end, as `servopt simulate` does. `evaluate_slowest_feasible_fast` is the slowest
+//! feasible design the paper-size run met (`slowest-feasible.design.toml`).
 
 #[path = "../tests/design_common/mod.rs"]
 mod design_common;
@@ -14,6 +15,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use servopt::design::decision::Design;
+use servopt::design::file::parse_design;
 use servopt::design::Evaluator;
 use servopt::sim::Mode;
 use std::hint::black_box;
@@ -44,6 +46,17 @@ fn bench(c: &mut Criterion) {
     );
     c.bench_function("evaluate_feasible_fast", |b| {
         b.iter(|| ev.evaluate(black_box(&d), Mode::Fast, None))
+    });
+    let (slow, _) = parse_design(
+        include_str!("slowest-feasible.design.toml"),
+        "benches/slowest-feasible.design.toml",
+        &loaded.scenario,
+        &loaded.catalog,
+    )
+    .expect("design file");
+    // no budget stops a feasible design, so this is the search's slowest feasible evaluation
+    c.bench_function("evaluate_slowest_feasible_fast", |b| {
+        b.iter(|| ev.evaluate(black_box(&slow), Mode::Fast, None))
     });
     let designs = random(&ev, 32);
     let mut by_steps: Vec<(usize, &Design)> = designs
