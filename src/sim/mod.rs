@@ -180,7 +180,8 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
     let end = match ending {
         Ending::Reached => RunEnd::Completed,
         Ending::TooManySteps => RunEnd::StepLimit { t: run.t },
-        Ending::Stopped if known_infeasible => RunEnd::StepLimit { t: run.t },
+        // a runaway is the plainer verdict when both hold at the same step
+        Ending::Stopped if !runaway => RunEnd::StepLimit { t: run.t },
         Ending::Stopped | Ending::StepTooSmall => RunEnd::Diverged { t: run.t },
     };
     let metrics = metrics_at(cl, &run.x, &peaks, s.final_time, run.t);
