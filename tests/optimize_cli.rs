@@ -1,10 +1,16 @@
 //! `servopt optimize` end to end on a small run: the same seed gives the same front at any
-//! thread count, and a resumed run equals an uninterrupted one.
+//! thread count, a resumed run equals an uninterrupted one, and a run does not resume under
+//! an edited scenario.
 
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Output};
 
 fn optimize(out: &Path, extra: &[&str]) {
+    let o = run_optimize(out, extra);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn run_optimize(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "optimize",
         "--seed",
@@ -15,11 +21,10 @@ fn optimize(out: &Path, extra: &[&str]) {
         out.to_str().expect("utf-8"),
     ];
     args.extend_from_slice(extra);
-    let o = Command::new(env!("CARGO_BIN_EXE_servopt"))
+    Command::new(env!("CARGO_BIN_EXE_servopt"))
         .args(&args)
         .output()
-        .expect("runs");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .expect("runs")
 }
 
 fn read(dir: &Path, file: &str) -> String {
@@ -58,4 +63,37 @@ fn resumed_run_equals_an_uninterrupted_one() {
     );
     assert_eq!(read(&straight, "front.csv"), read(&split, "front.csv"));
     assert_eq!(read(&straight, "history.csv"), read(&split, "history.csv"));
+}
+
+#[test]
+fn a_run_does_not_resume_under_an_edited_scenario() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = dir.path().join("run");
+    optimize(&run, &["--generations", "2"]);
+    let edited = dir.path().join("edited.toml");
+    let text = servopt::scenario::DEFAULT_SCENARIO_TOML.replacen(
+        "max_steps_infeasible = 1000",
+        "max_steps_infeasible = 2000",
+        1,
+    );
+    assert_ne!(
+        text,
+        servopt::scenario::DEFAULT_SCENARIO_TOML,
+        "the edit must apply"
+    );
+    std::fs::write(&edited, text).expect("writes");
+    let resume = [
+        "--generations",
+        "4",
+        "--resume",
+        run.to_str().expect("utf-8"),
+    ];
+    let mut args = vec![edited.to_str().expect("utf-8")];
+    args.extend_from_slice(&resume);
+    let o = run_optimize(&run, &args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "resumed under another scenario");
+    assert!(stderr.contains("another problem"), "{stderr}");
+    // the unedited scenario still resumes
+    optimize(&run, &resume);
 }

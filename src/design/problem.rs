@@ -77,6 +77,16 @@ impl Problem for DesignProblem<'_> {
         self.constraint_count()
     }
 
+    /// The scenario and catalog files and the integrator: a run resumed after either file
+    /// changed (or under the other integrator) would mix two problems in one population.
+    fn identity(&self) -> String {
+        let e = &self.evaluator;
+        format!(
+            "scenario {} catalog {} integrator {:?}",
+            e.scenario.hash, e.catalog.hash, self.mode
+        )
+    }
+
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         match self.evaluator.evaluate(&self.design(x), self.mode, None) {
             Ok(o) => Evaluation {

@@ -87,7 +87,8 @@ impl RngState {
     }
 }
 
-/// What the hash covers: the settings that shape the search and the problem's interface.
+/// What the hash covers: the settings that shape the search, the problem's interface and its
+/// [`Problem::identity`].
 /// Threads, the generation limit and the hypervolume bounds are left out on purpose: they
 /// do not change the trajectory, and a resumed run may well change them.
 #[derive(Serialize)]
@@ -101,6 +102,9 @@ struct HashedSetup<'a> {
     variables: &'a [Variable],
     n_objectives: usize,
     n_constraints: usize,
+    /// Left out when empty, so that problems without one keep the hashes they had.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    identity: String,
 }
 
 /// Hex SHA-256 identifying a run's search settings and problem variables.
@@ -116,6 +120,7 @@ pub fn setup_hash<P: Problem + ?Sized>(problem: &P, config: &Config) -> Result<S
         variables,
         n_objectives: problem.n_objectives(),
         n_constraints: problem.n_constraints(),
+        identity: problem.identity(),
     };
     let digest = Sha256::digest(serde_json::to_vec(&setup)?);
     Ok(digest.iter().map(|b| format!("{b:02x}")).collect())

@@ -71,4 +71,9 @@ pub trait Problem: Sync {
     /// Non-finite objectives or constraints are tolerated: the engine counts them as a large
     /// violation, so such designs lose to every finite one.
     fn evaluate(&self, x: &[f64]) -> Evaluation;
+    /// What `evaluate` depends on beyond `x`, as an opaque fingerprint (the hash of the data
+    /// it reads, say): a checkpoint resumes only under the same one. Empty by default.
+    fn identity(&self) -> String {
+        String::new()
+    }
 }
