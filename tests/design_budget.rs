@@ -1,9 +1,9 @@
 //! The search's step budgets: a run stops early only once its design is known infeasible.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 mod design_common;
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use servopt::design::decision::Design;
 use servopt::design::Evaluator;
 use servopt::sim::{Mode, RunEnd};

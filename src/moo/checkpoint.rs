@@ -107,7 +107,7 @@ struct HashedSetup<'a> {
     identity: String,
 }
 
-/// Hex SHA-256 identifying a run's search settings and problem variables.
+/// Hex SHA-256 identifying a run's search settings, problem variables and problem identity.
 pub fn setup_hash<P: Problem + ?Sized>(problem: &P, config: &Config) -> Result<String, MooError> {
     let variables = problem.variables();
     let setup = HashedSetup {
