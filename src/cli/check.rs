@@ -1,16 +1,18 @@
-//! `servopt check`: validate a scenario and its catalog, summarise them, lint the catalog.
+//! `servopt check`: validate a scenario and its catalog, run the commands' pre-flight on them
+//! (`crate::design::preflight`), summarise them, lint the catalog.
 //!
-//! Exit status 0 when both files are valid (lint warnings allowed), 1 on any error; errors go
-//! to stderr as `file:line:col: key: expected ..., found ...`.
+//! Exit status 0 when both files are valid and a run would start (warnings allowed), 1 on any
+//! error; errors go to stderr, once each, as `file:line:col: key: expected ..., found ...`.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::process::ExitCode;
 
+use crate::design::preflight::{bytes, preflight, Estimate, Request};
 use crate::scenario::lint::{self, Warning};
-use crate::scenario::{JointKind, Loaded, Scenario, DEFAULT_SCENARIO_FILE};
+use crate::scenario::{Issue, JointKind, Loaded, Scenario, DEFAULT_SCENARIO_FILE};
 
-use super::ScenarioArgs;
+use super::{preflight_error, ScenarioArgs};
 
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct Args {
@@ -19,15 +21,51 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let loaded = args.scenario.load()?;
+    let checked = args.scenario.load_checked()?;
+    let cleared = preflight(&checked, &Request::default()).map_err(preflight_error)?;
+    let loaded = &checked.loaded;
     let warnings = lint::lint_catalog(&loaded.catalog, &loaded.scenario.electrical);
-    print!("{}", summary(&loaded));
+    print!("{}", summary(loaded));
+    println!("          from {}", checked.catalog_origin);
+    print!("{}", sizes(&cleared.estimate));
+    print!("{}", range_report(&checked.warnings));
     print!("{}", lint_report(&warnings));
     println!(
-        "ok: scenario and catalog are valid ({} warnings)",
-        warnings.len()
+        "ok: scenario and catalog are valid and pass the pre-flight ({} warnings)",
+        warnings.len() + checked.warnings.len()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// What a run of this scenario costs, as the pre-flight estimated it.
+fn sizes(e: &Estimate) -> String {
+    format!(
+        "pre-flight  P1 and P2 reached, plant built, every motor mounts on every actuator\n\
+         search      {} x {} generations = {} evaluations, about {} of the {} available ({})\n\
+         time series {} samples, about {}\n",
+        e.population,
+        e.generations,
+        e.evaluations,
+        bytes(e.search_bytes),
+        bytes(u128::from(e.memory)),
+        e.memory_source,
+        e.trace_samples,
+        bytes(e.trace_bytes),
+    )
+}
+
+/// Values outside their usual band ([`crate::scenario::ranges`]), located.
+fn range_report(warnings: &[Issue]) -> String {
+    let mut out = format!(
+        "
+ranges: {} warnings
+",
+        warnings.len()
+    );
+    for w in warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    out
 }
 
 /// What was loaded, in the order a reader checks it.

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::ValueEnum;
 
 use super::ScenarioArgs;
+use crate::design::preflight::Request;
 use crate::design::problem::{engine_config, Overrides};
 use crate::moo::Config;
 use crate::scenario::Scenario;
@@ -38,7 +39,11 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if !std::io::stdout().is_terminal() {
         anyhow::bail!("the explorer needs a terminal; use `servopt optimize` for headless runs");
     }
-    let loaded = args.scenario.load()?;
+    let overrides = Overrides {
+        threads: args.threads,
+        ..Overrides::default()
+    };
+    let loaded = args.scenario.preflight(&Request { overrides })?;
     let config = config(&loaded.scenario, args);
     let options = Options {
         marker: args.marker.symbol(),

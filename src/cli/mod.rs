@@ -15,7 +15,8 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::scenario::{self, Loaded, ScenarioError};
+use crate::design::preflight::{self, PreflightError, Request};
+use crate::scenario::{self, Checked, Loaded, ScenarioError};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -61,6 +62,32 @@ pub struct ScenarioArgs {
 impl ScenarioArgs {
     pub fn load(&self) -> Result<Loaded, ScenarioError> {
         scenario::load(self.scenario.as_deref(), self.catalog.as_deref())
+    }
+
+    /// Load the files and run the pre-flight that `check` runs ([`preflight`]); its warnings
+    /// go to stderr.
+    pub fn preflight(&self, request: &Request) -> anyhow::Result<Loaded> {
+        let checked = self.load_checked()?;
+        let cleared = preflight::preflight(&checked, request).map_err(preflight_error)?;
+        for w in &checked.warnings {
+            eprintln!("servopt: warning: {w}");
+        }
+        for w in &cleared.warnings {
+            eprintln!("servopt: warning: {w}");
+        }
+        Ok(checked.loaded)
+    }
+
+    pub fn load_checked(&self) -> Result<Checked, ScenarioError> {
+        scenario::load_checked(self.scenario.as_deref(), self.catalog.as_deref())
+    }
+}
+
+/// A located file problem stays a [`ScenarioError`], so that it prints bare.
+pub fn preflight_error(e: PreflightError) -> anyhow::Error {
+    match e {
+        PreflightError::Scenario(e) => e.into(),
+        other => other.into(),
     }
 }
 

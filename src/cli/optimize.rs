@@ -13,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::ScenarioArgs;
 use crate::design::front::{front_csv, front_file, history_csv, members, HistoryRow, RunInfo};
+use crate::design::preflight::Request;
 use crate::design::problem::{engine_config, DesignProblem, Overrides};
 use crate::design::Evaluator;
 use crate::moo::{Checkpoint, GenerationReport, Nsga2};
@@ -44,16 +45,16 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let loaded = args.scenario.load()?;
-    let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
-    let evaluator = Evaluator::new(scenario, catalog)?;
-    let problem = DesignProblem::new(evaluator, Mode::Fast);
     let overrides = Overrides {
         seed: args.seed,
         threads: args.threads,
         population: args.population,
         generations: args.generations,
     };
+    let loaded = args.scenario.preflight(&Request { overrides })?;
+    let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
+    let evaluator = Evaluator::new(scenario, catalog)?;
+    let problem = DesignProblem::new(evaluator, Mode::Fast);
     let config = engine_config(scenario, overrides);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -44,7 +44,7 @@ pub enum Integrator {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let loaded = args.scenario.load()?;
+    let loaded = args.scenario.preflight(&Default::default())?;
     let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
     let (design, _) = load_design(&args.design, scenario, catalog)?;
     let evaluator = Evaluator::new(scenario, catalog)?;
@@ -136,7 +136,7 @@ fn end_text(end: &RunEnd) -> String {
     match end {
         RunEnd::Completed => "completed".to_string(),
         RunEnd::Diverged { t } => format!("diverged at t = {t:.4} s"),
-        RunEnd::StepLimit { t } => format!("step limit at t = {t:.4} s"),
+        RunEnd::StepLimit { t } => format!("did not finish: out of steps at t = {t:.4} s"),
     }
 }
 

@@ -13,8 +13,11 @@ use crate::sim::motion::Motion;
 use crate::sim::trace::Trace;
 use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
-/// Steps of an unbudgeted fast run: only a runaway the divergence test misses gets here.
-const UNBUDGETED_STEPS: usize = 10_000_000;
+/// Steps of an unbudgeted fast run (`simulate`, `report`, the explorer's design view): ten
+/// times the 10^5 steps of the slowest design that rings for the whole task. At 5-10 us a step
+/// this bounds one run to about 5-10 s of wall time; a run that needs more ends as
+/// [`RunEnd::StepLimit`], "did not finish", with its objectives not available.
+pub const UNBUDGETED_STEPS: usize = 1_000_000;
 
 /// Inverse kinematics must land this close to P1 and P2, m.
 const IK_TOLERANCE: f64 = 1e-9;
@@ -22,15 +25,20 @@ const IK_TOLERANCE: f64 = 1e-9;
 /// Errors that stop a design from being evaluated at all (as opposed to being infeasible).
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
-    #[error("inverse kinematics of {point}: {source}")]
+    // The model errors are part of the message and deliberately not `#[source]`: a chain
+    // printer would repeat them.
+    #[error("inverse kinematics of {point}: {error}")]
     Ik {
         point: &'static str,
-        source: ModelError,
+        error: ModelError,
     },
-    #[error("joint {joint}: {source}")]
-    Model { joint: usize, source: ModelError },
+    #[error("joint {joint}: {error}")]
+    Model { joint: usize, error: ModelError },
     #[error("the mechanism model: {0}")]
     Mechanism(ModelError),
+    /// The plant of `[plant]` (payload mismatch) cannot be modelled.
+    #[error("the plant with the payload mismatch: {0}")]
+    Plant(ModelError),
     #[error("design has {got} motors but the scenario has {expected} actuated joints")]
     Arity { expected: usize, got: usize },
     #[error("design names catalog position {index}, but the catalog has {len} motors")]
@@ -112,18 +120,15 @@ impl<'a> Evaluator<'a> {
     pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
         let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
         let t = &scenario.task;
-        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE).map_err(|source| {
-            DesignError::Ik {
-                point: "P1",
-                source,
-            }
-        })?;
-        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE).map_err(|source| {
-            DesignError::Ik {
-                point: "P2",
-                source,
-            }
-        })?;
+        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE)
+            .map_err(|error| DesignError::Ik { point: "P1", error })?;
+        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE)
+            .map_err(|error| DesignError::Ik { point: "P2", error })?;
+        let plant = plant_robot(scenario);
+        if let Some(robot) = &plant {
+            // a scale the model cannot take must fail here, not in every evaluation
+            ActuatedModel::new(robot, &[]).map_err(DesignError::Plant)?;
+        }
         Ok(Evaluator {
             scenario,
             catalog,
@@ -131,7 +136,7 @@ impl<'a> Evaluator<'a> {
             start: p1.qa,
             goal: p2.qa,
             budgeted: false,
-            plant: plant_robot(scenario),
+            plant,
         })
     }
 
@@ -165,8 +170,8 @@ impl<'a> Evaluator<'a> {
         let margins = margins_of(&r.metrics);
         let completion = completion_margin(&r.end, self.scenario.task.final_time);
         let objectives = Objectives {
-            energy: finite(r.metrics.energy),
-            tracking: finite(r.metrics.tracking),
+            energy: over_the_task(&r.end, r.metrics.energy),
+            tracking: over_the_task(&r.end, r.metrics.tracking),
             weight: design.weight(self.catalog),
         };
         Ok(Outcome {
@@ -208,7 +213,7 @@ impl<'a> Evaluator<'a> {
             .enumerate()
             .map(|(k, (a, m))| {
                 motor_inertial(m, &a.mount, s.motor_body)
-                    .map_err(|source| DesignError::Model { joint: k, source })
+                    .map_err(|error| DesignError::Model { joint: k, error })
             })
             .collect()
     }
@@ -320,11 +325,12 @@ fn completion_margin(end: &RunEnd, final_time: f64) -> f64 {
     }
 }
 
-/// Objectives must stay finite for sorting; a blown-up run reports a huge finite value.
-fn finite(v: f64) -> f64 {
-    if v.is_finite() {
-        v
-    } else {
-        1e30
+/// f_1 and f_2 integrate over [0, t_f] (76)-(77). A run that stopped before t_f (diverged,
+/// or out of steps) did not compute them: they are infinite, never the partial integral, and
+/// never the 0 of a run that diverged at t = 0.
+fn over_the_task(end: &RunEnd, integral: f64) -> f64 {
+    match end {
+        RunEnd::Completed if integral.is_finite() => integral,
+        _ => f64::INFINITY,
     }
 }

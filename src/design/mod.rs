@@ -5,6 +5,7 @@ pub mod decision;
 pub mod evaluate;
 pub mod file;
 pub mod front;
+pub mod preflight;
 pub mod problem;
 
 pub use constraints::{Constraint, Margin};

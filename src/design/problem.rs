@@ -90,7 +90,7 @@ impl Problem for DesignProblem<'_> {
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         match self.evaluator.evaluate(&self.design(x), self.mode, None) {
             Ok(o) => Evaluation {
-                objectives: o.objectives.as_array().to_vec(),
+                objectives: o.objectives.as_array().map(sortable).to_vec(),
                 constraints: constraint_vector(&o),
             },
             // A design the model refuses (e.g. a motor body it cannot mount) is as bad as it gets.
@@ -101,6 +101,19 @@ impl Problem for DesignProblem<'_> {
         }
     }
 }
+
+/// The engine sorts and crowds objectives: a run that did not finish (infinite f_1, f_2) gets a
+/// huge finite value instead. Such a design is infeasible, so it is ranked by its violation.
+fn sortable(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        NOT_FINISHED
+    }
+}
+
+/// The objective value the engine sees for a run that did not finish.
+pub const NOT_FINISHED: f64 = 1e30;
 
 /// Overrides of the scenario's optimizer settings (command line, explorer).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -122,7 +135,9 @@ pub fn engine_config(s: &crate::scenario::Scenario, o: Overrides) -> crate::moo:
         mutation_probability: opt.mutation_probability,
         eta_m: opt.mutation_eta,
         seed: o.seed.unwrap_or(opt.seed),
-        threads: o.threads.unwrap_or(0),
+        threads: o
+            .threads
+            .map_or(0, |t| t.min(crate::design::preflight::thread_cap())),
         hv_bounds: None,
     }
 }

@@ -136,16 +136,21 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let mut engine = Self::empty(problem, config, rng)?;
         let start = Instant::now();
         let mut seen = KeySet::default();
-        let children: Vec<(Vec<f64>, Vec<f64>)> = (0..engine.config.population)
-            .map(|_| {
-                let genome = engine.codec.random_genome(&mut engine.rng);
-                // A space smaller than the population forces duplicates.
-                engine.unique(genome.clone(), &mut seen).unwrap_or_else(|| {
-                    let x = engine.codec.decode(&genome);
-                    (genome, x)
-                })
-            })
-            .collect();
+        let n = engine.config.population;
+        // a population no memory can hold is an error, not a capacity-overflow panic
+        let mut children: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        children
+            .try_reserve_exact(n)
+            .map_err(|_| MooError::Config(format!("population {n} is too large to allocate")))?;
+        for _ in 0..n {
+            let genome = engine.codec.random_genome(&mut engine.rng);
+            // A space smaller than the population forces duplicates.
+            let child = engine.unique(genome.clone(), &mut seen).unwrap_or_else(|| {
+                let x = engine.codec.decode(&genome);
+                (genome, x)
+            });
+            children.push(child);
+        }
         engine.population = engine.evaluate(children)?;
         engine.evaluations = engine.population.len();
         engine.refresh_ranking();

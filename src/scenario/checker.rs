@@ -8,6 +8,7 @@ use std::fmt::{Debug, Display};
 use nalgebra::Matrix3;
 
 use super::locate::Pending;
+use super::ranges::{num, Plausible};
 
 /// Relative asymmetry tolerated in an inertia tensor (the paper prints symmetric tensors).
 const SYMMETRY_TOLERANCE: f64 = 1e-9;
@@ -18,13 +19,52 @@ const INERTIA_TOLERANCE: f64 = 1e-6;
 #[derive(Debug, Default)]
 pub(crate) struct Checker {
     pending: Vec<Pending>,
+    /// Values that pass but lie outside the usual band of their [`Plausible`] range.
+    warnings: Vec<Pending>,
 }
 
 impl Checker {
+    #[cfg(test)]
     pub fn into_pending(self) -> Vec<Pending> {
         self.pending
     }
 
+    /// Whether a rule already failed at `key`.
+    pub fn failed(&self, key: &str) -> bool {
+        self.pending.iter().any(|p| p.key == key)
+    }
+
+    /// Errors and warnings.
+    pub fn into_parts(self) -> (Vec<Pending>, Vec<Pending>) {
+        (self.pending, self.warnings)
+    }
+
+    /// A finite value inside `range`: an error outside it, a warning outside its usual band.
+    /// A key that already failed a rule is not reported twice.
+    pub fn plausible(&mut self, key: &str, x: f64, range: &Plausible) -> f64 {
+        if self.failed(key) {
+            return x;
+        }
+        if !range.contains(x) {
+            self.fail(key, range.expected(), num(x));
+        } else if !range.usual_contains(x) {
+            self.warnings.push(Pending {
+                key: key.to_string(),
+                message: range.unusual(x),
+            });
+        }
+        x
+    }
+
+    /// [`Checker::plausible`] for each component, at `key[i]`.
+    pub fn plausible3(&mut self, key: &str, v: [f64; 3], range: &Plausible) -> [f64; 3] {
+        for (i, x) in v.iter().enumerate() {
+            self.plausible(&format!("{key}[{i}]"), *x, range);
+        }
+        v
+    }
+
+    #[cfg(test)]
     pub fn is_clean(&self) -> bool {
         self.pending.is_empty()
     }

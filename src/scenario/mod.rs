@@ -15,6 +15,7 @@ pub mod error;
 pub mod file;
 pub mod lint;
 pub(crate) mod locate;
+pub mod ranges;
 pub mod types;
 
 use std::path::{Path, PathBuf};
@@ -42,6 +43,76 @@ pub struct Loaded {
     pub catalog: Catalog,
 }
 
+/// Scenario and catalog files larger than this are refused before they are read: the shipped
+/// ones are 15 and 25 kB, and a mistaken path (a log, a disk image) must not be read whole.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// Where the catalog came from, as `check` reports it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CatalogOrigin {
+    /// An embedded catalog named by `scenario.catalog`.
+    Embedded(String),
+    /// The command line's `--catalog FILE`.
+    Override(PathBuf),
+    /// A file named by `scenario.catalog`, inside the scenario's directory.
+    Beside(PathBuf),
+    /// A file named by `scenario.catalog` by an absolute path, or one that leaves the
+    /// scenario's directory through `..`. It is read (a user may keep catalogs in a sibling
+    /// folder), and `check` says so.
+    Outside(PathBuf),
+}
+
+impl std::fmt::Display for CatalogOrigin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CatalogOrigin::Embedded(name) => write!(f, "embedded catalog \"{name}\""),
+            CatalogOrigin::Override(p) => write!(f, "{} (--catalog)", p.display()),
+            CatalogOrigin::Beside(p) => write!(f, "{} (scenario.catalog)", p.display()),
+            CatalogOrigin::Outside(p) => write!(
+                f,
+                "{} (scenario.catalog; outside the scenario's directory)",
+                p.display()
+            ),
+        }
+    }
+}
+
+/// A scenario and catalog as loaded, with what `check` reports beyond them: the warnings of
+/// [`ranges`], where the catalog came from, and the texts, so that problems found later (the
+/// pre-flight of `crate::design::preflight`) are located in them too.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    pub loaded: Loaded,
+    /// Values inside their plausible range but outside its usual band.
+    pub warnings: Vec<Issue>,
+    pub catalog_origin: CatalogOrigin,
+    scenario_file: String,
+    scenario_text: String,
+    catalog_file: String,
+    catalog_text: String,
+}
+
+impl Checked {
+    /// An issue at `key` of the scenario file.
+    pub fn scenario_issue(&self, key: &str, message: String) -> Issue {
+        locate_one(&self.scenario_file, &self.scenario_text, key, message)
+    }
+
+    /// An issue at `key` of the catalog file.
+    pub fn catalog_issue(&self, key: &str, message: String) -> Issue {
+        locate_one(&self.catalog_file, &self.catalog_text, key, message)
+    }
+}
+
+fn locate_one(file: &str, text: &str, key: &str, message: String) -> Issue {
+    let source = Source { file, text };
+    let pending = Pending {
+        key: key.to_string(),
+        message,
+    };
+    source.issues(vec![pending]).remove(0)
+}
+
 /// The embedded default scenario with its embedded catalog.
 pub fn load_default() -> Result<Loaded, ScenarioError> {
     load(None, None)
@@ -52,7 +123,15 @@ pub fn load_default() -> Result<Loaded, ScenarioError> {
 /// The catalog is `catalog_override` when given; otherwise the scenario's `scenario.catalog`,
 /// an embedded catalog name or a path relative to the scenario file's directory.
 pub fn load(path: Option<&Path>, catalog_override: Option<&Path>) -> Result<Loaded, ScenarioError> {
-    let (text, file) = match path {
+    load_checked(path, catalog_override).map(|c| c.loaded)
+}
+
+/// [`load`], keeping the warnings, the catalog's origin and the texts.
+pub fn load_checked(
+    path: Option<&Path>,
+    catalog_override: Option<&Path>,
+) -> Result<Checked, ScenarioError> {
+    let (scenario_text, scenario_file) = match path {
         Some(p) => (read(p)?, p.display().to_string()),
         None => (
             DEFAULT_SCENARIO_TOML.to_string(),
@@ -60,28 +139,49 @@ pub fn load(path: Option<&Path>, catalog_override: Option<&Path>) -> Result<Load
         ),
     };
     let source = Source {
-        file: &file,
-        text: &text,
+        file: &scenario_file,
+        text: &scenario_text,
     };
-    let scenario = scenario_from_text(source, path.map(Path::to_path_buf))?;
-    let catalog = match catalog_override {
-        Some(p) => load_catalog(p)?,
+    let (scenario, mut warnings) = scenario_from_text(source, path.map(Path::to_path_buf))?;
+    let (catalog_file, catalog_text, catalog_origin) = match catalog_override {
+        Some(p) => (
+            p.display().to_string(),
+            read(p)?,
+            CatalogOrigin::Override(p.to_path_buf()),
+        ),
         None => referenced_catalog(&scenario, source)?,
     };
-    Ok(Loaded { scenario, catalog })
+    let (catalog, catalog_warnings) = catalog_from_text(Source {
+        file: &catalog_file,
+        text: &catalog_text,
+    })?;
+    warnings.extend(catalog_warnings);
+    Ok(Checked {
+        loaded: Loaded { scenario, catalog },
+        warnings,
+        catalog_origin,
+        scenario_file,
+        scenario_text,
+        catalog_file,
+        catalog_text,
+    })
 }
 
 /// Parse and validate scenario text; `file` names it in errors. The catalog is not loaded.
 pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
-    scenario_from_text(Source { file, text }, None)
+    scenario_from_text(Source { file, text }, None).map(|(s, _)| s)
 }
 
 /// Parse and validate catalog text; `file` names it in errors.
 pub fn parse_catalog(text: &str, file: &str) -> Result<Catalog, ScenarioError> {
-    let source = Source { file, text };
-    let parsed: file::CatalogFile = toml::from_str(text).map_err(|e| parse_error(source, &e))?;
+    catalog_from_text(Source { file, text }).map(|(c, _)| c)
+}
+
+fn catalog_from_text(source: Source<'_>) -> Result<(Catalog, Vec<Issue>), ScenarioError> {
+    let parsed: file::CatalogFile =
+        toml::from_str(source.text).map_err(|e| parse_error(source, &e))?;
     let mut c = Checker::default();
-    let catalog = convert::catalog_from_file(&parsed, sha256_hex(text), &mut c);
+    let catalog = convert::catalog_from_file(&parsed, sha256_hex(source.text), &mut c);
     finish(source, c, catalog)
 }
 
@@ -119,7 +219,7 @@ pub fn sha256_hex(text: &str) -> String {
 fn scenario_from_text(
     source: Source<'_>,
     path: Option<PathBuf>,
-) -> Result<Scenario, ScenarioError> {
+) -> Result<(Scenario, Vec<Issue>), ScenarioError> {
     let parsed: file::ScenarioFile =
         toml::from_str(source.text).map_err(|e| parse_error(source, &e))?;
     let mut c = Checker::default();
@@ -131,11 +231,13 @@ fn scenario_from_text(
     finish(source, c, scenario)
 }
 
-fn finish<T>(source: Source<'_>, c: Checker, value: T) -> Result<T, ScenarioError> {
-    if c.is_clean() {
-        Ok(value)
+/// The value and its located warnings, or every located error.
+fn finish<T>(source: Source<'_>, c: Checker, value: T) -> Result<(T, Vec<Issue>), ScenarioError> {
+    let (errors, warnings) = c.into_parts();
+    if errors.is_empty() {
+        Ok((value, source.issues(warnings)))
     } else {
-        Err(ScenarioError::Invalid(source.issues(c.into_pending())))
+        Err(ScenarioError::Invalid(source.issues(errors)))
     }
 }
 
@@ -143,19 +245,80 @@ fn parse_error(source: Source<'_>, err: &toml::de::Error) -> ScenarioError {
     ScenarioError::Invalid(vec![source.parse_issue(err)])
 }
 
+/// The text of a regular file of at most [`MAX_FILE_BYTES`]. A named pipe, a device or a
+/// directory is refused before it is opened: reading a FIFO would block forever.
 fn read(path: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+    read_regular(path).map_err(|source| ScenarioError::Read {
         path: path.to_path_buf(),
         source,
     })
 }
 
-/// The catalog named by `scenario.catalog`: embedded, or a file next to the scenario.
-/// A file that cannot be read is reported at that key of the scenario file.
-fn referenced_catalog(scenario: &Scenario, source: Source<'_>) -> Result<Catalog, ScenarioError> {
+fn read_regular(path: &Path) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a named pipe, socket or device)"
+        };
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("{what}; expected a TOML file"),
+        ));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        let message = format!(
+            "{} bytes, more than the {MAX_FILE_BYTES} a scenario or catalog may have",
+            meta.len()
+        );
+        return Err(Error::new(ErrorKind::InvalidInput, message));
+    }
+    let mut text = String::new();
+    // the size may change between the check and the read: never read more than the cap
+    std::fs::File::open(path)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            "grew past the size limit while read",
+        ));
+    }
+    Ok(text)
+}
+
+/// Whether a relative path written in a scenario stays inside the scenario's directory.
+fn stays_inside(reference: &Path) -> bool {
+    use std::path::Component;
+    let mut depth = 0i64;
+    for part in reference.components() {
+        match part {
+            Component::Normal(_) => depth += 1,
+            Component::CurDir => {}
+            Component::ParentDir => depth -= 1,
+            Component::RootDir | Component::Prefix(_) => return false,
+        }
+        if depth < 0 {
+            return false;
+        }
+    }
+    true
+}
+
+/// The catalog named by `scenario.catalog`: embedded, or a file relative to the scenario:
+/// its name, text and origin. A file that cannot be read is reported at that key of the
+/// scenario file.
+fn referenced_catalog(
+    scenario: &Scenario,
+    source: Source<'_>,
+) -> Result<(String, String, CatalogOrigin), ScenarioError> {
     let reference = scenario.catalog.as_str();
     if let Some(text) = embedded_catalog(reference) {
-        return parse_catalog(text, &format!("<embedded>/catalog/{reference}.toml"));
+        let file = format!("<embedded>/catalog/{reference}.toml");
+        let origin = CatalogOrigin::Embedded(reference.to_string());
+        return Ok((file, text.to_string(), origin));
     }
     let dir = scenario
         .source
@@ -163,8 +326,13 @@ fn referenced_catalog(scenario: &Scenario, source: Source<'_>) -> Result<Catalog
         .and_then(Path::parent)
         .unwrap_or(Path::new(""));
     let path = dir.join(reference);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => parse_catalog(&text, &path.display().to_string()),
+    let origin = if stays_inside(Path::new(reference)) {
+        CatalogOrigin::Beside(path.clone())
+    } else {
+        CatalogOrigin::Outside(path.clone())
+    };
+    match read_regular(&path) {
+        Ok(text) => Ok((path.display().to_string(), text, origin)),
         Err(err) => {
             let names: Vec<&str> = EMBEDDED_CATALOGS.iter().map(|(n, _)| *n).collect();
             let message = format!(

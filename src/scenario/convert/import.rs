@@ -5,6 +5,7 @@ use std::f64::consts::SQRT_2;
 use super::{RAD_S_PER_RPM, WORLD};
 use crate::scenario::checker::Checker;
 use crate::scenario::file::*;
+use crate::scenario::ranges::{self as r, Plausible};
 use crate::scenario::types::*;
 
 /// Axis stored for fixed joints that give none (it is never used).
@@ -64,7 +65,7 @@ fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
     let coupling = coupling(&f.coupling, &links, c);
     let tcp = Tcp {
         link: link_ref(&links, "robot.tcp.link", &f.tcp.link, c),
-        offset: c.finite3("robot.tcp.offset_m", f.tcp.offset_m),
+        offset: length3(c, "robot.tcp.offset_m", f.tcp.offset_m),
     };
     let loop_closures = f
         .loop_closures
@@ -73,7 +74,7 @@ fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
         .map(|(i, l)| loop_closure(l, &format!("robot.loop_closures[{i}]"), &links, c))
         .collect();
     Robot {
-        gravity: c.finite3("robot.gravity_m_s2", f.gravity_m_s2),
+        gravity: checked3(c, "robot.gravity_m_s2", f.gravity_m_s2, &r::GRAVITY),
         links,
         coupling,
         tcp,
@@ -92,9 +93,9 @@ fn loop_closure(f: &LoopClosureFile, key: &str, links: &[Link], c: &mut Checker)
     );
     LoopClosure {
         link_a,
-        point_a: c.finite3(&format!("{key}.point_a_m"), f.point_a_m),
+        point_a: length3(c, &format!("{key}.point_a_m"), f.point_a_m),
         link_b,
-        point_b: c.finite3(&format!("{key}.point_b_m"), f.point_b_m),
+        point_b: length3(c, &format!("{key}.point_b_m"), f.point_b_m),
     }
 }
 
@@ -186,17 +187,35 @@ fn joint(f: &JointFile, key: &str, c: &mut Checker) -> Joint {
     Joint {
         name: f.name.clone(),
         kind,
-        origin_xyz: c.finite3(&format!("{key}.origin_xyz_m"), f.origin_xyz_m),
-        origin_rpy: c.finite3(&format!("{key}.origin_rpy_rad"), f.origin_rpy_rad),
+        origin_xyz: length3(c, &format!("{key}.origin_xyz_m"), f.origin_xyz_m),
+        origin_rpy: checked3(
+            c,
+            &format!("{key}.origin_rpy_rad"),
+            f.origin_rpy_rad,
+            &r::ANGLE,
+        ),
         axis,
     }
 }
 
 fn inertial(f: &LinkFile, key: &str, c: &mut Checker) -> Inertial {
-    c.inertia(&format!("{key}.inertia_kg_m2"), f.inertia_kg_m2);
+    let inertia_key = format!("{key}.inertia_kg_m2");
+    c.inertia(&inertia_key, f.inertia_kg_m2);
+    for (i, row) in f.inertia_kg_m2.iter().enumerate() {
+        // sign and finiteness are the tensor rules' business; the range bounds the size
+        for (j, x) in row.iter().enumerate().filter(|(_, x)| x.is_finite()) {
+            c.plausible(
+                &format!("{inertia_key}[{i}][{j}]"),
+                x.abs(),
+                &r::LINK_INERTIA,
+            );
+        }
+    }
+    let mass_key = format!("{key}.mass_kg");
+    let mass = c.positive(&mass_key, f.mass_kg, "kg");
     Inertial {
-        mass: c.positive(&format!("{key}.mass_kg"), f.mass_kg, "kg"),
-        com: c.finite3(&format!("{key}.com_m"), f.com_m),
+        mass: c.plausible(&mass_key, mass, &r::LINK_MASS),
+        com: length3(c, &format!("{key}.com_m"), f.com_m),
         inertia: f.inertia_kg_m2,
     }
 }
@@ -241,9 +260,9 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
             row.psi.len(),
         );
         for (j, x) in row.psi.iter().enumerate() {
-            c.finite(&format!("{key}.psi[{j}]"), *x);
+            checked(c, &format!("{key}.psi[{j}]"), *x, &r::COUPLING);
         }
-        c.finite(&format!("{key}.offset_rad"), row.offset_rad);
+        checked(c, &format!("{key}.offset_rad"), row.offset_rad, &r::ANGLE);
     }
     c.unique(
         "robot.coupling.rows",
@@ -303,7 +322,7 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
             reducer: reducer(&f.reducer, &format!("{key}.reducer"), c),
             mount: Mount {
                 link: link_ref(&robot.links, &format!("{key}.mount.link"), &f.mount.link, c),
-                position: c.finite3(&format!("{key}.mount.position_m"), f.mount.position_m),
+                position: length3(c, &format!("{key}.mount.position_m"), f.mount.position_m),
                 axis: c.unit_axis(&format!("{key}.mount.axis"), f.mount.axis),
             },
         });
@@ -336,29 +355,40 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
 
 fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
     let k = |name: &str| format!("{key}.{name}");
+    let ratio = c.positive(&k("ratio"), f.ratio, "(motor turns per output turn)");
+    let efficiency = c.between(&k("efficiency"), f.efficiency, 0.0, 1.0, true);
+    let inertia = c.non_negative(&k("inertia_kg_m2"), f.inertia_kg_m2, "kg m^2");
+    let friction = |name: &str, x: f64, c: &mut Checker| {
+        let x = c.non_negative(&k(name), x, "N m s/rad");
+        checked(c, &k(name), x, &r::VISCOUS_FRICTION)
+    };
+    let torque = c.positive(&k("max_output_torque_nm"), f.max_output_torque_nm, "N m");
+    let speed = c.positive(&k("max_input_speed_rpm"), f.max_input_speed_rpm, "rpm");
     Reducer {
-        ratio: c.positive(&k("ratio"), f.ratio, "(motor turns per output turn)"),
-        efficiency: c.between(&k("efficiency"), f.efficiency, 0.0, 1.0, true),
-        inertia: c.non_negative(&k("inertia_kg_m2"), f.inertia_kg_m2, "kg m^2"),
-        viscous_friction: c.non_negative(
-            &k("viscous_friction_nm_s_per_rad"),
+        ratio: checked(c, &k("ratio"), ratio, &r::RATIO),
+        efficiency: checked(c, &k("efficiency"), efficiency, &r::EFFICIENCY),
+        inertia: checked(c, &k("inertia_kg_m2"), inertia, &r::REDUCER_INERTIA),
+        viscous_friction: friction(
+            "viscous_friction_nm_s_per_rad",
             f.viscous_friction_nm_s_per_rad,
-            "N m s/rad",
+            c,
         ),
-        motor_viscous_friction: c.non_negative(
-            &k("motor_viscous_friction_nm_s_per_rad"),
+        motor_viscous_friction: friction(
+            "motor_viscous_friction_nm_s_per_rad",
             f.motor_viscous_friction_nm_s_per_rad,
-            "N m s/rad",
+            c,
         ),
-        max_output_torque: c.positive(&k("max_output_torque_nm"), f.max_output_torque_nm, "N m"),
-        max_input_speed: c.positive(&k("max_input_speed_rpm"), f.max_input_speed_rpm, "rpm")
+        max_output_torque: checked(c, &k("max_output_torque_nm"), torque, &r::REDUCER_TORQUE),
+        max_input_speed: checked(c, &k("max_input_speed_rpm"), speed, &r::REDUCER_SPEED)
             * RAD_S_PER_RPM,
     }
 }
 
 fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
     let final_time = c.positive("task.final_time_s", f.final_time_s, "s");
+    checked(c, "task.final_time_s", final_time, &r::TASK_TIME);
     let settling_time = c.positive("task.settling_time_s", f.settling_time_s, "s");
+    checked(c, "task.settling_time_s", settling_time, &r::TASK_TIME);
     c.require(
         settling_time < final_time,
         "task.settling_time_s",
@@ -374,12 +404,12 @@ fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
         );
         v.iter()
             .enumerate()
-            .for_each(|(j, x)| _ = c.finite(&format!("{key}[{j}]"), *x));
+            .for_each(|(j, x)| _ = checked(c, &format!("{key}[{j}]"), *x, &r::ANGLE));
         v.to_vec()
     };
     Task {
-        p1: c.finite3("task.p1_m", f.p1_m),
-        p2: c.finite3("task.p2_m", f.p2_m),
+        p1: length3(c, "task.p1_m", f.p1_m),
+        p2: length3(c, "task.p2_m", f.p2_m),
         final_time,
         settling_time,
         settling_band: c.between(
@@ -454,7 +484,7 @@ fn electrical(f: &ElectricalFile, c: &mut Checker) -> ElectricalLimits {
 }
 
 fn gains(f: &GainsFile, c: &mut Checker) -> GainBounds {
-    let b = |name: &str, unit: &str, x: BoundsFile, c: &mut Checker| {
+    let b = |name: &str, unit: &'static str, x: BoundsFile, c: &mut Checker| {
         bounds(x, &format!("gains.{name}"), unit, f.log_scale, c)
     };
     GainBounds {
@@ -469,7 +499,13 @@ fn gains(f: &GainsFile, c: &mut Checker) -> GainBounds {
 }
 
 /// Gains are non-negative in the control laws (41)-(45); a log encoding needs lo > 0.
-fn bounds(f: BoundsFile, key: &str, unit: &str, log_scale: bool, c: &mut Checker) -> Bounds {
+fn bounds(
+    f: BoundsFile,
+    key: &str,
+    unit: &'static str,
+    log_scale: bool,
+    c: &mut Checker,
+) -> Bounds {
     let lo_key = format!("{key}.lo");
     if log_scale {
         c.positive(
@@ -480,12 +516,14 @@ fn bounds(f: BoundsFile, key: &str, unit: &str, log_scale: bool, c: &mut Checker
     } else {
         c.non_negative(&lo_key, f.lo, unit);
     }
+    let hi_key = format!("{key}.hi");
     c.require(
         f.hi.is_finite() && f.hi > f.lo,
-        &format!("{key}.hi"),
+        &hi_key,
         format!("> lo = {} {unit}", f.lo),
         f.hi,
     );
+    c.plausible(&hi_key, f.hi, &Plausible { unit, ..r::GAIN });
     Bounds { lo: f.lo, hi: f.hi }
 }
 
@@ -507,18 +545,20 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
         generations: f.generations,
         crossover_probability: c
             .probability("optimizer.crossover_probability", f.crossover_probability),
-        crossover_eta: c.non_negative("optimizer.crossover_eta", f.crossover_eta, ""),
+        crossover_eta: index(c, "optimizer.crossover_eta", f.crossover_eta),
         mutation_probability: f
             .mutation_probability
             .map(|p| c.probability("optimizer.mutation_probability", p)),
-        mutation_eta: c.non_negative("optimizer.mutation_eta", f.mutation_eta, ""),
+        mutation_eta: index(c, "optimizer.mutation_eta", f.mutation_eta),
         seed: f.seed,
     }
 }
 
 fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> SimulationSettings {
     let rtol = c.between("simulation.rtol", f.rtol, 0.0, 1.0, false);
+    checked(c, "simulation.rtol", rtol, &r::RTOL);
     let reference_rtol = c.positive("simulation.reference_rtol", f.reference_rtol, "");
+    checked(c, "simulation.reference_rtol", reference_rtol, &r::RTOL);
     c.require(
         reference_rtol < rtol,
         "simulation.reference_rtol",
@@ -532,11 +572,23 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         "> 1",
         factor,
     );
+    checked(
+        c,
+        "simulation.divergence_factor",
+        factor,
+        &r::DIVERGENCE_FACTOR,
+    );
     c.require(
         f.max_steps >= 100,
         "simulation.max_steps",
         ">= 100 steps",
         f.max_steps,
+    );
+    checked(
+        c,
+        "simulation.max_steps",
+        f.max_steps as f64,
+        &r::STEP_BUDGET,
     );
     let max_steps_infeasible = f.max_steps_infeasible.unwrap_or(f.max_steps);
     c.require(
@@ -546,6 +598,7 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         max_steps_infeasible,
     );
     let dt = c.positive("simulation.output_interval_s", f.output_interval_s, "s");
+    checked(c, "simulation.output_interval_s", dt, &r::OUTPUT_INTERVAL);
     c.require(
         dt <= final_time,
         "simulation.output_interval_s",
@@ -568,7 +621,35 @@ fn plant(f: &PlantFile, robot: &Robot, c: &mut Checker) -> PlantMismatch {
             .payload_link
             .as_ref()
             .map(|name| link_ref(&robot.links, "plant.payload_link", name, c)),
-        payload_scale: c.non_negative("plant.payload_scale", f.payload_scale, ""),
-        friction_scale: c.non_negative("plant.friction_scale", f.friction_scale, ""),
+        payload_scale: scale(c, "plant.payload_scale", f.payload_scale),
+        friction_scale: scale(c, "plant.friction_scale", f.friction_scale),
     }
+}
+
+fn index(c: &mut Checker, key: &str, x: f64) -> f64 {
+    let x = c.non_negative(key, x, "");
+    checked(c, key, x, &r::DISTRIBUTION_INDEX)
+}
+
+fn scale(c: &mut Checker, key: &str, x: f64) -> f64 {
+    let x = c.non_negative(key, x, "");
+    checked(c, key, x, &r::PLANT_SCALE)
+}
+
+/// A finite value inside its plausible range ([`crate::scenario::ranges`]).
+fn checked(c: &mut Checker, key: &str, x: f64, range: &Plausible) -> f64 {
+    if !c.failed(key) {
+        c.finite(key, x);
+    }
+    c.plausible(key, x, range)
+}
+
+fn checked3(c: &mut Checker, key: &str, v: [f64; 3], range: &Plausible) -> [f64; 3] {
+    c.finite3(key, v);
+    c.plausible3(key, v, range)
+}
+
+/// A position in m, finite and within a robot cell.
+fn length3(c: &mut Checker, key: &str, v: [f64; 3]) -> [f64; 3] {
+    checked3(c, key, v, &r::LENGTH)
 }
