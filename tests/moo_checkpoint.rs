@@ -157,3 +157,59 @@ fn saving_replaces_the_previous_checkpoint() {
         .collect();
     assert_eq!(names, vec!["run.json"]);
 }
+
+/// Rewrites the first infeasible member of a saved checkpoint's JSON to claim feasibility
+/// with fake, dominating objectives; returns its 1-based position.
+fn claim_feasible(json: &mut serde_json::Value) -> usize {
+    let population = json["population"].as_array_mut().expect("population");
+    let (k, member) = population
+        .iter_mut()
+        .enumerate()
+        .find(|(_, m)| m["design"]["violation"].as_f64() != Some(0.0))
+        .expect("an infeasible member to tamper with");
+    let design = &mut member["design"];
+    for c in design["constraints"].as_array_mut().expect("constraints") {
+        *c = serde_json::json!(1.0);
+    }
+    for f in design["objectives"].as_array_mut().expect("objectives") {
+        *f = serde_json::json!(1e-6);
+    }
+    design["violation"] = serde_json::json!(0.0);
+    k + 1
+}
+
+#[test]
+fn a_member_edited_to_claim_feasibility_is_refused_with_or_without_its_digest() {
+    let problem = Tnk::default();
+    let mut engine = Nsga2::new(&problem, config(1)).expect("setup");
+    steps(&mut engine, 3);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("run.json");
+    engine.checkpoint().save(&path).expect("save");
+    let honest = Checkpoint::load(&path).expect("an honest checkpoint loads");
+    Nsga2::resume(&problem, config(1), honest).expect("and resumes");
+
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&fs::read(&path).expect("read")).expect("json");
+    let member = claim_feasible(&mut json);
+
+    // Edited in place: the stored digest no longer matches.
+    fs::write(&path, serde_json::to_vec(&json).expect("json")).expect("write");
+    let err = Checkpoint::load(&path).err().map(|e| e.to_string());
+    assert!(
+        err.as_deref().is_some_and(|e| e.contains("digest") && e.contains("run.json")),
+        "{err:?}"
+    );
+
+    // Resealed with a recomputed digest: it loads, and the re-evaluation refuses it.
+    let forged: Checkpoint = serde_json::from_value(json).expect("still a checkpoint");
+    forged.save(&path).expect("save");
+    let forged = Checkpoint::load(&path).expect("a resealed file passes the digest");
+    let err = Nsga2::resume(&problem, config(2), forged).err();
+    let text = err.as_ref().map(|e| e.to_string()).unwrap_or_default();
+    assert!(matches!(err, Some(MooError::CheckpointCorrupt(_))), "{err:?}");
+    assert!(
+        text.contains(&format!("population member {member} of 40")) && text.contains("re-evaluates"),
+        "{text}"
+    );
+}

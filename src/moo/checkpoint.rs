@@ -1,14 +1,19 @@
 //! Saving and resuming a run.
 //!
 //! A checkpoint holds everything the next generation depends on: the population with its
-//! evaluations (parents are never re-evaluated), the RNG position, the counters and the
-//! configuration. Resuming from it continues the run exactly as if it had not stopped.
-//! Floats are written by serde_json in shortest round-trip form and read back with its
-//! `float_roundtrip` feature, so they come back bit for bit.
+//! evaluations, the RNG position, the counters and the configuration. Resuming from it
+//! continues the run exactly as if it had not stopped. Floats are written by serde_json in
+//! shortest round-trip form and read back with its `float_roundtrip` feature, so they come
+//! back bit for bit.
+//!
+//! Integrity, twice over: the file carries a SHA-256 digest of its content, checked by
+//! [`Checkpoint::load`] (damage and hand edits), and [`Nsga2::resume`](super::Nsga2::resume)
+//! re-evaluates the population and refuses any stored evaluation that differs bit for bit
+//! (a deliberate edit with a recomputed digest; evaluation is deterministic, so an honest
+//! checkpoint always matches). The second check costs one generation's evaluations.
 
-use std::fs::{self, File};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::fs;
+use std::path::Path;
 
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -18,6 +23,7 @@ use super::config::Config;
 use super::engine::Individual;
 use super::error::MooError;
 use super::problem::{Problem, Variable};
+use crate::util::write_atomic;
 
 /// The saved state of a run; see the module docs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,18 +40,26 @@ pub struct Checkpoint {
 }
 
 impl Checkpoint {
-    pub const FORMAT: u32 = 1;
+    pub const FORMAT: u32 = 2;
 
-    /// Writes the checkpoint atomically: to `<path>.tmp` in the same directory, flushed to
-    /// disk, then renamed over `path`, so a crash leaves either the old or the new file.
+    /// Writes the checkpoint atomically (see [`write_atomic`]: a crash leaves either the old
+    /// or the new file), sealed with the SHA-256 [`digest`](Checkpoint::digest) of its content.
     pub fn save(&self, path: &Path) -> Result<(), MooError> {
-        let json = serde_json::to_vec(self)?;
-        write_atomic(path, &json)
+        let sealed = SealedRef {
+            digest: self.digest()?,
+            checkpoint: self,
+        };
+        let json = serde_json::to_vec(&sealed)?;
+        write_atomic(path, &json).map_err(|e| io_error(&e.path, e.reason))
     }
 
+    /// Reads a checkpoint and checks its format and its digest: a damaged or hand-edited
+    /// file is refused here. (A tamperer who recomputes the digest is caught by
+    /// [`Nsga2::resume`](super::Nsga2::resume), which re-evaluates the population.)
     pub fn load(path: &Path) -> Result<Self, MooError> {
         let bytes = fs::read(path).map_err(|source| io_error(path, source))?;
-        let checkpoint: Self = serde_json::from_slice(&bytes)?;
+        let sealed: Sealed = serde_json::from_slice(&bytes)?;
+        let checkpoint = sealed.checkpoint;
         if checkpoint.format != Self::FORMAT {
             return Err(MooError::CheckpointCorrupt(format!(
                 "format {} is not the supported {}",
@@ -53,8 +67,43 @@ impl Checkpoint {
                 Self::FORMAT
             )));
         }
+        let found = sealed.digest.unwrap_or_default();
+        if found != checkpoint.digest()? {
+            return Err(MooError::CheckpointCorrupt(format!(
+                "{}: its content does not match its recorded SHA-256 digest: the file was \
+                 damaged or edited; restore it or start a new run",
+                path.display()
+            )));
+        }
         Ok(checkpoint)
     }
+
+    /// Hex SHA-256 of the checkpoint's canonical JSON (the bytes serde_json writes for it,
+    /// floats in shortest round-trip form). Every field is covered, including any added
+    /// later, since it hashes the serialization rather than a list of fields.
+    pub fn digest(&self) -> Result<String, MooError> {
+        Ok(hex(&Sha256::digest(serde_json::to_vec(self)?)))
+    }
+}
+
+/// The file's layout: the checkpoint's fields plus `digest`.
+#[derive(Serialize)]
+struct SealedRef<'a> {
+    digest: String,
+    #[serde(flatten)]
+    checkpoint: &'a Checkpoint,
+}
+
+#[derive(Deserialize)]
+struct Sealed {
+    #[serde(default)]
+    digest: Option<String>,
+    #[serde(flatten)]
+    checkpoint: Checkpoint,
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Position of the ChaCha8 stream. The word position is a decimal string because it is a
@@ -122,33 +171,7 @@ pub fn setup_hash<P: Problem + ?Sized>(problem: &P, config: &Config) -> Result<S
         n_constraints: problem.n_constraints(),
         identity: problem.identity(),
     };
-    let digest = Sha256::digest(serde_json::to_vec(&setup)?);
-    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
-}
-
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MooError> {
-    let mut tmp_name = path.as_os_str().to_owned();
-    tmp_name.push(".tmp");
-    let tmp = PathBuf::from(tmp_name);
-    let mut file = File::create(&tmp).map_err(|e| io_error(&tmp, e))?;
-    file.write_all(bytes).map_err(|e| io_error(&tmp, e))?;
-    file.sync_all().map_err(|e| io_error(&tmp, e))?;
-    drop(file);
-    fs::rename(&tmp, path).map_err(|e| io_error(path, e))?;
-    sync_parent(path);
-    Ok(())
-}
-
-/// Flushes the directory entry of the rename. Best effort: some file systems refuse to
-/// sync a directory, and the data itself is already on disk.
-fn sync_parent(path: &Path) {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
-    }
+    Ok(hex(&Sha256::digest(serde_json::to_vec(&setup)?)))
 }
 
 fn io_error(path: &Path, source: std::io::Error) -> MooError {

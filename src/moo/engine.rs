@@ -157,6 +157,10 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// settings that do not change the search (threads, generations, hypervolume bounds);
     /// anything else, or another problem, is refused with [`MooError::CheckpointMismatch`].
     /// Pass `checkpoint.config.clone()` to continue with the saved settings.
+    ///
+    /// The population is re-evaluated (one generation's cost) and a member whose stored
+    /// evaluation differs bit for bit is refused with [`MooError::CheckpointCorrupt`]: an
+    /// edited checkpoint must not steer the run, even one whose digest was recomputed.
     pub fn resume(
         problem: &'a P,
         config: Config,
@@ -170,6 +174,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             });
         }
         engine.check_saved(&checkpoint.population)?;
+        engine.verify_saved(&checkpoint.population)?;
         engine.population = checkpoint.population;
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
@@ -413,16 +418,8 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         children: Vec<(Vec<f64>, Vec<f64>)>,
     ) -> Result<Vec<Individual>, MooError> {
         let start = Instant::now();
-        let problem = self.problem;
-        let evaluations: Vec<Evaluation> = match &self.pool {
-            Some(pool) => pool.install(|| {
-                children
-                    .par_iter()
-                    .map(|(_, x)| problem.evaluate(x))
-                    .collect()
-            }),
-            None => children.iter().map(|(_, x)| problem.evaluate(x)).collect(),
-        };
+        let xs: Vec<&[f64]> = children.iter().map(|(_, x)| x.as_slice()).collect();
+        let evaluations = self.evaluate_all(&xs);
         self.eval_seconds = start.elapsed().as_secs_f64();
         children
             .into_iter()
@@ -432,6 +429,15 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
                 Ok(Individual { genome, design })
             })
             .collect()
+    }
+
+    /// The problem's evaluations of `xs`, in parallel when there is a pool, in order.
+    fn evaluate_all(&self, xs: &[&[f64]]) -> Vec<Evaluation> {
+        let problem = self.problem;
+        match &self.pool {
+            Some(pool) => pool.install(|| xs.par_iter().map(|x| problem.evaluate(x)).collect()),
+            None => xs.iter().map(|x| problem.evaluate(x)).collect(),
+        }
     }
 
     fn design(&self, x: Vec<f64>, e: Evaluation) -> Result<Design, MooError> {
@@ -531,6 +537,50 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         }
         Ok(())
     }
+
+    /// Re-evaluates a saved population and refuses the first member whose stored evaluation
+    /// differs bit for bit from the problem's. Evaluation is a pure function of `x`, so an
+    /// honest checkpoint always matches; a mismatch means an edit (or a problem changed
+    /// behind an unchanged identity).
+    fn verify_saved(&self, population: &[Individual]) -> Result<(), MooError> {
+        let xs: Vec<&[f64]> = population.iter().map(|m| m.design.x.as_slice()).collect();
+        for (k, (member, e)) in population.iter().zip(self.evaluate_all(&xs)).enumerate() {
+            let fresh = self.design(member.design.x.clone(), e)?;
+            if let Some(what) = first_difference(&member.design, &fresh) {
+                return Err(MooError::CheckpointCorrupt(format!(
+                    "population member {} of {}: {what}; the checkpoint was edited, or the \
+                     problem changed since it was written",
+                    k + 1,
+                    population.len()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The first value of `stored` that is not bit for bit the one of `fresh`, described.
+fn first_difference(stored: &Design, fresh: &Design) -> Option<String> {
+    let pairs = [
+        ("objective", &stored.objectives, &fresh.objectives),
+        ("constraint", &stored.constraints, &fresh.constraints),
+    ];
+    for (what, a, b) in pairs {
+        for (i, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+            if x.to_bits() != y.to_bits() {
+                return Some(format!(
+                    "stored {what} {} is {x:e}, it re-evaluates to {y:e}",
+                    i + 1
+                ));
+            }
+        }
+    }
+    (stored.violation.to_bits() != fresh.violation.to_bits()).then(|| {
+        format!(
+            "stored violation is {:e}, it re-evaluates to {:e}",
+            stored.violation, fresh.violation
+        )
+    })
 }
 
 /// Row-major objectives and the violations of `members`.
