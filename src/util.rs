@@ -132,10 +132,11 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// A number for people: fixed-point with the requested decimals (`{:.4}`; 6 when none is
-/// given) inside a readable range, scientific past it, so that 1e308 does not print as 309
-/// digits and 3e-9 does not print as a bare 0.0000. Width and alignment are honoured:
-/// `format!("{:>14.4}", Num(x))`. The one formatter of every human-readable table.
+/// A number for people: fixed-point inside a readable range, scientific past it, so that
+/// 1e308 does not print as 309 digits and 3e-9 does not print as a bare 0.0000. With a
+/// precision (`{:.4}`) that many decimals; without one the shortest form that reads back
+/// exactly. Width, fill and alignment are honoured: `format!("{:>14.4}", Num(x))`. The
+/// formatter of every human-readable table and summary.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Num(pub f64);
 
@@ -145,13 +146,16 @@ const LARGE: f64 = 1e9;
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let x = self.0;
-        let decimals = f.precision().unwrap_or(6);
         // Below the smallest step the fixed form can show, it would print zero.
-        let tiny = 0.5 * 10f64.powi(-(decimals.min(300) as i32));
-        let text = if x.is_finite() && x != 0.0 && (x.abs() >= LARGE || x.abs() < tiny) {
-            format!("{x:.decimals$e}")
-        } else {
-            format!("{x:.decimals$}")
+        let tiny = f
+            .precision()
+            .map_or(1e-5, |d| 0.5 * 10f64.powi(-(d.min(300) as i32)));
+        let scientific = x.is_finite() && x != 0.0 && (x.abs() >= LARGE || x.abs() < tiny);
+        let text = match (f.precision(), scientific) {
+            (Some(d), true) => format!("{x:.d$e}"),
+            (Some(d), false) => format!("{x:.d$}"),
+            (None, true) => format!("{x:e}"),
+            (None, false) => format!("{x}"),
         };
         // Not `f.pad`: it would read the precision as a maximum length and cut the text.
         let pad = f.width().unwrap_or(0).saturating_sub(text.chars().count());
@@ -185,7 +189,10 @@ mod tests {
     fn a_missing_directory_is_reported_with_the_file() {
         let err = write_atomic(Path::new("/nonexistent-servopt-dir/x"), b"x").err();
         let text = err.map(|e| e.to_string()).unwrap_or_default();
-        assert!(text.starts_with("writing /nonexistent-servopt-dir/x: "), "{text}");
+        assert!(
+            text.starts_with("writing /nonexistent-servopt-dir/x: "),
+            "{text}"
+        );
     }
 
     #[test]
@@ -204,7 +211,10 @@ mod tests {
         });
         let bytes = fs::read(&path).expect("reads");
         assert_eq!(bytes.len(), 4096);
-        assert!(bytes.iter().all(|&b| b == bytes[0]), "one writer's whole file");
+        assert!(
+            bytes.iter().all(|&b| b == bytes[0]),
+            "one writer's whole file"
+        );
         assert_eq!(fs::read_dir(dir.path()).expect("lists").count(), 1);
     }
 
@@ -213,7 +223,10 @@ mod tests {
         let err = write_atomic(Path::new("/dev/full"), b"x").err();
         let text = err.map(|e| e.to_string()).unwrap_or_default();
         assert!(text.starts_with("writing /dev/full: "), "{text}");
-        assert!(Path::new("/dev/full").exists(), "the device node is not replaced");
+        assert!(
+            Path::new("/dev/full").exists(),
+            "the device node is not replaced"
+        );
     }
 
     #[test]
@@ -238,6 +251,8 @@ mod tests {
         assert_eq!(format!("{:>10.1}", Num(2.0)), "       2.0");
         assert_eq!(format!("{:<12.1}|", Num(-1e10)), "-1.0e10     |");
         assert_eq!(format!("{:.3}", Num(f64::INFINITY)), "inf");
-        assert_eq!(format!("{}", Num(0.25)), "0.250000");
+        assert_eq!(format!("{}", Num(0.25)), "0.25");
+        assert_eq!(format!("{:<6}|", Num(120.0)), "120   |");
+        assert_eq!(format!("{}", Num(1e308)), "1e308");
     }
 }

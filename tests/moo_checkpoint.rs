@@ -197,7 +197,8 @@ fn a_member_edited_to_claim_feasibility_is_refused_with_or_without_its_digest() 
     fs::write(&path, serde_json::to_vec(&json).expect("json")).expect("write");
     let err = Checkpoint::load(&path).err().map(|e| e.to_string());
     assert!(
-        err.as_deref().is_some_and(|e| e.contains("digest") && e.contains("run.json")),
+        err.as_deref()
+            .is_some_and(|e| e.contains("digest") && e.contains("run.json")),
         "{err:?}"
     );
 
@@ -207,9 +208,13 @@ fn a_member_edited_to_claim_feasibility_is_refused_with_or_without_its_digest() 
     let forged = Checkpoint::load(&path).expect("a resealed file passes the digest");
     let err = Nsga2::resume(&problem, config(2), forged).err();
     let text = err.as_ref().map(|e| e.to_string()).unwrap_or_default();
-    assert!(matches!(err, Some(MooError::CheckpointCorrupt(_))), "{err:?}");
     assert!(
-        text.contains(&format!("population member {member} of 40")) && text.contains("re-evaluates"),
+        matches!(err, Some(MooError::CheckpointCorrupt(_))),
+        "{err:?}"
+    );
+    assert!(
+        text.contains(&format!("population member {member} of 40"))
+            && text.contains("re-evaluates"),
         "{text}"
     );
 }

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use crate::scenario::lint::{self, Warning};
 use crate::scenario::{JointKind, Loaded, Scenario, DEFAULT_SCENARIO_FILE};
+use crate::util::Num;
 
 use super::ScenarioArgs;
 
@@ -81,7 +82,7 @@ fn revolute_joints(s: &Scenario) -> impl Iterator<Item = &str> {
 fn links(s: &Scenario) -> String {
     let links = &s.robot.links;
     let total: f64 = links.iter().map(|l| l.inertial.mass).sum();
-    let mut out = format!("links     {}, {total:.3} kg in total\n", links.len());
+    let mut out = format!("links     {}, {:.3} kg in total\n", links.len(), Num(total));
     let _ = writeln!(
         out,
         "  {:<10} {:<10} {:<12} {:<9} {:>10}",
@@ -99,7 +100,11 @@ fn links(s: &Scenario) -> String {
         let _ = writeln!(
             out,
             "  {:<10} {:<10} {:<12} {:<9} {:>10.4}",
-            l.name, parent, l.joint.name, kind, l.inertial.mass
+            l.name,
+            parent,
+            l.joint.name,
+            kind,
+            Num(l.inertial.mass)
         );
     }
     out
@@ -123,7 +128,10 @@ fn actuators(s: &Scenario) -> String {
         let _ = writeln!(
             out,
             "  {:<4} {:<8} ratio {:<6} efficiency {:<5} motor on {mount}",
-            a.name, coordinate, r.ratio, r.efficiency
+            a.name,
+            coordinate,
+            Num(r.ratio),
+            Num(r.efficiency)
         );
     }
     out

@@ -66,6 +66,7 @@ impl ScenarioArgs {
 
 /// Parse the command line, run the subcommand and print any error.
 pub fn main() -> ExitCode {
+    die_quietly_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         None => explore::run(&cli.explore),
@@ -85,6 +86,21 @@ pub fn run(command: &Command) -> anyhow::Result<ExitCode> {
         Command::Robot(args) => robot::run(args).map(|()| ExitCode::SUCCESS),
         Command::Check(args) => check::run(args),
         Command::Report(args) => report::run(args),
+    }
+}
+
+/// `servopt check | head -1`: when the reader of stdout goes away, end quietly as `cat` and
+/// `grep` do. Rust ignores SIGPIPE, so every `println!` would then panic with "Broken pipe";
+/// restoring the default action lets the kernel end the process at the first write to the
+/// closed pipe, whatever the command is printing. (Mapping BrokenPipe errors instead would
+/// mean threading `io::Result` through every printer.) Files are written atomically, so
+/// being ended mid-run never leaves a half-written one.
+fn die_quietly_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; SIG_DFL is always a
+    // valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

@@ -14,6 +14,7 @@ use super::ScenarioArgs;
 use crate::model::urdf::robot_from_urdf_file;
 use crate::model::{motor_inertial, ActuatedModel};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
+use crate::util::Num;
 
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct RobotArgs {
@@ -229,7 +230,10 @@ fn render(names: &[String], e: &Evaluation, with_tcp: bool, as_json: bool) -> St
         .unwrap_or(0);
     let header: String = names.iter().map(|n| format!(" {n:>14}")).collect();
     let line = |label: &str, values: &[f64]| {
-        let cells: String = values.iter().map(|v| format!(" {v:>14.6}")).collect();
+        let cells: String = values
+            .iter()
+            .map(|&v| format!(" {:>14.6}", Num(v)))
+            .collect();
         format!("{label:<width$}{cells}\n")
     };
     let mut out = format!("{:<width$}{header}\n", LABELS[0]);
@@ -241,7 +245,12 @@ fn render(names: &[String], e: &Evaluation, with_tcp: bool, as_json: bool) -> St
     out += &line(LABELS[2], &e.inverse_dynamics);
     if with_tcp {
         let p = e.tcp;
-        out += &format!("\ntcp position [m]  {:.6} {:.6} {:.6}\n", p[0], p[1], p[2]);
+        out += &format!(
+            "\ntcp position [m]  {:.6} {:.6} {:.6}\n",
+            Num(p[0]),
+            Num(p[1]),
+            Num(p[2])
+        );
     }
     out
 }

@@ -1,35 +1,45 @@
 //! `servopt simulate`: one design through the task: objectives, a margins table, and
 //! optionally JSON and a CSV of the time series.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use anyhow::bail;
 use clap::ValueEnum;
-
-use anyhow::Context;
 use serde_json::json;
 
 use super::ScenarioArgs;
-use crate::design::file::load_design;
+use crate::design::file::load_member;
 use crate::design::{Design, Evaluator, Outcome};
 use crate::scenario::Catalog;
 use crate::sim::trace::Trace;
 use crate::sim::{Mode, RunEnd};
-use crate::util::write_atomic;
+use crate::util::{check_new_output, same_file, write_atomic, Num};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Design file: motor ids and the 18 gains.
+    /// Design file (motor ids and the 18 gains), or a front.toml with --member.
     #[arg(long, value_name = "FILE")]
     pub design: PathBuf,
+    /// The member of a front file to simulate: its id (e.g. e4821) or 1-based position
+    /// (3 or #3).
+    #[arg(long, value_name = "ID")]
+    pub member: Option<String>,
+    /// Refuse a design whose recorded scenario or catalog hash differs from the files in
+    /// use, or is not recorded (a warning otherwise).
+    #[arg(long)]
+    pub strict: bool,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
     /// Write the time series to this CSV file.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Replace the --csv file if it exists.
+    #[arg(long)]
+    pub force: bool,
     #[arg(long, value_enum, default_value_t)]
     pub integrator: Integrator,
 }
@@ -46,7 +56,15 @@ pub enum Integrator {
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let loaded = args.scenario.load()?;
     let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
-    let (design, _) = load_design(&args.design, scenario, catalog)?;
+    if let Some(csv) = &args.csv {
+        refuse_input_as_output(csv, args)?;
+        check_new_output(csv, args.force)?;
+    }
+    let loaded_design = load_member(&args.design, args.member.as_deref(), scenario, catalog)?;
+    for warning in loaded_design.vet(args.strict)? {
+        eprintln!("{warning}");
+    }
+    let design = loaded_design.design;
     let evaluator = Evaluator::new(scenario, catalog)?;
     let mode = match args.integrator {
         Integrator::Fast => Mode::Fast,
@@ -63,8 +81,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     spinner.finish_and_clear();
     let outcome = outcome?;
     if let (Some(path), Some(trace)) = (&args.csv, &trace) {
-        write_atomic(path, trace_csv(trace)?.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
+        write_atomic(path, trace_csv(trace)?.as_bytes())?;
     }
     if args.json {
         println!(
@@ -81,6 +98,23 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     })
 }
 
+/// Even `--force` does not write the time series over a file this run reads.
+fn refuse_input_as_output(csv: &Path, args: &Args) -> anyhow::Result<()> {
+    let inputs = [
+        Some(&args.design),
+        args.scenario.scenario.as_ref(),
+        args.scenario.catalog.as_ref(),
+    ];
+    match inputs.into_iter().flatten().find(|p| same_file(csv, p)) {
+        Some(input) => bail!(
+            "--csv {} is an input of this run ({}); choose another file",
+            csv.display(),
+            input.display()
+        ),
+        None => Ok(()),
+    }
+}
+
 /// Exit status of a run that completed but found the design infeasible.
 const INFEASIBLE: u8 = 3;
 
@@ -95,13 +129,15 @@ fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
             motor.id,
             motor.brand,
             motor.model,
-            motor.mass
+            Num(motor.mass)
         );
     }
     let ob = &o.objectives;
     s += &format!(
         "f1 energy   {:.6e} W^2 s\nf2 tracking {:.6e} rad^2 s\nf3 weight   {:.3} kg\n",
-        ob.energy, ob.tracking, ob.weight
+        ob.energy,
+        ob.tracking,
+        Num(ob.weight)
     );
     s += &format!(
         "run: {} ({} steps); {}\n\n",
@@ -124,9 +160,9 @@ fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
             m.constraint.key(),
             m.constraint.equation(),
             m.joint + 1,
-            format!("{:.4} {}", m.value, m.constraint.unit()),
-            format!("{:.4}", m.limit),
-            m.margin
+            format!("{:.4} {}", Num(m.value), m.constraint.unit()),
+            format!("{:.4}", Num(m.limit)),
+            Num(m.margin)
         );
     }
     s
@@ -135,8 +171,8 @@ fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
 fn end_text(end: &RunEnd) -> String {
     match end {
         RunEnd::Completed => "completed".to_string(),
-        RunEnd::Diverged { t } => format!("diverged at t = {t:.4} s"),
-        RunEnd::StepLimit { t } => format!("step limit at t = {t:.4} s"),
+        RunEnd::Diverged { t } => format!("diverged at t = {:.4} s", Num(*t)),
+        RunEnd::StepLimit { t } => format!("step limit at t = {:.4} s", Num(*t)),
     }
 }
 

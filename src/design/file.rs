@@ -5,7 +5,8 @@
 //! [design]
 //! motors = ["abb-bsm100n-1250", "abb-bsm100c-5250", "abb-bsm100c-4250"]
 //! scenario = "nachi-major-axes"        # optional provenance
-//! scenario_hash = "..."
+//! scenario_hash = "..."                # SHA-256 of the scenario file's bytes
+//! catalog_hash = "..."                 # SHA-256 of the catalog file's bytes
 //! seed = 1
 //! generation = 1300
 //! [gains]
@@ -23,13 +24,16 @@
 //! joint = 1
 //! ...
 //! ```
+//!
+//! A front file (`front.toml`: a `[[designs]]` array of such tables, each with an `id`) is
+//! read member by member: [`load_member`].
 
 use crate::design::constraints::Margin;
 use crate::design::decision::{gain, Design, GAIN_FAMILIES};
 use crate::design::evaluate::Outcome;
 use crate::model::control::JointGains;
 use crate::scenario::locate::{Pending, Source};
-use crate::scenario::{Catalog, Scenario, ScenarioError};
+use crate::scenario::{Catalog, Issue, Scenario, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -46,6 +50,9 @@ pub const GAIN_KEYS: [&str; 6] = [
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DesignFile {
+    /// The design's id in its run (`e<N>`, N its evaluation number), when it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
     pub design: Header,
     pub gains: Gains,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -62,6 +69,8 @@ pub struct Header {
     pub scenario: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario_hash: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub catalog_hash: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -137,6 +146,7 @@ impl DesignFile {
                 .collect::<Vec<f64>>()
         };
         DesignFile {
+            id: None,
             design: Header {
                 motors: design
                     .motors
@@ -145,6 +155,7 @@ impl DesignFile {
                     .collect(),
                 scenario: Some(scenario.name.clone()),
                 scenario_hash: Some(scenario.hash.clone()),
+                catalog_hash: Some(catalog.hash.clone()),
                 seed: prov.seed,
                 generation: prov.generation,
             },
@@ -196,9 +207,171 @@ pub fn parse_design(
     let src = Source { file, text };
     let parsed: DesignFile =
         toml::from_str(text).map_err(|e| ScenarioError::Invalid(vec![src.parse_issue(&e)]))?;
+    let design = check_design(&parsed, src, "", scenario, catalog)?;
+    Ok((design, parsed))
+}
+
+/// A design read for simulation: from a design file or one member of a front file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedDesign {
+    pub design: Design,
+    pub file: DesignFile,
+    /// Its index in the front file's `designs`; `None` for a design file.
+    pub member: Option<usize>,
+    /// Where the recorded scenario or catalog hash differs from the files in use, or is
+    /// not recorded, located in the file.
+    pub provenance: Vec<Stale>,
+}
+
+/// A recorded hash that does not vouch for the file in use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stale {
+    pub issue: Issue,
+    /// Not recorded at all (hand-written and older files), rather than different.
+    pub missing: bool,
+}
+
+impl LoadedDesign {
+    /// The provenance warnings to print. Under `strict` a differing hash, or one that is
+    /// not recorded, is an error instead: the design may not mean what it meant.
+    pub fn vet(&self, strict: bool) -> Result<Vec<String>, ScenarioError> {
+        if strict && !self.provenance.is_empty() {
+            let issues = self.provenance.iter().map(|s| s.issue.clone()).collect();
+            return Err(ScenarioError::Invalid(issues));
+        }
+        Ok(self
+            .provenance
+            .iter()
+            .filter(|s| !s.missing)
+            .map(|s| format!("warning: {}", s.issue))
+            .collect())
+    }
+}
+
+/// Parses a design file, or a front file's member chosen by `member` (its `id`, or its
+/// 1-based position as `3` or `#3`), and checks it and its provenance against the scenario and catalog.
+/// A front of one design needs no `member`; a front of several lists its ids.
+pub fn parse_member(
+    text: &str,
+    file: &str,
+    member: Option<&str>,
+    scenario: &Scenario,
+    catalog: &Catalog,
+) -> Result<LoadedDesign, ScenarioError> {
+    let src = Source { file, text };
+    let located = |key: &str, message: String| {
+        ScenarioError::Invalid(src.issues(vec![Pending {
+            key: key.to_string(),
+            message,
+        }]))
+    };
+    let is_front = toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("designs"));
+    let (parsed, index) = if is_front {
+        let front: Members =
+            toml::from_str(text).map_err(|e| ScenarioError::Invalid(vec![src.parse_issue(&e)]))?;
+        let k = pick(&front.designs, member).map_err(|m| located("designs", m))?;
+        (front.designs[k].clone(), Some(k))
+    } else {
+        if member.is_some() {
+            return Err(located(
+                "design",
+                "expected a front file (a [[designs]] array) with --member, found a single \
+                 design; drop --member"
+                    .into(),
+            ));
+        }
+        let parsed: DesignFile =
+            toml::from_str(text).map_err(|e| ScenarioError::Invalid(vec![src.parse_issue(&e)]))?;
+        (parsed, None)
+    };
+    let prefix = index.map_or(String::new(), |k| format!("designs[{k}]."));
+    let design = check_design(&parsed, src, &prefix, scenario, catalog)?;
+    let provenance = stale(&parsed.design, src, &prefix, scenario, catalog);
+    Ok(LoadedDesign {
+        design,
+        file: parsed,
+        member: index,
+        provenance,
+    })
+}
+
+/// Reads a design file, or a front file's member: [`parse_member`].
+pub fn load_member(
+    path: &Path,
+    member: Option<&str>,
+    scenario: &Scenario,
+    catalog: &Catalog,
+) -> Result<LoadedDesign, ScenarioError> {
+    let text = read(path)?;
+    parse_member(
+        &text,
+        &path.display().to_string(),
+        member,
+        scenario,
+        catalog,
+    )
+}
+
+/// The designs of a front file; its `[run]` table is not needed here.
+#[derive(Deserialize)]
+struct Members {
+    designs: Vec<DesignFile>,
+}
+
+/// The index of the member named `member` (an id, else a 1-based position), or the only one.
+fn pick(designs: &[DesignFile], member: Option<&str>) -> Result<usize, String> {
+    let names = || {
+        designs
+            .iter()
+            .enumerate()
+            .map(|(k, d)| d.id.clone().unwrap_or_else(|| format!("#{}", k + 1)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match member {
+        _ if designs.is_empty() => Err("expected at least one design, found none".into()),
+        None if designs.len() == 1 => Ok(0),
+        None => Err(format!(
+            "this front holds {} designs: choose one with --member ID; its members are {}",
+            designs.len(),
+            names()
+        )),
+        Some(m) => designs
+            .iter()
+            .position(|d| d.id.as_deref() == Some(m))
+            .or_else(|| {
+                m.trim_start_matches('#')
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|n| (1..=designs.len()).contains(n))
+                    .map(|n| n - 1)
+            })
+            .ok_or_else(|| {
+                format!(
+                    "expected a member id or position, found '{m}'; the members are {}",
+                    names()
+                )
+            }),
+    }
+}
+
+/// The design a file describes, checked against the scenario and catalog. `prefix` places
+/// the file's keys in the text (`designs[3].` for a front member).
+fn check_design(
+    parsed: &DesignFile,
+    src: Source<'_>,
+    prefix: &str,
+    scenario: &Scenario,
+    catalog: &Catalog,
+) -> Result<Design, ScenarioError> {
     let n = scenario.actuators.len();
     let mut pending = Vec::new();
-    let mut fail = |key: String, message: String| pending.push(Pending { key, message });
+    let mut fail = |key: String, message: String| {
+        pending.push(Pending {
+            key: format!("{prefix}{key}"),
+            message,
+        })
+    };
     if parsed.design.motors.len() != n {
         fail(
             "design.motors".into(),
@@ -252,7 +425,49 @@ pub fn parse_design(
             k2: g[5][k],
         })
         .collect();
-    Ok((Design { motors, gains }, parsed))
+    Ok(Design { motors, gains })
+}
+
+/// The recorded hashes that do not match the scenario and catalog in use, located.
+fn stale(
+    header: &Header,
+    src: Source<'_>,
+    prefix: &str,
+    scenario: &Scenario,
+    catalog: &Catalog,
+) -> Vec<Stale> {
+    let checks = [
+        ("scenario", &header.scenario_hash, &scenario.hash),
+        ("catalog", &header.catalog_hash, &catalog.hash),
+    ];
+    let (pending, missing): (Vec<Pending>, Vec<bool>) = checks
+        .iter()
+        .filter(|(_, recorded, in_use)| recorded.as_deref() != Some(in_use.as_str()))
+        .map(|(what, recorded, in_use)| {
+            let message = match recorded {
+                Some(r) => format!(
+                    "expected the {what} this design was made for (sha256 {}...), found \
+                     another in use (sha256 {}...): its objectives and margins may differ",
+                    short(r),
+                    short(in_use)
+                ),
+                None => {
+                    format!("not recorded: the {what} this design was made for cannot be checked")
+                }
+            };
+            let key = format!("{prefix}design.{what}_hash");
+            (Pending { key, message }, recorded.is_none())
+        })
+        .unzip();
+    src.issues(pending)
+        .into_iter()
+        .zip(missing)
+        .map(|(issue, missing)| Stale { issue, missing })
+        .collect()
+}
+
+fn short(hash: &str) -> &str {
+    hash.get(..12).unwrap_or(hash)
 }
 
 /// Reads a design file from disk.
@@ -261,11 +476,14 @@ pub fn load_design(
     scenario: &Scenario,
     catalog: &Catalog,
 ) -> Result<(Design, DesignFile), ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+    parse_design(&read(path)?, &path.display().to_string(), scenario, catalog)
+}
+
+fn read(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
         path: path.to_path_buf(),
         source,
-    })?;
-    parse_design(&text, &path.display().to_string(), scenario, catalog)
+    })
 }
 
 /// Unused families guard: the file keys and the decision-vector families must line up.

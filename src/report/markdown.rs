@@ -123,7 +123,8 @@ fn member_row(name: &str, k: usize, d: &DesignFile) -> String {
 fn detail_section(p: &Parts) -> String {
     let d = p.detail;
     let what = match &d.chosen {
-        Chosen::Member(k) => format!("the knee of the front (member {})", k + 1),
+        Chosen::Knee(k) => format!("the knee of the front (member {})", k + 1),
+        Chosen::Member(k) => format!("member {} of the front", k + 1),
         Chosen::File(path) => format!("the design file `{}`", path.display()),
     };
     let mut s = format!("## Chosen design\n\nThe design reported in detail is {what}.\n\n");

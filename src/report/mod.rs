@@ -11,22 +11,24 @@ pub mod front;
 pub mod markdown;
 pub mod plot;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
-use crate::design::file::{load_design, parse_design, DesignFile};
+use crate::design::file::{load_member, DesignFile};
 use crate::design::{Design, Evaluator, Outcome};
 use crate::model::ActuatedModel;
 use crate::scenario::{Catalog, Scenario};
 use crate::sim::trace::Trace;
 use crate::sim::Mode;
-use crate::util::write_atomic;
+use crate::util::{check_new_output, write_atomic};
 
 pub use front::{picks, Picks, Run};
 
 /// Where the reported design came from.
 pub enum Chosen {
-    /// A front member, by index.
+    /// The knee of the front, by index.
+    Knee(usize),
+    /// A front member picked by `--member`, by index.
     Member(usize),
     /// A design file given on the command line.
     File(PathBuf),
@@ -42,26 +44,30 @@ pub struct Detail {
     pub tcp: Vec<[f64; 3]>,
 }
 
-/// Writes `out/report.md` and its figures; returns the report's path.
-pub fn write_report(
-    scenario: &Scenario,
-    catalog: &Catalog,
-    front_dir: &Path,
-    design: Option<&Path>,
-    out: &Path,
-) -> Result<PathBuf> {
-    let run = front::load(front_dir)?;
+/// What `servopt report` was asked for.
+pub struct Request<'a> {
+    /// The run directory, holding front.toml and history.csv.
+    pub front: &'a Path,
+    /// A design file (or a front file) to report in detail instead of the knee.
+    pub design: Option<&'a Path>,
+    /// The member of `design`, or of the run's front when `design` is `None`.
+    pub member: Option<&'a str>,
+    pub out: &'a Path,
+    /// Refuse a design whose provenance does not match the files in use.
+    pub strict: bool,
+    /// Replace existing files in `out`.
+    pub force: bool,
+}
+
+/// Writes `out/report.md` and its figures; returns the report's path. No file is written
+/// when any would replace an existing one without `force`.
+pub fn write_report(scenario: &Scenario, catalog: &Catalog, req: &Request) -> Result<PathBuf> {
+    let run = front::load(req.front)?;
     let picks = picks(&run.front)?;
-    let detail = simulate(scenario, catalog, &run, &picks, design)?;
+    let detail = simulate(scenario, catalog, req, &picks)?;
     let mut figs = figures::front_figures(&run, &picks)?;
     let front_count = figs.len();
     figs.extend(figures::trace_figures(&detail.trace, &detail.tcp)?);
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    for f in &figs {
-        let path = out.join(&f.file);
-        write_atomic(&path, f.svg.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
     let text = markdown::report(&markdown::Parts {
         scenario,
         catalog,
@@ -71,42 +77,68 @@ pub fn write_report(
         front_figures: &figs[..front_count],
         detail_figures: &figs[front_count..],
     });
-    let path = out.join("report.md");
-    write_atomic(&path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
-    Ok(path)
+    let report = req.out.join("report.md");
+    let mut files: Vec<(PathBuf, &str)> = figs
+        .iter()
+        .map(|f| (req.out.join(&f.file), f.svg.as_str()))
+        .collect();
+    files.push((report.clone(), &text));
+    refuse_existing(files.iter().map(|(p, _)| p.as_path()), req.force)?;
+    std::fs::create_dir_all(req.out).with_context(|| format!("creating {}", req.out.display()))?;
+    for (path, contents) in &files {
+        write_atomic(path, contents.as_bytes())?;
+    }
+    Ok(report)
 }
 
-/// Loads the reported design and simulates it with a trace.
+/// Fails, naming them, if any of `paths` exists and `force` is not given.
+fn refuse_existing<'a>(paths: impl Iterator<Item = &'a Path>, force: bool) -> Result<()> {
+    let existing: Vec<String> = paths
+        .filter_map(|p| check_new_output(p, force).err())
+        .map(|e| e.path.display().to_string())
+        .collect();
+    match existing.as_slice() {
+        [] => Ok(()),
+        [one] => bail!("{one} already exists; pass --force to replace it"),
+        many => bail!(
+            "{} files of the report already exist ({}); pass --force to replace them",
+            many.len(),
+            many.join(", ")
+        ),
+    }
+}
+
+/// Loads the reported design, vets its provenance and simulates it with a trace.
 fn simulate(
     scenario: &Scenario,
     catalog: &Catalog,
-    run: &Run,
+    req: &Request,
     picks: &Picks,
-    design: Option<&Path>,
 ) -> Result<Detail> {
-    let (chosen, (design, file)) = match design {
-        Some(path) => (
-            Chosen::File(path.to_path_buf()),
-            load_design(path, scenario, catalog)?,
-        ),
-        None => {
-            let member = &run.front.designs[picks.knee];
-            let text = member.to_toml();
-            let name = format!("{} (design {})", front::FRONT, picks.knee + 1);
-            (
-                Chosen::Member(picks.knee),
-                parse_design(&text, &name, scenario, catalog)?,
-            )
-        }
+    let front_path = req.front.join(front::FRONT);
+    let knee = (picks.knee + 1).to_string();
+    let (path, member) = match (req.design, req.member) {
+        (Some(path), member) => (path, member),
+        (None, Some(member)) => (front_path.as_path(), Some(member)),
+        (None, None) => (front_path.as_path(), Some(knee.as_str())),
+    };
+    let loaded = load_member(path, member, scenario, catalog)?;
+    for warning in loaded.vet(req.strict)? {
+        eprintln!("{warning}");
+    }
+    let chosen = match (req.design, loaded.member) {
+        (Some(path), _) => Chosen::File(path.to_path_buf()),
+        (None, Some(k)) if req.member.is_some() => Chosen::Member(k),
+        _ => Chosen::Knee(picks.knee),
     };
     let ev = Evaluator::new(scenario, catalog)?;
     let mut trace = Trace::new(ev.n_joints(), scenario.simulation.output_interval);
-    let outcome = ev.evaluate(&design, Mode::Fast, Some(&mut trace))?;
+    let outcome = ev.evaluate(&loaded.design, Mode::Fast, Some(&mut trace))?;
     let tcp = tcp_path(scenario, &trace)?;
     Ok(Detail {
         chosen,
-        file,
-        design,
+        file: loaded.file,
+        design: loaded.design,
         outcome,
         trace,
         tcp,
