@@ -97,3 +97,49 @@ fn a_run_does_not_resume_under_an_edited_scenario() {
     // the unedited scenario still resumes
     optimize(&run, &resume);
 }
+
+/// Makes the first infeasible member of a checkpoint claim feasibility with fake, dominating
+/// objectives (the tampering); returns its 1-based position.
+fn claim_feasible(json: &mut serde_json::Value) -> usize {
+    let population = json["population"].as_array_mut().expect("population");
+    let (k, member) = population
+        .iter_mut()
+        .enumerate()
+        .find(|(_, m)| m["design"]["violation"].as_f64() != Some(0.0))
+        .expect("an infeasible member");
+    let design = &mut member["design"];
+    for c in design["constraints"].as_array_mut().expect("constraints") {
+        *c = serde_json::json!(0.5);
+    }
+    design["objectives"] = serde_json::json!([1.0, 1e-9, 10.0]);
+    design["violation"] = serde_json::json!(0.0);
+    k + 1
+}
+
+#[test]
+fn a_tampered_checkpoint_is_refused_with_a_stale_or_a_recomputed_digest() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = dir.path().join("run");
+    optimize(&run, &["--generations", "2"]);
+    let path = run.join("checkpoint.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&read(&run, "checkpoint.json")).expect("json");
+    let member = claim_feasible(&mut json);
+    let resume = ["--generations", "3", "--resume", run.to_str().expect("utf-8")];
+
+    std::fs::write(&path, serde_json::to_vec(&json).expect("json")).expect("writes");
+    let o = run_optimize(&run, &resume);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "resumed from an edited checkpoint");
+    assert!(stderr.contains("digest") && stderr.contains("checkpoint.json"), "{stderr}");
+
+    let forged: servopt::moo::Checkpoint = serde_json::from_value(json).expect("a checkpoint");
+    forged.save(&path).expect("reseals");
+    let o = run_optimize(&run, &resume);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "resumed from a resealed, edited checkpoint");
+    assert!(
+        stderr.contains(&format!("population member {member} of 12")),
+        "{stderr}"
+    );
+}
