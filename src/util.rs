@@ -54,7 +54,11 @@ fn replace(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut tmp_name = name.to_os_string();
     tmp_name.push(temp_suffix());
     let tmp = dir.join(tmp_name);
-    let written = write_synced(&tmp, bytes).and_then(|()| fs::rename(&tmp, path));
+    // A replaced file keeps its permissions (a private 0600 file stays private).
+    let permissions = fs::metadata(path).ok().map(|m| m.permissions());
+    let written = write_synced(&tmp, bytes)
+        .and_then(|()| permissions.map_or(Ok(()), |p| fs::set_permissions(&tmp, p)))
+        .and_then(|()| fs::rename(&tmp, path));
     if written.is_err() {
         // Best effort: the temporary file is garbage either way.
         let _ = fs::remove_file(&tmp);
@@ -219,6 +223,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(unix)]
     fn a_full_device_is_named() {
         let err = write_atomic(Path::new("/dev/full"), b"x").err();
         let text = err.map(|e| e.to_string()).unwrap_or_default();
@@ -227,6 +232,23 @@ mod tests {
             Path::new("/dev/full").exists(),
             "the device node is not replaced"
         );
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn a_link_is_written_through_and_permissions_are_kept() {
+        use std::os::unix::fs::{symlink, PermissionsExt};
+        let dir = tempfile::tempdir().expect("temp dir");
+        let target = dir.path().join("target.toml");
+        let link = dir.path().join("link.toml");
+        fs::write(&target, "old").expect("writes");
+        fs::set_permissions(&target, fs::Permissions::from_mode(0o600)).expect("chmod");
+        symlink(&target, &link).expect("links");
+        write_atomic(&link, b"new").expect("writes through the link");
+        assert!(fs::symlink_metadata(&link).expect("stat").is_symlink());
+        assert_eq!(fs::read(&target).expect("reads"), b"new");
+        let mode = fs::metadata(&target).expect("stat").permissions().mode();
+        assert_eq!(mode & 0o777, 0o600);
     }
 
     #[test]

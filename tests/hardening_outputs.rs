@@ -80,6 +80,7 @@ fn simulate_csv_replaces_an_existing_file_only_with_force() {
 }
 
 #[test]
+#[cfg(unix)]
 fn a_full_disk_names_the_file() {
     let dir = tempfile::tempdir().expect("temp dir");
     let design = write(dir.path(), "x.design.toml", XSTAR);
@@ -91,6 +92,7 @@ fn a_full_disk_names_the_file() {
 }
 
 #[test]
+#[cfg(unix)]
 fn a_closed_pipe_ends_a_command_quietly() {
     use std::os::unix::process::ExitStatusExt;
     for args in [&["check"][..], &["robot", "--qa", "0,0,0"][..]] {

@@ -125,19 +125,30 @@ fn a_tampered_checkpoint_is_refused_with_a_stale_or_a_recomputed_digest() {
     let mut json: serde_json::Value =
         serde_json::from_str(&read(&run, "checkpoint.json")).expect("json");
     let member = claim_feasible(&mut json);
-    let resume = ["--generations", "3", "--resume", run.to_str().expect("utf-8")];
+    let resume = [
+        "--generations",
+        "3",
+        "--resume",
+        run.to_str().expect("utf-8"),
+    ];
 
     std::fs::write(&path, serde_json::to_vec(&json).expect("json")).expect("writes");
     let o = run_optimize(&run, &resume);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "resumed from an edited checkpoint");
-    assert!(stderr.contains("digest") && stderr.contains("checkpoint.json"), "{stderr}");
+    assert!(
+        stderr.contains("digest") && stderr.contains("checkpoint.json"),
+        "{stderr}"
+    );
 
     let forged: servopt::moo::Checkpoint = serde_json::from_value(json).expect("a checkpoint");
     forged.save(&path).expect("reseals");
     let o = run_optimize(&run, &resume);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "resumed from a resealed, edited checkpoint");
+    assert!(
+        !o.status.success(),
+        "resumed from a resealed, edited checkpoint"
+    );
     assert!(
         stderr.contains(&format!("population member {member} of 12")),
         "{stderr}"
