@@ -17,7 +17,7 @@ pub struct JointGains {
     pub k2: f64,
 }
 
-/// Desired motor torques, eq. (44) with the notes' correction K_2 P -> K_2 edot:
+/// Desired motor torques, eq. (44) with the correction K_2 P -> K_2 edot (docs/model.md section 3):
 /// T_m* = H (qdd* + K_1 e + K_2 edot) + D qdot + F_R qdot + G, where `bias` holds the last three.
 /// Under T_m = T_m* the closed loop is (45): edd = -K_1 e - K_2 edot.
 pub fn computed_torque(

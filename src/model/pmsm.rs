@@ -1,6 +1,6 @@
 //! Permanent-magnet synchronous motor in the rotor (q, d) frame, eqs. (22)-(37).
 //!
-//! Two corrections to the paper, both from the model notes §3:
+//! Two corrections to the paper, both in docs/model.md section 3:
 //! - the shaft torque is T_m = (3/2) n_P [lambda_af + (L_d - L_q) i_d] i_q. Eqs. (28), (31) and
 //!   (34) carry an extra factor n_r, but (2) and (5) define T_m at the motor shaft, where the
 //!   reducer has not yet multiplied it;
@@ -52,7 +52,7 @@ impl Pmsm {
         (diq, did)
     }
 
-    /// Shaft torque, eq. (31) without the spurious n_r (notes §3).
+    /// Shaft torque, eq. (31) without the spurious n_r (docs/model.md section 3).
     pub fn torque(&self, iq: f64, id: f64) -> f64 {
         1.5 * self.pole_pairs * (self.flux + (self.ld - self.lq) * id) * iq
     }

@@ -2,7 +2,7 @@
 //!
 //! A catalog transcribed from print can be internally inconsistent without being invalid.
 //! These lints compare each motor with physics and with its peers, so a slip in the source
-//! (model notes section 3) is visible before it steers the optimizer. They are generic: no
+//! (docs/model.md section 7) is visible before it steers the optimizer. They are generic: no
 //! motor is singled out by index.
 
 use std::fmt;
@@ -13,7 +13,7 @@ use super::types::{Catalog, ElectricalLimits, Motor};
 /// implied by the ratings. Datasheet ratings are rounded and partly thermal, so this is loose.
 const TORQUE_CONSTANT_TOLERANCE: f64 = 0.25;
 /// Allowed relative gap between printed K_e and lambda_af n_P sqrt(3): both describe the same
-/// magnet flux, and the ABB motors agree to within 1 % (model notes section 2).
+/// magnet flux, and the ABB motors agree to within 1 % (docs/model.md section 2).
 const BACK_EMF_TOLERANCE: f64 = 0.05;
 /// Plausible rated acceleration T_N / J_m of industrial servomotors, rad/s^2. Real motors of
 /// 1-100 N m sit between about 1e3 (high-inertia) and 1e5 (low-inertia); the band allows a

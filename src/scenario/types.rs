@@ -179,7 +179,7 @@ pub struct Task {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Reference {
-    /// Start at rest at IK(P1) and regulate to IK(P2) with zero desired velocity (model notes section 4).
+    /// Start at rest at IK(P1) and regulate to IK(P2) with zero desired velocity (docs/model.md section 4).
     Step,
     /// Quintic point-to-point from IK(P1) to IK(P2) over `duration` seconds, then hold.
     Quintic { duration: f64 },

@@ -1,4 +1,4 @@
-//! Reference motions q_a*(t) for the outer loop (model notes §4).
+//! Reference motions q_a*(t) for the outer loop (docs/model.md section 4).
 
 use crate::scenario::Reference;
 

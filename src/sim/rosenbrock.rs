@@ -2,7 +2,7 @@
 //! solution (J. Rang and L. Angermann, "New Rosenbrock W-methods of order 3 for partial
 //! differential algebraic equations of index 1", BIT Numer. Math. 45 (2005) 761-787).
 //!
-//! Why this method for the closed loop (model notes §6):
+//! Why this method for the closed loop (docs/model.md section 6):
 //! - the current loops are stiff (L/(R + K_p) down to microseconds) while the task lasts 8 s,
 //!   so an explicit method would be bound by stability, not accuracy, to 10^5+ steps;
 //! - it is L-stable and stiffly accurate, so the fast electrical modes are damped, not rung;

@@ -1,5 +1,5 @@
 //! Shared fixtures of the dynamics tests and bench: the paper's Nachi robot (Section V, Table 1,
-//! eqs. 82-89, model notes section 1), a seeded random source and small dense linear algebra.
+//! eqs. 82-89, docs/model.md section 1), a seeded random source and small dense linear algebra.
 #![allow(dead_code)]
 
 use std::f64::consts::PI;
