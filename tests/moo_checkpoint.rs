@@ -53,6 +53,7 @@ fn resumed_run_equals_the_uninterrupted_one_bit_for_bit() {
                     .chain(&d.objectives)
                     .chain(&d.constraints)
                     .map(|v| v.to_bits())
+                    .chain([i.id()])
                     .collect::<Vec<_>>()
             })
             .collect()

@@ -29,6 +29,7 @@ fn fingerprint<P: Problem>(engine: &Nsga2<'_, P>) -> Vec<Vec<u64>> {
             d.x.iter()
                 .chain(&d.objectives)
                 .map(|v| v.to_bits())
+                .chain([i.id()])
                 .collect()
         })
         .collect()
@@ -52,6 +53,35 @@ fn same_seed_gives_the_same_run_at_any_thread_count() {
     }
     let other_seed = fingerprint(&run_steps(&problem, config(8, 1), 30));
     assert_ne!(single, other_seed);
+}
+
+#[test]
+fn ids_number_the_evaluations_once_each() {
+    let problem = MixedZdt::default();
+    let mut engine = Nsga2::new(&problem, config(3, 2)).expect("valid setup");
+    let ids: Vec<u64> = engine.population().iter().map(|i| i.id()).collect();
+    assert_eq!(
+        ids,
+        (1..=40).collect::<Vec<u64>>(),
+        "the initial population, in order"
+    );
+    let mut seen: HashSet<u64> = ids.into_iter().collect();
+    for _ in 0..10 {
+        let report = engine.step().expect("step");
+        for d in &report.front {
+            assert!(d.id >= 1 && d.id <= report.evaluations as u64);
+        }
+        for i in engine.population() {
+            seen.insert(i.id());
+        }
+        let distinct: HashSet<u64> = engine.population().iter().map(|i| i.id()).collect();
+        assert_eq!(distinct.len(), 40, "no two members share an id");
+    }
+    assert!(seen.iter().max() <= Some(&(engine.evaluations() as u64)));
+    assert!(
+        seen.len() > 40,
+        "survivors among the offspring bring new ids"
+    );
 }
 
 /// Counts evaluations and fails in the ways a simulation can: NaN, infinity, blow-ups.

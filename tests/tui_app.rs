@@ -9,6 +9,7 @@ use ratatui::crossterm::event::{
 };
 use ratatui::style::Color;
 use servopt::tui::app::{RunState, View};
+use servopt::tui::event::ExportError;
 use servopt::tui::layout::{self, PROJECTIONS};
 use servopt::tui::{Effect, Event};
 use tui_common::*;
@@ -107,7 +108,7 @@ fn picks_select_least_energy_least_tracking_and_the_knee() {
     app.handle(ch('t'));
     assert_eq!(selected_objectives(&app)[1], min(1));
     app.handle(ch('n'));
-    assert_eq!(app.selected, front.picks.knee);
+    assert_eq!(app.selected(), front.picks.knee);
 }
 
 #[test]
@@ -174,7 +175,7 @@ fn a_click_on_a_plot_selects_the_nearest_design() {
         modifiers: KeyModifiers::NONE,
     };
     app.handle(Event::Mouse(click));
-    assert_eq!(app.selected, Some(target));
+    assert_eq!(app.selected(), Some(target));
     assert_eq!(app.front_focus, 1);
 }
 
@@ -198,17 +199,15 @@ fn enter_opens_the_design_and_asks_for_a_simulation_then_esc_returns() {
 }
 
 #[test]
-fn export_prompt_defaults_to_generation_and_number_and_is_editable() {
+fn export_prompt_defaults_to_the_design_id_and_is_editable() {
     let mut app = front_app();
     app.handle(ch('e'));
     let prompt = app.prompt.clone().expect("a prompt");
-    let number = app.selected.expect("selection") + 1;
-    assert_eq!(prompt.path, format!("design-g5-{number}.toml"));
-    app.handle(press(KeyCode::Backspace));
-    app.handle(press(KeyCode::Backspace));
-    app.handle(press(KeyCode::Backspace));
-    app.handle(press(KeyCode::Backspace));
-    app.handle(press(KeyCode::Backspace));
+    let id = app.selected_entry().expect("selection").id;
+    assert_eq!(prompt.path, format!("design-e{id}.toml"));
+    for _ in 0..5 {
+        app.handle(press(KeyCode::Backspace));
+    }
     for c in "-q.toml".chars() {
         app.handle(ch(c)); // 'q' types, it does not quit
     }
@@ -216,17 +215,17 @@ fn export_prompt_defaults_to_generation_and_number_and_is_editable() {
     let [Effect::Export {
         path,
         seed,
-        generation,
-        ..
+        target,
+        overwrite: false,
     }] = effects.as_slice()
     else {
         panic!("expected one export, got {effects:?}");
     };
-    assert_eq!(path, &PathBuf::from(format!("design-g5-{number}-q.toml")));
-    assert_eq!((*seed, *generation), (7, 5));
+    assert_eq!(path, &PathBuf::from(format!("design-e{id}-q.toml")));
+    assert_eq!((*seed, target.generation, target.id), (7, 5, id));
     app.handle(Event::Exported {
         path: path.clone(),
-        result: Err("disk full".into()),
+        result: Err(ExportError::Failed("disk full".into())),
     });
     assert!(app
         .message
@@ -269,4 +268,109 @@ fn no_color_draws_without_colours() {
         .content()
         .iter()
         .all(|c| c.fg == Color::Reset && c.bg == Color::Reset));
+}
+
+/// Generation `generation` of the synthetic front without the designs `dropped` (by id).
+fn report_without(generation: usize, dropped: &[u64]) -> Event {
+    let mut report = synthetic_report(generation, 24, false);
+    report.front.retain(|d| !dropped.contains(&d.id));
+    Event::Report {
+        run: 0,
+        report: Box::new(report),
+    }
+}
+
+#[test]
+fn a_dropped_design_stays_selected_and_exported_until_the_user_moves() {
+    let mut app = front_app();
+    app.handle(ch('n'));
+    let knee = app.selected_entry().expect("the knee").clone();
+    app.handle(report_without(6, &[knee.id]));
+    app.handle(report_without(7, &[knee.id]));
+    let selection = app.selection.clone().expect("still selected");
+    assert_eq!(selection.entry, knee, "its last data are kept");
+    assert_eq!((selection.generation, selection.off_since), (5, Some(6)));
+    assert_eq!(app.selected(), None, "it is on no row of the new front");
+    assert!(render(&app).contains("off the front since gen 6"));
+    app.handle(ch('e'));
+    let prompt = app.prompt.clone().expect("a prompt");
+    assert_eq!(prompt.path, format!("design-e{}.toml", knee.id));
+    assert_eq!(prompt.target.id, knee.id);
+    let x = servopt::design::Design::from_vector(&knee.x, app.n_joints());
+    assert_eq!(prompt.target.design, x);
+    app.handle(press(KeyCode::Esc));
+    // Back on the front, it is followed again.
+    app.handle(report_without(8, &[]));
+    let selection = app.selection.clone().expect("selected");
+    assert_eq!((selection.entry.id, selection.off_since), (knee.id, None));
+    // Dropped again, then the user moves: the selection becomes a design of the front.
+    app.handle(report_without(9, &[knee.id]));
+    app.handle(ch('j'));
+    let moved = app.selected_entry().expect("a selection");
+    assert_ne!(moved.id, knee.id);
+    assert!(app.selected().is_some());
+    assert!(app
+        .selection
+        .as_ref()
+        .is_some_and(|s| s.off_since.is_none()));
+}
+
+#[test]
+fn a_step_down_from_a_dropped_design_lands_next_to_where_it_sorted() {
+    let mut app = front_app();
+    app.handle(ch('2'));
+    app.handle(press(KeyCode::Home));
+    app.handle(ch('j'));
+    app.handle(ch('j'));
+    let dropped = app.selected_entry().expect("row 3").clone();
+    app.handle(report_without(6, &[dropped.id]));
+    app.handle(ch('j'));
+    let front = app.front.as_ref().expect("a front");
+    assert_eq!(app.selected_row(), Some(2));
+    assert!(app.selected_entry().expect("a selection").objectives[1] >= dropped.objectives[1]);
+    assert!(front.entries[front.order[1]].objectives[1] <= dropped.objectives[1]);
+}
+
+#[test]
+fn an_existing_export_file_is_replaced_only_after_a_yes() {
+    let mut app = front_app();
+    app.handle(ch('e'));
+    let effects = app.handle(press(KeyCode::Enter));
+    let [Effect::Export { path, target, .. }] = effects.as_slice() else {
+        panic!("expected one export, got {effects:?}");
+    };
+    app.handle(Event::Exported {
+        path: path.clone(),
+        result: Err(ExportError::Exists(target.clone())),
+    });
+    assert!(app.prompt.as_ref().is_some_and(|p| p.confirm_overwrite));
+    assert!(render(&app).contains("exists"));
+    assert!(app.handle(ch('x')).is_empty(), "only y or n answer");
+    let effects = app.handle(ch('y'));
+    assert!(matches!(
+        effects.as_slice(),
+        [Effect::Export {
+            overwrite: true,
+            ..
+        }]
+    ));
+}
+
+#[test]
+fn the_export_prompt_expands_the_home_directory() {
+    let mut app = front_app();
+    app.home = Some(PathBuf::from("/home/designer"));
+    app.handle(ch('e'));
+    app.handle(Event::Key(KeyEvent::new(
+        KeyCode::Char('u'),
+        KeyModifiers::CONTROL,
+    )));
+    for c in "~/x.toml".chars() {
+        app.handle(ch(c));
+    }
+    let effects = app.handle(press(KeyCode::Enter));
+    let [Effect::Export { path, .. }] = effects.as_slice() else {
+        panic!("expected one export, got {effects:?}");
+    };
+    assert_eq!(path, &PathBuf::from("/home/designer/x.toml"));
 }

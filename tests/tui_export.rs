@@ -6,6 +6,7 @@ mod tui_common;
 use servopt::design::file::load_design;
 use servopt::design::Evaluator;
 use servopt::sim::Mode;
+use servopt::tui::event::{ExportError, Target};
 use servopt::tui::{worker, Effect};
 use tui_common::*;
 
@@ -28,16 +29,17 @@ fn export_then_load_and_resimulate_reproduces_the_objectives_shown() {
     let effects = app.handle(press(ratatui::crossterm::event::KeyCode::Enter));
     let [Effect::Export {
         path: to,
-        design,
+        target,
         seed,
-        generation,
+        overwrite,
     }] = effects.as_slice()
     else {
         panic!("expected one export, got {effects:?}");
     };
-    worker::export(&loaded, to, design, *seed, *generation).expect("exports");
+    worker::export(&loaded, to, target.clone(), *seed, *overwrite).expect("exports");
 
     let (reloaded, file) = load_design(&path, &loaded.scenario, &loaded.catalog).expect("loads");
+    assert_eq!(file.id.as_deref(), Some("e1"));
     assert_eq!(file.design.generation, Some(42));
     assert_eq!(file.design.seed, Some(7));
     assert_eq!(
@@ -76,16 +78,33 @@ fn export_then_load_and_resimulate_reproduces_the_objectives_shown() {
     }
 }
 
+fn target(loaded: &servopt::scenario::Loaded) -> Target {
+    Target {
+        design: example_design(loaded),
+        id: 12,
+        generation: 0,
+    }
+}
+
 #[test]
 fn export_reports_an_unwritable_path() {
     let loaded = loaded();
-    let design = example_design(&loaded);
-    let err = worker::export(
-        &loaded,
-        std::path::Path::new("/nonexistent-dir/x.toml"),
-        &design,
-        1,
-        0,
-    );
-    assert!(err.is_err());
+    let path = std::path::Path::new("/nonexistent-dir/x.toml");
+    let err = worker::export(&loaded, path, target(&loaded), 1, false);
+    assert!(matches!(err, Err(ExportError::Failed(_))));
+}
+
+#[test]
+fn export_refuses_an_existing_file_unless_told_to_overwrite() {
+    let loaded = loaded();
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let path = dir.path().join("mine.toml");
+    std::fs::write(&path, "my notes").expect("writes");
+    let err = worker::export(&loaded, &path, target(&loaded), 1, false);
+    assert_eq!(err.err(), Some(ExportError::Exists(target(&loaded))));
+    assert_eq!(std::fs::read_to_string(&path).expect("reads"), "my notes");
+    worker::export(&loaded, &path, target(&loaded), 1, true).expect("overwrites");
+    assert!(std::fs::read_to_string(&path)
+        .expect("reads")
+        .starts_with("id = \"e12\""));
 }

@@ -46,6 +46,9 @@ pub const GAIN_KEYS: [&str; 6] = [
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DesignFile {
+    /// The design's id in the run that found it (`e<N>`, see `design::front::id_label`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
     pub design: Header,
     pub gains: Gains,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -137,6 +140,7 @@ impl DesignFile {
                 .collect::<Vec<f64>>()
         };
         DesignFile {
+            id: None,
             design: Header {
                 motors: design
                     .motors

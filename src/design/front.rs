@@ -31,8 +31,22 @@ pub struct FrontFile {
     pub designs: Vec<DesignFile>,
 }
 
+/// How a design's evaluation number (`moo::Design::id`) is written and shown: `e<N>`. The
+/// evaluation counter was chosen over a hash of the decision vector because it is short,
+/// tells the designer how late in the run a design appeared, and is unique within a run even
+/// if the same vector were evaluated twice.
+pub fn id_label(id: u64) -> String {
+    format!("e{id}")
+}
+
+/// The evaluation number in an `e<N>` label.
+pub fn parse_id(label: &str) -> Option<u64> {
+    label.strip_prefix('e')?.parse().ok()
+}
+
 /// One front member, re-simulated so that its file carries the full margins.
 pub struct Member {
+    pub id: u64,
     pub design: Design,
     pub outcome: Outcome,
 }
@@ -48,7 +62,11 @@ pub fn members(ev: &Evaluator, report: &GenerationReport) -> Vec<Member> {
             let design = Design::from_vector(&d.x, n);
             ev.evaluate(&design, Mode::Fast, None)
                 .ok()
-                .map(|outcome| Member { design, outcome })
+                .map(|outcome| Member {
+                    id: d.id,
+                    design,
+                    outcome,
+                })
         })
         .collect()
 }
@@ -60,16 +78,22 @@ pub fn front_file(ev: &Evaluator, run: RunInfo, members: &[Member]) -> FrontFile
     };
     let designs = members
         .iter()
-        .map(|m| DesignFile::new(&m.design, ev.scenario, ev.catalog, Some(&m.outcome), &prov))
+        .map(|m| {
+            let mut file =
+                DesignFile::new(&m.design, ev.scenario, ev.catalog, Some(&m.outcome), &prov);
+            file.id = Some(id_label(m.id));
+            file
+        })
         .collect();
     FrontFile { run, designs }
 }
 
-/// `front.csv`: motor ids, the gains, f1, f2, f3 and the worst margin.
+/// `front.csv`: the id, motor ids, the gains, f1, f2, f3 and the worst margin.
 pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Error> {
     let n = ev.n_joints();
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header: Vec<String> = (1..=n).map(|k| format!("motor_{k}")).collect();
+    let mut header = vec!["id".to_string()];
+    header.extend((1..=n).map(|k| format!("motor_{k}")));
     for f in GAIN_FAMILIES {
         header.extend((1..=n).map(|k| format!("{f}_{k}")));
     }
@@ -85,12 +109,13 @@ pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Erro
     );
     w.write_record(&header)?;
     for m in members {
-        let mut row: Vec<String> = m
-            .design
-            .motors
-            .iter()
-            .map(|&i| ev.catalog.motors[i].id.clone())
-            .collect();
+        let mut row = vec![id_label(m.id)];
+        row.extend(
+            m.design
+                .motors
+                .iter()
+                .map(|&i| ev.catalog.motors[i].id.clone()),
+        );
         row.extend(m.design.to_vector()[n..].iter().map(|v| v.to_string()));
         let o = &m.outcome;
         row.extend(

@@ -46,6 +46,13 @@ pub struct Design {
     pub constraints: Vec<f64>,
     /// Sum of `max(0, -c_j)` plus penalties; 0 means feasible.
     pub violation: f64,
+    /// The design's evaluation number in its run, 1-based: the n-th design the run evaluated
+    /// has id n. Evaluations are numbered in the order the engine draws them (not the order
+    /// threads finish them), so ids do not depend on the thread count, and they are saved in
+    /// checkpoints, so a resumed run goes on numbering where it stopped. 0 only in files
+    /// written before ids existed.
+    #[serde(default)]
+    pub id: u64,
 }
 
 impl Design {
@@ -64,6 +71,11 @@ pub struct Individual {
 impl Individual {
     pub fn design(&self) -> &Design {
         &self.design
+    }
+
+    /// The design's evaluation number, [`Design::id`].
+    pub fn id(&self) -> u64 {
+        self.design.id
     }
 }
 
@@ -147,7 +159,6 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             })
             .collect();
         engine.population = engine.evaluate(children)?;
-        engine.evaluations = engine.population.len();
         engine.refresh_ranking();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
         Ok(engine)
@@ -214,7 +225,6 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let start = Instant::now();
         let children = self.breed();
         let offspring = self.evaluate(children)?;
-        self.evaluations += offspring.len();
         self.survive(offspring);
         self.refresh_ranking();
         self.generation += 1;
@@ -407,7 +417,8 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         None
     }
 
-    /// Evaluates in parallel, in order, then checks and sanitizes the results.
+    /// Evaluates in parallel, in order, then checks and sanitizes the results and numbers
+    /// them on from the evaluation counter.
     fn evaluate(
         &mut self,
         children: Vec<(Vec<f64>, Vec<f64>)>,
@@ -424,17 +435,21 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             None => children.iter().map(|(_, x)| problem.evaluate(x)).collect(),
         };
         self.eval_seconds = start.elapsed().as_secs_f64();
-        children
+        let first = self.evaluations as u64 + 1;
+        let evaluated: Vec<Individual> = children
             .into_iter()
             .zip(evaluations)
-            .map(|((genome, x), e)| {
-                let design = self.design(x, e)?;
+            .zip(first..)
+            .map(|(((genome, x), e), id)| {
+                let design = self.design(x, e, id)?;
                 Ok(Individual { genome, design })
             })
-            .collect()
+            .collect::<Result<_, MooError>>()?;
+        self.evaluations += evaluated.len();
+        Ok(evaluated)
     }
 
-    fn design(&self, x: Vec<f64>, e: Evaluation) -> Result<Design, MooError> {
+    fn design(&self, x: Vec<f64>, e: Evaluation, id: u64) -> Result<Design, MooError> {
         self.check_shape(&e.objectives, &e.constraints)?;
         let non_finite_objectives = e.objectives.iter().filter(|f| !f.is_finite()).count();
         let objectives: Vec<f64> = e
@@ -463,6 +478,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             objectives,
             constraints,
             violation,
+            id,
         })
     }
 

@@ -11,11 +11,12 @@ use ratatui::crossterm::event::{
 use ratatui::layout::{Position, Rect};
 use ratatui::symbols::Marker;
 
+use crate::design::front::id_label;
 use crate::design::Design;
 use crate::scenario::Loaded;
 
-use super::event::{Effect, Event, Simulation};
-use super::front::{Entry, Front, Sort};
+use super::event::{Effect, Event, ExportError, Simulation, Target};
+use super::front::{Column, Entry, Filter, Front, Sort};
 use super::layout::{self, PROJECTIONS};
 use super::theme::Theme;
 
@@ -103,17 +104,30 @@ pub struct Inspect {
     pub entry: Entry,
     pub design: Design,
     pub generation: usize,
-    /// 1-based position in its generation's front, as the table numbers it.
-    pub number: usize,
+    /// The design's id (its evaluation number), shown `e<N>`.
+    pub id: u64,
     pub sim: SimState,
+}
+
+/// The selected design. It follows the design, not the table row: when the design leaves
+/// the front it stays selected, with the data of the last front that held it, until the user
+/// selects another.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    pub entry: Entry,
+    /// The last generation whose front held the design.
+    pub generation: usize,
+    /// The first generation whose front no longer held it.
+    pub off_since: Option<usize>,
 }
 
 /// The export path being edited, and what it will export.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prompt {
     pub path: String,
-    pub design: Design,
-    pub generation: usize,
+    pub target: Target,
+    /// The file exists: the prompt now asks whether to replace it.
+    pub confirm_overwrite: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -132,9 +146,9 @@ pub struct App {
     pub mouse: bool,
     pub run: Run,
     pub front: Option<Front>,
-    /// Entry index into `front`.
-    pub selected: Option<usize>,
+    pub selection: Option<Selection>,
     pub sort: Sort,
+    pub filter: Filter,
     pub view: View,
     /// Focused pane of each view: indexes into [`FRONT_PANES`] and [`DESIGN_PANES`].
     pub front_focus: usize,
@@ -147,6 +161,8 @@ pub struct App {
     pub prompt: Option<Prompt>,
     pub help: bool,
     pub message: Option<Message>,
+    /// Where `~` in the export prompt points.
+    pub home: Option<PathBuf>,
     next_request: u64,
 }
 
@@ -162,11 +178,12 @@ impl App {
             mouse: opts.mouse,
             run: Run::new(0, opts.seed),
             front: None,
-            selected: None,
+            selection: None,
             sort: Sort {
-                objective: 0,
+                column: Column::Objective(0),
                 descending: false,
             },
+            filter: Filter::default(),
             view: View::Front,
             front_focus: 0,
             design_focus: 0,
@@ -176,6 +193,7 @@ impl App {
             prompt: None,
             help: false,
             message: None,
+            home: std::env::var_os("HOME").map(PathBuf::from),
             next_request: 0,
         }
     }
@@ -200,8 +218,26 @@ impl App {
         )
     }
 
+    /// The selected design's data: from the current front, or the last front that held it.
     pub fn selected_entry(&self) -> Option<&Entry> {
-        self.front.as_ref()?.entries.get(self.selected?)
+        self.selection.as_ref().map(|s| &s.entry)
+    }
+
+    /// The selected design's entry index in the current front, if it is on it.
+    pub fn selected(&self) -> Option<usize> {
+        self.front.as_ref()?.find(self.selection.as_ref()?.entry.id)
+    }
+
+    /// Selects entry `i` of the current front.
+    fn select(&mut self, i: usize) {
+        let Some(front) = &self.front else { return };
+        if let Some(entry) = front.entries.get(i) {
+            self.selection = Some(Selection {
+                entry: entry.clone(),
+                generation: front.generation,
+                off_since: None,
+            });
+        }
     }
 
     pub fn handle(&mut self, event: Event) -> Vec<Effect> {
@@ -237,10 +273,7 @@ impl App {
                 Vec::new()
             }
             Event::Exported { path, result } => {
-                self.message = Some(match result {
-                    Ok(()) => info(format!("exported {}", path.display())),
-                    Err(e) => error(format!("export to {} failed: {e}", path.display())),
-                });
+                self.on_exported(path, result);
                 Vec::new()
             }
             Event::Tick => {
@@ -274,17 +307,44 @@ impl App {
         if r.state == RunState::Starting {
             r.state = RunState::Running;
         }
-        let kept = self.selected_entry().map(|e| e.x.clone());
-        let old_row = self.selected_row();
-        let front = Front::new(report, self.sort);
-        self.selected = kept.and_then(|x| front.find(&x)).or_else(|| match old_row {
-            Some(row) => front
-                .order
-                .get(row.min(front.order.len().saturating_sub(1)))
-                .copied(),
-            None => front.picks.knee,
-        });
+        let front = Front::new(report, self.sort, self.filter);
+        match &mut self.selection {
+            Some(s) => match front.find(s.entry.id) {
+                Some(i) => {
+                    s.entry = front.entries[i].clone();
+                    s.generation = front.generation;
+                    s.off_since = None;
+                }
+                None => {
+                    s.off_since.get_or_insert(front.generation);
+                }
+            },
+            None => {
+                self.selection = front.picks.knee.map(|i| Selection {
+                    entry: front.entries[i].clone(),
+                    generation: front.generation,
+                    off_since: None,
+                })
+            }
+        }
         self.front = Some(front);
+    }
+
+    fn on_exported(&mut self, path: PathBuf, result: Result<(), ExportError>) {
+        self.message = match result {
+            Ok(()) => Some(info(format!("exported {}", path.display()))),
+            Err(ExportError::Exists(target)) => {
+                self.prompt = Some(Prompt {
+                    path: path.display().to_string(),
+                    target,
+                    confirm_overwrite: true,
+                });
+                None
+            }
+            Err(ExportError::Failed(e)) => {
+                Some(error(format!("export to {} failed: {e}", path.display())))
+            }
+        };
     }
 
     fn on_simulated(&mut self, request: u64, result: Result<Box<Simulation>, String>) {
@@ -345,7 +405,11 @@ impl App {
             (KeyCode::Down | KeyCode::Char('j'), Some((_, y))) => self.step_along(y, false),
             (KeyCode::Right | KeyCode::Char('l'), Some((x, _))) => self.step_along(x, true),
             (KeyCode::Left | KeyCode::Char('h'), Some((x, _))) => self.step_along(x, false),
-            (KeyCode::Char(c @ '1'..='3'), _) => self.sort_by(c as usize - '1' as usize),
+            (KeyCode::Char(c @ '1'..='3'), _) => {
+                self.sort_by(Column::Objective(c as usize - '1' as usize))
+            }
+            (KeyCode::Char('4'), _) => self.sort_by(Column::WorstMargin),
+            (KeyCode::Char('i'), _) => self.sort_by(Column::Id),
             (KeyCode::Char('s'), _) => self.pick(|f| f.picks.s1),
             (KeyCode::Char('t'), _) => self.pick(|f| f.picks.s2),
             (KeyCode::Char('n'), _) => self.pick(|f| f.picks.knee),
@@ -369,10 +433,21 @@ impl App {
         let Some(prompt) = &mut self.prompt else {
             return Vec::new();
         };
+        if prompt.confirm_overwrite {
+            return match key.code {
+                KeyCode::Char('y') => self.export(true),
+                KeyCode::Esc | KeyCode::Char('n') => {
+                    // Back to editing the path, so another name is one edit away.
+                    prompt.confirm_overwrite = false;
+                    Vec::new()
+                }
+                _ => Vec::new(),
+            };
+        }
         let ctrl = key.modifiers.contains(KeyModifiers::CONTROL);
         match key.code {
             KeyCode::Esc => self.prompt = None,
-            KeyCode::Enter => return self.confirm_export(),
+            KeyCode::Enter => return self.export(false),
             KeyCode::Backspace => {
                 prompt.path.pop();
             }
@@ -383,7 +458,9 @@ impl App {
         Vec::new()
     }
 
-    fn confirm_export(&mut self) -> Vec<Effect> {
+    /// Writes the prompt's design; an existing file is replaced only with `overwrite`, which
+    /// the user gives by answering the worker's refusal.
+    fn export(&mut self, overwrite: bool) -> Vec<Effect> {
         let Some(prompt) = self.prompt.take() else {
             return Vec::new();
         };
@@ -392,61 +469,61 @@ impl App {
             self.message = Some(error("export cancelled: no path".into()));
             return Vec::new();
         }
-        self.message = Some(info(format!("exporting {path}...")));
+        let path = expand_home(path, self.home.as_deref());
+        self.message = Some(info(format!("exporting {}...", path.display())));
         vec![Effect::Export {
-            path: PathBuf::from(path),
-            design: prompt.design,
+            path,
+            target: prompt.target,
             seed: self.run.seed,
-            generation: prompt.generation,
+            overwrite,
         }]
     }
 
     fn open_prompt(&mut self) {
         let target = match self.view {
-            View::Design => self
-                .inspect
-                .as_ref()
-                .map(|i| (i.design.clone(), i.generation, i.number)),
+            View::Design => self.inspect.as_ref().map(|i| Target {
+                design: i.design.clone(),
+                id: i.id,
+                generation: i.generation,
+            }),
             View::Front => self.selected_target(),
         };
         match target {
-            Some((design, generation, number)) => {
+            Some(target) => {
                 self.prompt = Some(Prompt {
-                    path: format!("design-g{generation}-{number}.toml"),
-                    design,
-                    generation,
+                    path: format!("design-{}.toml", id_label(target.id)),
+                    target,
+                    confirm_overwrite: false,
                 });
             }
             None => self.message = Some(error("no design to export yet".into())),
         }
     }
 
-    /// The selected design, its generation and its number.
-    fn selected_target(&self) -> Option<(Design, usize, usize)> {
-        let front = self.front.as_ref()?;
-        let i = self.selected?;
-        let e = front.entries.get(i)?;
-        Some((
-            Design::from_vector(&e.x, self.n_joints()),
-            front.generation,
-            i + 1,
-        ))
+    /// The selected design, on the front or off it.
+    fn selected_target(&self) -> Option<Target> {
+        let s = self.selection.as_ref()?;
+        Some(Target {
+            design: Design::from_vector(&s.entry.x, self.n_joints()),
+            id: s.entry.id,
+            generation: s.generation,
+        })
     }
 
     fn open_design(&mut self) -> Vec<Effect> {
-        let (Some((design, generation, number)), Some(entry)) =
-            (self.selected_target(), self.selected_entry().cloned())
+        let (Some(target), Some(entry)) = (self.selected_target(), self.selected_entry().cloned())
         else {
             return Vec::new();
         };
         let request = self.next_request;
         self.next_request += 1;
+        let design = target.design.clone();
         self.inspect = Some(Inspect {
             request,
             entry,
-            design: design.clone(),
-            generation,
-            number,
+            design: target.design,
+            generation: target.generation,
+            id: target.id,
             sim: SimState::Running { ticks: 0 },
         });
         self.view = View::Design;
@@ -479,7 +556,7 @@ impl App {
     fn restart(&mut self) -> Vec<Effect> {
         self.run = Run::new(self.run.id + 1, self.run.seed.wrapping_add(1));
         self.front = None;
-        self.selected = None;
+        self.selection = None;
         self.message = Some(info(format!("restarted with seed {}", self.run.seed)));
         self.start()
     }
@@ -499,41 +576,61 @@ impl App {
         }
     }
 
-    fn sort_by(&mut self, objective: usize) {
-        let descending = self.sort.objective == objective && !self.sort.descending;
-        self.sort = Sort {
-            objective,
-            descending,
-        };
+    /// Sorts by `column`; the same column again reverses the order.
+    fn sort_by(&mut self, column: Column) {
+        let descending = self.sort.column == column && !self.sort.descending;
+        self.sort = Sort { column, descending };
+        self.arrange();
+    }
+
+    fn arrange(&mut self) {
         if let Some(front) = &mut self.front {
-            front.sort_by(self.sort);
+            front.arrange(self.sort, self.filter);
         }
     }
 
     fn pick(&mut self, which: fn(&Front) -> Option<usize>) {
         if let Some(i) = self.front.as_ref().and_then(which) {
-            self.selected = Some(i);
+            self.select(i);
         }
     }
 
+    /// The selected design's table row, if it is on the front and passes the filter.
     pub fn selected_row(&self) -> Option<usize> {
-        self.front.as_ref()?.row_of(self.selected?)
+        self.front.as_ref()?.row_of(self.selected()?)
     }
 
     fn move_row(&mut self, delta: isize) {
         let Some(front) = &self.front else { return };
-        let last = front.order.len().saturating_sub(1) as isize;
         if front.order.is_empty() {
             return;
         }
-        let row = self.selected_row().unwrap_or(0) as isize;
-        let next = row.saturating_add(delta).clamp(0, last) as usize;
-        self.selected = Some(front.order[next]);
+        let last = front.order.len() as isize - 1;
+        let next = match (self.selected_row(), self.selected_entry()) {
+            (Some(row), _) => (row as isize).saturating_add(delta),
+            // Off the table: a step down lands on the row after where the design would sort.
+            (None, Some(e)) => {
+                let at = front.row_for(e) as isize;
+                if delta > 0 {
+                    at.saturating_add(delta - 1)
+                } else {
+                    at.saturating_add(delta)
+                }
+            }
+            (None, None) => 0,
+        };
+        let i = front.order[next.clamp(0, last) as usize];
+        self.select(i);
     }
 
     fn step_along(&mut self, axis: usize, forward: bool) {
-        if let (Some(front), Some(i)) = (&self.front, self.selected) {
-            self.selected = Some(front.step_along(i, axis, forward));
+        let next = match (&self.front, self.selected()) {
+            (Some(front), Some(i)) => Some(front.step_along(i, axis, forward)),
+            (Some(front), None) => front.order.first().copied(),
+            _ => None,
+        };
+        if let Some(i) = next {
+            self.select(i);
         }
     }
 
@@ -559,7 +656,7 @@ impl App {
                 self.front_focus = projection + 1;
                 self.shown_plot = projection;
                 if let Some(i) = self.nearest(projection, canvas, at) {
-                    self.selected = Some(i);
+                    self.select(i);
                 }
                 return;
             }
@@ -572,7 +669,7 @@ impl App {
             let selected = self.selected_row().unwrap_or(0);
             let offset = layout::table_offset(selected, visible, front.order.len());
             if let Some(&i) = front.order.get(offset + usize::from(row - body.y)) {
-                self.selected = Some(i);
+                self.select(i);
             }
         }
     }
@@ -590,7 +687,20 @@ impl App {
             let py = (y1 - front.plot_value(i, b)) / (y1 - y0) * f64::from(canvas.height);
             (px - cx).powi(2) + (2.0 * (py - cy)).powi(2)
         };
-        (0..front.entries.len()).min_by(|&i, &j| distance(i).total_cmp(&distance(j)))
+        front
+            .order
+            .iter()
+            .copied()
+            .min_by(|&i, &j| distance(i).total_cmp(&distance(j)))
+    }
+}
+
+/// `~` or `~/...` under the home directory; any other path as typed.
+pub fn expand_home(path: &str, home: Option<&std::path::Path>) -> PathBuf {
+    match (path.strip_prefix('~'), home) {
+        (Some(""), Some(home)) => home.to_path_buf(),
+        (Some(rest), Some(home)) if rest.starts_with('/') => home.join(&rest[1..]),
+        _ => PathBuf::from(path),
     }
 }
 

@@ -34,7 +34,7 @@ pub enum Event {
     },
     Exported {
         path: PathBuf,
-        result: Result<(), String>,
+        result: Result<(), ExportError>,
     },
     /// Time passes while something is in progress (drives the spinner).
     Tick,
@@ -50,6 +50,21 @@ pub struct Simulation {
     pub trace: Trace,
 }
 
+/// What an export writes: a design, its id and the generation that found it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    pub design: Design,
+    pub id: u64,
+    pub generation: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExportError {
+    /// The file exists and the export was not told to replace it.
+    Exists(Target),
+    Failed(String),
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Effect {
     /// Stop any run under way and start run `run` with `seed`.
@@ -63,11 +78,12 @@ pub enum Effect {
         request: u64,
         design: Design,
     },
+    /// Write `target`'s design file; an existing file only with `overwrite`.
     Export {
         path: PathBuf,
-        design: Design,
+        target: Target,
         seed: u64,
-        generation: usize,
+        overwrite: bool,
     },
     MouseCapture(bool),
     Quit,

@@ -13,19 +13,71 @@ const ALWAYS_LOG: [bool; 3] = [true, false, false];
 /// One front member, by its position in the report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Entry {
-    /// The decision vector, which also identifies the design across generations.
+    /// The evaluation number (`moo::Design::id`), which identifies the design in its run.
+    pub id: u64,
     pub x: Vec<f64>,
     pub objectives: [f64; 3],
     pub feasible: bool,
     pub violation: f64,
     /// Smallest constraint margin (the completion margin included).
     pub worst_margin: f64,
+    /// The constraint vector as `design::problem::constraint_vector` lays it out.
+    pub constraints: Vec<f64>,
+}
+
+/// A column the table can be sorted by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Column {
+    Id,
+    /// f1, f2 or f3, 0-based.
+    Objective(usize),
+    /// The worst margin (the violation for infeasible designs, which sorts the same way
+    /// reversed: the least infeasible first when descending).
+    WorstMargin,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Sort {
-    pub objective: usize,
+    pub column: Column,
     pub descending: bool,
+}
+
+impl Sort {
+    fn key(self, e: &Entry) -> f64 {
+        match self.column {
+            Column::Id => e.id as f64,
+            Column::Objective(k) => e.objectives[k],
+            Column::WorstMargin if e.feasible => e.worst_margin,
+            Column::WorstMargin => -e.violation,
+        }
+    }
+}
+
+/// Caps on what the table and the plots show, in the objectives' own units.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Filter {
+    /// Upper bound on f1, f2, f3.
+    pub max: [Option<f64>; 3],
+    /// Lower bound on the worst margin (infeasible designs never pass it).
+    pub min_margin: Option<f64>,
+}
+
+impl Filter {
+    pub fn is_empty(&self) -> bool {
+        self.max.iter().all(Option::is_none) && self.min_margin.is_none()
+    }
+
+    pub fn passes(&self, e: &Entry) -> bool {
+        let capped = self
+            .max
+            .iter()
+            .zip(e.objectives)
+            .all(|(cap, f)| cap.is_none_or(|c| f <= c));
+        let margin = self
+            .min_margin
+            .is_none_or(|m| e.feasible && e.worst_margin >= m);
+        capped && margin
+    }
 }
 
 /// How one objective maps onto a plot axis.
@@ -86,7 +138,7 @@ impl Scale {
     }
 }
 
-/// Designs reachable by a key: entry indices.
+/// Designs reachable by a key: entry indices, among those the filter shows.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Picks {
     /// S1: least energy.
@@ -104,15 +156,16 @@ pub struct Front {
     /// No design is feasible: the entries are the least-infeasible ones.
     pub no_feasible: bool,
     pub entries: Vec<Entry>,
-    /// Entry indices in table order.
+    /// Indices of the entries that pass `filter`, in table order.
     pub order: Vec<usize>,
     pub sort: Sort,
+    pub filter: Filter,
     pub scales: [Scale; 3],
     pub picks: Picks,
 }
 
 impl Front {
-    pub fn new(report: &GenerationReport, sort: Sort) -> Self {
+    pub fn new(report: &GenerationReport, sort: Sort, filter: Filter) -> Self {
         let entries: Vec<Entry> = report.front.iter().map(entry).collect();
         let scales = [0, 1, 2]
             .map(|k| Scale::fit(entries.iter().map(move |e| e.objectives[k]), ALWAYS_LOG[k]));
@@ -122,30 +175,59 @@ impl Front {
             order: (0..entries.len()).collect(),
             entries,
             sort,
+            filter,
             scales,
             picks: Picks::default(),
         };
-        front.picks = front.find_picks();
-        front.sort_by(sort);
+        front.arrange(sort, filter);
         front
     }
 
-    pub fn sort_by(&mut self, sort: Sort) {
+    /// Sorts and filters the table; ties go by id, so the order never depends on the
+    /// report's.
+    pub fn arrange(&mut self, sort: Sort, filter: Filter) {
         self.sort = sort;
+        self.filter = filter;
         let e = &self.entries;
+        self.order = (0..e.len()).filter(|&i| filter.passes(&e[i])).collect();
         self.order.sort_by(|&a, &b| {
-            let ord = e[a].objectives[sort.objective].total_cmp(&e[b].objectives[sort.objective]);
+            let ord = sort
+                .key(&e[a])
+                .total_cmp(&sort.key(&e[b]))
+                .then(e[a].id.cmp(&e[b].id));
             if sort.descending {
                 ord.reverse()
             } else {
                 ord
             }
         });
+        self.picks = self.find_picks();
     }
 
-    /// The entry holding decision vector `x`, if it is still on the front.
-    pub fn find(&self, x: &[f64]) -> Option<usize> {
-        self.entries.iter().position(|e| e.x == x)
+    /// Whether entry `i` passes the filter (is in the table and on the plots).
+    pub fn shown(&self, i: usize) -> bool {
+        self.filter.passes(&self.entries[i])
+    }
+
+    /// The row an entry not in the table would take in it: where the sort puts it.
+    pub fn row_for(&self, entry: &Entry) -> usize {
+        let key = self.sort.key(entry);
+        self.order
+            .iter()
+            .take_while(|&&i| {
+                let k = self.sort.key(&self.entries[i]);
+                if self.sort.descending {
+                    k > key
+                } else {
+                    k < key
+                }
+            })
+            .count()
+    }
+
+    /// The entry of design `id`, if it is on the front.
+    pub fn find(&self, id: u64) -> Option<usize> {
+        self.entries.iter().position(|e| e.id == id)
     }
 
     /// Position of an entry in the table.
@@ -161,7 +243,7 @@ impl Front {
     /// The entry after (`forward`) or before `from` when ordered by objective `axis`, or
     /// `from` at either end: moving along a plot's axis.
     pub fn step_along(&self, from: usize, axis: usize, forward: bool) -> usize {
-        let mut by_axis: Vec<usize> = (0..self.entries.len()).collect();
+        let mut by_axis: Vec<usize> = self.order.clone();
         by_axis.sort_by(|&a, &b| {
             let (ea, eb) = (&self.entries[a], &self.entries[b]);
             ea.objectives[axis]
@@ -180,8 +262,12 @@ impl Front {
     }
 
     fn find_picks(&self) -> Picks {
+        // Among the designs shown: a pick hidden by the filter could not be seen or chosen.
         let argmin = |key: &dyn Fn(&Entry) -> f64| {
-            (0..self.entries.len())
+            let mut shown = self.order.clone();
+            shown.sort_unstable();
+            shown
+                .into_iter()
                 .min_by(|&a, &b| key(&self.entries[a]).total_cmp(&key(&self.entries[b])))
         };
         let s = self.scales;
@@ -203,18 +289,20 @@ fn entry(d: &crate::moo::Design) -> Entry {
         *o = *v;
     }
     Entry {
+        id: d.id,
         x: d.x.clone(),
         objectives,
         feasible: d.is_feasible(),
         violation: d.violation,
         worst_margin: worst_margin(&d.constraints),
+        constraints: d.constraints.clone(),
     }
 }
 
 /// The smallest margin of a constraint vector laid out as `design::problem::constraint_vector`
 /// lays it out: the margins, then the completion margin, which counts only when negative (it
 /// is 0 for every completed run and would otherwise always be the worst).
-fn worst_margin(constraints: &[f64]) -> f64 {
+pub fn worst_margin(constraints: &[f64]) -> f64 {
     let Some((&completion, margins)) = constraints.split_last() else {
         return 0.0;
     };

@@ -11,7 +11,7 @@ pub const STATUS_HEIGHT: u16 = 2;
 pub const Y_TICKS_WIDTH: u16 = 7;
 
 /// Width of the table beside the plot in a compact front view: its numeric columns.
-pub const COMPACT_TABLE_WIDTH: u16 = 44;
+pub const COMPACT_TABLE_WIDTH: u16 = 48;
 
 /// The three pairwise projections of the front: (x objective, y objective).
 pub const PROJECTIONS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];

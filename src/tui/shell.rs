@@ -170,13 +170,13 @@ impl Shell {
             }
             Effect::Export {
                 path,
-                design,
+                target,
                 seed,
-                generation,
+                overwrite,
             } => {
                 let loaded = self.loaded.clone();
                 self.job("export", move || Event::Exported {
-                    result: worker::export(&loaded, &path, &design, seed, generation).map(|_| ()),
+                    result: worker::export(&loaded, &path, target, seed, overwrite).map(|_| ()),
                     path,
                 })?;
             }

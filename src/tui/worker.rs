@@ -9,6 +9,7 @@ use std::sync::Arc;
 use std::thread::{self, JoinHandle};
 
 use crate::design::file::{DesignFile, Provenance};
+use crate::design::front::id_label;
 use crate::design::problem::DesignProblem;
 use crate::design::{Design, Evaluator, Outcome};
 use crate::moo::{Config, Nsga2};
@@ -16,7 +17,7 @@ use crate::scenario::Loaded;
 use crate::sim::trace::{JointSeries, Trace};
 use crate::sim::Mode;
 
-use super::event::{Event, Simulation};
+use super::event::{Event, ExportError, Simulation, Target};
 
 /// Samples per signal kept for drawing: a few per column of the widest plot.
 pub const PLOT_SAMPLES: usize = 600;
@@ -183,29 +184,38 @@ pub fn thin(trace: &Trace, max: usize) -> Trace {
     }
 }
 
-/// Evaluates the design (for its margins) and writes its design file atomically.
+/// Evaluates the design (for its margins) and writes its design file atomically. An
+/// existing file is refused unless `overwrite`, handing the target back so that the UI can
+/// ask.
 pub fn export(
     loaded: &Loaded,
     path: &Path,
-    design: &Design,
+    target: Target,
     seed: u64,
-    generation: usize,
-) -> Result<Outcome, String> {
-    let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog).map_err(|e| e.to_string())?;
+    overwrite: bool,
+) -> Result<Outcome, ExportError> {
+    if !overwrite && path.exists() {
+        return Err(ExportError::Exists(target));
+    }
+    let failed = |e: String| ExportError::Failed(e);
+    let evaluator =
+        Evaluator::new(&loaded.scenario, &loaded.catalog).map_err(|e| failed(e.to_string()))?;
     let outcome = evaluator
-        .evaluate(design, Mode::Fast, None)
-        .map_err(|e| e.to_string())?;
+        .evaluate(&target.design, Mode::Fast, None)
+        .map_err(|e| failed(e.to_string()))?;
     let provenance = Provenance {
         seed: Some(seed),
-        generation: Some(generation),
+        generation: Some(target.generation),
     };
-    let file = DesignFile::new(
-        design,
+    let mut file = DesignFile::new(
+        &target.design,
         &loaded.scenario,
         &loaded.catalog,
         Some(&outcome),
         &provenance,
     );
-    crate::util::write_atomic(path, file.to_toml().as_bytes()).map_err(|e| e.to_string())?;
+    file.id = Some(id_label(target.id));
+    crate::util::write_atomic(path, file.to_toml().as_bytes())
+        .map_err(|e| failed(e.to_string()))?;
     Ok(outcome)
 }

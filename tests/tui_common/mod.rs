@@ -113,6 +113,8 @@ pub fn synthetic_report(generation: usize, n: usize, infeasible: bool) -> Genera
                 ],
                 constraints,
                 violation,
+                // Ids follow the design, not its position, as the engine's do.
+                id: 101 + 3 * i as u64,
             }
         })
         .collect();
@@ -160,7 +162,8 @@ pub fn real_report(loaded: &Loaded, designs: &[Design], generation: usize) -> Ge
     let problem = DesignProblem::new(evaluator, Mode::Fast);
     let front: Vec<moo::Design> = designs
         .iter()
-        .map(|d| {
+        .zip(1..)
+        .map(|(d, id)| {
             let x = d.to_vector();
             let e = problem.evaluate(&x);
             let violation = e.constraints.iter().map(|c| (-c).max(0.0)).sum();
@@ -169,6 +172,7 @@ pub fn real_report(loaded: &Loaded, designs: &[Design], generation: usize) -> Ge
                 objectives: e.objectives,
                 constraints: e.constraints,
                 violation,
+                id,
             }
         })
         .collect();

@@ -88,7 +88,11 @@ fn draw_summary(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect, wid
             Layout::horizontal([Constraint::Length(gains_width), Constraint::Fill(1)]).areas(rest);
         (m, g, o)
     };
-    let title = format!(" Design #{} · gen {} ", inspect.number, inspect.generation);
+    let title = format!(
+        " Design {} · gen {} ",
+        crate::design::front::id_label(inspect.id),
+        inspect.generation
+    );
     let block = pane(app, title, focused(app, 0));
     frame.render_widget(motor_table(app, inspect).block(block), motors);
     frame.render_widget(gain_table(app, inspect).block(plain(app, " Gains ")), gains);

@@ -7,9 +7,10 @@ use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 use ratatui::Frame;
 
 use super::{num, pane, signed, status, style, tick};
+use crate::design::front::id_label;
 use crate::design::Design;
 use crate::tui::app::App;
-use crate::tui::front::{Front, Scale};
+use crate::tui::front::{Column, Front, Scale};
 use crate::tui::layout::{self, PlotLayout, PROJECTIONS};
 use crate::tui::theme::Role;
 
@@ -19,6 +20,9 @@ pub const AXES: [(&str, &str); 3] = [
     ("f2 tracking", "rad²s"),
     ("f3 weight", "kg"),
 ];
+
+/// Width of the id column: `e` and six digits (a million evaluations) fit.
+const ID_WIDTH: u16 = 7;
 
 /// How S1, S2 and the knee are marked on the plots and in the table.
 pub const PICK_MARKS: [&str; 3] = ["1", "2", "K"];
@@ -121,12 +125,17 @@ fn label(v: f64, scale: Scale) -> String {
 fn scatter(frame: &mut Frame, app: &App, front: &Front, projection: usize, area: Rect) {
     let (a, b) = PROJECTIONS[projection];
     let at = |i: usize| (front.plot_value(i, a), front.plot_value(i, b));
-    let n = front.entries.len();
-    let feasible: Vec<(f64, f64)> = (0..n)
+    let point = |o: &[f64; 3]| (front.scales[a].to_plot(o[a]), front.scales[b].to_plot(o[b]));
+    let shown = &front.order;
+    let feasible: Vec<(f64, f64)> = shown
+        .iter()
+        .copied()
         .filter(|&i| front.entries[i].feasible)
         .map(at)
         .collect();
-    let infeasible: Vec<(f64, f64)> = (0..n)
+    let infeasible: Vec<(f64, f64)> = shown
+        .iter()
+        .copied()
         .filter(|&i| !front.entries[i].feasible)
         .map(at)
         .collect();
@@ -136,9 +145,10 @@ fn scatter(frame: &mut Frame, app: &App, front: &Front, projection: usize, area:
         .zip(PICK_MARKS)
         .filter_map(|(i, mark)| Some((at(i?), mark, Role::Pick)))
         .collect();
-    // Drawn last, so that the selection is never hidden under another mark.
-    if let Some(i) = app.selected.filter(|&i| i < n) {
-        marks.push((at(i), SELECTED_MARK, Role::Selected));
+    // Drawn last, so that the selection is never hidden under another mark; off the front
+    // it is drawn where it was last.
+    if let Some(e) = app.selected_entry() {
+        marks.push((point(&e.objectives), SELECTED_MARK, Role::Selected));
     }
     let theme = app.theme;
     let canvas = Canvas::default()
@@ -205,7 +215,7 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
 }
 
 fn widths(wide: bool) -> Vec<Constraint> {
-    let mut w = [3, 2, 9, 9, 6, 7].map(Constraint::Length).to_vec();
+    let mut w = [ID_WIDTH, 2, 9, 9, 6, 7].map(Constraint::Length).to_vec();
     if wide {
         w.push(Constraint::Fill(1));
     }
@@ -213,14 +223,14 @@ fn widths(wide: bool) -> Vec<Constraint> {
 }
 
 fn header(front: &Front) -> Row<'static> {
-    let sorted = |k: usize| {
+    let arrow = |column: Column| match (front.sort.column == column, front.sort.descending) {
+        (false, _) => "",
+        (true, false) => "▲",
+        (true, true) => "▼",
+    };
+    let objective = |k: usize| {
         let (_, unit) = AXES[k];
-        let arrow = match (front.sort.objective == k, front.sort.descending) {
-            (false, _) => "",
-            (true, false) => "▲",
-            (true, true) => "▼",
-        };
-        format!("f{} {unit}{arrow}", k + 1)
+        format!("f{} {unit}{}", k + 1, arrow(Column::Objective(k)))
     };
     let last = if front.no_feasible {
         "violat."
@@ -228,12 +238,12 @@ fn header(front: &Front) -> Row<'static> {
         "worst"
     };
     Row::new(vec![
-        "#".to_string(),
+        format!("id{}", arrow(Column::Id)),
         String::new(),
-        sorted(0),
-        sorted(1),
-        sorted(2),
-        last.to_string(),
+        objective(0),
+        objective(1),
+        objective(2),
+        format!("{last}{}", arrow(Column::WorstMargin)),
         "motors".to_string(),
     ])
 }
@@ -253,7 +263,7 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
         num(e.violation)
     };
     let mut cells = vec![
-        Cell::from((i + 1).to_string()),
+        Cell::from(id_label(e.id)),
         Cell::from(Span::styled(mark, style(app, Role::Pick))),
         Cell::from(num(e.objectives[0])),
         Cell::from(num(e.objectives[1])),

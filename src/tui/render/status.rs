@@ -7,6 +7,7 @@ use ratatui::widgets::{Paragraph, Sparkline};
 use ratatui::Frame;
 
 use super::{num, style};
+use crate::design::front::id_label;
 use crate::tui::app::{App, RunState, View};
 use crate::tui::theme::Role;
 
@@ -100,6 +101,15 @@ fn state_label(app: &App) -> Line<'static> {
 }
 
 fn second_line(app: &App) -> Line<'static> {
+    if let Some(p) = app.prompt.as_ref().filter(|p| p.confirm_overwrite) {
+        return Line::from(vec![
+            Span::styled(
+                format!(" {} exists: replace it? ", p.path),
+                style(app, Role::Warn),
+            ),
+            Span::styled("y replaces · n edits the path", style(app, Role::Dim)),
+        ]);
+    }
     if let Some(p) = &app.prompt {
         return Line::from(vec![
             Span::styled(" export to: ", style(app, Role::Title)),
@@ -116,21 +126,28 @@ fn second_line(app: &App) -> Line<'static> {
         return Line::styled(format!(" {}", m.text), style(app, role));
     }
     let s = &app.loaded.scenario;
-    let selected = match app.selected_entry().filter(|_| app.view == View::Front) {
-        Some(e) => format!(
-            " · selected ({}, {}, {})",
-            num(e.objectives[0]),
-            num(e.objectives[1]),
-            num(e.objectives[2])
-        ),
-        None => String::new(),
-    };
-    Line::from(vec![
+    let mut line = vec![
         Span::styled(" ? help · q quit · ", style(app, Role::Dim)),
         Span::styled(
             format!("{} · seed {}", s.name, app.run.seed),
             style(app, Role::Dim),
         ),
-        Span::raw(selected),
-    ])
+    ];
+    if let Some(sel) = app.selection.as_ref().filter(|_| app.view == View::Front) {
+        let e = &sel.entry;
+        line.push(Span::raw(format!(
+            " · {} ({}, {}, {})",
+            id_label(e.id),
+            num(e.objectives[0]),
+            num(e.objectives[1]),
+            num(e.objectives[2])
+        )));
+        if let Some(gen) = sel.off_since {
+            line.push(Span::styled(
+                format!(" off the front since gen {gen}"),
+                style(app, Role::Warn),
+            ));
+        }
+    }
+    Line::from(line)
 }
