@@ -97,3 +97,94 @@ fn a_run_does_not_resume_under_an_edited_scenario() {
     // the unedited scenario still resumes
     optimize(&run, &resume);
 }
+
+#[test]
+fn an_earlier_run_is_refused_unless_forced() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = dir.path().join("run");
+    optimize(&run, &["--generations", "1"]);
+    let front = read(&run, "front.csv");
+    let o = run_optimize(&run, &["--generations", "2"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "an earlier run was replaced");
+    assert!(stderr.contains("--force"), "{stderr}");
+    assert_eq!(read(&run, "front.csv"), front, "and it is untouched");
+    optimize(&run, &["--generations", "2", "--force"]);
+    assert_eq!(
+        read(&run, "history.csv").lines().count(),
+        4,
+        "header and 3 generations"
+    );
+}
+
+#[test]
+fn an_unwritable_out_fails_before_any_generation() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("file");
+    std::fs::write(&file, "x").expect("writes");
+    let started = std::time::Instant::now();
+    let o = run_optimize(&file.join("run"), &["--generations", "1000"]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("cannot write"), "{stderr}");
+    assert!(
+        started.elapsed().as_secs_f64() < 5.0,
+        "it failed only after working"
+    );
+}
+
+/// `kill -9` after a checkpoint, then `--resume`: history.csv still holds every generation
+/// from 0, as an uninterrupted run's does, and the dead run's lock is taken over.
+#[test]
+fn history_survives_a_kill_and_a_resume() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (straight, killed) = (dir.path().join("straight"), dir.path().join("killed"));
+    let gens = ["--generations", "40"];
+    optimize(&straight, &gens);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_servopt"))
+        .args([
+            "optimize",
+            "--seed",
+            "5",
+            "--population",
+            "12",
+            "--generations",
+            "400",
+        ])
+        .arg("--out")
+        .arg(&killed)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("starts");
+    let checkpoint = killed.join("checkpoint.json");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let at = loop {
+        let g = servopt::moo::Checkpoint::load(&checkpoint).map(|c| c.generation);
+        if let Ok(g @ 10..) = g {
+            break g;
+        }
+        assert!(std::time::Instant::now() < deadline, "no checkpoint");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    child.kill().expect("kill -9");
+    child.wait().expect("reaped");
+    assert!(
+        killed.join("servopt.lock").exists(),
+        "a killed run leaves its lock"
+    );
+    let resume = [
+        "--generations",
+        "40",
+        "--resume",
+        killed.to_str().expect("utf-8"),
+    ];
+    optimize(&killed, &resume);
+    let history = read(&killed, "history.csv");
+    assert_eq!(
+        history.lines().count(),
+        42,
+        "header and generations 0..=40 (killed after {at})"
+    );
+    assert_eq!(history, read(&straight, "history.csv"));
+    assert_eq!(read(&killed, "front.csv"), read(&straight, "front.csv"));
+}

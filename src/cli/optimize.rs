@@ -12,12 +12,12 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::ScenarioArgs;
-use crate::design::front::{front_csv, front_file, history_csv, members, HistoryRow, RunInfo};
+use crate::design::front::{HistoryRow, RunInfo};
 use crate::design::problem::{engine_config, DesignProblem, Overrides};
+use crate::design::run_dir::{self, Intent, RunDir};
 use crate::design::Evaluator;
 use crate::moo::{Checkpoint, GenerationReport, Nsga2};
 use crate::sim::Mode;
-use crate::util::write_atomic;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
@@ -35,12 +35,16 @@ pub struct Args {
     /// Generations; the scenario's `optimizer.generations` when omitted.
     #[arg(long)]
     pub generations: Option<usize>,
-    /// Directory for the front and checkpoints.
+    /// Run directory for the checkpoint, the front and the history; refused when it holds
+    /// an earlier run, unless resuming it or with --force.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Continue from the checkpoint in this directory.
+    /// Continue from the checkpoint in this directory (usually the --out directory).
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
+    /// Replace the earlier run in --out.
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
@@ -55,16 +59,9 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         generations: args.generations,
     };
     let config = engine_config(scenario, overrides);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let mut history = Vec::new();
+    let run_dir = RunDir::open(&args.out, intent(args))?;
     let mut engine = match &args.resume {
-        Some(dir) => {
-            let cp = Checkpoint::load(&dir.join(CHECKPOINT))
-                .with_context(|| format!("resuming from {}", dir.display()))?;
-            history = read_history(&dir.join(HISTORY));
-            Nsga2::resume(&problem, config.clone(), cp)?
-        }
+        Some(dir) => Nsga2::resume(&problem, config.clone(), load_checkpoint(dir)?)?,
         None => Nsga2::new(&problem, config.clone())?,
     };
     let cancel = Arc::new(AtomicBool::new(false));
@@ -74,12 +71,12 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let bar = progress_bar(config.generations as u64, engine.generation() as u64);
     let mut report = engine.report();
-    if history.is_empty() {
-        history.push(HistoryRow::of(&report));
-    }
-    while engine.generation() < config.generations && !cancel.load(Ordering::SeqCst) {
-        report = engine.step()?;
-        history.push(HistoryRow::of(&report));
+    while engine.generation() < config.generations {
+        // Ctrl-C abandons the generation under way, leaving the last complete one.
+        let Some(next) = engine.step_or_cancel(&cancel)? else {
+            break;
+        };
+        report = next;
         bar.set_position(report.generation as u64);
         bar.set_message(status(
             &report,
@@ -87,11 +84,11 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             engine.evaluations(),
         ));
         if report.generation % CHECKPOINT_EVERY == 0 {
-            engine.checkpoint().save(&args.out.join(CHECKPOINT))?;
+            run_dir.save_checkpoint(&engine.checkpoint())?;
         }
     }
     bar.finish_and_clear();
-    engine.checkpoint().save(&args.out.join(CHECKPOINT))?;
+    run_dir.save_checkpoint(&engine.checkpoint())?;
     let info = RunInfo {
         scenario: scenario.name.clone(),
         scenario_hash: scenario.hash.clone(),
@@ -103,15 +100,40 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         hypervolume: report.hypervolume,
         no_feasible: report.no_feasible,
     };
-    write_results(&args.out, &problem.evaluator, info, &report, &history)?;
+    run_dir.save_front(&problem.evaluator, info, &report)?;
     say_summary(&args.out, &report, cancel.load(Ordering::SeqCst));
     Ok(ExitCode::SUCCESS)
 }
 
-const CHECKPOINT: &str = "checkpoint.json";
-const HISTORY: &str = "history.csv";
 /// Generations between checkpoints: a few seconds of work at the paper's population.
-const CHECKPOINT_EVERY: usize = 10;
+pub const CHECKPOINT_EVERY: usize = 10;
+
+fn intent(args: &Args) -> Intent {
+    match &args.resume {
+        Some(dir) if same_dir(dir, &args.out) => Intent::Resume,
+        _ if args.force => Intent::Force,
+        _ => Intent::New,
+    }
+}
+
+fn same_dir(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
+/// The checkpoint of a run directory, with its history. A checkpoint from before the
+/// history was kept in it takes the history from `history.csv`, up to its generation.
+pub fn load_checkpoint(dir: &Path) -> anyhow::Result<Checkpoint> {
+    let mut cp = Checkpoint::load(&dir.join(run_dir::CHECKPOINT))
+        .with_context(|| format!("resuming from {}", dir.display()))?;
+    if cp.history.is_empty() {
+        cp.history = read_history(&dir.join(run_dir::HISTORY));
+        cp.history.retain(|r| r.generation <= cp.generation);
+    }
+    Ok(cp)
+}
 
 fn progress_bar(len: u64, pos: u64) -> ProgressBar {
     let bar = ProgressBar::new(len);
@@ -130,21 +152,6 @@ fn status(r: &GenerationReport, elapsed: f64, evaluations: usize) -> String {
         format!("{} feasible", r.feasible)
     };
     format!("{rate:.0} eval/s  {feasible}  HV {:.4}", r.hypervolume)
-}
-
-fn write_results(
-    dir: &Path,
-    ev: &Evaluator,
-    info: RunInfo,
-    report: &GenerationReport,
-    history: &[HistoryRow],
-) -> anyhow::Result<()> {
-    let members = members(ev, report);
-    let front = front_file(ev, info, &members);
-    write_atomic(&dir.join("front.toml"), toml::to_string(&front)?.as_bytes())?;
-    write_atomic(&dir.join("front.csv"), front_csv(ev, &members)?.as_bytes())?;
-    write_atomic(&dir.join(HISTORY), history_csv(history)?.as_bytes())?;
-    Ok(())
 }
 
 /// The history so far, when resuming (a missing or unreadable file starts a new one).

@@ -134,27 +134,8 @@ pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Erro
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
-/// One row of `history.csv`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct HistoryRow {
-    pub generation: usize,
-    pub evaluations: usize,
-    pub feasible: usize,
-    pub hypervolume: f64,
-    pub front_size: usize,
-}
-
-impl HistoryRow {
-    pub fn of(r: &GenerationReport) -> Self {
-        HistoryRow {
-            generation: r.generation,
-            evaluations: r.evaluations,
-            feasible: r.feasible,
-            hypervolume: r.hypervolume,
-            front_size: r.front.len(),
-        }
-    }
-}
+/// One row of `history.csv`: the engine's record of a generation.
+pub use crate::moo::Progress as HistoryRow;
 
 pub fn history_csv(rows: &[HistoryRow]) -> Result<String, csv::Error> {
     let mut w = csv::Writer::from_writer(Vec::new());

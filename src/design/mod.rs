@@ -6,6 +6,7 @@ pub mod evaluate;
 pub mod file;
 pub mod front;
 pub mod problem;
+pub mod run_dir;
 
 pub use constraints::{Constraint, Margin};
 pub use decision::Design;

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::config::Config;
-use super::engine::Individual;
+use super::engine::{Individual, Progress};
 use super::error::MooError;
 use super::problem::{Problem, Variable};
 
@@ -31,6 +31,10 @@ pub struct Checkpoint {
     pub evaluations: usize,
     pub rng: RngState,
     pub population: Vec<Individual>,
+    /// Every generation's progress up to this one, so that a resumed run keeps its whole
+    /// history. Empty in checkpoints written before it was kept.
+    #[serde(default)]
+    pub history: Vec<Progress>,
 }
 
 impl Checkpoint {

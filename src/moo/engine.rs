@@ -102,6 +102,28 @@ pub struct GenerationReport {
     pub engine_seconds: f64,
 }
 
+/// One generation's numbers, as a run's history keeps them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    pub generation: usize,
+    pub evaluations: usize,
+    pub feasible: usize,
+    pub hypervolume: f64,
+    pub front_size: usize,
+}
+
+impl Progress {
+    pub fn of(r: &GenerationReport) -> Self {
+        Progress {
+            generation: r.generation,
+            evaluations: r.evaluations,
+            feasible: r.feasible,
+            hypervolume: r.hypervolume,
+            front_size: r.front.len(),
+        }
+    }
+}
+
 /// Called after each generation of [`Nsga2::run`].
 pub trait Observer {
     fn observe(&mut self, report: &GenerationReport);
@@ -118,7 +140,7 @@ impl<F: FnMut(&GenerationReport)> Observer for F {
 pub enum Stop {
     /// `config.generations` reached.
     Completed,
-    /// The cancel flag was set; the last generation was completed.
+    /// The cancel flag was set; the population is that of the last completed generation.
     Cancelled,
 }
 
@@ -136,6 +158,9 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     ranking: Ranking,
     generation: usize,
     evaluations: usize,
+    /// Every generation's progress, the initial population's first; kept in checkpoints, so
+    /// that a resumed run has its whole history.
+    history: Vec<Progress>,
     hash: String,
     eval_seconds: f64,
     engine_seconds: f64,
@@ -158,9 +183,12 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
                 })
             })
             .collect();
-        engine.population = engine.evaluate(children)?;
+        let never = AtomicBool::new(false);
+        engine.population = engine.evaluate(children, &never)?.unwrap_or_default();
         engine.refresh_ranking();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
+        let progress = Progress::of(&engine.report());
+        engine.history.push(progress);
         Ok(engine)
     }
 
@@ -184,6 +212,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         engine.population = checkpoint.population;
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
+        engine.history = checkpoint.history;
         engine.refresh_ranking();
         Ok(engine)
     }
@@ -214,6 +243,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             ranking: Ranking::default(),
             generation: 0,
             evaluations: 0,
+            history: Vec::new(),
             hash,
             eval_seconds: 0.0,
             engine_seconds: 0.0,
@@ -222,31 +252,55 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
 
     /// Runs one generation and reports on the new population.
     pub fn step(&mut self) -> Result<GenerationReport, MooError> {
+        let never = AtomicBool::new(false);
+        Ok(self
+            .step_or_cancel(&never)?
+            .unwrap_or_else(|| self.report()))
+    }
+
+    /// [`Nsga2::step`], abandoned as soon as `cancel` is set: it is checked before each
+    /// evaluation, so a generation of slow evaluations stops within about one of them per
+    /// thread. `None` when cancelled; the engine is then exactly as before the call (the RNG
+    /// included), so a checkpoint taken then resumes the same run.
+    pub fn step_or_cancel(
+        &mut self,
+        cancel: &AtomicBool,
+    ) -> Result<Option<GenerationReport>, MooError> {
         let start = Instant::now();
+        let rng = self.rng.clone();
         let children = self.breed();
-        let offspring = self.evaluate(children)?;
+        let Some(offspring) = self.evaluate(children, cancel)? else {
+            self.rng = rng;
+            return Ok(None);
+        };
         self.survive(offspring);
         self.refresh_ranking();
         self.generation += 1;
         self.engine_seconds = start.elapsed().as_secs_f64() - self.eval_seconds;
-        Ok(self.report())
+        let report = self.report();
+        self.history.push(Progress::of(&report));
+        Ok(Some(report))
     }
 
-    /// Steps until `config.generations`, calling `observer` after each generation. Checks
-    /// `cancel` between generations, so a cancelled run ends on a complete generation.
+    /// Steps until `config.generations`, calling `observer` after each generation. A set
+    /// `cancel` abandons the generation under way (see [`Nsga2::step_or_cancel`]).
     pub fn run<O: Observer + ?Sized>(
         &mut self,
         observer: &mut O,
         cancel: &AtomicBool,
     ) -> Result<Stop, MooError> {
         while self.generation < self.config.generations {
-            if cancel.load(AtomicOrdering::Relaxed) {
-                return Ok(Stop::Cancelled);
+            match self.step_or_cancel(cancel)? {
+                Some(report) => observer.observe(&report),
+                None => return Ok(Stop::Cancelled),
             }
-            let report = self.step()?;
-            observer.observe(&report);
         }
         Ok(Stop::Completed)
+    }
+
+    /// Every generation's progress so far, the initial population's first.
+    pub fn history(&self) -> &[Progress] {
+        &self.history
     }
 
     /// The report for the current population, with the timings of the last generation.
@@ -306,6 +360,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             evaluations: self.evaluations,
             rng: RngState::save(&self.rng),
             population: self.population.clone(),
+            history: self.history.clone(),
         }
     }
 
@@ -418,23 +473,24 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     }
 
     /// Evaluates in parallel, in order, then checks and sanitizes the results and numbers
-    /// them on from the evaluation counter.
+    /// them on from the evaluation counter. `None`, with nothing changed, once `cancel` is
+    /// seen set before an evaluation.
     fn evaluate(
         &mut self,
         children: Vec<(Vec<f64>, Vec<f64>)>,
-    ) -> Result<Vec<Individual>, MooError> {
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Individual>>, MooError> {
         let start = Instant::now();
         let problem = self.problem;
-        let evaluations: Vec<Evaluation> = match &self.pool {
-            Some(pool) => pool.install(|| {
-                children
-                    .par_iter()
-                    .map(|(_, x)| problem.evaluate(x))
-                    .collect()
-            }),
-            None => children.iter().map(|(_, x)| problem.evaluate(x)).collect(),
+        let one = |x: &[f64]| (!cancel.load(AtomicOrdering::Relaxed)).then(|| problem.evaluate(x));
+        let evaluations: Option<Vec<Evaluation>> = match &self.pool {
+            Some(pool) => pool.install(|| children.par_iter().map(|(_, x)| one(x)).collect()),
+            None => children.iter().map(|(_, x)| one(x)).collect(),
         };
         self.eval_seconds = start.elapsed().as_secs_f64();
+        let Some(evaluations) = evaluations else {
+            return Ok(None);
+        };
         let first = self.evaluations as u64 + 1;
         let evaluated: Vec<Individual> = children
             .into_iter()
@@ -446,7 +502,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             })
             .collect::<Result<_, MooError>>()?;
         self.evaluations += evaluated.len();
-        Ok(evaluated)
+        Ok(Some(evaluated))
     }
 
     fn design(&self, x: Vec<f64>, e: Evaluation, id: u64) -> Result<Design, MooError> {

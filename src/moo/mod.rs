@@ -37,7 +37,7 @@ pub mod testproblems;
 pub use checkpoint::{setup_hash, Checkpoint, RngState};
 pub use config::{Bounds, Config};
 pub use engine::{
-    Design, GenerationReport, Individual, Nsga2, Observer, Stop, LEAST_INFEASIBLE_SHOWN,
+    Design, GenerationReport, Individual, Nsga2, Observer, Progress, Stop, LEAST_INFEASIBLE_SHOWN,
     NON_FINITE_PENALTY,
 };
 pub use error::MooError;
