@@ -50,7 +50,7 @@ pub const GAIN_KEYS: [&str; 6] = [
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DesignFile {
-    /// The design's id in its run (`e<N>`, N its evaluation number), when it has one.
+    /// The design's id in the run that found it (`e<N>`, see `design::front::id_label`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub id: Option<String>,
     pub design: Header,

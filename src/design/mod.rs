@@ -7,6 +7,7 @@ pub mod file;
 pub mod front;
 pub mod preflight;
 pub mod problem;
+pub mod run_dir;
 
 pub use constraints::{Constraint, Margin};
 pub use decision::Design;

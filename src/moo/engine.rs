@@ -46,6 +46,13 @@ pub struct Design {
     pub constraints: Vec<f64>,
     /// Sum of `max(0, -c_j)` plus penalties; 0 means feasible.
     pub violation: f64,
+    /// The design's evaluation number in its run, 1-based: the n-th design the run evaluated
+    /// has id n. Evaluations are numbered in the order the engine draws them (not the order
+    /// threads finish them), so ids do not depend on the thread count, and they are saved in
+    /// checkpoints, so a resumed run goes on numbering where it stopped. 0 only in files
+    /// written before ids existed.
+    #[serde(default)]
+    pub id: u64,
 }
 
 impl Design {
@@ -64,6 +71,11 @@ pub struct Individual {
 impl Individual {
     pub fn design(&self) -> &Design {
         &self.design
+    }
+
+    /// The design's evaluation number, [`Design::id`].
+    pub fn id(&self) -> u64 {
+        self.design.id
     }
 }
 
@@ -90,6 +102,28 @@ pub struct GenerationReport {
     pub engine_seconds: f64,
 }
 
+/// One generation's numbers, as a run's history keeps them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    pub generation: usize,
+    pub evaluations: usize,
+    pub feasible: usize,
+    pub hypervolume: f64,
+    pub front_size: usize,
+}
+
+impl Progress {
+    pub fn of(r: &GenerationReport) -> Self {
+        Progress {
+            generation: r.generation,
+            evaluations: r.evaluations,
+            feasible: r.feasible,
+            hypervolume: r.hypervolume,
+            front_size: r.front.len(),
+        }
+    }
+}
+
 /// Called after each generation of [`Nsga2::run`].
 pub trait Observer {
     fn observe(&mut self, report: &GenerationReport);
@@ -106,7 +140,7 @@ impl<F: FnMut(&GenerationReport)> Observer for F {
 pub enum Stop {
     /// `config.generations` reached.
     Completed,
-    /// The cancel flag was set; the last generation was completed.
+    /// The cancel flag was set; the population is that of the last completed generation.
     Cancelled,
 }
 
@@ -124,6 +158,9 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     ranking: Ranking,
     generation: usize,
     evaluations: usize,
+    /// Every generation's progress, the initial population's first; kept in checkpoints, so
+    /// that a resumed run has its whole history.
+    history: Vec<Progress>,
     hash: String,
     eval_seconds: f64,
     engine_seconds: f64,
@@ -151,10 +188,12 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             });
             children.push(child);
         }
-        engine.population = engine.evaluate(children)?;
-        engine.evaluations = engine.population.len();
+        let never = AtomicBool::new(false);
+        engine.population = engine.evaluate(children, &never)?.unwrap_or_default();
         engine.refresh_ranking();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
+        let progress = Progress::of(&engine.report());
+        engine.history.push(progress);
         Ok(engine)
     }
 
@@ -183,6 +222,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         engine.population = checkpoint.population;
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
+        engine.history = checkpoint.history;
         engine.refresh_ranking();
         Ok(engine)
     }
@@ -213,6 +253,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             ranking: Ranking::default(),
             generation: 0,
             evaluations: 0,
+            history: Vec::new(),
             hash,
             eval_seconds: 0.0,
             engine_seconds: 0.0,
@@ -221,32 +262,55 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
 
     /// Runs one generation and reports on the new population.
     pub fn step(&mut self) -> Result<GenerationReport, MooError> {
+        let never = AtomicBool::new(false);
+        Ok(self
+            .step_or_cancel(&never)?
+            .unwrap_or_else(|| self.report()))
+    }
+
+    /// [`Nsga2::step`], abandoned as soon as `cancel` is set: it is checked before each
+    /// evaluation, so a generation of slow evaluations stops within about one of them per
+    /// thread. `None` when cancelled; the engine is then exactly as before the call (the RNG
+    /// included), so a checkpoint taken then resumes the same run.
+    pub fn step_or_cancel(
+        &mut self,
+        cancel: &AtomicBool,
+    ) -> Result<Option<GenerationReport>, MooError> {
         let start = Instant::now();
+        let rng = self.rng.clone();
         let children = self.breed();
-        let offspring = self.evaluate(children)?;
-        self.evaluations += offspring.len();
+        let Some(offspring) = self.evaluate(children, cancel)? else {
+            self.rng = rng;
+            return Ok(None);
+        };
         self.survive(offspring);
         self.refresh_ranking();
         self.generation += 1;
         self.engine_seconds = start.elapsed().as_secs_f64() - self.eval_seconds;
-        Ok(self.report())
+        let report = self.report();
+        self.history.push(Progress::of(&report));
+        Ok(Some(report))
     }
 
-    /// Steps until `config.generations`, calling `observer` after each generation. Checks
-    /// `cancel` between generations, so a cancelled run ends on a complete generation.
+    /// Steps until `config.generations`, calling `observer` after each generation. A set
+    /// `cancel` abandons the generation under way (see [`Nsga2::step_or_cancel`]).
     pub fn run<O: Observer + ?Sized>(
         &mut self,
         observer: &mut O,
         cancel: &AtomicBool,
     ) -> Result<Stop, MooError> {
         while self.generation < self.config.generations {
-            if cancel.load(AtomicOrdering::Relaxed) {
-                return Ok(Stop::Cancelled);
+            match self.step_or_cancel(cancel)? {
+                Some(report) => observer.observe(&report),
+                None => return Ok(Stop::Cancelled),
             }
-            let report = self.step()?;
-            observer.observe(&report);
         }
         Ok(Stop::Completed)
+    }
+
+    /// Every generation's progress so far, the initial population's first.
+    pub fn history(&self) -> &[Progress] {
+        &self.history
     }
 
     /// The report for the current population, with the timings of the last generation.
@@ -306,6 +370,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             evaluations: self.evaluations,
             rng: RngState::save(&self.rng),
             population: self.population.clone(),
+            history: self.history.clone(),
         }
     }
 
@@ -417,35 +482,47 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         None
     }
 
-    /// Evaluates in parallel, in order, then checks and sanitizes the results.
+    /// Evaluates in parallel, in order, then checks and sanitizes the results and numbers
+    /// them on from the evaluation counter. `None`, with nothing changed, once `cancel` is
+    /// seen set before an evaluation.
     fn evaluate(
         &mut self,
         children: Vec<(Vec<f64>, Vec<f64>)>,
-    ) -> Result<Vec<Individual>, MooError> {
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Individual>>, MooError> {
         let start = Instant::now();
         let xs: Vec<&[f64]> = children.iter().map(|(_, x)| x.as_slice()).collect();
-        let evaluations = self.evaluate_all(&xs);
+        let evaluations = self.evaluate_all(&xs, cancel);
         self.eval_seconds = start.elapsed().as_secs_f64();
-        children
+        let Some(evaluations) = evaluations else {
+            return Ok(None);
+        };
+        let first = self.evaluations as u64 + 1;
+        let evaluated: Vec<Individual> = children
             .into_iter()
             .zip(evaluations)
-            .map(|((genome, x), e)| {
-                let design = self.design(x, e)?;
+            .zip(first..)
+            .map(|(((genome, x), e), id)| {
+                let design = self.design(x, e, id)?;
                 Ok(Individual { genome, design })
             })
-            .collect()
+            .collect::<Result<_, MooError>>()?;
+        self.evaluations += evaluated.len();
+        Ok(Some(evaluated))
     }
 
-    /// The problem's evaluations of `xs`, in parallel when there is a pool, in order.
-    fn evaluate_all(&self, xs: &[&[f64]]) -> Vec<Evaluation> {
+    /// The problem's evaluations of `xs`, in parallel when there is a pool, in order; `None`
+    /// when `cancel` was raised before every design was evaluated.
+    fn evaluate_all(&self, xs: &[&[f64]], cancel: &AtomicBool) -> Option<Vec<Evaluation>> {
         let problem = self.problem;
+        let one = |x: &&[f64]| (!cancel.load(AtomicOrdering::Relaxed)).then(|| problem.evaluate(x));
         match &self.pool {
-            Some(pool) => pool.install(|| xs.par_iter().map(|x| problem.evaluate(x)).collect()),
-            None => xs.iter().map(|x| problem.evaluate(x)).collect(),
+            Some(pool) => pool.install(|| xs.par_iter().map(one).collect()),
+            None => xs.iter().map(one).collect(),
         }
     }
 
-    fn design(&self, x: Vec<f64>, e: Evaluation) -> Result<Design, MooError> {
+    fn design(&self, x: Vec<f64>, e: Evaluation, id: u64) -> Result<Design, MooError> {
         self.check_shape(&e.objectives, &e.constraints)?;
         let non_finite_objectives = e.objectives.iter().filter(|f| !f.is_finite()).count();
         let objectives: Vec<f64> = e
@@ -474,6 +551,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             objectives,
             constraints,
             violation,
+            id,
         })
     }
 
@@ -549,8 +627,10 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// behind an unchanged identity).
     fn verify_saved(&self, population: &[Individual]) -> Result<(), MooError> {
         let xs: Vec<&[f64]> = population.iter().map(|m| m.design.x.as_slice()).collect();
-        for (k, (member, e)) in population.iter().zip(self.evaluate_all(&xs)).enumerate() {
-            let fresh = self.design(member.design.x.clone(), e)?;
+        let never = AtomicBool::new(false);
+        let fresh_all = self.evaluate_all(&xs, &never).unwrap_or_default();
+        for (k, (member, e)) in population.iter().zip(fresh_all).enumerate() {
+            let fresh = self.design(member.design.x.clone(), e, member.design.id)?;
             if let Some(what) = first_difference(&member.design, &fresh) {
                 return Err(MooError::CheckpointCorrupt(format!(
                     "population member {} of {}: {what}; the checkpoint was edited, or the \
