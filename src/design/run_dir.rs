@@ -121,13 +121,13 @@ impl RunDir {
     /// Writes `bytes` to the file `name` atomically.
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), RunDirError> {
         let path = self.file(name);
-        write_atomic(&path, bytes).map_err(|e| io_error(&path, e))
+        write_atomic(&path, bytes).map_err(|e| io_error(&e.path, e.reason))
     }
 
     /// The checkpoint, then `history.csv` from the history it carries.
     pub fn save_checkpoint(&self, checkpoint: &Checkpoint) -> Result<(), RunDirError> {
-        let json = serde_json::to_vec(checkpoint).map_err(|e| other(&self.file(CHECKPOINT), e))?;
-        self.write(CHECKPOINT, &json)?;
+        let path = self.file(CHECKPOINT);
+        checkpoint.save(&path).map_err(|e| other(&path, e))?;
         let csv = history_csv(&checkpoint.history).map_err(|e| other(&self.file(HISTORY), e))?;
         self.write(HISTORY, csv.as_bytes())
     }
