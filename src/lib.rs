@@ -8,6 +8,8 @@
 //! - [`design`]: the decision vector, objectives, constraints and margins;
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
 //! - [`tui`] and [`cli`]: the user-facing shells.
+//!
+//! [`util`] (atomic output files, number formatting) knows none of them, so any layer may use it.
 
 pub mod cli;
 pub mod design;

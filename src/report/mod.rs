@@ -62,6 +62,9 @@ pub struct Request<'a> {
 /// Writes `out/report.md` and its figures; returns the report's path. No file is written
 /// when any would replace an existing one without `force`.
 pub fn write_report(scenario: &Scenario, catalog: &Catalog, req: &Request) -> Result<PathBuf> {
+    let report = req.out.join("report.md");
+    // The one file every report writes: refuse before the simulation, not after.
+    check_new_output(&report, req.force)?;
     let run = front::load(req.front)?;
     let picks = picks(&run.front)?;
     let detail = simulate(scenario, catalog, req, &picks)?;
@@ -77,7 +80,6 @@ pub fn write_report(scenario: &Scenario, catalog: &Catalog, req: &Request) -> Re
         front_figures: &figs[..front_count],
         detail_figures: &figs[front_count..],
     });
-    let report = req.out.join("report.md");
     let mut files: Vec<(PathBuf, &str)> = figs
         .iter()
         .map(|f| (req.out.join(&f.file), f.svg.as_str()))
