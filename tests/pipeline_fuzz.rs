@@ -124,9 +124,9 @@ fn assert_finite_verdict(o: &Outcome, elapsed: Duration) {
 /// What one library case came to.
 enum Verdict {
     Refused,
-    /// The scenario loaded but the evaluator refused it (no location: an error of the
-    /// pre-flight that `check` should have reported).
-    PreflightRefused(String),
+    /// The files loaded, but building the evaluator or the run refused them, with no file or
+    /// line: an error `check` should have reported (#19 items 2-3; `check_valid_means_runs`).
+    Unlocated(String),
     Ran(Outcome),
 }
 
@@ -146,7 +146,7 @@ fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &str, sources:
     s.simulation.max_steps_infeasible = s.simulation.max_steps_infeasible.min(STEP_BUDGET);
     let mut ev = match Evaluator::new(&s, &loaded.catalog) {
         Ok(ev) => ev,
-        Err(e) => return Verdict::PreflightRefused(e.to_string()),
+        Err(e) => return Verdict::Unlocated(format!("pre-flight: {e}")),
     };
     ev.budgeted = true;
     let design_sources = Sources(vec![("design.toml".into(), lines(design.as_bytes()))]);
@@ -157,9 +157,10 @@ fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &str, sources:
             return Verdict::Refused;
         }
     };
-    let outcome = ev
-        .evaluate(&d, Mode::Fast, None)
-        .unwrap_or_else(|e| panic!("a parsed design of a pre-flighted scenario fails: {e}"));
+    let outcome = match ev.evaluate(&d, Mode::Fast, None) {
+        Ok(o) => o,
+        Err(e) => return Verdict::Unlocated(format!("evaluation: {e}")),
+    };
     assert_finite_verdict(&outcome, start.elapsed());
     Verdict::Ran(outcome)
 }
@@ -199,10 +200,11 @@ fn mutated_scenario(m: &Mutation) -> Option<Verdict> {
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(64)))]
+    #![proptest_config(ProptestConfig::with_cases(cases(128)))]
 
-    /// A mutated scenario is refused with a located error, refused by the pre-flight, or runs
-    /// the feasible design to a finite verdict within its budget.
+    /// A mutated scenario is refused with a located error, or runs the feasible design to a
+    /// finite verdict within its budget. (Files that load and then fail without a location are
+    /// let through here; `check_valid_means_runs` forbids them.)
     #[test]
     fn scenario_mutations_reach_a_verdict(m in mutation()) {
         mutated_scenario(&m);
@@ -231,7 +233,10 @@ proptest! {
         // Bytes that are not UTF-8 cannot reach the parser as text; the file loader refuses
         // them when it reads (tests below run that through the binary).
         let Ok(text) = String::from_utf8(bytes) else { return Ok(()) };
-        no_panic("design pipeline", || pipeline(&scen, None, &text, &sources));
+        let verdict = no_panic("design pipeline", || pipeline(&scen, None, &text, &sources));
+        if let Verdict::Unlocated(e) = verdict {
+            panic!("a design file the loader accepted fails: {e}");
+        }
     }
 }
 
@@ -257,32 +262,80 @@ fn unmutated_round_trip_runs() {
     }
 }
 
+/// The mutations reach every stage: over 80 fixed mutations of the scenario, some are
+/// refused by the loader and some run to the end, so the properties above test the pipeline
+/// and not only the parser.
+#[test]
+fn mutations_reach_every_stage() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let (mut refused, mut preflight, mut ran, mut completed) = (0, 0, 0, 0);
+    for _ in 0..80 {
+        let m = mutation().new_tree(&mut runner).expect("a mutation").current();
+        match mutated_scenario(&m) {
+            Some(Verdict::Refused) => refused += 1,
+            Some(Verdict::Unlocated(_)) => preflight += 1,
+            Some(Verdict::Ran(o)) => {
+                ran += 1;
+                completed += usize::from(o.end == RunEnd::Completed);
+            }
+            None => {}
+        }
+    }
+    println!("refused {refused}, refused unlocated {preflight}, ran {ran} ({completed} to t_f)");
+    assert!(refused >= 10 && ran >= 10 && completed >= 5, "{refused} {preflight} {ran} {completed}");
+}
+
 /// The contract that `check`'s "valid" means "runs", and that a run reports only computed
-/// numbers (#19 items 2 and 3): a scenario the loader accepts passes the pre-flight; a run that
+/// numbers (#19 items 2 and 3): a scenario or catalog the loader accepts passes the pre-flight
+/// and runs (no unlocated refusal; the issue's own examples come first); a run that
 /// ended early never reports an energy or tracking of exactly 0; and through the binary, a
 /// scenario `check` calls valid simulates within seconds to a verdict, while one it refuses is
 /// refused at a file and line.
 #[test]
 #[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn check_valid_means_runs() {
+    // The issue's own examples first, then random mutations.
+    let motor_17_flux = CATALOG.replacen("flux_linkage_wb = 0.31\n", "flux_linkage_wb = 4294967296\n", 1);
+    let known: [(&str, &str, Option<&str>); 5] = [
+        ("p1_m = [0.0, -1.0, 0.5]", "p1_m = [10.0, -1.0, 0.5]", None),
+        ("payload_scale = 1.0", "payload_scale = 1e308", None),
+        ("final_time_s = 8.0 ", "final_time_s = 1e308 ", None),
+        ("friction_scale = 1.0", "friction_scale = 1e15", None),
+        ("catalog = \"paper-pmsm\"", "catalog = \"catalog.toml\"", Some(&motor_17_flux)),
+    ];
+    for (from, to, catalog) in known {
+        assert!(DEFAULT_SCENARIO_TOML.contains(from), "{from}");
+        let scenario = DEFAULT_SCENARIO_TOML.replacen(from, to, 1);
+        check_valid_means_runs_case(scenario.as_bytes(), catalog.map(str::as_bytes));
+    }
+    let own_catalog = DEFAULT_SCENARIO_TOML.replacen("catalog = \"paper-pmsm\"", "catalog = \"catalog.toml\"", 1);
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(cases(48)));
     runner
-        .run(&mutation(), |m| {
-            check_valid_means_runs_case(&m);
+        .run(&(mutation(), any::<bool>()), |(m, in_catalog)| {
+            if !in_catalog {
+                if let Some(bytes) = apply(DEFAULT_SCENARIO_TOML.as_bytes(), Format::Toml, &m) {
+                    check_valid_means_runs_case(&bytes, None);
+                }
+            } else if let Some(bytes) = apply(CATALOG.as_bytes(), Format::Toml, &m) {
+                check_valid_means_runs_case(own_catalog.as_bytes(), Some(&bytes));
+            }
             Ok(())
         })
         .unwrap();
 }
 
-fn check_valid_means_runs_case(m: &Mutation) {
-    let Some((case, path, bytes)) = scenario_case(m) else {
-        return;
-    };
-    let sources = Sources::new(&[(&path, &bytes)]);
+fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
+    let case = Case::new();
+    let path = case.write("scenario.toml", bytes);
+    let mut files: Vec<(PathBuf, &[u8])> = vec![(path.clone(), bytes)];
+    if let Some(c) = catalog {
+        files.push((case.write("catalog.toml", c), c));
+    }
+    let listed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), *b)).collect();
+    let sources = Sources::new(&listed);
     match no_panic("scenario pipeline", || pipeline(&path, None, FEASIBLE, &sources)) {
-        Verdict::PreflightRefused(e) => {
-            panic!("the loader accepted a scenario that the pre-flight refuses: {e}")
-        }
+        Verdict::Unlocated(e) => panic!("the loader accepted files that then fail: {e}"),
         Verdict::Ran(o) if o.end != RunEnd::Completed => {
             let obj = o.objectives;
             assert!(
@@ -415,7 +468,7 @@ fn same_evaluation(stored: &[f64], again: &[f64]) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(32)))]
+    #![proptest_config(ProptestConfig::with_cases(cases(64)))]
 
     /// A mutated checkpoint is refused, or resumes and runs a generation, without a panic.
     #[test]
@@ -581,7 +634,7 @@ fn assert_cli_contract(args: &[String], run: &fuzz_common::Run) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(24)))]
+    #![proptest_config(ProptestConfig::with_cases(cases(32)))]
 
     /// Odd command lines end in time, without a panic, and a refusal says why.
     #[test]
