@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use fuzz_common::{apply, cases, mutation, servopt, Format, Mutation};
 use proptest::prelude::*;
-use servopt::design::file::parse_design;
+use servopt::design::file::load_design;
 use servopt::design::problem::DesignProblem;
 use servopt::design::{Evaluator, Outcome};
 use servopt::moo::{Checkpoint, Nsga2, Problem};
@@ -130,9 +130,9 @@ enum Verdict {
     Ran(Outcome),
 }
 
-/// Load (scenario, catalog), pre-flight, then a budgeted fast run of `design`. Panics (the
-/// property fails) on a broken contract.
-fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &str, sources: &Sources) -> Verdict {
+/// Load (scenario, catalog), pre-flight, then load `design` (written next to the scenario)
+/// and run it, fast and budgeted. Panics (the property fails) on a broken contract.
+fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &[u8], sources: &Sources) -> Verdict {
     let start = Instant::now();
     let loaded = match scenario::load(Some(scenario_path), catalog) {
         Ok(l) => l,
@@ -149,8 +149,10 @@ fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &str, sources:
         Err(e) => return Verdict::Unlocated(format!("pre-flight: {e}")),
     };
     ev.budgeted = true;
-    let design_sources = Sources(vec![("design.toml".into(), lines(design.as_bytes()))]);
-    let (d, _) = match parse_design(design, "design.toml", &s, &loaded.catalog) {
+    let design_path = scenario_path.with_file_name("design.toml");
+    std::fs::write(&design_path, design).expect("writes the design");
+    let design_sources = Sources::new(&[(&design_path, design)]);
+    let (d, _) = match load_design(&design_path, &s, &loaded.catalog) {
         Ok(d) => d,
         Err(e) => {
             assert_located(&e, &design_sources);
@@ -191,7 +193,7 @@ fn mutated_scenario(m: &Mutation) -> Option<Verdict> {
     let (_case, path, bytes) = scenario_case(m)?;
     let sources = Sources::new(&[(&path, &bytes)]);
     Some(no_panic("scenario pipeline", || {
-        pipeline(&path, None, FEASIBLE, &sources)
+        pipeline(&path, None, FEASIBLE.as_bytes(), &sources)
     }))
 }
 
@@ -218,7 +220,7 @@ proptest! {
         let scen = case.write("scenario.toml", DEFAULT_SCENARIO_TOML.as_bytes());
         let cat = case.write("catalog.toml", &bytes);
         let sources = Sources::new(&[(&scen, DEFAULT_SCENARIO_TOML.as_bytes()), (&cat, &bytes)]);
-        no_panic("catalog pipeline", || pipeline(&scen, Some(&cat), FEASIBLE, &sources));
+        no_panic("catalog pipeline", || pipeline(&scen, Some(&cat), FEASIBLE.as_bytes(), &sources));
     }
 
     /// A mutated design file (X* or the feasible design with its provenance and records) is
@@ -230,10 +232,7 @@ proptest! {
         let case = Case::new();
         let scen = case.write("scenario.toml", DEFAULT_SCENARIO_TOML.as_bytes());
         let sources = Sources::new(&[(&scen, DEFAULT_SCENARIO_TOML.as_bytes())]);
-        // Bytes that are not UTF-8 cannot reach the parser as text; the file loader refuses
-        // them when it reads (tests below run that through the binary).
-        let Ok(text) = String::from_utf8(bytes) else { return Ok(()) };
-        let verdict = no_panic("design pipeline", || pipeline(&scen, None, &text, &sources));
+        let verdict = no_panic("design pipeline", || pipeline(&scen, None, &bytes, &sources));
         if let Verdict::Unlocated(e) = verdict {
             panic!("a design file the loader accepted fails: {e}");
         }
@@ -252,8 +251,8 @@ fn unmutated_round_trip_runs() {
         let path = case.write(&format!("{name}.toml"), back.as_bytes());
         let sources = Sources::new(&[(&path, back.as_bytes())]);
         let verdict = match name {
-            "scenario" => pipeline(&path, None, FEASIBLE, &sources),
-            _ => pipeline(&scen, Some(&path), FEASIBLE, &sources),
+            "scenario" => pipeline(&path, None, FEASIBLE.as_bytes(), &sources),
+            _ => pipeline(&scen, Some(&path), FEASIBLE.as_bytes(), &sources),
         };
         let Verdict::Ran(o) = verdict else {
             panic!("the round-tripped {name} does not run");
@@ -334,7 +333,7 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
     }
     let listed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), *b)).collect();
     let sources = Sources::new(&listed);
-    match no_panic("scenario pipeline", || pipeline(&path, None, FEASIBLE, &sources)) {
+    match no_panic("scenario pipeline", || pipeline(&path, None, FEASIBLE.as_bytes(), &sources)) {
         Verdict::Unlocated(e) => panic!("the loader accepted files that then fail: {e}"),
         Verdict::Ran(o) if o.end != RunEnd::Completed => {
             let obj = o.objectives;
