@@ -75,7 +75,10 @@ impl Sources {
             .map(|(p, b)| (p.display().to_string(), lines(b)))
             .collect();
         for (name, text) in EMBEDDED_CATALOGS {
-            v.push((format!("<embedded>/catalog/{name}.toml"), lines(text.as_bytes())));
+            v.push((
+                format!("<embedded>/catalog/{name}.toml"),
+                lines(text.as_bytes()),
+            ));
         }
         Sources(v)
     }
@@ -89,7 +92,10 @@ fn assert_located(err: &ScenarioError, sources: &Sources) {
         assert!(err.to_string().contains(&p), "unlocated read error: {err}");
         return;
     }
-    assert!(!err.issues().is_empty(), "an invalid file with no issue: {err}");
+    assert!(
+        !err.issues().is_empty(),
+        "an invalid file with no issue: {err}"
+    );
     for issue in err.issues() {
         let Some((_, n)) = sources.0.iter().find(|(f, _)| *f == issue.file) else {
             panic!("issue names a file the case did not read: {issue}");
@@ -117,7 +123,11 @@ fn assert_finite_verdict(o: &Outcome, elapsed: Duration) {
         );
     }
     assert!(!o.violation().is_nan() && !o.worst_margin().is_nan());
-    assert!(o.steps <= STEP_BUDGET + 1, "{} steps over the budget", o.steps);
+    assert!(
+        o.steps <= STEP_BUDGET + 1,
+        "{} steps over the budget",
+        o.steps
+    );
     assert!(elapsed < CASE_TIME, "one budgeted case took {elapsed:?}");
 }
 
@@ -132,7 +142,12 @@ enum Verdict {
 
 /// Load (scenario, catalog), pre-flight, then load `design` (written next to the scenario)
 /// and run it, fast and budgeted. Panics (the property fails) on a broken contract.
-fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &[u8], sources: &Sources) -> Verdict {
+fn pipeline(
+    scenario_path: &Path,
+    catalog: Option<&Path>,
+    design: &[u8],
+    sources: &Sources,
+) -> Verdict {
     let start = Instant::now();
     let loaded = match scenario::load(Some(scenario_path), catalog) {
         Ok(l) => l,
@@ -257,7 +272,11 @@ fn unmutated_round_trip_runs() {
         let Verdict::Ran(o) = verdict else {
             panic!("the round-tripped {name} does not run");
         };
-        assert!(o.feasible() && o.end == RunEnd::Completed, "{name}: {:?}", o.end);
+        assert!(
+            o.feasible() && o.end == RunEnd::Completed,
+            "{name}: {:?}",
+            o.end
+        );
     }
 }
 
@@ -270,7 +289,10 @@ fn mutations_reach_every_stage() {
     let mut runner = proptest::test_runner::TestRunner::deterministic();
     let (mut refused, mut preflight, mut ran, mut completed) = (0, 0, 0, 0);
     for _ in 0..80 {
-        let m = mutation().new_tree(&mut runner).expect("a mutation").current();
+        let m = mutation()
+            .new_tree(&mut runner)
+            .expect("a mutation")
+            .current();
         match mutated_scenario(&m) {
             Some(Verdict::Refused) => refused += 1,
             Some(Verdict::Unlocated(_)) => preflight += 1,
@@ -282,7 +304,10 @@ fn mutations_reach_every_stage() {
         }
     }
     println!("refused {refused}, refused unlocated {preflight}, ran {ran} ({completed} to t_f)");
-    assert!(refused >= 10 && ran >= 10 && completed >= 5, "{refused} {preflight} {ran} {completed}");
+    assert!(
+        refused >= 10 && ran >= 10 && completed >= 5,
+        "{refused} {preflight} {ran} {completed}"
+    );
 }
 
 /// The contract that `check`'s "valid" means "runs", and that a run reports only computed
@@ -295,20 +320,29 @@ fn mutations_reach_every_stage() {
 #[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn check_valid_means_runs() {
     // The issue's own examples first, then random mutations.
-    let motor_17_flux = CATALOG.replacen("flux_linkage_wb = 0.31\n", "flux_linkage_wb = 4294967296\n", 1);
+    let motor_17_flux = CATALOG.replacen(
+        "flux_linkage_wb = 0.31\n",
+        "flux_linkage_wb = 4294967296\n",
+        1,
+    );
     let known: [(&str, &str, Option<&str>); 5] = [
         ("p1_m = [0.0, -1.0, 0.5]", "p1_m = [10.0, -1.0, 0.5]", None),
         ("payload_scale = 1.0", "payload_scale = 1e308", None),
         ("final_time_s = 8.0 ", "final_time_s = 1e308 ", None),
         ("friction_scale = 1.0", "friction_scale = 1e15", None),
-        ("catalog = \"paper-pmsm\"", "catalog = \"catalog.toml\"", Some(&motor_17_flux)),
+        (
+            "catalog = \"paper-pmsm\"",
+            "catalog = \"catalog.toml\"",
+            Some(&motor_17_flux),
+        ),
     ];
     for (from, to, catalog) in known {
         assert!(DEFAULT_SCENARIO_TOML.contains(from), "{from}");
         let scenario = DEFAULT_SCENARIO_TOML.replacen(from, to, 1);
         check_valid_means_runs_case(scenario.as_bytes(), catalog.map(str::as_bytes));
     }
-    let own_catalog = DEFAULT_SCENARIO_TOML.replacen("catalog = \"paper-pmsm\"", "catalog = \"catalog.toml\"", 1);
+    let own_catalog =
+        DEFAULT_SCENARIO_TOML.replacen("catalog = \"paper-pmsm\"", "catalog = \"catalog.toml\"", 1);
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(cases(48)));
     runner
         .run(&(mutation(), any::<bool>()), |(m, in_catalog)| {
@@ -333,7 +367,9 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
     }
     let listed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), *b)).collect();
     let sources = Sources::new(&listed);
-    match no_panic("scenario pipeline", || pipeline(&path, None, FEASIBLE.as_bytes(), &sources)) {
+    match no_panic("scenario pipeline", || {
+        pipeline(&path, None, FEASIBLE.as_bytes(), &sources)
+    }) {
         Verdict::Unlocated(e) => panic!("the loader accepted files that then fail: {e}"),
         Verdict::Ran(o) if o.end != RunEnd::Completed => {
             let obj = o.objectives;
@@ -350,14 +386,25 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
     let design = case.write("xstar.design.toml", XSTAR.as_bytes());
     let arg = |p: &Path| p.display().to_string();
     let check = servopt(case.path(), &["check".into(), arg(&path)], RUN_TIME);
-    assert!(check.status.is_some() && !check.panicked(), "check: {check:?}");
+    assert!(
+        check.status.is_some() && !check.panicked(),
+        "check: {check:?}"
+    );
     if check.code() == Some(0) {
         let sim = servopt(
             case.path(),
-            &["simulate".into(), arg(&path), "--design".into(), arg(&design)],
+            &[
+                "simulate".into(),
+                arg(&path),
+                "--design".into(),
+                arg(&design),
+            ],
             RUN_TIME,
         );
-        assert!(sim.status.is_some(), "simulate of a valid scenario ran past {RUN_TIME:?}");
+        assert!(
+            sim.status.is_some(),
+            "simulate of a valid scenario ran past {RUN_TIME:?}"
+        );
         assert!(!sim.panicked(), "{sim:?}");
         assert!(
             matches!(sim.code(), Some(0 | 3)),
@@ -370,7 +417,11 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
             l.strip_prefix(&at)
                 .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
         });
-        assert!(located, "check refused without a file and line: {}", check.stderr);
+        assert!(
+            located,
+            "check refused without a file and line: {}",
+            check.stderr
+        );
     }
 }
 
@@ -385,11 +436,22 @@ fn real_checkpoint() -> &'static [u8] {
     BYTES.get_or_init(|| {
         let dir = tempfile::tempdir().expect("temp dir");
         let out = dir.path().join("run");
-        let args: Vec<String> = ["optimize", "--population", "8", "--generations", "2", "--seed", "5", "--threads", "1", "--out"]
-            .iter()
-            .map(|s| s.to_string())
-            .chain([out.display().to_string()])
-            .collect();
+        let args: Vec<String> = [
+            "optimize",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--seed",
+            "5",
+            "--threads",
+            "1",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect();
         let run = servopt(dir.path(), &args, Duration::from_secs(120));
         assert_eq!(run.code(), Some(0), "optimize: {run:?}");
         std::fs::read(out.join("checkpoint.json")).expect("optimize wrote a checkpoint")
@@ -442,7 +504,12 @@ fn resume(bytes: &[u8]) -> Resumed {
         .map(|ind| {
             let d = ind.design();
             let again = problem.evaluate(&d.x);
-            (d.objectives.clone(), d.constraints.clone(), again.objectives, again.constraints)
+            (
+                d.objectives.clone(),
+                d.constraints.clone(),
+                again.objectives,
+                again.constraints,
+            )
         })
         .collect();
     let start = Instant::now();
@@ -453,17 +520,20 @@ fn resume(bytes: &[u8]) -> Resumed {
         ),
         Err(e) => assert!(!e.to_string().is_empty()),
     }
-    assert!(start.elapsed() < CASE_TIME * 3, "one resumed generation took {:?}", start.elapsed());
+    assert!(
+        start.elapsed() < CASE_TIME * 3,
+        "one resumed generation took {:?}",
+        start.elapsed()
+    );
     Resumed::Accepted(members)
 }
 
 /// Stored and re-evaluated values agree, with non-finite values stored as the engine stores them.
 fn same_evaluation(stored: &[f64], again: &[f64]) -> bool {
     stored.len() == again.len()
-        && stored
-            .iter()
-            .zip(again)
-            .all(|(s, a)| s == a || (!a.is_finite() && s.abs() >= 1e300) || (!a.is_finite() && *s < 0.0))
+        && stored.iter().zip(again).all(|(s, a)| {
+            s == a || (!a.is_finite() && s.abs() >= 1e300) || (!a.is_finite() && *s < 0.0)
+        })
 }
 
 proptest! {
@@ -543,11 +613,25 @@ fn cli_files(case: &Case) -> Vec<String> {
 /// plain wrong. Every `optimize` is kept to a few generations of a small population unless the
 /// flag itself is the mutation.
 fn command_line() -> impl Strategy<Value = (usize, Vec<(usize, usize)>)> {
-    (0usize..6, prop::collection::vec((any::<usize>(), any::<usize>()), 0..4))
+    (
+        0usize..6,
+        prop::collection::vec((any::<usize>(), any::<usize>()), 0..4),
+    )
 }
 
 const ODD_NUMBERS: &[&str] = &[
-    "0", "1", "2", "-1", "abc", "", "1e3", "18446744073709551616", "4", "+3", "0x10", "3.5",
+    "0",
+    "1",
+    "2",
+    "-1",
+    "abc",
+    "",
+    "1e3",
+    "18446744073709551616",
+    "4",
+    "+3",
+    "0x10",
+    "3.5",
 ];
 
 fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<String> {
@@ -566,7 +650,11 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
             }
         }
         1 => {
-            args.extend(["simulate".into(), "--design".into(), file(flags.first().map_or(1, |f| f.1))]);
+            args.extend([
+                "simulate".into(),
+                "--design".into(),
+                file(flags.first().map_or(1, |f| f.1)),
+            ]);
             for &(a, b) in flags.iter().skip(1) {
                 match a % 4 {
                     0 => args.extend(["--integrator".into(), ["fast", "bogus", ""][b % 3].into()]),
@@ -586,17 +674,33 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
                     0 => population = num(b),
                     1 => generations = ["0", "1", "-1", "x", ""][b % 5].into(),
                     2 => extra.extend(["--seed".into(), num(b)]),
-                    3 => extra.extend(["--threads".into(), ["0", "1", "2", "-3", "x"][b % 5].into()]),
+                    3 => {
+                        extra.extend(["--threads".into(), ["0", "1", "2", "-3", "x"][b % 5].into()])
+                    }
                     _ => extra.extend(["--resume".into(), file(b)]),
                 }
             }
             args.extend(["optimize".into(), "--population".into(), population]);
-            args.extend(["--generations".into(), generations, "--out".into(), "run".into()]);
+            args.extend([
+                "--generations".into(),
+                generations,
+                "--out".into(),
+                "run".into(),
+            ]);
             args.extend(extra);
         }
         3 => {
             args.push("robot".into());
-            let qa = ["0,0,0", "1,2", "a,b,c", "1e308,0,0", "", "0,0,0,0", "-1e308,1e308,0", "0,,0"];
+            let qa = [
+                "0,0,0",
+                "1,2",
+                "a,b,c",
+                "1e308,0,0",
+                "",
+                "0,0,0,0",
+                "-1e308,1e308,0",
+                "0,,0",
+            ];
             let motors = ["1,2,3", "0,0,0", "99,1,1", "x", "17,28,26"];
             for &(a, b) in flags {
                 match a % 4 {
@@ -608,11 +712,22 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
             }
         }
         4 => {
-            args.extend(["report".into(), "--front".into(), file(flags.first().map_or(4, |f| f.1))]);
+            args.extend([
+                "report".into(),
+                "--front".into(),
+                file(flags.first().map_or(4, |f| f.1)),
+            ]);
             args.extend(["--out".into(), "report".into()]);
         }
         _ => {
-            let odd = ["frobnicate", "--version", "--help", "check --help", "-x", "simulate"];
+            let odd = [
+                "frobnicate",
+                "--version",
+                "--help",
+                "check --help",
+                "-x",
+                "simulate",
+            ];
             for &(_, b) in flags.iter().take(1) {
                 args.extend(odd[b % odd.len()].split(' ').map(String::from));
             }
@@ -624,12 +739,22 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
 
 /// A run of the binary ends in time, without a panic; a refusal says something on stderr.
 fn assert_cli_contract(args: &[String], run: &fuzz_common::Run) {
-    assert!(run.status.is_some(), "servopt {args:?} ran past {RUN_TIME:?}");
+    assert!(
+        run.status.is_some(),
+        "servopt {args:?} ran past {RUN_TIME:?}"
+    );
     assert!(!run.panicked(), "servopt {args:?} panicked: {}", run.stderr);
     if run.code() != Some(0) && run.code() != Some(3) {
-        assert!(!run.stderr.trim().is_empty(), "servopt {args:?} failed silently");
+        assert!(
+            !run.stderr.trim().is_empty(),
+            "servopt {args:?} failed silently"
+        );
     }
-    assert!(!run.stdout.contains("NaN"), "servopt {args:?} printed NaN:\n{}", run.stdout);
+    assert!(
+        !run.stdout.contains("NaN"),
+        "servopt {args:?} printed NaN:\n{}",
+        run.stdout
+    );
 }
 
 proptest! {
@@ -653,14 +778,24 @@ proptest! {
 #[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn extreme_sizes_are_refused_in_time() {
     let case = Case::new();
-    let mut tiny_interval = DEFAULT_SCENARIO_TOML.replace("output_interval_s = 0.002", "output_interval_s = 1e-7");
+    let mut tiny_interval =
+        DEFAULT_SCENARIO_TOML.replace("output_interval_s = 0.002", "output_interval_s = 1e-7");
     tiny_interval.push('\n');
     let scen = case.write("tiny-interval.toml", tiny_interval.as_bytes());
     let design = case.write("xstar.design.toml", XSTAR.as_bytes());
     let lines: Vec<Vec<String>> = vec![
-        "optimize --population 9223372036854775807 --generations 1 --out a".split(' ').map(String::from).collect(),
-        "optimize --population 100000000 --generations 1 --out b".split(' ').map(String::from).collect(),
-        "optimize --population 8 --generations 1 --threads 5000 --out c".split(' ').map(String::from).collect(),
+        "optimize --population 9223372036854775807 --generations 1 --out a"
+            .split(' ')
+            .map(String::from)
+            .collect(),
+        "optimize --population 100000000 --generations 1 --out b"
+            .split(' ')
+            .map(String::from)
+            .collect(),
+        "optimize --population 8 --generations 1 --threads 5000 --out c"
+            .split(' ')
+            .map(String::from)
+            .collect(),
         vec![
             "simulate".into(),
             scen.display().to_string(),
@@ -687,6 +822,11 @@ fn non_finite_input_is_refused() {
         let args: Vec<String> = vec!["robot".into(), "--qa".into(), qa.into()];
         let run = servopt(case.path(), &args, RUN_TIME);
         assert_cli_contract(&args, &run);
-        assert_ne!(run.code(), Some(0), "robot --qa {qa} was accepted:\n{}", run.stdout);
+        assert_ne!(
+            run.code(),
+            Some(0),
+            "robot --qa {qa} was accepted:\n{}",
+            run.stdout
+        );
     }
 }

@@ -415,7 +415,10 @@ fn mutate_tree(root: &mut Node, m: &Mutation) -> Option<()> {
             let new = match how {
                 0 => format!("{key}_typo"),
                 1 => key.to_uppercase(),
-                2 => key.trim_end_matches(|c: char| c != '_').trim_end_matches('_').to_string(),
+                2 => key
+                    .trim_end_matches(|c: char| c != '_')
+                    .trim_end_matches('_')
+                    .to_string(),
                 _ => sibling,
             };
             let entry = entries.iter_mut().find(|(k, _)| *k == key)?;
@@ -552,7 +555,8 @@ pub fn servopt(dir: &Path, args: &[String], limit: Duration) -> Run {
         }
         std::thread::sleep(Duration::from_millis(5));
     };
-    let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
+    let read =
+        |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
     Run {
         status,
         stdout: read(&out_path),
