@@ -311,11 +311,11 @@ fn mutations_reach_every_stage() {
 }
 
 /// The contract that `check`'s "valid" means "runs", and that a run reports only computed
-/// numbers (#19 items 2 and 3): a scenario or catalog the loader accepts passes the pre-flight
-/// and runs (no unlocated refusal; the issue's own examples come first); a run that
-/// ended early never reports an energy or tracking of exactly 0; and through the binary, a
-/// scenario `check` calls valid simulates within seconds to a verdict, while one it refuses is
-/// refused at a file and line.
+/// numbers (#19 items 2 and 3), on the issue's own examples first, then on mutated scenarios
+/// and catalogs: what `servopt check` calls valid passes the library's pre-flight and runs
+/// (no unlocated refusal), and `servopt simulate` runs it within seconds to a verdict; what
+/// `check` refuses it refuses at a file and line; and a run that ended early never reports an
+/// energy or tracking of exactly 0.
 #[test]
 #[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn check_valid_means_runs() {
@@ -367,10 +367,10 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
     }
     let listed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), *b)).collect();
     let sources = Sources::new(&listed);
-    match no_panic("scenario pipeline", || {
+    let verdict = no_panic("scenario pipeline", || {
         pipeline(&path, None, FEASIBLE.as_bytes(), &sources)
-    }) {
-        Verdict::Unlocated(e) => panic!("the loader accepted files that then fail: {e}"),
+    });
+    match &verdict {
         Verdict::Ran(o) if o.end != RunEnd::Completed => {
             let obj = o.objectives;
             assert!(
@@ -391,6 +391,10 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
         "check: {check:?}"
     );
     if check.code() == Some(0) {
+        // "valid" means "runs": the pre-flight and the run accept what check accepted.
+        if let Verdict::Unlocated(e) = &verdict {
+            panic!("check calls the files valid, but they fail: {e}");
+        }
         let sim = servopt(
             case.path(),
             &[
@@ -410,12 +414,17 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
             matches!(sim.code(), Some(0 | 3)),
             "simulate of a scenario check calls valid: {sim:?}"
         );
-        assert!(!sim.stdout.to_lowercase().contains("nan"), "{}", sim.stdout);
+        let nan = sim
+            .stdout
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .any(|w| w.eq_ignore_ascii_case("nan"));
+        assert!(!nan, "{}", sim.stdout);
     } else {
-        let at = format!("{}:", arg(&path));
         let located = check.stderr.lines().any(|l| {
-            l.strip_prefix(&at)
-                .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+            files.iter().any(|(p, _)| {
+                l.strip_prefix(&format!("{}:", arg(p)))
+                    .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+            })
         });
         assert!(
             located,
