@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use fuzz_common::{apply, cases, mutation, servopt, Format, Mutation};
 use proptest::prelude::*;
-use servopt::design::file::parse_design;
+use servopt::design::file::load_design;
 use servopt::design::problem::DesignProblem;
 use servopt::design::{Evaluator, Outcome};
 use servopt::moo::{Checkpoint, Nsga2, Problem};
@@ -75,7 +75,10 @@ impl Sources {
             .map(|(p, b)| (p.display().to_string(), lines(b)))
             .collect();
         for (name, text) in EMBEDDED_CATALOGS {
-            v.push((format!("<embedded>/catalog/{name}.toml"), lines(text.as_bytes())));
+            v.push((
+                format!("<embedded>/catalog/{name}.toml"),
+                lines(text.as_bytes()),
+            ));
         }
         Sources(v)
     }
@@ -89,7 +92,10 @@ fn assert_located(err: &ScenarioError, sources: &Sources) {
         assert!(err.to_string().contains(&p), "unlocated read error: {err}");
         return;
     }
-    assert!(!err.issues().is_empty(), "an invalid file with no issue: {err}");
+    assert!(
+        !err.issues().is_empty(),
+        "an invalid file with no issue: {err}"
+    );
     for issue in err.issues() {
         let Some((_, n)) = sources.0.iter().find(|(f, _)| *f == issue.file) else {
             panic!("issue names a file the case did not read: {issue}");
@@ -117,22 +123,31 @@ fn assert_finite_verdict(o: &Outcome, elapsed: Duration) {
         );
     }
     assert!(!o.violation().is_nan() && !o.worst_margin().is_nan());
-    assert!(o.steps <= STEP_BUDGET + 1, "{} steps over the budget", o.steps);
+    assert!(
+        o.steps <= STEP_BUDGET + 1,
+        "{} steps over the budget",
+        o.steps
+    );
     assert!(elapsed < CASE_TIME, "one budgeted case took {elapsed:?}");
 }
 
 /// What one library case came to.
 enum Verdict {
     Refused,
-    /// The scenario loaded but the evaluator refused it (no location: an error of the
-    /// pre-flight that `check` should have reported).
-    PreflightRefused(String),
+    /// The files loaded, but building the evaluator or the run refused them, with no file or
+    /// line: an error `check` should have reported (#19 items 2-3; `check_valid_means_runs`).
+    Unlocated(String),
     Ran(Outcome),
 }
 
-/// Load (scenario, catalog), pre-flight, then a budgeted fast run of `design`. Panics (the
-/// property fails) on a broken contract.
-fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &str, sources: &Sources) -> Verdict {
+/// Load (scenario, catalog), pre-flight, then load `design` (written next to the scenario)
+/// and run it, fast and budgeted. Panics (the property fails) on a broken contract.
+fn pipeline(
+    scenario_path: &Path,
+    catalog: Option<&Path>,
+    design: &[u8],
+    sources: &Sources,
+) -> Verdict {
     let start = Instant::now();
     let loaded = match scenario::load(Some(scenario_path), catalog) {
         Ok(l) => l,
@@ -146,20 +161,23 @@ fn pipeline(scenario_path: &Path, catalog: Option<&Path>, design: &str, sources:
     s.simulation.max_steps_infeasible = s.simulation.max_steps_infeasible.min(STEP_BUDGET);
     let mut ev = match Evaluator::new(&s, &loaded.catalog) {
         Ok(ev) => ev,
-        Err(e) => return Verdict::PreflightRefused(e.to_string()),
+        Err(e) => return Verdict::Unlocated(format!("pre-flight: {e}")),
     };
     ev.budgeted = true;
-    let design_sources = Sources(vec![("design.toml".into(), lines(design.as_bytes()))]);
-    let (d, _) = match parse_design(design, "design.toml", &s, &loaded.catalog) {
+    let design_path = scenario_path.with_file_name("design.toml");
+    std::fs::write(&design_path, design).expect("writes the design");
+    let design_sources = Sources::new(&[(&design_path, design)]);
+    let (d, _) = match load_design(&design_path, &s, &loaded.catalog) {
         Ok(d) => d,
         Err(e) => {
             assert_located(&e, &design_sources);
             return Verdict::Refused;
         }
     };
-    let outcome = ev
-        .evaluate(&d, Mode::Fast, None)
-        .unwrap_or_else(|e| panic!("a parsed design of a pre-flighted scenario fails: {e}"));
+    let outcome = match ev.evaluate(&d, Mode::Fast, None) {
+        Ok(o) => o,
+        Err(e) => return Verdict::Unlocated(format!("evaluation: {e}")),
+    };
     assert_finite_verdict(&outcome, start.elapsed());
     Verdict::Ran(outcome)
 }
@@ -190,7 +208,7 @@ fn mutated_scenario(m: &Mutation) -> Option<Verdict> {
     let (_case, path, bytes) = scenario_case(m)?;
     let sources = Sources::new(&[(&path, &bytes)]);
     Some(no_panic("scenario pipeline", || {
-        pipeline(&path, None, FEASIBLE, &sources)
+        pipeline(&path, None, FEASIBLE.as_bytes(), &sources)
     }))
 }
 
@@ -199,10 +217,11 @@ fn mutated_scenario(m: &Mutation) -> Option<Verdict> {
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(64)))]
+    #![proptest_config(ProptestConfig::with_cases(cases(128)))]
 
-    /// A mutated scenario is refused with a located error, refused by the pre-flight, or runs
-    /// the feasible design to a finite verdict within its budget.
+    /// A mutated scenario is refused with a located error, or runs the feasible design to a
+    /// finite verdict within its budget. (Files that load and then fail without a location are
+    /// let through here; `check_valid_means_runs` forbids them.)
     #[test]
     fn scenario_mutations_reach_a_verdict(m in mutation()) {
         mutated_scenario(&m);
@@ -216,7 +235,7 @@ proptest! {
         let scen = case.write("scenario.toml", DEFAULT_SCENARIO_TOML.as_bytes());
         let cat = case.write("catalog.toml", &bytes);
         let sources = Sources::new(&[(&scen, DEFAULT_SCENARIO_TOML.as_bytes()), (&cat, &bytes)]);
-        no_panic("catalog pipeline", || pipeline(&scen, Some(&cat), FEASIBLE, &sources));
+        no_panic("catalog pipeline", || pipeline(&scen, Some(&cat), FEASIBLE.as_bytes(), &sources));
     }
 
     /// A mutated design file (X* or the feasible design with its provenance and records) is
@@ -228,10 +247,10 @@ proptest! {
         let case = Case::new();
         let scen = case.write("scenario.toml", DEFAULT_SCENARIO_TOML.as_bytes());
         let sources = Sources::new(&[(&scen, DEFAULT_SCENARIO_TOML.as_bytes())]);
-        // Bytes that are not UTF-8 cannot reach the parser as text; the file loader refuses
-        // them when it reads (tests below run that through the binary).
-        let Ok(text) = String::from_utf8(bytes) else { return Ok(()) };
-        no_panic("design pipeline", || pipeline(&scen, None, &text, &sources));
+        let verdict = no_panic("design pipeline", || pipeline(&scen, None, &bytes, &sources));
+        if let Verdict::Unlocated(e) = verdict {
+            panic!("a design file the loader accepted fails: {e}");
+        }
     }
 }
 
@@ -247,42 +266,111 @@ fn unmutated_round_trip_runs() {
         let path = case.write(&format!("{name}.toml"), back.as_bytes());
         let sources = Sources::new(&[(&path, back.as_bytes())]);
         let verdict = match name {
-            "scenario" => pipeline(&path, None, FEASIBLE, &sources),
-            _ => pipeline(&scen, Some(&path), FEASIBLE, &sources),
+            "scenario" => pipeline(&path, None, FEASIBLE.as_bytes(), &sources),
+            _ => pipeline(&scen, Some(&path), FEASIBLE.as_bytes(), &sources),
         };
         let Verdict::Ran(o) = verdict else {
             panic!("the round-tripped {name} does not run");
         };
-        assert!(o.feasible() && o.end == RunEnd::Completed, "{name}: {:?}", o.end);
+        assert!(
+            o.feasible() && o.end == RunEnd::Completed,
+            "{name}: {:?}",
+            o.end
+        );
     }
 }
 
+/// The mutations reach every stage: over 80 fixed mutations of the scenario, some are
+/// refused by the loader and some run to the end, so the properties above test the pipeline
+/// and not only the parser.
+#[test]
+fn mutations_reach_every_stage() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let (mut refused, mut preflight, mut ran, mut completed) = (0, 0, 0, 0);
+    for _ in 0..80 {
+        let m = mutation()
+            .new_tree(&mut runner)
+            .expect("a mutation")
+            .current();
+        match mutated_scenario(&m) {
+            Some(Verdict::Refused) => refused += 1,
+            Some(Verdict::Unlocated(_)) => preflight += 1,
+            Some(Verdict::Ran(o)) => {
+                ran += 1;
+                completed += usize::from(o.end == RunEnd::Completed);
+            }
+            None => {}
+        }
+    }
+    println!("refused {refused}, refused unlocated {preflight}, ran {ran} ({completed} to t_f)");
+    assert!(
+        refused >= 10 && ran >= 10 && completed >= 5,
+        "{refused} {preflight} {ran} {completed}"
+    );
+}
+
 /// The contract that `check`'s "valid" means "runs", and that a run reports only computed
-/// numbers (#19 items 2 and 3): a scenario the loader accepts passes the pre-flight; a run that
-/// ended early never reports an energy or tracking of exactly 0; and through the binary, a
-/// scenario `check` calls valid simulates within seconds to a verdict, while one it refuses is
-/// refused at a file and line.
+/// numbers (#19 items 2 and 3), on the issue's own examples first, then on mutated scenarios
+/// and catalogs: what `servopt check` calls valid passes the library's pre-flight and runs
+/// (no unlocated refusal), and `servopt simulate` runs it within seconds to a verdict; what
+/// `check` refuses it refuses at a file and line; and a run that ended early never reports an
+/// energy or tracking of exactly 0.
 #[test]
 #[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn check_valid_means_runs() {
+    // The issue's own examples first, then random mutations.
+    let motor_17_flux = CATALOG.replacen(
+        "flux_linkage_wb = 0.31\n",
+        "flux_linkage_wb = 4294967296\n",
+        1,
+    );
+    let known: [(&str, &str, Option<&str>); 5] = [
+        ("p1_m = [0.0, -1.0, 0.5]", "p1_m = [10.0, -1.0, 0.5]", None),
+        ("payload_scale = 1.0", "payload_scale = 1e308", None),
+        ("final_time_s = 8.0 ", "final_time_s = 1e308 ", None),
+        ("friction_scale = 1.0", "friction_scale = 1e15", None),
+        (
+            "catalog = \"paper-pmsm\"",
+            "catalog = \"catalog.toml\"",
+            Some(&motor_17_flux),
+        ),
+    ];
+    for (from, to, catalog) in known {
+        assert!(DEFAULT_SCENARIO_TOML.contains(from), "{from}");
+        let scenario = DEFAULT_SCENARIO_TOML.replacen(from, to, 1);
+        check_valid_means_runs_case(scenario.as_bytes(), catalog.map(str::as_bytes));
+    }
+    let own_catalog =
+        DEFAULT_SCENARIO_TOML.replacen("catalog = \"paper-pmsm\"", "catalog = \"catalog.toml\"", 1);
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(cases(48)));
     runner
-        .run(&mutation(), |m| {
-            check_valid_means_runs_case(&m);
+        .run(&(mutation(), any::<bool>()), |(m, in_catalog)| {
+            if !in_catalog {
+                if let Some(bytes) = apply(DEFAULT_SCENARIO_TOML.as_bytes(), Format::Toml, &m) {
+                    check_valid_means_runs_case(&bytes, None);
+                }
+            } else if let Some(bytes) = apply(CATALOG.as_bytes(), Format::Toml, &m) {
+                check_valid_means_runs_case(own_catalog.as_bytes(), Some(&bytes));
+            }
             Ok(())
         })
         .unwrap();
 }
 
-fn check_valid_means_runs_case(m: &Mutation) {
-    let Some((case, path, bytes)) = scenario_case(m) else {
-        return;
-    };
-    let sources = Sources::new(&[(&path, &bytes)]);
-    match no_panic("scenario pipeline", || pipeline(&path, None, FEASIBLE, &sources)) {
-        Verdict::PreflightRefused(e) => {
-            panic!("the loader accepted a scenario that the pre-flight refuses: {e}")
-        }
+fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
+    let case = Case::new();
+    let path = case.write("scenario.toml", bytes);
+    let mut files: Vec<(PathBuf, &[u8])> = vec![(path.clone(), bytes)];
+    if let Some(c) = catalog {
+        files.push((case.write("catalog.toml", c), c));
+    }
+    let listed: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), *b)).collect();
+    let sources = Sources::new(&listed);
+    let verdict = no_panic("scenario pipeline", || {
+        pipeline(&path, None, FEASIBLE.as_bytes(), &sources)
+    });
+    match &verdict {
         Verdict::Ran(o) if o.end != RunEnd::Completed => {
             let obj = o.objectives;
             assert!(
@@ -298,27 +386,51 @@ fn check_valid_means_runs_case(m: &Mutation) {
     let design = case.write("xstar.design.toml", XSTAR.as_bytes());
     let arg = |p: &Path| p.display().to_string();
     let check = servopt(case.path(), &["check".into(), arg(&path)], RUN_TIME);
-    assert!(check.status.is_some() && !check.panicked(), "check: {check:?}");
+    assert!(
+        check.status.is_some() && !check.panicked(),
+        "check: {check:?}"
+    );
     if check.code() == Some(0) {
+        // "valid" means "runs": the pre-flight and the run accept what check accepted.
+        if let Verdict::Unlocated(e) = &verdict {
+            panic!("check calls the files valid, but they fail: {e}");
+        }
         let sim = servopt(
             case.path(),
-            &["simulate".into(), arg(&path), "--design".into(), arg(&design)],
+            &[
+                "simulate".into(),
+                arg(&path),
+                "--design".into(),
+                arg(&design),
+            ],
             RUN_TIME,
         );
-        assert!(sim.status.is_some(), "simulate of a valid scenario ran past {RUN_TIME:?}");
+        assert!(
+            sim.status.is_some(),
+            "simulate of a valid scenario ran past {RUN_TIME:?}"
+        );
         assert!(!sim.panicked(), "{sim:?}");
         assert!(
             matches!(sim.code(), Some(0 | 3)),
             "simulate of a scenario check calls valid: {sim:?}"
         );
-        assert!(!sim.stdout.to_lowercase().contains("nan"), "{}", sim.stdout);
+        let nan = sim
+            .stdout
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .any(|w| w.eq_ignore_ascii_case("nan"));
+        assert!(!nan, "{}", sim.stdout);
     } else {
-        let at = format!("{}:", arg(&path));
         let located = check.stderr.lines().any(|l| {
-            l.strip_prefix(&at)
-                .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+            files.iter().any(|(p, _)| {
+                l.strip_prefix(&format!("{}:", arg(p)))
+                    .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+            })
         });
-        assert!(located, "check refused without a file and line: {}", check.stderr);
+        assert!(
+            located,
+            "check refused without a file and line: {}",
+            check.stderr
+        );
     }
 }
 
@@ -333,11 +445,22 @@ fn real_checkpoint() -> &'static [u8] {
     BYTES.get_or_init(|| {
         let dir = tempfile::tempdir().expect("temp dir");
         let out = dir.path().join("run");
-        let args: Vec<String> = ["optimize", "--population", "8", "--generations", "2", "--seed", "5", "--threads", "1", "--out"]
-            .iter()
-            .map(|s| s.to_string())
-            .chain([out.display().to_string()])
-            .collect();
+        let args: Vec<String> = [
+            "optimize",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--seed",
+            "5",
+            "--threads",
+            "1",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect();
         let run = servopt(dir.path(), &args, Duration::from_secs(120));
         assert_eq!(run.code(), Some(0), "optimize: {run:?}");
         std::fs::read(out.join("checkpoint.json")).expect("optimize wrote a checkpoint")
@@ -390,7 +513,12 @@ fn resume(bytes: &[u8]) -> Resumed {
         .map(|ind| {
             let d = ind.design();
             let again = problem.evaluate(&d.x);
-            (d.objectives.clone(), d.constraints.clone(), again.objectives, again.constraints)
+            (
+                d.objectives.clone(),
+                d.constraints.clone(),
+                again.objectives,
+                again.constraints,
+            )
         })
         .collect();
     let start = Instant::now();
@@ -401,21 +529,24 @@ fn resume(bytes: &[u8]) -> Resumed {
         ),
         Err(e) => assert!(!e.to_string().is_empty()),
     }
-    assert!(start.elapsed() < CASE_TIME * 3, "one resumed generation took {:?}", start.elapsed());
+    assert!(
+        start.elapsed() < CASE_TIME * 3,
+        "one resumed generation took {:?}",
+        start.elapsed()
+    );
     Resumed::Accepted(members)
 }
 
 /// Stored and re-evaluated values agree, with non-finite values stored as the engine stores them.
 fn same_evaluation(stored: &[f64], again: &[f64]) -> bool {
     stored.len() == again.len()
-        && stored
-            .iter()
-            .zip(again)
-            .all(|(s, a)| s == a || (!a.is_finite() && s.abs() >= 1e300) || (!a.is_finite() && *s < 0.0))
+        && stored.iter().zip(again).all(|(s, a)| {
+            s == a || (!a.is_finite() && s.abs() >= 1e300) || (!a.is_finite() && *s < 0.0)
+        })
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(32)))]
+    #![proptest_config(ProptestConfig::with_cases(cases(64)))]
 
     /// A mutated checkpoint is refused, or resumes and runs a generation, without a panic.
     #[test]
@@ -491,11 +622,25 @@ fn cli_files(case: &Case) -> Vec<String> {
 /// plain wrong. Every `optimize` is kept to a few generations of a small population unless the
 /// flag itself is the mutation.
 fn command_line() -> impl Strategy<Value = (usize, Vec<(usize, usize)>)> {
-    (0usize..6, prop::collection::vec((any::<usize>(), any::<usize>()), 0..4))
+    (
+        0usize..6,
+        prop::collection::vec((any::<usize>(), any::<usize>()), 0..4),
+    )
 }
 
 const ODD_NUMBERS: &[&str] = &[
-    "0", "1", "2", "-1", "abc", "", "1e3", "18446744073709551616", "4", "+3", "0x10", "3.5",
+    "0",
+    "1",
+    "2",
+    "-1",
+    "abc",
+    "",
+    "1e3",
+    "18446744073709551616",
+    "4",
+    "+3",
+    "0x10",
+    "3.5",
 ];
 
 fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<String> {
@@ -514,7 +659,11 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
             }
         }
         1 => {
-            args.extend(["simulate".into(), "--design".into(), file(flags.first().map_or(1, |f| f.1))]);
+            args.extend([
+                "simulate".into(),
+                "--design".into(),
+                file(flags.first().map_or(1, |f| f.1)),
+            ]);
             for &(a, b) in flags.iter().skip(1) {
                 match a % 4 {
                     0 => args.extend(["--integrator".into(), ["fast", "bogus", ""][b % 3].into()]),
@@ -534,17 +683,33 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
                     0 => population = num(b),
                     1 => generations = ["0", "1", "-1", "x", ""][b % 5].into(),
                     2 => extra.extend(["--seed".into(), num(b)]),
-                    3 => extra.extend(["--threads".into(), ["0", "1", "2", "-3", "x"][b % 5].into()]),
+                    3 => {
+                        extra.extend(["--threads".into(), ["0", "1", "2", "-3", "x"][b % 5].into()])
+                    }
                     _ => extra.extend(["--resume".into(), file(b)]),
                 }
             }
             args.extend(["optimize".into(), "--population".into(), population]);
-            args.extend(["--generations".into(), generations, "--out".into(), "run".into()]);
+            args.extend([
+                "--generations".into(),
+                generations,
+                "--out".into(),
+                "run".into(),
+            ]);
             args.extend(extra);
         }
         3 => {
             args.push("robot".into());
-            let qa = ["0,0,0", "1,2", "a,b,c", "1e308,0,0", "", "0,0,0,0", "-1e308,1e308,0", "0,,0"];
+            let qa = [
+                "0,0,0",
+                "1,2",
+                "a,b,c",
+                "1e308,0,0",
+                "",
+                "0,0,0,0",
+                "-1e308,1e308,0",
+                "0,,0",
+            ];
             let motors = ["1,2,3", "0,0,0", "99,1,1", "x", "17,28,26"];
             for &(a, b) in flags {
                 match a % 4 {
@@ -556,11 +721,22 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
             }
         }
         4 => {
-            args.extend(["report".into(), "--front".into(), file(flags.first().map_or(4, |f| f.1))]);
+            args.extend([
+                "report".into(),
+                "--front".into(),
+                file(flags.first().map_or(4, |f| f.1)),
+            ]);
             args.extend(["--out".into(), "report".into()]);
         }
         _ => {
-            let odd = ["frobnicate", "--version", "--help", "check --help", "-x", "simulate"];
+            let odd = [
+                "frobnicate",
+                "--version",
+                "--help",
+                "check --help",
+                "-x",
+                "simulate",
+            ];
             for &(_, b) in flags.iter().take(1) {
                 args.extend(odd[b % odd.len()].split(' ').map(String::from));
             }
@@ -572,16 +748,26 @@ fn build_args(cmd: usize, flags: &[(usize, usize)], files: &[String]) -> Vec<Str
 
 /// A run of the binary ends in time, without a panic; a refusal says something on stderr.
 fn assert_cli_contract(args: &[String], run: &fuzz_common::Run) {
-    assert!(run.status.is_some(), "servopt {args:?} ran past {RUN_TIME:?}");
+    assert!(
+        run.status.is_some(),
+        "servopt {args:?} ran past {RUN_TIME:?}"
+    );
     assert!(!run.panicked(), "servopt {args:?} panicked: {}", run.stderr);
     if run.code() != Some(0) && run.code() != Some(3) {
-        assert!(!run.stderr.trim().is_empty(), "servopt {args:?} failed silently");
+        assert!(
+            !run.stderr.trim().is_empty(),
+            "servopt {args:?} failed silently"
+        );
     }
-    assert!(!run.stdout.contains("NaN"), "servopt {args:?} printed NaN:\n{}", run.stdout);
+    assert!(
+        !run.stdout.contains("NaN"),
+        "servopt {args:?} printed NaN:\n{}",
+        run.stdout
+    );
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(cases(24)))]
+    #![proptest_config(ProptestConfig::with_cases(cases(32)))]
 
     /// Odd command lines end in time, without a panic, and a refusal says why.
     #[test]
@@ -601,14 +787,24 @@ proptest! {
 #[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn extreme_sizes_are_refused_in_time() {
     let case = Case::new();
-    let mut tiny_interval = DEFAULT_SCENARIO_TOML.replace("output_interval_s = 0.002", "output_interval_s = 1e-7");
+    let mut tiny_interval =
+        DEFAULT_SCENARIO_TOML.replace("output_interval_s = 0.002", "output_interval_s = 1e-7");
     tiny_interval.push('\n');
     let scen = case.write("tiny-interval.toml", tiny_interval.as_bytes());
     let design = case.write("xstar.design.toml", XSTAR.as_bytes());
     let lines: Vec<Vec<String>> = vec![
-        "optimize --population 9223372036854775807 --generations 1 --out a".split(' ').map(String::from).collect(),
-        "optimize --population 100000000 --generations 1 --out b".split(' ').map(String::from).collect(),
-        "optimize --population 8 --generations 1 --threads 5000 --out c".split(' ').map(String::from).collect(),
+        "optimize --population 9223372036854775807 --generations 1 --out a"
+            .split(' ')
+            .map(String::from)
+            .collect(),
+        "optimize --population 100000000 --generations 1 --out b"
+            .split(' ')
+            .map(String::from)
+            .collect(),
+        "optimize --population 8 --generations 1 --threads 5000 --out c"
+            .split(' ')
+            .map(String::from)
+            .collect(),
         vec![
             "simulate".into(),
             scen.display().to_string(),
@@ -635,6 +831,11 @@ fn non_finite_input_is_refused() {
         let args: Vec<String> = vec!["robot".into(), "--qa".into(), qa.into()];
         let run = servopt(case.path(), &args, RUN_TIME);
         assert_cli_contract(&args, &run);
-        assert_ne!(run.code(), Some(0), "robot --qa {qa} was accepted:\n{}", run.stdout);
+        assert_ne!(
+            run.code(),
+            Some(0),
+            "robot --qa {qa} was accepted:\n{}",
+            run.stdout
+        );
     }
 }
