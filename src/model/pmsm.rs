@@ -66,6 +66,31 @@ impl Pmsm {
     pub fn iq_for_torque(&self, tm: f64) -> f64 {
         tm / (1.5 * self.pole_pairs * self.flux)
     }
+
+    /// The highest electrical speed at which the motor, motoring, holds q current `iq` with
+    /// i_d = 0 (the d reference of the controller, eq. 39) inside the voltage amplitude
+    /// `v_max` (eq. 63): the bus's voltage limit on the torque-speed plane. In steady state
+    /// (29)-(30) give v_q = R i_q + omega_e lambda_af and v_d = -omega_e L_q i_q, so
+    /// |v_dq| = v_max at the positive root of
+    /// (lambda_af^2 + L_q^2 i_q^2) omega_e^2 + 2 R lambda_af |i_q| omega_e + R^2 i_q^2 - v_max^2 = 0.
+    /// `None` when even standstill needs more than `v_max` (R |i_q| > v_max).
+    pub fn voltage_limited_speed(&self, iq: f64, v_max: f64) -> Option<f64> {
+        let i = iq.abs();
+        let a = self.flux.powi(2) + (self.lq * i).powi(2);
+        let b = 2.0 * self.resistance * self.flux * i;
+        let c = (self.resistance * i).powi(2) - v_max.powi(2);
+        if c > 0.0 || !(a > 0.0) {
+            return None;
+        }
+        // The root as 2c / (-b - sqrt(...)): no cancellation when b dominates.
+        let root = (b * b - 4.0 * a * c).sqrt();
+        let omega = if b + root > 0.0 {
+            -2.0 * c / (b + root)
+        } else {
+            0.0
+        };
+        omega.is_finite().then_some(omega)
+    }
 }
 
 /// Inverse Park/Clarke, S(a,b,c) = T_p^{-1} S(q,d,0), with T_p the amplitude-invariant matrix
@@ -110,6 +135,45 @@ mod tests {
             (peak - 5.0).abs() < 1e-5,
             "amplitude-invariant: peak {peak} != |dq| = 5"
         );
+    }
+
+    #[test]
+    fn voltage_limited_speed_is_where_the_steady_state_voltage_reaches_the_limit() {
+        let m = Pmsm {
+            resistance: 0.7,
+            lq: 6e-3,
+            ld: 4e-3,
+            flux: 0.26,
+            pole_pairs: 4.0,
+        };
+        let v_max = 180.0;
+        // No current: the no-load speed v_max / lambda_af.
+        let w0 = m.voltage_limited_speed(0.0, v_max).unwrap();
+        assert!((w0 - v_max / m.flux).abs() < 1e-9 * w0);
+        // Lossless: v_max / sqrt(lambda^2 + (L_q i_q)^2).
+        let lossless = Pmsm {
+            resistance: 0.0,
+            ..m
+        };
+        let w = lossless.voltage_limited_speed(20.0, v_max).unwrap();
+        let expected = v_max / (m.flux.powi(2) + (m.lq * 20.0).powi(2)).sqrt();
+        assert!((w - expected).abs() < 1e-9 * expected);
+        // With losses: the voltages that hold the currents still under (29)-(30) have
+        // amplitude v_max at that speed, motoring either way round, and more current means a
+        // lower speed.
+        for iq in [1.0, 10.0, 40.0, -25.0] {
+            let we = m.voltage_limited_speed(iq, v_max).unwrap() * f64::signum(iq);
+            let (vq, vd) = (m.resistance * iq + we * m.flux, -we * m.lq * iq);
+            let (diq, did) = m.current_derivatives(vq, vd, iq, 0.0, we);
+            assert!(diq.abs() < 1e-9 && did.abs() < 1e-9, "steady state");
+            assert!((vq.hypot(vd) - v_max).abs() < 1e-9 * v_max, "iq {iq}");
+        }
+        assert!(
+            m.voltage_limited_speed(40.0, v_max).unwrap()
+                < m.voltage_limited_speed(10.0, v_max).unwrap()
+        );
+        // Standstill already needs R i_q > v_max.
+        assert_eq!(m.voltage_limited_speed(300.0, v_max), None);
     }
 
     #[test]

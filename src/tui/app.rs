@@ -17,6 +17,7 @@ use crate::scenario::Loaded;
 use super::event::{Effect, Event, Simulation};
 use super::front::{Entry, Front, Sort};
 use super::layout::{self, PROJECTIONS};
+use super::signals::{Handled, SignalView};
 use super::theme::Theme;
 
 /// Interval of [`Event::Tick`] while something is in progress, seconds.
@@ -143,6 +144,8 @@ pub struct App {
     pub shown_plot: usize,
     /// Joint whose signals the design view plots, 0-based.
     pub joint: usize,
+    /// The time window, plot and content of the signal panes.
+    pub signals: SignalView,
     pub inspect: Option<Inspect>,
     pub prompt: Option<Prompt>,
     pub help: bool,
@@ -172,6 +175,7 @@ impl App {
             design_focus: 0,
             shown_plot: 0,
             joint: 0,
+            signals: SignalView::default(),
             inspect: None,
             prompt: None,
             help: false,
@@ -361,7 +365,11 @@ impl App {
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
             KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
-            _ => {}
+            _ => {
+                if self.signals.on_key(code) == Handled::FocusSignals {
+                    self.design_focus = 1;
+                }
+            }
         }
     }
 

@@ -94,9 +94,16 @@ pub struct DesignLayout {
     pub panes: [Option<Rect>; 3],
 }
 
-pub fn design(area: Rect, n_joints: usize, focus: usize) -> DesignLayout {
+/// `full`: the signals pane alone fills the body (`z`).
+pub fn design(area: Rect, n_joints: usize, focus: usize, full: bool) -> DesignLayout {
     let [status, body] = split_status(area);
-    if is_wide(area) {
+    if full {
+        DesignLayout {
+            status,
+            tabs: None,
+            panes: [None, Some(body), None],
+        }
+    } else if is_wide(area) {
         let summary = (n_joints.max(6) + 3) as u16;
         let margins = (Limit::ALL.len() + 3) as u16;
         let [a, b, c] = Layout::vertical([

@@ -12,6 +12,7 @@ pub mod front;
 pub mod layout;
 pub mod render;
 pub mod shell;
+pub mod signals;
 pub mod theme;
 pub mod worker;
 

@@ -18,8 +18,9 @@ use crate::sim::Mode;
 
 use super::event::{Event, Simulation};
 
-/// Samples per signal kept for drawing: a few per column of the widest plot.
-pub const PLOT_SAMPLES: usize = 600;
+/// Samples per signal kept for drawing: the whole trace of a usual run (8 s at 500 Hz), so
+/// that a zoomed time window keeps its detail; the plots decimate to their width.
+pub const PLOT_SAMPLES: usize = 8192;
 
 /// The optimizer thread of one run. It owns its engine; the UI talks to it through flags.
 pub struct Optimizer {

@@ -3,16 +3,18 @@
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span, Text};
-use ratatui::widgets::{Axis, Block, Cell, Chart, Dataset, GraphType, Paragraph, Row, Table, Tabs};
+use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Tabs};
 use ratatui::Frame;
 
 use super::front::AXES;
-use super::{num, pane, signed, status, style, tick};
+use super::plot::{time_plot, Curve, Limit as PlotLimit, TimePlot};
+use super::{num, pane, signed, status, style, tick, torque_speed};
 use crate::design::decision::gain;
 use crate::design::{Constraint as Limit, Margin, Outcome};
-use crate::sim::trace::{JointSeries, Trace};
 use crate::sim::RunEnd;
 use crate::tui::app::{App, Inspect, SimState, DESIGN_PANES, TICK_SECONDS};
+use crate::tui::event::Simulation;
+use crate::tui::signals::Content;
 use crate::tui::layout::{self, is_wide};
 use crate::tui::theme::Role;
 
@@ -37,11 +39,8 @@ const DETAILED_TEXT_WIDTH: u16 = 24;
 const THIN_MARGIN: f64 = 0.1;
 const SPINNER: [&str; 4] = ["-", "\\", "|", "/"];
 
-/// The named signals of one time plot.
-type Series<'a> = Vec<(&'static str, &'a Vec<f64>)>;
-
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
-    let l = layout::design(area, app.n_joints(), app.design_focus);
+    let l = layout::design(area, app.n_joints(), app.design_focus, app.signals.full);
     status::draw(frame, app, l.status);
     let Some(inspect) = &app.inspect else {
         return;
@@ -214,12 +213,7 @@ fn progress(inspect: &Inspect) -> String {
 }
 
 fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
-    let title = format!(
-        " Signals · joint J{} of {} (←/→) ",
-        app.joint + 1,
-        app.n_joints()
-    );
-    let block = pane(app, title, focused(app, 1));
+    let block = pane(app, signals_title(app), focused(app, 1));
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let SimState::Done(sim) = &inspect.sim else {
@@ -229,116 +223,152 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         );
         return;
     };
-    let Some(joint) = sim.trace.joints.get(app.joint) else {
-        return;
+    match app.signals.content {
+        Content::TorqueSpeed => {
+            let motor = inspect
+                .design
+                .motors
+                .get(app.joint)
+                .and_then(|&m| app.loaded.catalog.motors.get(m));
+            if let Some(motor) = motor {
+                let one = [torque_speed::Operating {
+                    tag: '1',
+                    sim,
+                    motor,
+                }];
+                torque_speed::draw(frame, app, &one, app.joint, inner);
+            }
+        }
+        Content::Time => {
+            if let Some(plots) = joint_plots(app, sim, app.joint) {
+                signal_grid(frame, app, &plots, focused(app, 1), inner);
+            }
+        }
+    }
+}
+
+/// The joint, the time window and the keys that change them.
+pub fn signals_title(app: &App) -> String {
+    let (t0, t1) = app.signals.window(app.loaded.scenario.task.final_time);
+    let what = match app.signals.content {
+        Content::Time => "Signals",
+        Content::TorqueSpeed => "Torque-speed",
     };
-    let [top, bottom] = Layout::vertical([Constraint::Ratio(1, 2); 2]).areas(inner);
+    format!(
+        " {what} · joint J{} of {} (←/→) · {}–{} s (+ - [ ] 0) · z full · v {} ",
+        app.joint + 1,
+        app.n_joints(),
+        tick(t0),
+        tick(t1),
+        match app.signals.content {
+            Content::Time => "torque-speed",
+            Content::TorqueSpeed => "signals",
+        }
+    )
+}
+
+/// The four time plots in a 2x2 grid, the selected one emphasised when the pane has the
+/// focus; or the selected one alone (`z`).
+pub fn signal_grid(frame: &mut Frame, app: &App, plots: &[TimePlot; 4], focus: bool, area: Rect) {
+    let window = app.signals.window(app.loaded.scenario.task.final_time);
+    let selected = app.signals.plot.min(plots.len() - 1);
+    if app.signals.full {
+        time_plot(frame, app, &plots[selected], window, true, area);
+        return;
+    }
+    let [top, bottom] = Layout::vertical([Constraint::Ratio(1, 2); 2]).areas(area);
     let [a, b] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(top);
     let [c, d] = Layout::horizontal([Constraint::Ratio(1, 2); 2]).areas(bottom);
-    let t = &sim.trace.t;
-    let charts: [(&str, Series, Rect); 4] = [
-        ("rad", vec![("e", &joint.e)], a),
-        ("A", vec![("i_q", &joint.iq), ("i_d", &joint.id)], b),
-        ("V", phases(joint), c),
-        ("N m", vec![("T_m", &joint.tm)], d),
-    ];
-    for (unit, series, rect) in charts {
-        time_chart(frame, app, &sim.trace, t, unit, &series, rect);
+    for (i, (plot, rect)) in plots.iter().zip([a, b, c, d]).enumerate() {
+        time_plot(frame, app, plot, window, focus && i == selected, rect);
     }
 }
 
-fn phases(j: &JointSeries) -> Series<'_> {
-    vec![
-        ("v_a", &j.v_abc[0]),
-        ("v_b", &j.v_abc[1]),
-        ("v_c", &j.v_abc[2]),
-    ]
-}
-
-fn time_chart(
-    frame: &mut Frame,
-    app: &App,
-    trace: &Trace,
-    t: &[f64],
-    unit: &str,
-    series: &[(&str, &Vec<f64>)],
-    area: Rect,
-) {
-    let data: Vec<Vec<(f64, f64)>> = series
+/// The limit that constraint `c` puts on joint `joint`, exactly as the margins computed it.
+pub fn limit_of(o: &Outcome, c: Limit, joint: usize) -> Option<f64> {
+    o.margins
         .iter()
-        .map(|(_, v)| t.iter().copied().zip(v.iter().copied()).collect())
-        .collect();
-    let (lo, hi) = value_range(series.iter().flat_map(|(_, v)| v.iter().copied()));
-    let datasets = series
-        .iter()
-        .zip(&data)
-        .enumerate()
-        .map(|(i, ((name, _), points))| {
-            Dataset::default()
-                .name(name.to_string())
-                .marker(app.marker)
-                .graph_type(GraphType::Line)
-                .style(style(app, Role::Series(i as u8)))
-                .data(points)
-        })
-        .collect();
-    let end = trace
-        .t
-        .last()
-        .copied()
-        .unwrap_or(1.0)
-        .max(f64::MIN_POSITIVE);
-    let x = Axis::default()
-        .bounds([0.0, end])
-        .labels([
-            "0 s".to_string(),
-            format!("{} s", tick(end / 2.0)),
-            format!("{} s", tick(end)),
-        ])
-        .style(style(app, Role::Dim));
-    let y = Axis::default()
-        .bounds([lo, hi])
-        .labels([tick(lo), tick(0.5 * (lo + hi)), tick(hi)])
-        .style(style(app, Role::Dim));
-    // The series names, each in its line's style, stand in for a legend, which would cover
-    // the lines in a small chart.
-    let mut title = vec![Span::raw(" ")];
-    for (i, (name, _)) in series.iter().enumerate() {
-        title.push(Span::styled(
-            name.to_string(),
-            style(app, Role::Series(i as u8)),
-        ));
-        title.push(Span::raw(" "));
-    }
-    title.push(Span::styled(format!("[{unit}] "), style(app, Role::Title)));
-    let block = Block::bordered()
-        .border_style(style(app, Role::Dim))
-        .title(Line::from(title));
-    let chart = Chart::new(datasets)
-        .block(block)
-        .x_axis(x)
-        .y_axis(y)
-        .legend_position(None);
-    frame.render_widget(chart, area);
+        .find(|m| m.constraint == c && m.joint == joint)
+        .map(|m| m.limit)
 }
 
-/// The values' range, widened when flat so that a constant signal still draws.
-fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let span = hi - lo;
-    let pad = if span > 0.0 {
-        0.05 * span
+/// The name of the continuous current limit under the scenario's catalog convention.
+pub fn rated_current_name(app: &App) -> String {
+    let k = app.loaded.scenario.electrical.current_to_amplitude;
+    if (k - std::f64::consts::SQRT_2).abs() < 1e-9 {
+        "√2 I_N".into()
+    } else if (k - 1.0).abs() < 1e-12 {
+        "I_N".into()
     } else {
-        lo.abs().max(1e-9) * 0.1
+        format!("{} I_N", tick(k))
+    }
+}
+
+fn limit(name: impl Into<String>, value: Option<f64>, from: f64) -> Option<PlotLimit> {
+    value.map(|value| PlotLimit {
+        name: name.into(),
+        value,
+        both_signs: true,
+        from,
+    })
+}
+
+/// e with the settling band from t_e; i_q and i_d with I_max and the continuous current
+/// (61), (60); the phase voltages with V_max (63); T_m with T_max (59).
+fn joint_plots<'a>(app: &App, sim: &'a Simulation, joint: usize) -> Option<[TimePlot<'a>; 4]> {
+    let j = sim.trace.joints.get(joint)?;
+    let t = &sim.trace.t;
+    let o = &sim.outcome;
+    let curve = |tag: char, name: &str, y: &'a [f64], i: u8| Curve {
+        tag,
+        name: name.into(),
+        x: t,
+        y,
+        role: Role::Series(i),
     };
-    (lo - pad, hi + pad)
+    let t_e = app.loaded.scenario.task.settling_time;
+    Some([
+        TimePlot {
+            unit: "rad",
+            curves: vec![curve('e', "e", &j.e, 0)],
+            limits: limit("band", limit_of(o, Limit::Settling, joint), t_e)
+                .into_iter()
+                .collect(),
+        },
+        TimePlot {
+            unit: "A",
+            curves: vec![curve('q', "i_q", &j.iq, 0), curve('d', "i_d", &j.id, 1)],
+            limits: [
+                limit("I_max", limit_of(o, Limit::MaxCurrent, joint), 0.0),
+                limit(
+                    rated_current_name(app),
+                    limit_of(o, Limit::ContinuousCurrent, joint),
+                    0.0,
+                ),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
+        },
+        TimePlot {
+            unit: "V",
+            curves: vec![
+                curve('a', "v_a", &j.v_abc[0], 0),
+                curve('b', "v_b", &j.v_abc[1], 1),
+                curve('c', "v_c", &j.v_abc[2], 2),
+            ],
+            limits: limit("V_max", limit_of(o, Limit::MaxVoltage, joint), 0.0)
+                .into_iter()
+                .collect(),
+        },
+        TimePlot {
+            unit: "N m",
+            curves: vec![curve('T', "T_m", &j.tm, 0)],
+            limits: limit("T_max", limit_of(o, Limit::MaxTorque, joint), 0.0)
+                .into_iter()
+                .collect(),
+        },
+    ])
 }
 
 fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {

@@ -32,7 +32,9 @@
 mod design;
 mod front;
 mod help;
+mod plot;
 mod status;
+mod torque_speed;
 
 use ratatui::style::Style;
 use ratatui::text::Line;

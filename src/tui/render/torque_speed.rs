@@ -1,0 +1,344 @@
+//! The torque-speed plane, as vendor sizing tools draw it: the operating trajectory
+//! (|T_m| against |omega_m| at the motor shaft) over the motor's envelope: the rated torque up
+//! to the rated speed, the peak torque until the bus's voltage limit bends it down from its
+//! corner, and the maximum speed; then the RMS point against the continuous rating.
+//!
+//! Speeds are drawn as magnitudes in rpm: the envelope is the motoring one (the limits of
+//! (58), (59) and (63) hold for either sign, and braking needs less voltage, so the motoring
+//! corner is the one that binds).
+
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::{Canvas, Context};
+use ratatui::widgets::{Block, Paragraph};
+use ratatui::Frame;
+
+use super::design::limit_of;
+use super::plot::{axes, decimate, polyline, TextGrid};
+use super::{style, tick};
+use crate::design::{Constraint as Limit, Outcome};
+use crate::model::pmsm::Pmsm;
+use crate::scenario::Motor;
+use crate::tui::app::App;
+use crate::tui::event::Simulation;
+use crate::tui::layout;
+use crate::tui::theme::Role;
+
+const RPM: f64 = 60.0 / (2.0 * std::f64::consts::PI);
+/// Points of the voltage-limit curve, from the peak torque down to none.
+const CURVE_POINTS: usize = 48;
+/// Headroom above the largest speed and torque drawn.
+const HEADROOM: f64 = 1.08;
+
+/// One design's run on one joint.
+pub struct Operating<'a> {
+    /// Tells designs apart when several share the plane.
+    pub tag: char,
+    pub sim: &'a Simulation,
+    pub motor: &'a Motor,
+}
+
+/// The motor's envelope in rpm and N m, with the limits exactly as the margins use them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    /// T_M,N and omega_M,N: the continuous rating (57).
+    pub rated_torque: f64,
+    pub rated_speed: f64,
+    /// T_M,max (59) and omega_M,max (58).
+    pub peak_torque: f64,
+    pub max_speed: f64,
+    /// V_max (63), V.
+    pub max_voltage: f64,
+    /// The speed at which the voltage limit starts to cut the peak torque.
+    pub corner_speed: Option<f64>,
+    /// The speed at which the voltage limit leaves no torque.
+    pub no_load_speed: Option<f64>,
+    /// The peak envelope: (speed, torque) from zero speed to the maximum speed.
+    pub peak: Vec<(f64, f64)>,
+}
+
+impl Envelope {
+    pub fn new(motor: &Motor, o: &Outcome, joint: usize) -> Option<Self> {
+        let pmsm = Pmsm::from_motor(motor);
+        let peak_torque = limit_of(o, Limit::MaxTorque, joint)?;
+        let max_speed = limit_of(o, Limit::MaxSpeed, joint)?;
+        let max_voltage = limit_of(o, Limit::MaxVoltage, joint)?;
+        let speed_at = |torque: f64| {
+            pmsm.voltage_limited_speed(pmsm.iq_for_torque(torque), max_voltage)
+                .map(|we| we / pmsm.pole_pairs * RPM)
+                .filter(|w| w.is_finite())
+        };
+        let corner_speed = speed_at(peak_torque);
+        let no_load_speed = speed_at(0.0);
+        // The voltage limit from the peak torque down to none, as (speed, torque).
+        let curve: Vec<(f64, f64)> = (0..=CURVE_POINTS)
+            .filter_map(|k| {
+                let torque = peak_torque * (1.0 - k as f64 / CURVE_POINTS as f64);
+                speed_at(torque).map(|w| (w, torque))
+            })
+            .collect();
+        let mut peak = Vec::new();
+        if corner_speed.is_some_and(|c| c >= max_speed) {
+            peak.extend([(0.0, peak_torque), (max_speed, peak_torque)]);
+        } else {
+            // From the torque the bus allows at standstill (the peak torque when it has a
+            // corner), then down the voltage limit.
+            peak.extend(curve.first().map(|&(_, t)| (0.0, t)));
+            peak.extend(curve.windows(2).flat_map(|w| clip_at(w[0], w[1], max_speed)));
+        }
+        if let Some(&(w, t)) = peak.last() {
+            if w >= max_speed && t > 0.0 {
+                peak.push((max_speed, 0.0));
+            }
+        }
+        peak.dedup();
+        Some(Envelope {
+            rated_torque: limit_of(o, Limit::ContinuousTorque, joint)?,
+            rated_speed: motor.rated_speed * RPM,
+            peak_torque,
+            max_speed,
+            max_voltage,
+            corner_speed,
+            no_load_speed,
+            peak,
+        })
+    }
+}
+
+/// The segment a-b up to speed `max` (a is at or below it).
+fn clip_at(a: (f64, f64), b: (f64, f64), max: f64) -> Vec<(f64, f64)> {
+    if a.0 > max {
+        Vec::new()
+    } else if b.0 <= max {
+        vec![a, b]
+    } else {
+        let f = (max - a.0) / (b.0 - a.0);
+        vec![a, (max, a.1 + f * (b.1 - a.1))]
+    }
+}
+
+/// |omega_m| in rpm and |T_m| over the time window, and the RMS point: T_rms of (57) at the
+/// RMS speed of the run.
+struct Trajectory {
+    points: Vec<(f64, f64)>,
+    rms: (f64, f64),
+}
+
+fn trajectory(app: &App, sim: &Simulation, joint: usize) -> Option<Trajectory> {
+    let j = sim.trace.joints.get(joint)?;
+    let ratio = app.loaded.scenario.actuators.get(joint)?.reducer.ratio;
+    let speed: Vec<f64> = j.qd.iter().map(|w| (ratio * w).abs() * RPM).collect();
+    let torque: Vec<f64> = j.tm.iter().map(|t| t.abs()).collect();
+    let (t0, t1) = app.signals.window(app.loaded.scenario.task.final_time);
+    let t = &sim.trace.t;
+    let (a, b) = (
+        t.partition_point(|&v| v < t0),
+        t.partition_point(|&v| v <= t1),
+    );
+    let n = speed.len().min(torque.len()).min(t.len());
+    let (a, b) = (a.min(n), b.min(n));
+    let points = decimate(&speed[a..b], &torque[a..b], 400)
+        .into_iter()
+        .collect::<Vec<_>>();
+    let rms_speed = (speed[..n].iter().map(|w| w * w).sum::<f64>() / n.max(1) as f64).sqrt();
+    let rms_torque = limit_value(&sim.outcome, Limit::ContinuousTorque, joint)?;
+    Some(Trajectory {
+        points,
+        rms: (rms_speed, rms_torque),
+    })
+}
+
+/// The value (not the limit) a margin measured.
+fn limit_value(o: &Outcome, c: Limit, joint: usize) -> Option<f64> {
+    o.margins
+        .iter()
+        .find(|m| m.constraint == c && m.joint == joint)
+        .map(|m| m.value)
+}
+
+/// The plane for `designs` on `joint`, one line per design below it.
+pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, area: Rect) {
+    let parts: Vec<(&Operating, Envelope, Trajectory)> = designs
+        .iter()
+        .filter_map(|d| {
+            let env = Envelope::new(d.motor, &d.sim.outcome, joint)?;
+            Some((d, env, trajectory(app, d.sim, joint)?))
+        })
+        .collect();
+    let rows = (parts.len() as u16).min(area.height / 3);
+    let [plot_area, info] =
+        Layout::vertical([Constraint::Fill(1), Constraint::Length(rows)]).areas(area);
+    let x_max = parts
+        .iter()
+        .flat_map(|(_, e, t)| {
+            let top = t.points.iter().map(|p| p.0).fold(0.0, f64::max);
+            [e.max_speed, e.rated_speed, top]
+        })
+        .fold(1.0, f64::max)
+        * HEADROOM;
+    let y_max = parts
+        .iter()
+        .flat_map(|(_, e, t)| {
+            let top = t.points.iter().map(|p| p.1).fold(0.0, f64::max);
+            [e.peak_torque, top]
+        })
+        .fold(1.0, f64::max)
+        * HEADROOM;
+    let block = Block::bordered()
+        .border_style(style(app, Role::Focus))
+        .title(legend(app, designs.len() > 1))
+        .title_bottom(Line::from(" |ω_m| [rpm] ").right_aligned());
+    let inner = block.inner(plot_area);
+    frame.render_widget(block, plot_area);
+    let l = layout::plot(inner);
+    if l.canvas.width < 2 || l.canvas.height < 2 {
+        return;
+    }
+    axes(frame, app, &l, (0.0, x_max), (0.0, y_max), tick);
+    let text = TextGrid::new(app.marker, l.canvas, (0.0, x_max), (0.0, y_max));
+    let many = parts.len() > 1;
+    let canvas = Canvas::default()
+        .marker(app.marker)
+        .x_bounds([0.0, x_max])
+        .y_bounds([0.0, y_max])
+        .paint(|ctx| {
+            for (d, env, traj) in &parts {
+                draw_envelope(ctx, app, env, &text, many.then_some(d.tag));
+                let role = if many {
+                    Role::Series(d.tag as u8 - b'1')
+                } else {
+                    Role::Series(0)
+                };
+                polyline(ctx, &traj.points, app.theme.color(role));
+            }
+            for (d, _, traj) in &parts {
+                let mark = if many {
+                    format!("R{}", d.tag)
+                } else {
+                    "R".into()
+                };
+                let (w, t) = traj.rms;
+                if w <= x_max && t <= y_max {
+                    let (x, y) = (text.col_x(text.col_of(w)), text.row_y(t));
+                    ctx.print(x, y, Span::styled(mark, style(app, Role::Selected)));
+                }
+            }
+        });
+    frame.render_widget(canvas, l.canvas);
+    let lines: Vec<Line> = parts
+        .iter()
+        .map(|(d, env, traj)| info_line(app, d, env, traj, many))
+        .collect();
+    frame.render_widget(Paragraph::new(lines), info);
+}
+
+fn legend(app: &App, many: bool) -> Line<'static> {
+    let trajectory = if many {
+        "1 2 …: |T_m| of each design"
+    } else {
+        "|T_m| trajectory"
+    };
+    Line::from(vec![
+        Span::raw(" "),
+        Span::styled(trajectory, style(app, Role::Series(0))),
+        Span::styled(" · R: RMS point · ", style(app, Role::Selected)),
+        Span::styled("T_N rated · ", style(app, Role::Warn)),
+        Span::styled("T_max peak, V: bus voltage limit ", style(app, Role::Bad)),
+        Span::styled("[N m] ", style(app, Role::Title)),
+    ])
+}
+
+/// The rated box, the peak envelope and the maximum speed, each named where it starts.
+fn draw_envelope(ctx: &mut Context, app: &App, e: &Envelope, text: &TextGrid, tag: Option<char>) {
+    let suffix = tag.map(|t| t.to_string()).unwrap_or_default();
+    let rated = app.theme.color(Role::Warn);
+    polyline(
+        ctx,
+        &[
+            (0.0, e.rated_torque),
+            (e.rated_speed, e.rated_torque),
+            (e.rated_speed, 0.0),
+        ],
+        rated,
+    );
+    polyline(ctx, &e.peak, app.theme.color(Role::Bad));
+    let mut label = |col: u16, y: f64, name: String, role: Role| {
+        let (x, y) = (text.col_x(col), text.row_y(y));
+        ctx.print(x, y, Span::styled(name, style(app, role)));
+    };
+    label(1, e.rated_torque, format!("T_N{suffix}"), Role::Warn);
+    label(1, e.peak_torque, format!("T_max{suffix}"), Role::Bad);
+    if let Some(corner) = e.corner_speed.filter(|&c| c < e.max_speed) {
+        // Partway down the voltage-limit curve, just right of it.
+        let on_curve = e.peak.iter().find(|p| p.0 > corner && p.1 < 0.6 * e.peak_torque);
+        if let Some(&(w, t)) = on_curve {
+            label(text.col_of(w) + 1, t, format!("V{suffix}"), Role::Bad);
+        }
+    }
+    // The torque left at the maximum speed, where its line rises from the axis.
+    let top = e
+        .peak
+        .iter()
+        .filter(|p| p.0 >= e.max_speed)
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
+    let name = format!("ω_max{suffix}");
+    let col = text
+        .col_of(e.max_speed)
+        .saturating_sub(name.chars().count() as u16);
+    label(col, top + text.cell_height(), name, Role::Bad);
+}
+
+fn info_line(
+    app: &App,
+    d: &Operating,
+    env: &Envelope,
+    traj: &Trajectory,
+    many: bool,
+) -> Line<'static> {
+    let (w, t) = traj.rms;
+    let (relation, role) = if t <= env.rated_torque {
+        ("≤", Role::Good)
+    } else {
+        (">", Role::Bad)
+    };
+    let corner = match (env.corner_speed, env.no_load_speed) {
+        (Some(c), Some(n)) => format!(
+            "corner {} rpm at T_max, no-load {} rpm (V_max {} V)",
+            tick(c),
+            tick(n),
+            tick(env.max_voltage)
+        ),
+        _ => format!("V_max {} V too low to hold T_max", tick(env.max_voltage)),
+    };
+    let who = if many {
+        format!(" {} {} · ", d.tag, d.motor.id)
+    } else {
+        format!(" {} · ", d.motor.id)
+    };
+    Line::from(vec![
+        Span::styled(who, style(app, Role::Title)),
+        Span::styled(
+            format!(
+                "RMS: T_rms {} {relation} T_N {} N m (57) at {} rpm",
+                tick(t),
+                tick(env.rated_torque),
+                tick(w)
+            ),
+            style(app, role),
+        ),
+        Span::styled(format!(" · {corner}"), style(app, Role::Dim)),
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clipping_at_the_maximum_speed_interpolates() {
+        assert_eq!(clip_at((1.0, 10.0), (3.0, 6.0), 2.0), vec![(1.0, 10.0), (2.0, 8.0)]);
+        assert_eq!(clip_at((1.0, 10.0), (1.5, 6.0), 2.0), vec![(1.0, 10.0), (1.5, 6.0)]);
+        assert!(clip_at((2.5, 10.0), (3.0, 6.0), 2.0).is_empty());
+    }
+}
