@@ -14,6 +14,7 @@ use ratatui::symbols::Marker;
 use crate::design::Design;
 use crate::scenario::Loaded;
 
+use super::compare::{Compare, COMPARE_PANES};
 use super::event::{Effect, Event, Simulation};
 use super::front::{Entry, Front, Sort};
 use super::layout::{self, PROJECTIONS};
@@ -88,6 +89,8 @@ impl Run {
 pub enum View {
     Front,
     Design,
+    /// Designs side by side: a sheet of numbers and their signals overlaid.
+    Compare,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -147,10 +150,11 @@ pub struct App {
     /// The time window, plot and content of the signal panes.
     pub signals: SignalView,
     pub inspect: Option<Inspect>,
+    pub compare: Option<Compare>,
     pub prompt: Option<Prompt>,
     pub help: bool,
     pub message: Option<Message>,
-    next_request: u64,
+    pub(crate) next_request: u64,
 }
 
 impl App {
@@ -177,6 +181,7 @@ impl App {
             joint: 0,
             signals: SignalView::default(),
             inspect: None,
+            compare: None,
             prompt: None,
             help: false,
             message: None,
@@ -292,6 +297,9 @@ impl App {
     }
 
     fn on_simulated(&mut self, request: u64, result: Result<Box<Simulation>, String>) {
+        if let Some(compare) = &mut self.compare {
+            compare.simulated(request, &result);
+        }
         if let Some(inspect) = &mut self.inspect {
             if inspect.request == request {
                 inspect.sim = match result {
@@ -331,6 +339,7 @@ impl App {
             _ => match self.view {
                 View::Front => return self.on_front_key(key.code),
                 View::Design => self.on_design_key(key.code),
+                View::Compare => self.on_compare_key(key.code),
             },
         }
         Vec::new()
@@ -354,6 +363,7 @@ impl App {
             (KeyCode::Char('t'), _) => self.pick(|f| f.picks.s2),
             (KeyCode::Char('n'), _) => self.pick(|f| f.picks.knee),
             (KeyCode::Enter, _) => return self.open_design(),
+            (KeyCode::Char('c'), _) => return self.open_compare(),
             _ => {}
         }
         Vec::new()
@@ -362,6 +372,8 @@ impl App {
     fn on_design_key(&mut self, code: KeyCode) {
         let n = self.n_joints().max(1);
         match code {
+            // A full-height plot goes back into the view first, as a zoomed pane does.
+            KeyCode::Esc | KeyCode::Backspace if self.signals.full => self.signals.full = false,
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
             KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
@@ -415,7 +427,7 @@ impl App {
                 .inspect
                 .as_ref()
                 .map(|i| (i.design.clone(), i.generation, i.number)),
-            View::Front => self.selected_target(),
+            View::Front | View::Compare => self.selected_target(),
         };
         match target {
             Some((design, generation, number)) => {
@@ -493,9 +505,11 @@ impl App {
     }
 
     fn cycle_focus(&mut self, forward: bool) {
-        let (focus, n) = match self.view {
-            View::Front => (&mut self.front_focus, FRONT_PANES.len()),
-            View::Design => (&mut self.design_focus, DESIGN_PANES.len()),
+        let (focus, n) = match (self.view, &mut self.compare) {
+            (View::Front, _) => (&mut self.front_focus, FRONT_PANES.len()),
+            (View::Design, _) => (&mut self.design_focus, DESIGN_PANES.len()),
+            (View::Compare, Some(c)) => (&mut c.focus, COMPARE_PANES.len()),
+            (View::Compare, None) => return,
         };
         *focus = if forward {
             (*focus + 1) % n

@@ -38,7 +38,7 @@ pub enum Event {
     },
     /// Time passes while something is in progress (drives the spinner).
     Tick,
-    /// SIGTERM or SIGHUP: quit as if asked to.
+    /// SIGTERM, SIGHUP or SIGINT: quit as if asked to.
     Terminate,
 }
 

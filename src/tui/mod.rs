@@ -7,6 +7,7 @@
 //! - [`worker`]: the optimizer run, re-simulations and exports, off the UI thread.
 
 pub mod app;
+pub mod compare;
 pub mod event;
 pub mod front;
 pub mod layout;

@@ -15,7 +15,7 @@ use ratatui::crossterm::terminal::{
     disable_raw_mode, enable_raw_mode, EnterAlternateScreen, LeaveAlternateScreen,
 };
 use ratatui::Terminal;
-use signal_hook::consts::{SIGHUP, SIGTERM};
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
 
 use crate::moo::Config;
@@ -46,7 +46,7 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
     let (tx, rx) = mpsc::channel();
     let stop_input = Arc::new(AtomicBool::new(false));
     let input = spawn_input(tx.clone(), stop_input.clone())?;
-    let signals = Signals::new([SIGTERM, SIGHUP])?;
+    let signals = Signals::new([SIGTERM, SIGHUP, SIGINT])?;
     let signal_handle = signals.handle();
     let signal_thread = spawn_signals(signals, tx.clone())?;
     let mut app = App::new(loaded.clone(), settings.options);
@@ -243,8 +243,9 @@ fn spawn_input(tx: Sender<Event>, stop: Arc<AtomicBool>) -> io::Result<JoinHandl
     })
 }
 
-/// SIGTERM and SIGHUP (the SSH session went away) quit like `q` does, so that the terminal
-/// is restored and the optimizer joined.
+/// SIGTERM, SIGHUP (the SSH session went away) and SIGINT from outside (`kill -INT`; in raw
+/// mode Ctrl-C arrives as a key) quit like `q` does, so that the terminal is restored and the
+/// optimizer joined.
 fn spawn_signals(mut signals: Signals, tx: Sender<Event>) -> io::Result<JoinHandle<()>> {
     thread::Builder::new()
         .name("signals".into())

@@ -19,7 +19,8 @@ pub enum Role {
     Good,
     Bad,
     Warn,
-    /// The three phases or the two currents of a time plot, in order.
+    /// The curves of a plot, in order: the two currents, the three phases, or the designs
+    /// compared.
     Series(u8),
 }
 
@@ -53,6 +54,14 @@ impl Theme {
     }
 }
 
+/// The series of a plot in order: the currents, the phases, or the compared designs.
+const SERIES: [Color; 4] = [
+    Color::Cyan,
+    Color::Yellow,
+    Color::Magenta,
+    Color::LightGreen,
+];
+
 fn colored(role: Role) -> Style {
     let s = Style::new();
     match role {
@@ -67,7 +76,7 @@ fn colored(role: Role) -> Style {
         Role::Good => s.fg(Color::Green),
         Role::Bad => s.fg(Color::LightRed).add_modifier(Modifier::BOLD),
         Role::Warn => s.fg(Color::Yellow),
-        Role::Series(i) => s.fg([Color::Cyan, Color::Yellow, Color::Magenta][usize::from(i) % 3]),
+        Role::Series(i) => s.fg(SERIES[usize::from(i) % SERIES.len()]),
     }
 }
 
@@ -78,5 +87,44 @@ fn monochrome(role: Role) -> Style {
         Role::Selected => s.add_modifier(Modifier::BOLD | Modifier::REVERSED),
         Role::Dim => s.add_modifier(Modifier::DIM),
         _ => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every role keeps to the 16 named colours (crossterm sends them as indices 0-15, which
+    /// 16-colour terminals and the Linux console show exactly).
+    #[test]
+    fn only_the_sixteen_named_colours() {
+        let roles = [
+            Role::Plain,
+            Role::Dim,
+            Role::Title,
+            Role::Focus,
+            Role::Feasible,
+            Role::Infeasible,
+            Role::Selected,
+            Role::Pick,
+            Role::Good,
+            Role::Bad,
+            Role::Warn,
+            Role::Series(0),
+            Role::Series(1),
+            Role::Series(2),
+            Role::Series(3),
+        ];
+        for role in roles {
+            let s = colored(role);
+            for c in [s.fg, s.bg].into_iter().flatten() {
+                assert!(
+                    !matches!(c, Color::Rgb(..) | Color::Indexed(_)),
+                    "{role:?} uses {c:?}"
+                );
+            }
+        }
+        let mono = Theme { color: false };
+        assert!(roles.iter().all(|&r| mono.style(r).fg.is_none()));
     }
 }

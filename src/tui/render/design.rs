@@ -14,8 +14,8 @@ use crate::design::{Constraint as Limit, Margin, Outcome};
 use crate::sim::RunEnd;
 use crate::tui::app::{App, Inspect, SimState, DESIGN_PANES, TICK_SECONDS};
 use crate::tui::event::Simulation;
-use crate::tui::signals::Content;
 use crate::tui::layout::{self, is_wide};
+use crate::tui::signals::Content;
 use crate::tui::theme::Role;
 
 /// Gain names and units, in the order of `GAIN_FAMILIES`.

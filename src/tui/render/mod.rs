@@ -29,6 +29,7 @@
 //!
 //! The help overlay and the export prompt draw over either view.
 
+mod compare;
 mod design;
 mod front;
 mod help;
@@ -50,6 +51,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
     match app.view {
         View::Front => front::draw(frame, app, area),
         View::Design => design::draw(frame, app, area),
+        View::Compare => compare::draw(frame, app, area),
     }
     if app.help {
         help::draw(frame, app, area);

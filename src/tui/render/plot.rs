@@ -89,7 +89,9 @@ pub fn time_plot(
     if l.canvas.width < 2 || l.canvas.height < 1 {
         return;
     }
-    axes(frame, app, &l, (t0, t1), (lo, hi), |t| format!("{} s", tick(t)));
+    axes(frame, app, &l, (t0, t1), (lo, hi), |t| {
+        format!("{} s", tick(t))
+    });
     let tags = plot.curves.len() > 1;
     let text = TextGrid::new(app.marker, l.canvas, (t0, t1), (lo, hi));
     let canvas = Canvas::default()
@@ -129,7 +131,10 @@ fn legend(app: &App, plot: &TimePlot) -> Line<'static> {
         spans.push(Span::styled(c.name.clone(), style(app, c.role)));
         spans.push(Span::raw(" "));
     }
-    spans.push(Span::styled(format!("[{}] ", plot.unit), style(app, Role::Title)));
+    spans.push(Span::styled(
+        format!("[{}] ", plot.unit),
+        style(app, Role::Title),
+    ));
     Line::from(spans)
 }
 
@@ -149,7 +154,7 @@ fn limit_legend(app: &App, limits: &[Limit], shown: &[&Limit]) -> Line<'static> 
     if !drawn.is_empty() {
         spans.push(Span::styled(
             format!(" ┄ {} ", drawn.join(" · ")),
-            style(app, Role::Warn),
+            style(app, Role::Bad),
         ));
     }
     if !off.is_empty() {
@@ -239,7 +244,7 @@ fn dotted(ctx: &mut Context, app: &App, limit: &Limit, x0: f64, text: &TextGrid)
             .collect();
         ctx.draw(&Points {
             coords: &coords,
-            color: app.theme.color(Role::Warn),
+            color: app.theme.color(Role::Bad),
         });
     }
 }
@@ -252,7 +257,11 @@ fn limit_names(ctx: &mut Context, app: &App, limit: &Limit, text: &TextGrid) {
     };
     for y in levels(limit) {
         let (x, y) = (text.col_x(col), text.row_y(y));
-        ctx.print(x, y, Span::styled(limit.name.clone(), style(app, Role::Warn)));
+        ctx.print(
+            x,
+            y,
+            Span::styled(limit.name.clone(), style(app, Role::Bad)),
+        );
     }
 }
 
@@ -354,6 +363,11 @@ fn text_coord(cell: u16, (lo, hi): (f64, f64), cells: u16, from_top: bool) -> f6
     if cells <= 1 {
         return if from_top { hi } else { lo };
     }
+    // The last cell by the edge itself: a value a rounding error inside it would truncate
+    // into the cell before.
+    if cell + 1 >= cells {
+        return if from_top { lo } else { hi };
+    }
     let f = ((f64::from(cell) + 0.5) / f64::from(cells - 1)).min(1.0);
     let v = if from_top {
         hi - f * (hi - lo)
@@ -375,7 +389,11 @@ pub fn axes(
 ) {
     let dim = style(app, Role::Dim);
     let h = l.canvas.height;
-    let rows: Vec<u16> = if h >= 3 { vec![0, h / 2, h - 1] } else { vec![0] };
+    let rows: Vec<u16> = if h >= 3 {
+        vec![0, h / 2, h - 1]
+    } else {
+        vec![0]
+    };
     let mut labels = vec![Line::raw(""); usize::from(h)];
     let mut axis = vec![Line::styled("│", dim); usize::from(h)];
     for &r in &rows {
@@ -469,7 +487,11 @@ mod text_tests {
 
     #[test]
     fn text_lands_on_the_row_the_painter_draws() {
-        for (marker, sub) in [(Marker::Braille, 4.0), (Marker::Dot, 1.0), (Marker::HalfBlock, 2.0)] {
+        for (marker, sub) in [
+            (Marker::Braille, 4.0),
+            (Marker::Dot, 1.0),
+            (Marker::HalfBlock, 2.0),
+        ] {
             let rows = 7u16;
             let g = TextGrid::new(marker, Rect::new(0, 0, 30, rows), (0.0, 1.0), (-3.0, 5.0));
             for k in 0..=80 {

@@ -96,7 +96,12 @@ fn state_label(app: &App) -> Line<'static> {
         RunState::Finished => ("finished", Role::Title),
         RunState::Failed => ("failed", Role::Bad),
     };
-    Line::from(vec![Span::styled(text, style(app, role)), Span::raw(" ")])
+    let mut spans = vec![Span::styled(text, style(app, role)), Span::raw(" ")];
+    // Mouse capture takes text selection away from the terminal: say so while it is on.
+    if app.mouse {
+        spans.insert(0, Span::styled("mouse · ", style(app, Role::Warn)));
+    }
+    Line::from(spans)
 }
 
 fn second_line(app: &App) -> Line<'static> {

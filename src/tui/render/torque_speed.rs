@@ -9,7 +9,7 @@
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::canvas::{Canvas, Context};
+use ratatui::widgets::canvas::{Canvas, Context, Points};
 use ratatui::widgets::{Block, Paragraph};
 use ratatui::Frame;
 
@@ -84,7 +84,11 @@ impl Envelope {
             // From the torque the bus allows at standstill (the peak torque when it has a
             // corner), then down the voltage limit.
             peak.extend(curve.first().map(|&(_, t)| (0.0, t)));
-            peak.extend(curve.windows(2).flat_map(|w| clip_at(w[0], w[1], max_speed)));
+            peak.extend(
+                curve
+                    .windows(2)
+                    .flat_map(|w| clip_at(w[0], w[1], max_speed)),
+            );
         }
         if let Some(&(w, t)) = peak.last() {
             if w >= max_speed && t > 0.0 {
@@ -262,6 +266,20 @@ fn draw_envelope(ctx: &mut Context, app: &App, e: &Envelope, text: &TextGrid, ta
         rated,
     );
     polyline(ctx, &e.peak, app.theme.color(Role::Bad));
+    // The catalog's maximum speed, dotted up to the peak torque when the voltage limit
+    // already ends the envelope below it.
+    let reached = e.peak.iter().any(|p| p.0 >= e.max_speed);
+    if !reached {
+        let step = 2.0 * text.cell_height();
+        let coords: Vec<(f64, f64)> = (0..)
+            .map(|k| (e.max_speed, (f64::from(k) + 0.5) * step))
+            .take_while(|p| p.1 <= e.peak_torque)
+            .collect();
+        ctx.draw(&Points {
+            coords: &coords,
+            color: app.theme.color(Role::Bad),
+        });
+    }
     let mut label = |col: u16, y: f64, name: String, role: Role| {
         let (x, y) = (text.col_x(col), text.row_y(y));
         ctx.print(x, y, Span::styled(name, style(app, role)));
@@ -270,23 +288,20 @@ fn draw_envelope(ctx: &mut Context, app: &App, e: &Envelope, text: &TextGrid, ta
     label(1, e.peak_torque, format!("T_max{suffix}"), Role::Bad);
     if let Some(corner) = e.corner_speed.filter(|&c| c < e.max_speed) {
         // Partway down the voltage-limit curve, just right of it.
-        let on_curve = e.peak.iter().find(|p| p.0 > corner && p.1 < 0.6 * e.peak_torque);
+        let on_curve = e
+            .peak
+            .iter()
+            .find(|p| p.0 > corner && p.1 < 0.6 * e.peak_torque);
         if let Some(&(w, t)) = on_curve {
             label(text.col_of(w) + 1, t, format!("V{suffix}"), Role::Bad);
         }
     }
     // The torque left at the maximum speed, where its line rises from the axis.
-    let top = e
-        .peak
-        .iter()
-        .filter(|p| p.0 >= e.max_speed)
-        .map(|p| p.1)
-        .fold(0.0, f64::max);
     let name = format!("ω_max{suffix}");
     let col = text
         .col_of(e.max_speed)
-        .saturating_sub(name.chars().count() as u16);
-    label(col, top + text.cell_height(), name, Role::Bad);
+        .saturating_sub(name.chars().count() as u16 / 2);
+    label(col, e.peak_torque + text.cell_height(), name, Role::Bad);
 }
 
 fn info_line(
@@ -304,30 +319,33 @@ fn info_line(
     };
     let corner = match (env.corner_speed, env.no_load_speed) {
         (Some(c), Some(n)) => format!(
-            "corner {} rpm at T_max, no-load {} rpm (V_max {} V)",
+            "V_max {} V: corner {} rpm, no-load {} rpm",
+            tick(env.max_voltage),
             tick(c),
-            tick(n),
-            tick(env.max_voltage)
+            tick(n)
         ),
-        _ => format!("V_max {} V too low to hold T_max", tick(env.max_voltage)),
+        _ => format!("V_max {} V cannot hold T_max", tick(env.max_voltage)),
     };
     let who = if many {
-        format!(" {} {} · ", d.tag, d.motor.id)
+        format!(" {} ", d.tag)
     } else {
-        format!(" {} · ", d.motor.id)
+        " ".into()
     };
     Line::from(vec![
         Span::styled(who, style(app, Role::Title)),
         Span::styled(
             format!(
-                "RMS: T_rms {} {relation} T_N {} N m (57) at {} rpm",
+                "T_rms {} {relation} T_N {} N m (57) at ω_rms {} rpm",
                 tick(t),
                 tick(env.rated_torque),
                 tick(w)
             ),
             style(app, role),
         ),
-        Span::styled(format!(" · {corner}"), style(app, Role::Dim)),
+        Span::styled(
+            format!(" · {corner} · {}", d.motor.id),
+            style(app, Role::Dim),
+        ),
     ])
 }
 
@@ -337,8 +355,14 @@ mod tests {
 
     #[test]
     fn clipping_at_the_maximum_speed_interpolates() {
-        assert_eq!(clip_at((1.0, 10.0), (3.0, 6.0), 2.0), vec![(1.0, 10.0), (2.0, 8.0)]);
-        assert_eq!(clip_at((1.0, 10.0), (1.5, 6.0), 2.0), vec![(1.0, 10.0), (1.5, 6.0)]);
+        assert_eq!(
+            clip_at((1.0, 10.0), (3.0, 6.0), 2.0),
+            vec![(1.0, 10.0), (2.0, 8.0)]
+        );
+        assert_eq!(
+            clip_at((1.0, 10.0), (1.5, 6.0), 2.0),
+            vec![(1.0, 10.0), (1.5, 6.0)]
+        );
         assert!(clip_at((2.5, 10.0), (3.0, 6.0), 2.0).is_empty());
     }
 }

@@ -1,0 +1,187 @@
+//! The compare view's state: two or more designs side by side, each re-simulated for its
+//! margins and signals. `c` on the front compares the selected design with S1, S2 and the
+//! knee; [`Compare::new`] takes any list of entries, so other sources (pins) feed it alike.
+
+use ratatui::crossterm::event::KeyCode;
+
+use super::app::{App, Message, SimState, View};
+use super::event::Effect;
+use super::signals::Handled;
+use crate::design::{Constraint, Design, Margin};
+
+/// The panes of the compare view, in Tab order.
+pub const COMPARE_PANES: [&str; 2] = ["sheet", "signals"];
+/// Rows a page key scrolls the sheet.
+const PAGE: usize = 10;
+
+/// Rows of the compare sheet for `n_joints` joints: four section titles, the three objectives
+/// and the re-simulated verdict, the worst margin of each constraint, a motor per joint and
+/// the six gains per joint.
+pub fn sheet_len(n_joints: usize) -> usize {
+    4 + 3 + 1 + Constraint::ALL.len() + 7 * n_joints
+}
+
+/// One design in the compare view.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompareEntry {
+    /// How the design is named: its number in the table.
+    pub id: String,
+    /// Why it is compared: `selected`, `S1`, `S2`, `knee`, joined when it is several.
+    pub label: String,
+    pub design: Design,
+    /// As the optimizer found them.
+    pub objectives: [f64; 3],
+    /// Per constraint and joint; empty until known (the re-simulation fills them in).
+    pub margins: Vec<Margin>,
+    /// The re-simulation asked for under `request`.
+    pub request: u64,
+    pub sim: SimState,
+}
+
+impl CompareEntry {
+    /// The smallest margin of constraint `c` over the joints, with its joint.
+    pub fn worst(&self, c: Constraint) -> Option<(f64, usize)> {
+        self.margins
+            .iter()
+            .filter(|m| m.constraint == c)
+            .map(|m| (m.margin, m.joint))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Compare {
+    pub entries: Vec<CompareEntry>,
+    /// Index into [`COMPARE_PANES`].
+    pub focus: usize,
+    /// First sheet row shown.
+    pub scroll: usize,
+}
+
+impl Compare {
+    pub fn new(entries: Vec<CompareEntry>) -> Self {
+        Compare {
+            entries,
+            focus: 0,
+            scroll: 0,
+        }
+    }
+
+    /// The simulations the entries still wait for.
+    pub fn effects(&self) -> Vec<Effect> {
+        self.entries
+            .iter()
+            .filter(|e| matches!(e.sim, SimState::Running { .. }))
+            .map(|e| Effect::Simulate {
+                request: e.request,
+                design: e.design.clone(),
+            })
+            .collect()
+    }
+
+    /// Files a finished re-simulation under the entry that asked for it.
+    pub fn simulated(&mut self, request: u64, result: &Result<Box<super::Simulation>, String>) {
+        for e in self.entries.iter_mut().filter(|e| e.request == request) {
+            e.sim = match result {
+                Ok(sim) => {
+                    if e.margins.is_empty() {
+                        e.margins = sim.outcome.margins.clone();
+                    }
+                    SimState::Done(sim.clone())
+                }
+                Err(err) => SimState::Failed(err.clone()),
+            };
+        }
+    }
+}
+
+impl App {
+    /// `c`: the selected design beside S1, S2 and the knee, each once.
+    pub fn open_compare(&mut self) -> Vec<Effect> {
+        let Some(front) = &self.front else {
+            self.message = Some(Message {
+                error: true,
+                text: "no front to compare yet".into(),
+            });
+            return Vec::new();
+        };
+        let p = front.picks;
+        let mut picked: Vec<(usize, Vec<&str>)> = Vec::new();
+        let candidates = [
+            (self.selected, "selected"),
+            (p.s1, "S1"),
+            (p.s2, "S2"),
+            (p.knee, "knee"),
+        ];
+        for (i, label) in candidates {
+            let Some(i) = i.filter(|&i| i < front.entries.len()) else {
+                continue;
+            };
+            match picked.iter_mut().find(|(j, _)| *j == i) {
+                Some((_, labels)) => labels.push(label),
+                None => picked.push((i, vec![label])),
+            }
+        }
+        if picked.len() < 2 {
+            self.message = Some(Message {
+                error: true,
+                text: "nothing to compare: the selection is S1, S2 and the knee at once".into(),
+            });
+            return Vec::new();
+        }
+        let n = self.n_joints();
+        let mut entries = Vec::with_capacity(picked.len());
+        for (i, labels) in picked {
+            let e = &front.entries[i];
+            entries.push(CompareEntry {
+                id: format!("#{}", i + 1),
+                label: labels.join(" "),
+                design: Design::from_vector(&e.x, n),
+                objectives: e.objectives,
+                margins: Vec::new(),
+                request: 0,
+                sim: SimState::Running { ticks: 0 },
+            });
+        }
+        for e in &mut entries {
+            e.request = self.next_request;
+            self.next_request += 1;
+        }
+        let compare = Compare::new(entries);
+        let effects = compare.effects();
+        self.compare = Some(compare);
+        self.view = View::Compare;
+        effects
+    }
+
+    pub(crate) fn on_compare_key(&mut self, code: KeyCode) {
+        let n = self.n_joints().max(1);
+        let Some(compare) = &mut self.compare else {
+            self.view = View::Front;
+            return;
+        };
+        let sheet = compare.focus == 0;
+        let last = sheet_len(n);
+        match code {
+            KeyCode::Esc | KeyCode::Backspace if self.signals.full => self.signals.full = false,
+            KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
+            KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
+            KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
+            KeyCode::Down | KeyCode::Char('j') if sheet => {
+                compare.scroll = (compare.scroll + 1).min(last)
+            }
+            KeyCode::Up | KeyCode::Char('k') if sheet => {
+                compare.scroll = compare.scroll.saturating_sub(1)
+            }
+            KeyCode::PageDown => compare.scroll = (compare.scroll + PAGE).min(last),
+            KeyCode::PageUp => compare.scroll = compare.scroll.saturating_sub(PAGE),
+            KeyCode::Home | KeyCode::Char('g') => compare.scroll = 0,
+            _ => {
+                if self.signals.on_key(code) != Handled::No {
+                    // Zoom, plot and content keys act on the overlaid signals: show them.
+                    compare.focus = 1;
+                }
+            }
+        }
+    }
+}
