@@ -15,9 +15,11 @@ use crate::design::front::id_label;
 use crate::design::Design;
 use crate::scenario::Loaded;
 
+use super::compare::{Compare, COMPARE_PANES};
 use super::event::{Effect, Event, ExportError, Simulation, Target};
 use super::front::{Column, Entry, Filter, Front, Sort};
 use super::layout::{self, PROJECTIONS};
+use super::signals::{Handled, SignalView};
 use super::theme::Theme;
 
 /// Interval of [`Event::Tick`] while something is in progress, seconds.
@@ -88,6 +90,8 @@ impl Run {
 pub enum View {
     Front,
     Design,
+    /// Designs side by side: a sheet of numbers and their signals overlaid.
+    Compare,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -157,13 +161,16 @@ pub struct App {
     pub shown_plot: usize,
     /// Joint whose signals the design view plots, 0-based.
     pub joint: usize,
+    /// The time window, plot and content of the signal panes.
+    pub signals: SignalView,
     pub inspect: Option<Inspect>,
+    pub compare: Option<Compare>,
     pub prompt: Option<Prompt>,
     pub help: bool,
     pub message: Option<Message>,
     /// Where `~` in the export prompt points.
     pub home: Option<PathBuf>,
-    next_request: u64,
+    pub(crate) next_request: u64,
 }
 
 impl App {
@@ -189,7 +196,9 @@ impl App {
             design_focus: 0,
             shown_plot: 0,
             joint: 0,
+            signals: SignalView::default(),
             inspect: None,
+            compare: None,
             prompt: None,
             help: false,
             message: None,
@@ -348,6 +357,9 @@ impl App {
     }
 
     fn on_simulated(&mut self, request: u64, result: Result<Box<Simulation>, String>) {
+        if let Some(compare) = &mut self.compare {
+            compare.simulated(request, &result);
+        }
         if let Some(inspect) = &mut self.inspect {
             if inspect.request == request {
                 inspect.sim = match result {
@@ -387,6 +399,7 @@ impl App {
             _ => match self.view {
                 View::Front => return self.on_front_key(key.code),
                 View::Design => self.on_design_key(key.code),
+                View::Compare => self.on_compare_key(key.code),
             },
         }
         Vec::new()
@@ -414,6 +427,7 @@ impl App {
             (KeyCode::Char('t'), _) => self.pick(|f| f.picks.s2),
             (KeyCode::Char('n'), _) => self.pick(|f| f.picks.knee),
             (KeyCode::Enter, _) => return self.open_design(),
+            (KeyCode::Char('c'), _) => return self.open_compare(),
             _ => {}
         }
         Vec::new()
@@ -422,10 +436,16 @@ impl App {
     fn on_design_key(&mut self, code: KeyCode) {
         let n = self.n_joints().max(1);
         match code {
+            // A full-height plot goes back into the view first, as a zoomed pane does.
+            KeyCode::Esc | KeyCode::Backspace if self.signals.full => self.signals.full = false,
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
             KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
-            _ => {}
+            _ => {
+                if self.signals.on_key(code) == Handled::FocusSignals {
+                    self.design_focus = 1;
+                }
+            }
         }
     }
 
@@ -486,7 +506,7 @@ impl App {
                 id: i.id,
                 generation: i.generation,
             }),
-            View::Front => self.selected_target(),
+            View::Front | View::Compare => self.selected_target(),
         };
         match target {
             Some(target) => {
@@ -562,9 +582,11 @@ impl App {
     }
 
     fn cycle_focus(&mut self, forward: bool) {
-        let (focus, n) = match self.view {
-            View::Front => (&mut self.front_focus, FRONT_PANES.len()),
-            View::Design => (&mut self.design_focus, DESIGN_PANES.len()),
+        let (focus, n) = match (self.view, &mut self.compare) {
+            (View::Front, _) => (&mut self.front_focus, FRONT_PANES.len()),
+            (View::Design, _) => (&mut self.design_focus, DESIGN_PANES.len()),
+            (View::Compare, Some(c)) => (&mut c.focus, COMPARE_PANES.len()),
+            (View::Compare, None) => return,
         };
         *focus = if forward {
             (*focus + 1) % n

@@ -7,11 +7,13 @@
 //! - [`worker`]: the optimizer run, re-simulations and exports, off the UI thread.
 
 pub mod app;
+pub mod compare;
 pub mod event;
 pub mod front;
 pub mod layout;
 pub mod render;
 pub mod shell;
+pub mod signals;
 pub mod theme;
 pub mod worker;
 

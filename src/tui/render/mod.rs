@@ -29,10 +29,13 @@
 //!
 //! The help overlay and the export prompt draw over either view.
 
+mod compare;
 mod design;
 mod front;
 mod help;
+mod plot;
 mod status;
+mod torque_speed;
 
 use ratatui::style::Style;
 use ratatui::text::Line;
@@ -48,6 +51,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
     match app.view {
         View::Front => front::draw(frame, app, area),
         View::Design => design::draw(frame, app, area),
+        View::Compare => compare::draw(frame, app, area),
     }
     if app.help {
         help::draw(frame, app, area);
