@@ -108,7 +108,7 @@ impl App {
         let p = front.picks;
         let mut picked: Vec<(usize, Vec<&str>)> = Vec::new();
         let candidates = [
-            (self.selected, "selected"),
+            (self.selected(), "selected"),
             (p.s1, "S1"),
             (p.s2, "S2"),
             (p.knee, "knee"),
@@ -134,7 +134,7 @@ impl App {
         for (i, labels) in picked {
             let e = &front.entries[i];
             entries.push(CompareEntry {
-                id: format!("#{}", i + 1),
+                id: crate::design::front::id_label(e.id),
                 label: labels.join(" "),
                 design: Design::from_vector(&e.x, n),
                 objectives: e.objectives,
