@@ -218,3 +218,25 @@ fn a_member_edited_to_claim_feasibility_is_refused_with_or_without_its_digest() 
         "{text}"
     );
 }
+
+#[test]
+fn two_writers_of_one_checkpoint_never_collide() {
+    // The race: two runs into one directory shared a fixed temporary name, and one
+    // died with "No such file or directory" when the other renamed it away.
+    let problem = Tnk::default();
+    let engine = Nsga2::new(&problem, config(1)).expect("setup");
+    let saved = engine.checkpoint();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("checkpoint.json");
+    std::thread::scope(|s| {
+        for _ in 0..4 {
+            s.spawn(|| {
+                for _ in 0..25 {
+                    saved.save(&path).expect("every save succeeds");
+                }
+            });
+        }
+    });
+    assert_eq!(Checkpoint::load(&path).expect("a whole file"), saved);
+    assert_eq!(fs::read_dir(dir.path()).expect("list").count(), 1);
+}

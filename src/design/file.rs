@@ -249,8 +249,8 @@ impl LoadedDesign {
 }
 
 /// Parses a design file, or a front file's member chosen by `member` (its `id`, or its
-/// 1-based position as `3` or `#3`), and checks it and its provenance against the scenario and catalog.
-/// A front of one design needs no `member`; a front of several lists its ids.
+/// 1-based position as `3` or `#3`), and checks it and its provenance against the scenario
+/// and catalog. A front of one design needs no `member`; a front of several lists its ids.
 pub fn parse_member(
     text: &str,
     file: &str,
