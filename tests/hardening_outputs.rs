@@ -186,6 +186,25 @@ fn a_design_exported_under_an_edited_scenario_warns_and_strict_refuses() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 
+    // The same design under an edited copy of its catalog: the catalog hash is flagged.
+    let edited = format!(
+        "{}\n# edited\n",
+        scenario::embedded_catalog("paper-pmsm").expect("embedded")
+    );
+    let catalog = write(dir.path(), "catalog.toml", &edited);
+    let o = servopt(&[
+        "simulate",
+        "--catalog",
+        utf8(&catalog),
+        "--design",
+        utf8(&fresh),
+    ]);
+    let err = stderr(&o);
+    assert!(
+        err.contains("design.catalog_hash") && !err.contains("design.scenario_hash"),
+        "{err}"
+    );
+
     // A hand-written file without hashes runs, but not under --strict.
     let bare = write(dir.path(), "bare.toml", XSTAR);
     assert_eq!(
