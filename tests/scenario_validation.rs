@@ -795,3 +795,74 @@ fn issue_display_is_file_line_col_key() {
         format!("{FILE}:{line}:11: robot.links[3].mass_kg: expected > 0 kg, found -46.2946")
     );
 }
+
+// --- plausible ranges (scenario::ranges): finite values no machine has ---
+
+#[test]
+fn task_time_beyond_its_range() {
+    refused(
+        "final_time_s = 8.0",
+        "final_time_s = 1e308",
+        "task.final_time_s",
+        "expected a value in [0.001, 10000] s (a task time), found 1e308",
+    );
+}
+
+#[test]
+fn link_mass_beyond_its_range() {
+    refused(
+        "mass_kg = 46.2946",
+        "mass_kg = 2e4",
+        "robot.links[3].mass_kg",
+        "expected a value in [1e-6, 10000] kg (a robot link's mass), found 20000",
+    );
+}
+
+#[test]
+fn reducer_ratio_beyond_its_range() {
+    refused(
+        "ratio = 100.0",
+        "ratio = 1e6",
+        "actuators[0].reducer.ratio",
+        "expected a value in [0.01, 10000] (a reducer ratio)",
+    );
+}
+
+#[test]
+fn p1_beyond_any_robot_cell() {
+    refused(
+        "p1_m = [0.0, -1.0, 0.5]",
+        "p1_m = [0.0, -1.0, 5e3]",
+        "task.p1_m[2]",
+        "(a position in a robot cell), found 5000",
+    );
+}
+
+#[test]
+fn catalog_inductance_beyond_its_range() {
+    catalog_refused(
+        "inductance_qd_mh = 1.12 ",
+        "inductance_qd_mh = 1e-6 ",
+        "motors[0].inductance_qd_mh",
+        "expected a value in [0.001, 10000] mH (a phase inductance), found 1e-6",
+    );
+}
+
+#[test]
+fn a_value_outside_its_usual_band_is_a_located_warning_not_an_error() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (text, line) = edit(DEFAULT_SCENARIO_TOML, "ratio = 100.0", "ratio = 0.5");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, &text).expect("written");
+    let checked = scenario::load_checked(Some(&path), None).expect("accepted");
+    let w = &checked.warnings;
+    assert_eq!(w.len(), 1, "{}", render(w));
+    assert_eq!((w[0].key.as_str(), w[0].line), ("actuators[0].reducer.ratio", line));
+    assert!(w[0].message.contains("outside the usual 1..500"), "{}", w[0]);
+}
+
+#[test]
+fn the_shipped_files_raise_no_range_warning() {
+    let checked = scenario::load_checked(None, None).expect("shipped files load");
+    assert!(checked.warnings.is_empty(), "{}", render(&checked.warnings));
+}

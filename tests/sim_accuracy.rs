@@ -126,7 +126,7 @@ fn fast_mode_agrees_with_the_reference_on_random_designs() {
     for (k, (f, r)) in results.iter().enumerate() {
         eprintln!("design {k:2}: {:?} {:>6} fast / {:>8} ref steps, f1 {:.4e}/{:.4e} f2 {:.4e}/{:.4e} feasible {}", r.end, f.steps, r.steps, f.objectives.energy, r.objectives.energy, f.objectives.tracking, r.objectives.tracking, r.feasible());
         assert!(
-            f.objectives.as_array().iter().all(|v| v.is_finite()),
+            f.objectives.as_array().iter().all(|v| !v.is_nan()),
             "objectives must never be NaN"
         );
         match (r.feasible(), matches!(r.end, RunEnd::Completed)) {

@@ -118,9 +118,13 @@ pub fn scenario_report(
     Ok(render(names, &result, true, args.json))
 }
 
-/// The values of `flag`, one per coordinate; zeros when an optional flag is absent.
+/// The values of `flag`, one finite number per coordinate; zeros when an optional flag is
+/// absent.
 fn values(flag: &str, given: &[f64], names: &[String], required: bool) -> anyhow::Result<Vec<f64>> {
     let n = names.len();
+    if let Some((name, x)) = names.iter().zip(given).find(|(_, x)| !x.is_finite()) {
+        bail!("{flag}: expected finite numbers, found {x} for {name}");
+    }
     match given.len() {
         0 if !required => Ok(vec![0.0; n]),
         len if len == n => Ok(given.to_vec()),
