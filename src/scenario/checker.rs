@@ -93,7 +93,7 @@ impl Checker {
     }
 
     pub fn finite(&mut self, key: &str, x: f64) -> f64 {
-        self.require(x.is_finite(), key, "a finite number", x);
+        self.require(x.is_finite(), key, "a finite number", num(x));
         x
     }
 
@@ -110,7 +110,7 @@ impl Checker {
             x.is_finite() && x > 0.0,
             key,
             format!("> 0{}", spaced(unit)),
-            x,
+            num(x),
         );
         x
     }
@@ -120,7 +120,7 @@ impl Checker {
             x.is_finite() && x >= 0.0,
             key,
             format!(">= 0{}", spaced(unit)),
-            x,
+            num(x),
         );
         x
     }
@@ -129,13 +129,13 @@ impl Checker {
     pub fn between(&mut self, key: &str, x: f64, lo: f64, hi: f64, closed_hi: bool) -> f64 {
         let ok = x > lo && if closed_hi { x <= hi } else { x < hi };
         let bracket = if closed_hi { "]" } else { ")" };
-        self.require(ok, key, format!("a value in ({lo}, {hi}{bracket}"), x);
+        self.require(ok, key, format!("a value in ({lo}, {hi}{bracket}"), num(x));
         x
     }
 
     /// A probability in [0, 1].
     pub fn probability(&mut self, key: &str, x: f64) -> f64 {
-        self.require((0.0..=1.0).contains(&x), key, "a probability in [0, 1]", x);
+        self.require((0.0..=1.0).contains(&x), key, "a probability in [0, 1]", num(x));
         x
     }
 
