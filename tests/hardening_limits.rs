@@ -8,7 +8,10 @@ use std::time::{Duration, Instant};
 
 use servopt::scenario::{DEFAULT_SCENARIO_TOML, EMBEDDED_CATALOGS};
 
-const DESIGN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-xstar.design.toml");
+const DESIGN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/scenarios/paper-xstar.design.toml"
+);
 
 fn servopt(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_servopt"))
@@ -27,7 +30,10 @@ fn stdout(o: &Output) -> String {
 
 /// The shipped scenario with its first `from` replaced by `to`.
 fn edited(from: &str, to: &str) -> String {
-    assert!(DEFAULT_SCENARIO_TOML.contains(from), "{from:?} not in the scenario");
+    assert!(
+        DEFAULT_SCENARIO_TOML.contains(from),
+        "{from:?} not in the scenario"
+    );
     DEFAULT_SCENARIO_TOML.replacen(from, to, 1)
 }
 
@@ -58,7 +64,11 @@ fn check_refuses(from: &str, to: &str, key: &str, says: &str) -> String {
         .find(|l| l.contains(&located) && l.contains(&format!(": {key}: ")));
     let hit = hit.unwrap_or_else(|| panic!("no {key} at line {line} in:\n{err}"));
     assert!(hit.contains(says), "{hit} does not say {says:?}");
-    assert_eq!(err.matches(says).count(), 1, "reported more than once:\n{err}");
+    assert_eq!(
+        err.matches(says).count(),
+        1,
+        "reported more than once:\n{err}"
+    );
     err
 }
 
@@ -81,7 +91,10 @@ fn a_population_past_any_memory_is_refused_not_a_panic() {
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(1), "{err}");
         assert!(!err.contains("panicked"), "{err}");
-        assert!(err.contains(&format!("--population {population}: ")), "{err}");
+        assert!(
+            err.contains(&format!("--population {population}: ")),
+            "{err}"
+        );
         let fit: usize = err
             .split("at most ")
             .nth(1)
@@ -105,7 +118,10 @@ fn generations_whose_history_cannot_fit_are_refused() {
     ]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("--generations 18446744073709551615: "), "{err}");
+    assert!(
+        err.contains("--generations 18446744073709551615: "),
+        "{err}"
+    );
     assert!(err.contains("at most "), "{err}");
 }
 
@@ -157,10 +173,14 @@ fn a_time_series_that_cannot_fit_is_refused_with_an_interval_that_fits() {
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(1), "{command}: {err}");
         assert!(
-            err.contains(&format!("s.toml:{line}:")) && err.contains("simulation.output_interval_s: "),
+            err.contains(&format!("s.toml:{line}:"))
+                && err.contains("simulation.output_interval_s: "),
             "{command}: {err}"
         );
-        assert!(err.contains("samples over task.final_time_s = 9000 s"), "{err}");
+        assert!(
+            err.contains("samples over task.final_time_s = 9000 s"),
+            "{err}"
+        );
         assert!(err.contains("an interval of at least "), "{err}");
     }
 }
@@ -187,14 +207,23 @@ fn simulate_and_optimize_refuse_an_unreachable_p1_like_check() {
     let out_dir = dir.path().join("run");
     let runs = [
         servopt(&["simulate", scenario, "--design", DESIGN]),
-        servopt(&["optimize", scenario, "--out", out_dir.to_str().expect("utf-8")]),
+        servopt(&[
+            "optimize",
+            scenario,
+            "--out",
+            out_dir.to_str().expect("utf-8"),
+        ]),
     ];
     let line = line_of(&text, "p1_m = [10.0");
     for out in runs {
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(1), "{err}");
         assert!(err.starts_with(&format!("{scenario}:{line}:")), "{err}");
-        assert_eq!(err.matches("inverse kinematics did not reach").count(), 1, "{err}");
+        assert_eq!(
+            err.matches("inverse kinematics did not reach").count(),
+            1,
+            "{err}"
+        );
     }
 }
 
@@ -258,7 +287,10 @@ fn a_value_near_the_edge_of_its_range_is_a_warning() {
     assert!(out.status.success(), "{}", stderr(&out));
     let line = line_of(&text, "payload_scale = 50.0");
     assert!(
-        text_out.contains(&format!("warning: {}:{line}:17: plant.payload_scale: 50 is outside the usual 0..10", path.display())),
+        text_out.contains(&format!(
+            "warning: {}:{line}:17: plant.payload_scale: 50 is outside the usual 0..10",
+            path.display()
+        )),
         "{text_out}"
     );
 }
@@ -267,7 +299,11 @@ fn a_value_near_the_edge_of_its_range_is_a_warning() {
 fn the_shipped_files_have_no_range_warning() {
     let out = servopt(&["check"]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(stdout(&out).contains("ranges: 0 warnings"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("ranges: 0 warnings"),
+        "{}",
+        stdout(&out)
+    );
 }
 
 /// A scenario of 9000 s whose motors have the smallest plausible rotor inertia: the X* design
@@ -275,9 +311,12 @@ fn the_shipped_files_have_no_range_warning() {
 #[test]
 fn a_run_that_needs_millions_of_steps_ends_as_did_not_finish() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let scenario = edited("catalog = \"paper-pmsm\"", "catalog = \"light-rotors.toml\"")
-        .replacen("final_time_s = 8.0", "final_time_s = 9000.0", 1)
-        .replacen("settling_time_s = 7.0", "settling_time_s = 8990.0", 1);
+    let scenario = edited(
+        "catalog = \"paper-pmsm\"",
+        "catalog = \"light-rotors.toml\"",
+    )
+    .replacen("final_time_s = 8.0", "final_time_s = 9000.0", 1)
+    .replacen("settling_time_s = 7.0", "settling_time_s = 8990.0", 1);
     let (_, catalog) = EMBEDDED_CATALOGS[0];
     let catalog: String = catalog
         .lines()
@@ -293,13 +332,22 @@ fn a_run_that_needs_millions_of_steps_ends_as_did_not_finish() {
     write(dir.path(), "light-rotors.toml", &catalog);
     let path = write(dir.path(), "s.toml", &scenario);
     let started = Instant::now();
-    let out = servopt(&["simulate", path.to_str().expect("utf-8"), "--design", DESIGN, "--json"]);
+    let out = servopt(&[
+        "simulate",
+        path.to_str().expect("utf-8"),
+        "--design",
+        DESIGN,
+        "--json",
+    ]);
     let elapsed = started.elapsed();
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(3), "{text}{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_str(&text).expect("JSON");
     let end = json["run"]["end"].as_str().expect("run end");
-    assert!(end.starts_with("did not finish: out of steps at t = "), "{end}");
+    assert!(
+        end.starts_with("did not finish: out of steps at t = "),
+        "{end}"
+    );
     assert!(json["objectives"]["energy_w2_s"].is_null(), "{text}");
     assert!(json["objectives"]["tracking_rad2_s"].is_null(), "{text}");
     // 10^6 steps at 5-20 us, on a busy machine
@@ -309,15 +357,27 @@ fn a_run_that_needs_millions_of_steps_ends_as_did_not_finish() {
 #[test]
 fn a_design_that_diverges_at_the_start_reports_no_energy() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let design = std::fs::read_to_string(DESIGN).expect("design")
+    let design = std::fs::read_to_string(DESIGN)
+        .expect("design")
         .replacen("k1_per_s2 = [760.09", "k1_per_s2 = [1e300", 1)
         .replacen("k2_per_s = [785.81", "k2_per_s = [1e300", 1);
     let path = write(dir.path(), "d.toml", &design);
-    let out = servopt(&["simulate", "--design", path.to_str().expect("utf-8"), "--json"]);
+    let out = servopt(&[
+        "simulate",
+        "--design",
+        path.to_str().expect("utf-8"),
+        "--json",
+    ]);
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(3), "{text}{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_str(&text).expect("JSON");
-    assert!(json["run"]["end"].as_str().expect("end").starts_with("diverged at t = 0"), "{text}");
+    assert!(
+        json["run"]["end"]
+            .as_str()
+            .expect("end")
+            .starts_with("diverged at t = 0"),
+        "{text}"
+    );
     assert!(json["objectives"]["energy_w2_s"].is_null(), "{text}");
     assert!(json["objectives"]["tracking_rad2_s"].is_null(), "{text}");
 }
@@ -340,7 +400,10 @@ fn robot_refuses_non_finite_coordinates() {
 /// A scenario in `dir/scenarios` that names `reference` as its catalog.
 fn scenario_naming(dir: &Path, reference: &str) -> PathBuf {
     std::fs::create_dir_all(dir.join("scenarios")).expect("dir");
-    let text = edited("catalog = \"paper-pmsm\"", &format!("catalog = \"{reference}\""));
+    let text = edited(
+        "catalog = \"paper-pmsm\"",
+        &format!("catalog = \"{reference}\""),
+    );
     write(&dir.join("scenarios"), "s.toml", &text)
 }
 
@@ -353,7 +416,10 @@ fn check_says_where_the_catalog_came_from() {
     let cases = [
         ("c.toml", "scenarios/c.toml (scenario.catalog)"),
         ("../catalogs/c.toml", "outside the scenario's directory"),
-        (sibling.to_str().expect("utf-8"), "outside the scenario's directory"),
+        (
+            sibling.to_str().expect("utf-8"),
+            "outside the scenario's directory",
+        ),
     ];
     for (reference, says) in cases {
         let path = scenario_naming(dir.path(), reference);
@@ -377,11 +443,18 @@ fn a_named_pipe_as_catalog_is_refused_not_waited_on() {
     let dir = tempfile::tempdir().expect("temp dir");
     let fifo = dir.path().join("scenarios").join("pipe.toml");
     let path = scenario_naming(dir.path(), "pipe.toml");
-    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
     assert!(made.success());
     let checks = [
         vec!["check".to_string(), path.display().to_string()],
-        vec!["check".to_string(), "--catalog".to_string(), fifo.display().to_string()],
+        vec![
+            "check".to_string(),
+            "--catalog".to_string(),
+            fifo.display().to_string(),
+        ],
         vec!["check".to_string(), fifo.display().to_string()],
     ];
     for args in checks {
@@ -417,7 +490,10 @@ fn a_directory_as_catalog_is_refused_at_the_key() {
     let out = servopt(&["check", path.to_str().expect("utf-8")]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("scenario.catalog: ") && err.contains("a directory"), "{err}");
+    assert!(
+        err.contains("scenario.catalog: ") && err.contains("a directory"),
+        "{err}"
+    );
 }
 
 // --- the engine's own guard (src/moo/engine.rs) ---

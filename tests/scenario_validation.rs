@@ -857,8 +857,15 @@ fn a_value_outside_its_usual_band_is_a_located_warning_not_an_error() {
     let checked = scenario::load_checked(Some(&path), None).expect("accepted");
     let w = &checked.warnings;
     assert_eq!(w.len(), 1, "{}", render(w));
-    assert_eq!((w[0].key.as_str(), w[0].line), ("actuators[0].reducer.ratio", line));
-    assert!(w[0].message.contains("outside the usual 1..500"), "{}", w[0]);
+    assert_eq!(
+        (w[0].key.as_str(), w[0].line),
+        ("actuators[0].reducer.ratio", line)
+    );
+    assert!(
+        w[0].message.contains("outside the usual 1..500"),
+        "{}",
+        w[0]
+    );
 }
 
 #[test]

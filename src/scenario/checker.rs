@@ -135,7 +135,12 @@ impl Checker {
 
     /// A probability in [0, 1].
     pub fn probability(&mut self, key: &str, x: f64) -> f64 {
-        self.require((0.0..=1.0).contains(&x), key, "a probability in [0, 1]", num(x));
+        self.require(
+            (0.0..=1.0).contains(&x),
+            key,
+            "a probability in [0, 1]",
+            num(x),
+        );
         x
     }
 
