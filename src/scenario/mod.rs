@@ -151,10 +151,12 @@ pub fn load_checked(
         ),
         None => referenced_catalog(&scenario, source)?,
     };
-    let (catalog, catalog_warnings) = catalog_from_text(Source {
+    let catalog_source = Source {
         file: &catalog_file,
         text: &catalog_text,
-    })?;
+    };
+    let (catalog, catalog_warnings) = catalog_from_text(catalog_source)
+        .map_err(|e| name_the_reference(e, &catalog_origin, source))?;
     warnings.extend(catalog_warnings);
     Ok(Checked {
         loaded: Loaded { scenario, catalog },
@@ -165,6 +167,29 @@ pub fn load_checked(
         catalog_file,
         catalog_text,
     })
+}
+
+/// A catalog named by `scenario.catalog` that is invalid may be a file the user never meant
+/// (`/etc/os-release`): its errors are followed by one at that key, saying where it came from.
+fn name_the_reference(
+    e: ScenarioError,
+    origin: &CatalogOrigin,
+    scenario: Source<'_>,
+) -> ScenarioError {
+    let from_the_scenario = matches!(origin, CatalogOrigin::Beside(_) | CatalogOrigin::Outside(_));
+    match e {
+        ScenarioError::Invalid(mut issues) if from_the_scenario => {
+            let message = format!(
+                "expected a valid catalog file, found {origin}, which the errors above are about"
+            );
+            issues.extend(scenario.issues(vec![Pending {
+                key: "scenario.catalog".into(),
+                message,
+            }]));
+            ScenarioError::Invalid(issues)
+        }
+        other => other,
+    }
 }
 
 /// Parse and validate scenario text; `file` names it in errors. The catalog is not loaded.
