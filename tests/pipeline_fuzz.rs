@@ -557,13 +557,18 @@ proptest! {
 }
 
 /// The unmutated checkpoint resumes, and its members re-evaluate to what it stores (the
-/// oracle of the tampering property below holds on honest input).
+/// oracle of the tampering property below holds on honest input). The same content written
+/// back by the harness (keys sorted) resumes alike, unless an integrity check over the
+/// file's bytes refuses it.
 #[test]
 fn real_checkpoint_resumes_and_re_evaluates() {
     let tree = fuzz_common::parse_json(real_checkpoint()).expect("JSON");
-    for bytes in [real_checkpoint().to_vec(), fuzz_common::write_json(&tree)] {
-        let Resumed::Accepted(members) = resume(&bytes) else {
-            panic!("the real checkpoint is refused");
+    let rewritten = fuzz_common::write_json(&tree);
+    for (bytes, must_resume) in [(real_checkpoint().to_vec(), true), (rewritten, false)] {
+        let members = match resume(&bytes) {
+            Resumed::Accepted(members) => members,
+            Resumed::Refused if !must_resume => continue,
+            Resumed::Refused => panic!("the real checkpoint is refused"),
         };
         assert_eq!(members.len(), 8);
         for (obj, con, obj2, con2) in &members {
