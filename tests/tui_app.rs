@@ -374,3 +374,76 @@ fn the_export_prompt_expands_the_home_directory() {
     };
     assert_eq!(path, &PathBuf::from("/home/designer/x.toml"));
 }
+
+#[test]
+fn pins_outlive_the_front_and_are_listed_selected_and_unpinned() {
+    let mut app = front_app();
+    app.run_dir = Some(PathBuf::from("runs/x"));
+    app.handle(ch('n'));
+    let knee = app.selected_entry().expect("the knee").clone();
+    let effects = app.handle(ch('b'));
+    assert!(matches!(effects.as_slice(), [Effect::SavePins(_)]));
+    assert!(app.is_pinned(knee.id));
+    app.handle(ch('s'));
+    app.handle(ch('b'));
+    assert_eq!(app.pins.len(), 2);
+    app.handle(report_without(6, &[knee.id]));
+    let pin = &app.pins[0];
+    assert_eq!(
+        (pin.id.clone(), pin.objectives),
+        (format!("e{}", knee.id), knee.objectives)
+    );
+    assert_eq!(pin.margins.len(), servopt::design::Constraint::ALL.len());
+    assert_eq!(pin.motors.len(), app.n_joints());
+    assert!(render(&app).contains(" P"), "pins are marked");
+    app.handle(ch('B'));
+    assert_eq!(app.pin_list, Some(0));
+    app.handle(press(KeyCode::Enter));
+    assert_eq!(app.pin_list, None);
+    let selection = app.selection.clone().expect("the pin is selected");
+    assert_eq!(
+        (selection.entry.id, selection.off_since),
+        (knee.id, Some(6))
+    );
+    app.handle(ch('B'));
+    app.handle(ch('j'));
+    let effects = app.handle(ch('b'));
+    assert!(matches!(effects.as_slice(), [Effect::SavePins(_)]));
+    assert_eq!(app.pins.len(), 1);
+    assert_eq!(app.pins[0].entry.id, knee.id);
+}
+
+#[test]
+fn quit_and_restart_ask_when_generations_are_unsaved() {
+    let mut app = front_app();
+    assert_eq!(
+        app.handle(ch('q')),
+        vec![Effect::Quit],
+        "nothing saves: no question"
+    );
+    app.run_dir = Some(PathBuf::from("runs/x"));
+    app.run_dir_base = app.run_dir.clone();
+    assert!(app.handle(ch('q')).is_empty(), "asks first");
+    assert!(render(&app).contains("unsaved generations"));
+    assert!(app.handle(press(KeyCode::Esc)).is_empty(), "stays");
+    app.handle(ch('q'));
+    assert_eq!(app.handle(ch('n')), vec![Effect::Discard, Effect::Quit]);
+    app.handle(ch('q'));
+    assert_eq!(app.handle(ch('y')), vec![Effect::Quit]);
+    let ctrl_c = || Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL));
+    assert!(app.handle(ctrl_c()).is_empty());
+    assert_eq!(app.handle(ctrl_c()), vec![Effect::Quit], "twice forces");
+    app.handle(Event::Saved {
+        run: 0,
+        generation: 5,
+        result: Ok(()),
+    });
+    assert_eq!(app.handle(ch('q')), vec![Effect::Quit], "all saved");
+    app.handle(report_without(6, &[]));
+    assert!(app.handle(ch('r')).is_empty());
+    assert_eq!(
+        app.handle(ch('y')),
+        vec![Effect::StartRun { run: 1, seed: 8 }]
+    );
+    assert_eq!(app.run_dir, Some(PathBuf::from("runs/x-r1")));
+}

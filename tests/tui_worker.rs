@@ -7,7 +7,7 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use servopt::moo::Config;
-use servopt::tui::worker::{thin, Optimizer};
+use servopt::tui::worker::{thin, Optimizer, Persist};
 use servopt::tui::Event;
 
 fn small_config(generations: usize) -> Config {
@@ -86,4 +86,120 @@ fn thinning_keeps_the_ends_and_at_most_about_max_samples() {
     assert_eq!(again.t.last(), t.last());
     assert!(again.t.len() <= 11);
     assert_eq!(again.joints[0].e.len(), again.t.len());
+}
+
+/// Reports until one of generation `at` or later; the last report and whether it was saved.
+fn until_generation(rx: &mpsc::Receiver<Event>, at: usize) -> servopt::moo::GenerationReport {
+    loop {
+        match rx.recv_timeout(PATIENCE).expect("the worker reports") {
+            Event::Report { report, .. } if report.generation >= at => return *report,
+            Event::RunEnded { error, .. } => panic!("the run ended: {error:?}"),
+            _ => {}
+        }
+    }
+}
+
+/// Explore, pin, quit; then resume: the same front, the same pins, the whole history.
+#[test]
+fn a_quit_run_resumes_with_its_front_and_pins() {
+    use servopt::design::run_dir::{self, Intent, RunDir};
+    use servopt::tui::pins;
+    use std::sync::Arc;
+
+    let loaded = tui_common::loaded();
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let path = tmp.path().join("run");
+    let dir = Arc::new(RunDir::open(&path, Intent::New).expect("a run directory"));
+    let (tx, rx) = mpsc::channel();
+    let persist = Persist {
+        resume: None,
+        dir: Some(dir.clone()),
+    };
+    let optimizer =
+        Optimizer::spawn_with(loaded.clone(), small_config(1000), 0, tx, persist).expect("spawns");
+    let mut app = tui_common::app(120, 40);
+    app.run_dir = Some(path.clone());
+    let report = until_generation(&rx, 3);
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(report.clone()),
+    });
+    // Pin the knee and S1, as a user would, and save the pins as the shell does.
+    let mut saved_pins = None;
+    for key in ['n', 'b', 's', 'b'] {
+        for effect in app.handle(tui_common::ch(key)) {
+            if let servopt::tui::Effect::SavePins(text) = effect {
+                saved_pins = Some(text);
+            }
+        }
+    }
+    let text = saved_pins.expect("pinning saves the pins");
+    dir.write(run_dir::PINS, text.as_bytes())
+        .expect("writes pins");
+    optimizer.stop();
+    let (mut last, mut saved) = (Some(report), None);
+    while let Ok(event) = rx.try_recv() {
+        match event {
+            Event::Report { report, .. } => last = Some(*report),
+            Event::Saved {
+                generation, result, ..
+            } => {
+                assert_eq!(result, Ok(()));
+                saved = Some(generation);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+    let last = last.expect("a last report");
+    assert_eq!(
+        saved,
+        Some(last.generation),
+        "saved as last shown, on the way out"
+    );
+    drop(dir);
+    assert!(
+        !path.join(run_dir::LOCK).exists(),
+        "the lock goes with the run"
+    );
+
+    // --resume: the directory, its checkpoint and its pins.
+    let dir = Arc::new(RunDir::open(&path, Intent::Resume).expect("resumable"));
+    let cp = run_dir::load_checkpoint(&path).expect("a checkpoint");
+    assert_eq!(
+        cp.history.len(),
+        last.generation + 1,
+        "every generation from 0"
+    );
+    let text = std::fs::read_to_string(path.join(run_dir::PINS)).expect("pins.toml");
+    let pins = pins::from_toml(&text, "pins.toml", &loaded).expect("pins load");
+    assert_eq!(pins, app.pins, "the same pins, with their data");
+    assert_eq!(pins.len(), 2);
+    let (tx, rx) = mpsc::channel();
+    let persist = Persist {
+        resume: Some(Box::new(cp)),
+        dir: Some(dir),
+    };
+    let resumed =
+        Optimizer::spawn_with(loaded, small_config(1000), 1, tx, persist).expect("spawns");
+    resumed.pause();
+    let mut history = None;
+    let first = loop {
+        match rx.recv_timeout(PATIENCE).expect("reports") {
+            Event::History { hypervolume, .. } => history = Some(hypervolume),
+            Event::Report { report, .. } => break *report,
+            other => panic!("unexpected {other:?}"),
+        }
+    };
+    resumed.stop();
+    assert_eq!(first.generation, last.generation);
+    assert_eq!(first.front, last.front, "the same front, ids included");
+    assert_eq!(history.map(|h| h.len()), Some(last.generation + 1));
+    let front = std::fs::read_to_string(path.join(run_dir::FRONT_TOML)).expect("front.toml");
+    for d in &last.front {
+        assert!(
+            front.contains(&format!("id = \"e{}\"", d.id)),
+            "e{} in front.toml",
+            d.id
+        );
+    }
 }

@@ -1,14 +1,18 @@
 //! `servopt explore`: the live terminal Pareto explorer.
 
 use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::ValueEnum;
 
 use super::ScenarioArgs;
 use crate::design::problem::{engine_config, Overrides};
+use crate::design::run_dir::{self, Intent, RunDir};
 use crate::moo::Config;
-use crate::scenario::Scenario;
+use crate::scenario::{Loaded, Scenario};
+use crate::tui::app::Browse;
+use crate::tui::pins::{self, Pin};
 use crate::tui::{self, Options, Settings, Theme};
 
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -24,6 +28,22 @@ pub struct Args {
     /// Worker threads; all cores when omitted.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Run directory to save the run in (checkpoint, front, history, pins); a new
+    /// runs/explore-<UTC time> when omitted.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["resume", "front"])]
+    pub out: Option<PathBuf>,
+    /// Replace the earlier run in --out.
+    #[arg(long)]
+    pub force: bool,
+    /// Continue the run saved in DIR, with its pins.
+    #[arg(long, value_name = "DIR", conflicts_with = "front")]
+    pub resume: Option<PathBuf>,
+    /// Browse the run saved in DIR (by `optimize --out` or the explorer) without searching.
+    #[arg(long, value_name = "DIR")]
+    pub front: Option<PathBuf>,
+    /// With --front: reload the run each time its writer saves it.
+    #[arg(long, requires = "front")]
+    pub follow: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ValueEnum)]
@@ -39,8 +59,9 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         anyhow::bail!("the explorer needs a terminal; use `servopt optimize` for headless runs");
     }
     let loaded = args.scenario.load()?;
-    let config = config(&loaded.scenario, args);
-    let options = Options {
+    let mut settings = launch(&loaded, args)?;
+    let config = settings.config.clone();
+    settings.options = Options {
         marker: args.marker.symbol(),
         theme: Theme::from_env(),
         seed: config.seed,
@@ -49,19 +70,121 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         size: ratatui::crossterm::terminal::size().unwrap_or((80, 24)),
         mouse: true,
     };
-    tui::run(loaded, Settings { options, config })?;
+    let dir = settings
+        .dir
+        .as_ref()
+        .map(|d| d.path().display().to_string());
+    tui::run(loaded, settings)?;
+    if let Some(dir) = dir {
+        eprintln!("the run is saved in {dir}; `servopt explore --resume {dir}` continues it");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
+/// What the explorer starts with: a new run, a resumed one or a browsed one. The run
+/// directory is taken here, before the terminal is, so that a refusal prints plainly.
+fn launch(loaded: &Loaded, args: &Args) -> anyhow::Result<Settings> {
+    let mut settings = Settings {
+        options: placeholder_options(),
+        config: config(&loaded.scenario, args, None),
+        dir: None,
+        resume: None,
+        pins: Vec::new(),
+        browse: None,
+    };
+    if let Some(dir) = &args.front {
+        settings.pins = read_pins(dir, loaded)?;
+        settings.browse = Some(Browse {
+            dir: dir.clone(),
+            follow: args.follow,
+        });
+    } else if let Some(dir) = &args.resume {
+        let run_dir = RunDir::open(dir, Intent::Resume)?;
+        let cp = run_dir::load_checkpoint(dir)?;
+        settings.config = config(&loaded.scenario, args, Some(&cp.config));
+        settings.pins = read_pins(dir, loaded)?;
+        settings.resume = Some(cp);
+        settings.dir = Some(run_dir);
+    } else {
+        let out = args.out.clone().unwrap_or_else(default_dir);
+        let intent = if args.force {
+            Intent::Force
+        } else {
+            Intent::New
+        };
+        settings.dir = Some(RunDir::open(&out, intent)?);
+    }
+    Ok(settings)
+}
+
+fn placeholder_options() -> Options {
+    Options {
+        marker: ratatui::symbols::Marker::Braille,
+        theme: Theme { color: false },
+        seed: 0,
+        generations: 0,
+        population: 0,
+        size: (80, 24),
+        mouse: false,
+    }
+}
+
+/// The pins saved in a run directory; none when it has no pins.toml.
+pub fn read_pins(dir: &Path, loaded: &Loaded) -> anyhow::Result<Vec<Pin>> {
+    let path = dir.join(run_dir::PINS);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => Ok(pins::from_toml(&text, &path.display().to_string(), loaded)
+            .map_err(anyhow::Error::msg)?),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
+        Err(e) => Err(anyhow::anyhow!("{}: {e}", path.display())),
+    }
+}
+
+/// `runs/explore-<UTC date>-<time>` under the working directory.
+fn default_dir() -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    PathBuf::from("runs").join(format!("explore-{}", utc_stamp(secs)))
+}
+
+/// `YYYYMMDD-HHMMSS` in UTC for seconds since the Unix epoch (Howard Hinnant's
+/// days-to-civil algorithm).
+pub fn utc_stamp(secs: u64) -> String {
+    let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    let (h, m, s) = (rest / 3600, rest / 60 % 60, rest % 60);
+    format!("{year:04}{month:02}{day:02}-{h:02}{m:02}{s:02}")
+}
+
 /// The run settings: the scenario's `[optimizer]` table, with the command line's seed and
-/// thread count over it.
-pub fn config(scenario: &Scenario, args: &Args) -> Config {
+/// thread count over it; a resumed run keeps its own seed and population.
+pub fn config(scenario: &Scenario, args: &Args, resumed: Option<&Config>) -> Config {
     let overrides = Overrides {
-        seed: args.seed,
+        seed: resumed.map(|c| c.seed).or(args.seed),
         threads: args.threads,
+        population: resumed.map(|c| c.population),
         ..Overrides::default()
     };
     engine_config(scenario, overrides)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_stamps_read_as_calendar_time() {
+        assert_eq!(super::utc_stamp(0), "19700101-000000");
+        assert_eq!(super::utc_stamp(951_782_400), "20000229-000000");
+        assert_eq!(super::utc_stamp(1_781_654_399), "20260616-235959");
+    }
 }
 
 impl Marker {

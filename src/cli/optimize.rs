@@ -12,11 +12,11 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::ScenarioArgs;
-use crate::design::front::{HistoryRow, RunInfo};
+use crate::design::front::RunInfo;
 use crate::design::problem::{engine_config, DesignProblem, Overrides};
 use crate::design::run_dir::{self, Intent, RunDir};
 use crate::design::Evaluator;
-use crate::moo::{Checkpoint, GenerationReport, Nsga2};
+use crate::moo::{GenerationReport, Nsga2};
 use crate::sim::Mode;
 
 #[derive(Debug, Clone, clap::Args)]
@@ -61,7 +61,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let config = engine_config(scenario, overrides);
     let run_dir = RunDir::open(&args.out, intent(args))?;
     let mut engine = match &args.resume {
-        Some(dir) => Nsga2::resume(&problem, config.clone(), load_checkpoint(dir)?)?,
+        Some(dir) => Nsga2::resume(&problem, config.clone(), run_dir::load_checkpoint(dir)?)?,
         None => Nsga2::new(&problem, config.clone())?,
     };
     let cancel = Arc::new(AtomicBool::new(false));
@@ -123,18 +123,6 @@ fn same_dir(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// The checkpoint of a run directory, with its history. A checkpoint from before the
-/// history was kept in it takes the history from `history.csv`, up to its generation.
-pub fn load_checkpoint(dir: &Path) -> anyhow::Result<Checkpoint> {
-    let mut cp = Checkpoint::load(&dir.join(run_dir::CHECKPOINT))
-        .with_context(|| format!("resuming from {}", dir.display()))?;
-    if cp.history.is_empty() {
-        cp.history = read_history(&dir.join(run_dir::HISTORY));
-        cp.history.retain(|r| r.generation <= cp.generation);
-    }
-    Ok(cp)
-}
-
 fn progress_bar(len: u64, pos: u64) -> ProgressBar {
     let bar = ProgressBar::new(len);
     let style = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] gen {pos}/{len}  {msg}")
@@ -152,14 +140,6 @@ fn status(r: &GenerationReport, elapsed: f64, evaluations: usize) -> String {
         format!("{} feasible", r.feasible)
     };
     format!("{rate:.0} eval/s  {feasible}  HV {:.4}", r.hypervolume)
-}
-
-/// The history so far, when resuming (a missing or unreadable file starts a new one).
-fn read_history(path: &Path) -> Vec<HistoryRow> {
-    let Ok(mut r) = csv::Reader::from_path(path) else {
-        return Vec::new();
-    };
-    r.deserialize().filter_map(Result::ok).collect()
 }
 
 fn say_summary(dir: &Path, r: &GenerationReport, cancelled: bool) {

@@ -166,11 +166,26 @@ impl Drop for RunDir {
     }
 }
 
-/// Loads the checkpoint of a run directory without taking it (to browse or watch a run).
-pub fn read_checkpoint(dir: &Path) -> anyhow::Result<Checkpoint> {
+/// The checkpoint of a run directory, with its history; reading needs no lock, so a run
+/// being written can be browsed. A checkpoint from before the history was kept in it takes
+/// the history from `history.csv`, up to its generation.
+pub fn load_checkpoint(dir: &Path) -> anyhow::Result<Checkpoint> {
     use anyhow::Context;
-    let path = dir.join(CHECKPOINT);
-    Checkpoint::load(&path).with_context(|| format!("reading the run in {}", dir.display()))
+    let mut cp = Checkpoint::load(&dir.join(CHECKPOINT))
+        .with_context(|| format!("reading the run in {}", dir.display()))?;
+    if cp.history.is_empty() {
+        cp.history = read_history(&dir.join(HISTORY));
+        cp.history.retain(|r| r.generation <= cp.generation);
+    }
+    Ok(cp)
+}
+
+/// The rows of a `history.csv` (none when it is missing or unreadable).
+fn read_history(path: &Path) -> Vec<crate::moo::Progress> {
+    let Ok(mut r) = csv::Reader::from_path(path) else {
+        return Vec::new();
+    };
+    r.deserialize().filter_map(Result::ok).collect()
 }
 
 fn take_lock(dir: &Path) -> Result<PathBuf, RunDirError> {

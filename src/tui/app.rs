@@ -18,6 +18,7 @@ use crate::scenario::Loaded;
 use super::event::{Effect, Event, ExportError, Simulation, Target};
 use super::front::{Column, Entry, Filter, Front, Sort};
 use super::layout::{self, PROJECTIONS};
+use super::pins::{self, Pin};
 use super::theme::Theme;
 
 /// Interval of [`Event::Tick`] while something is in progress, seconds.
@@ -130,6 +131,23 @@ pub struct Prompt {
     pub confirm_overwrite: bool,
 }
 
+/// A question the status line asks before acting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Confirm {
+    /// Quit with generations not yet saved.
+    Quit,
+    /// Start a new run with generations of this one not yet saved.
+    Restart,
+}
+
+/// A finished or running run read from its directory instead of searched here.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Browse {
+    pub dir: PathBuf,
+    /// Reloaded as its writer saves it.
+    pub follow: bool,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Message {
     pub error: bool,
@@ -161,6 +179,17 @@ pub struct App {
     pub prompt: Option<Prompt>,
     pub help: bool,
     pub message: Option<Message>,
+    pub pins: Vec<Pin>,
+    /// The pins list (`B`) is open, with this pin selected.
+    pub pin_list: Option<usize>,
+    pub confirm: Option<Confirm>,
+    /// Where the run is saved, when it is.
+    pub run_dir: Option<PathBuf>,
+    /// The directory of the first run; restarted runs go to siblings ([`run_dir_for`]).
+    pub run_dir_base: Option<PathBuf>,
+    /// The last generation of this run saved to `run_dir`.
+    pub saved: Option<usize>,
+    pub browse: Option<Browse>,
     /// Where `~` in the export prompt points.
     pub home: Option<PathBuf>,
     next_request: u64,
@@ -193,17 +222,35 @@ impl App {
             prompt: None,
             help: false,
             message: None,
+            pins: Vec::new(),
+            pin_list: None,
+            confirm: None,
+            run_dir: None,
+            run_dir_base: None,
+            saved: None,
+            browse: None,
             home: std::env::var_os("HOME").map(PathBuf::from),
             next_request: 0,
         }
     }
 
-    /// The effects that open the explorer: the first run.
+    /// The effects that open the explorer: the first run, or watching the browsed one.
     pub fn start(&self) -> Vec<Effect> {
-        vec![Effect::StartRun {
-            run: self.run.id,
-            seed: self.run.seed,
-        }]
+        match &self.browse {
+            Some(_) => vec![Effect::Watch],
+            None => vec![Effect::StartRun {
+                run: self.run.id,
+                seed: self.run.seed,
+            }],
+        }
+    }
+
+    /// Generations of the search not yet in its run directory (none when nothing saves).
+    pub fn unsaved(&self) -> bool {
+        self.run_dir.is_some()
+            && self.browse.is_none()
+            && self.run.generation.is_some()
+            && self.saved != self.run.generation
     }
 
     pub fn n_joints(&self) -> usize {
@@ -268,6 +315,31 @@ impl App {
                 }
                 Vec::new()
             }
+            Event::History { run, hypervolume } => {
+                if run == self.run.id {
+                    self.run.hypervolume = hypervolume;
+                }
+                Vec::new()
+            }
+            Event::Saved {
+                run,
+                generation,
+                result,
+            } => {
+                if run == self.run.id {
+                    match result {
+                        Ok(()) => self.saved = Some(generation),
+                        Err(e) => self.message = Some(error(format!("saving the run failed: {e}"))),
+                    }
+                }
+                Vec::new()
+            }
+            Event::PinsSaved(result) => {
+                if let Err(e) = result {
+                    self.message = Some(error(format!("saving the pins failed: {e}")));
+                }
+                Vec::new()
+            }
             Event::Simulated { request, result } => {
                 self.on_simulated(request, result);
                 Vec::new()
@@ -303,6 +375,8 @@ impl App {
         r.generation = Some(report.generation);
         r.evaluations = report.evaluations;
         r.feasible = report.feasible;
+        // A resumed or reloaded run repeats generations its history already holds.
+        r.hypervolume.truncate(report.generation);
         r.hypervolume.push(report.hypervolume);
         if r.state == RunState::Starting {
             r.state = RunState::Running;
@@ -361,7 +435,11 @@ impl App {
     fn on_key(&mut self, key: KeyEvent) -> Vec<Effect> {
         let ctrl = key.modifiers.contains(KeyModifiers::CONTROL);
         if ctrl && key.code == KeyCode::Char('c') {
-            return vec![Effect::Quit];
+            // The second Ctrl-C forces the quit (saving, as a quit does).
+            if self.confirm.take() == Some(Confirm::Quit) {
+                return vec![Effect::Quit];
+            }
+            return self.quit();
         }
         // A message stays until the user does something else.
         self.message = None;
@@ -369,12 +447,19 @@ impl App {
             self.help = false;
             return Vec::new();
         }
+        if let Some(confirm) = self.confirm.take() {
+            return self.on_confirm_key(confirm, key.code);
+        }
         if self.prompt.is_some() {
             return self.on_prompt_key(key);
         }
+        if self.pin_list.is_some() {
+            return self.on_pin_list_key(key.code);
+        }
         match key.code {
             KeyCode::Char('?') => self.help = true,
-            KeyCode::Char('q') => return vec![Effect::Quit],
+            KeyCode::Char('q') => return self.quit(),
+            KeyCode::Char('B') => self.open_pin_list(),
             KeyCode::Char(' ') => return self.toggle_pause(),
             KeyCode::Char('r') => return self.restart(),
             KeyCode::Char('m') => {
@@ -392,9 +477,38 @@ impl App {
         Vec::new()
     }
 
+    fn quit(&mut self) -> Vec<Effect> {
+        if self.unsaved() {
+            self.confirm = Some(Confirm::Quit);
+            Vec::new()
+        } else {
+            vec![Effect::Quit]
+        }
+    }
+
+    /// y saves and goes on, n goes on without saving, anything else stays.
+    fn on_confirm_key(&mut self, confirm: Confirm, code: KeyCode) -> Vec<Effect> {
+        let save = match code {
+            KeyCode::Char('y') => true,
+            KeyCode::Char('n') => false,
+            _ => return Vec::new(),
+        };
+        let mut effects = if save {
+            Vec::new()
+        } else {
+            vec![Effect::Discard]
+        };
+        match confirm {
+            Confirm::Quit => effects.push(Effect::Quit),
+            Confirm::Restart => effects.extend(self.restart_now()),
+        }
+        effects
+    }
+
     fn on_front_key(&mut self, code: KeyCode) -> Vec<Effect> {
         let plot = self.front_focus.checked_sub(1).map(|p| PROJECTIONS[p]);
         match (code, plot) {
+            (KeyCode::Char('b'), _) => return self.toggle_pin(),
             (KeyCode::Up | KeyCode::Char('k'), None) => self.move_row(-1),
             (KeyCode::Down | KeyCode::Char('j'), None) => self.move_row(1),
             (KeyCode::PageUp, _) => self.move_row(-(PAGE as isize)),
@@ -531,7 +645,101 @@ impl App {
         vec![Effect::Simulate { request, design }]
     }
 
+    /// Pins the selected design, or unpins it.
+    fn toggle_pin(&mut self) -> Vec<Effect> {
+        let Some(sel) = &self.selection else {
+            return Vec::new();
+        };
+        let id = sel.entry.id;
+        if let Some(k) = self.pins.iter().position(|p| p.number() == id) {
+            self.pins.remove(k);
+            self.message = Some(info(format!("unpinned {}", id_label(id))));
+        } else {
+            let pin = Pin::new(&sel.entry, sel.generation, &self.loaded);
+            self.pins.push(pin);
+            self.message = Some(info(format!("pinned {} · B lists the pins", id_label(id))));
+        }
+        self.save_pins()
+    }
+
+    fn save_pins(&self) -> Vec<Effect> {
+        match (&self.run_dir, &self.browse) {
+            (Some(_), None) => vec![Effect::SavePins(pins::to_toml(&self.pins))],
+            _ => Vec::new(),
+        }
+    }
+
+    pub fn is_pinned(&self, id: u64) -> bool {
+        self.pins.iter().any(|p| p.number() == id)
+    }
+
+    fn open_pin_list(&mut self) {
+        if self.pins.is_empty() {
+            self.message = Some(info("no pins yet: b pins the selected design".into()));
+        } else {
+            self.pin_list = Some(0);
+        }
+    }
+
+    /// The pins list: move, select (Enter), open (o), unpin (b or d), close (Esc or B).
+    fn on_pin_list_key(&mut self, code: KeyCode) -> Vec<Effect> {
+        let Some(at) = self.pin_list else {
+            return Vec::new();
+        };
+        let last = self.pins.len().saturating_sub(1);
+        match code {
+            KeyCode::Esc | KeyCode::Char('B') | KeyCode::Char('q') => self.pin_list = None,
+            KeyCode::Up | KeyCode::Char('k') => self.pin_list = Some(at.saturating_sub(1)),
+            KeyCode::Down | KeyCode::Char('j') => self.pin_list = Some((at + 1).min(last)),
+            KeyCode::Enter | KeyCode::Char('o') => {
+                let Some(id) = self.pins.get(at).map(|p| p.id.clone()) else {
+                    return Vec::new();
+                };
+                self.select_pin(at);
+                self.pin_list = None;
+                self.message = Some(info(format!("selected {id}")));
+                if code == KeyCode::Char('o') {
+                    self.view = View::Front;
+                    return self.open_design();
+                }
+            }
+            KeyCode::Char('b') | KeyCode::Char('d') | KeyCode::Delete => {
+                if at < self.pins.len() {
+                    let pin = self.pins.remove(at);
+                    self.message = Some(info(format!("unpinned {}", pin.id)));
+                }
+                self.pin_list = (!self.pins.is_empty()).then(|| at.min(self.pins.len() - 1));
+                return self.save_pins();
+            }
+            _ => {}
+        }
+        Vec::new()
+    }
+
+    /// Selects a pin: its current front data when it is on the front, else its own.
+    fn select_pin(&mut self, k: usize) {
+        let pin = &self.pins[k];
+        let on_front = self.front.as_ref().and_then(|f| f.find(pin.number()));
+        match on_front {
+            Some(i) => self.select(i),
+            None => {
+                let since = self.front.as_ref().map(|f| f.generation);
+                self.selection = Some(Selection {
+                    entry: pin.entry.clone(),
+                    generation: pin.generation,
+                    off_since: since.filter(|&g| g > pin.generation),
+                });
+            }
+        }
+    }
+
     fn toggle_pause(&mut self) -> Vec<Effect> {
+        if self.browse.is_some() {
+            self.message = Some(info(
+                "browsing a saved run: there is no search to pause".into(),
+            ));
+            return Vec::new();
+        }
         match self.run.state {
             RunState::Starting | RunState::Running => {
                 self.run.state = RunState::Paused;
@@ -552,8 +760,27 @@ impl App {
         }
     }
 
-    /// A new run with the next seed; the front view starts over, an open design stays.
+    /// A new run with the next seed, after asking when this one has unsaved generations.
     fn restart(&mut self) -> Vec<Effect> {
+        if self.browse.is_some() {
+            self.message = Some(info(
+                "browsing a saved run: there is no search to restart".into(),
+            ));
+            return Vec::new();
+        }
+        if self.unsaved() {
+            self.confirm = Some(Confirm::Restart);
+            return Vec::new();
+        }
+        self.restart_now()
+    }
+
+    /// The front view starts over, an open design and the pins stay.
+    fn restart_now(&mut self) -> Vec<Effect> {
+        self.saved = None;
+        if let Some(base) = &self.run_dir_base {
+            self.run_dir = Some(run_dir_for(base, self.run.id + 1));
+        }
         self.run = Run::new(self.run.id + 1, self.run.seed.wrapping_add(1));
         self.front = None;
         self.selection = None;
@@ -693,6 +920,17 @@ impl App {
             .copied()
             .min_by(|&i, &j| distance(i).total_cmp(&distance(j)))
     }
+}
+
+/// The directory of run `run` of an explorer session whose first run writes to `base`:
+/// `base` itself, then `base-r1`, `base-r2`, ... for the runs `r` starts.
+pub fn run_dir_for(base: &std::path::Path, run: u64) -> PathBuf {
+    if run == 0 {
+        return base.to_path_buf();
+    }
+    let mut name = base.as_os_str().to_owned();
+    name.push(format!("-r{run}"));
+    PathBuf::from(name)
 }
 
 /// `~` or `~/...` under the home directory; any other path as typed.

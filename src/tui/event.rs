@@ -22,6 +22,19 @@ pub enum Event {
         run: u64,
         report: Box<GenerationReport>,
     },
+    /// The hypervolume of every generation of run `run` so far (a resumed or browsed run).
+    History {
+        run: u64,
+        hypervolume: Vec<f64>,
+    },
+    /// Run `run` was saved to its directory as of `generation`, or failed to be.
+    Saved {
+        run: u64,
+        generation: usize,
+        result: Result<(), String>,
+    },
+    /// The pins were written to the run directory, or failed to be.
+    PinsSaved(Result<(), String>),
     /// Run `run` stopped: reached its last generation, or failed with the message.
     RunEnded {
         run: u64,
@@ -86,5 +99,12 @@ pub enum Effect {
         overwrite: bool,
     },
     MouseCapture(bool),
+    /// Write `pins.toml` (this text) into the run directory.
+    SavePins(String),
+    /// The run under way is not to be saved when it stops (before `Quit` or `StartRun`).
+    Discard,
+    /// Load the browsed run directory, and reload it as it changes when following it.
+    Watch,
+    /// Stop everything, saving the run under way unless discarded, and leave.
     Quit,
 }

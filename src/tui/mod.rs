@@ -10,6 +10,7 @@ pub mod app;
 pub mod event;
 pub mod front;
 pub mod layout;
+pub mod pins;
 pub mod render;
 pub mod shell;
 pub mod theme;

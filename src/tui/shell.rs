@@ -2,6 +2,7 @@
 //! signals and worker results into one channel, and carries out the app's effects.
 
 use std::io::{self, Stdout};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
@@ -18,13 +19,15 @@ use ratatui::Terminal;
 use signal_hook::consts::{SIGHUP, SIGTERM};
 use signal_hook::iterator::Signals;
 
-use crate::moo::Config;
+use crate::design::run_dir::{Intent, RunDir, RunDirError, PINS};
+use crate::moo::{Checkpoint, Config};
 use crate::scenario::Loaded;
 
-use super::app::{App, Options, TICK_SECONDS};
+use super::app::{run_dir_for, App, Browse, Options, TICK_SECONDS};
 use super::event::{Effect, Event};
+use super::pins::Pin;
 use super::render;
-use super::worker::{self, Optimizer};
+use super::worker::{self, Optimizer, Persist};
 
 /// How often the input thread looks up from waiting to check that it should go on.
 const INPUT_POLL: Duration = Duration::from_millis(100);
@@ -34,6 +37,15 @@ pub struct Settings {
     pub options: Options,
     /// The run settings; each run replaces the seed.
     pub config: Config,
+    /// Where the first run is saved (taken, so locked, by the caller); runs that `r` starts
+    /// go to sibling directories (see [`super::app::run_dir_for`]).
+    pub dir: Option<RunDir>,
+    /// The first run continues this checkpoint.
+    pub resume: Option<Checkpoint>,
+    /// Pins saved with the resumed run.
+    pub pins: Vec<Pin>,
+    /// Browse a saved run instead of searching.
+    pub browse: Option<Browse>,
 }
 
 type Term = Terminal<CrosstermBackend<Stdout>>;
@@ -50,6 +62,11 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
     let signal_handle = signals.handle();
     let signal_thread = spawn_signals(signals, tx.clone())?;
     let mut app = App::new(loaded.clone(), settings.options);
+    app.pins = settings.pins;
+    app.browse = settings.browse;
+    app.run_dir = settings.dir.as_ref().map(|d| d.path().to_path_buf());
+    app.run_dir_base = app.run_dir.clone();
+    let watching = Arc::new(AtomicBool::new(false));
     let mut shell = Shell {
         loaded,
         config: settings.config,
@@ -57,6 +74,12 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
         optimizer: None,
         retired: Vec::new(),
         jobs: Vec::new(),
+        dir: settings.dir.map(Arc::new),
+        resume: settings.resume.map(Box::new),
+        base: app.run_dir_base.clone(),
+        browse: app.browse.clone(),
+        stop_watch: watching.clone(),
+        watcher: None,
     };
     let result = event_loop(&mut app, &mut shell, &mut terminal.0, &rx);
     shell.shutdown();
@@ -64,6 +87,10 @@ pub fn run(loaded: Loaded, settings: Settings) -> anyhow::Result<()> {
     // may never return. It holds nothing that needs cleaning up, and it stops polling at
     // the next timeout when the terminal is still there.
     stop_input.store(true, Ordering::SeqCst);
+    watching.store(true, Ordering::SeqCst);
+    if let Some(w) = shell.watcher.take() {
+        let _ = w.join();
+    }
     drop(input);
     signal_handle.close();
     let _ = signal_thread.join();
@@ -124,6 +151,15 @@ struct Shell {
     retired: Vec<Optimizer>,
     /// Simulations and exports under way.
     jobs: Vec<JoinHandle<()>>,
+    /// Where the current run is saved.
+    dir: Option<Arc<RunDir>>,
+    /// The checkpoint the first run continues, until it starts.
+    resume: Option<Box<Checkpoint>>,
+    /// The first run's directory, which names the later runs'.
+    base: Option<PathBuf>,
+    browse: Option<Browse>,
+    stop_watch: Arc<AtomicBool>,
+    watcher: Option<JoinHandle<()>>,
 }
 
 impl Shell {
@@ -152,12 +188,45 @@ impl Shell {
                     seed,
                     ..self.config.clone()
                 };
-                self.optimizer = Some(Optimizer::spawn(
+                if run > 0 {
+                    self.dir = match self.next_dir(run) {
+                        Ok(dir) => dir,
+                        Err(e) => {
+                            let error = Some(format!("cannot start run {run}: {e}"));
+                            let _ = self.tx.send(Event::RunEnded { run, error });
+                            return Ok(false);
+                        }
+                    };
+                }
+                let persist = Persist {
+                    resume: self.resume.take(),
+                    dir: self.dir.clone(),
+                };
+                self.optimizer = Some(Optimizer::spawn_with(
                     self.loaded.clone(),
                     config,
                     run,
                     self.tx.clone(),
+                    persist,
                 )?);
+            }
+            Effect::Discard => self.optimizer.iter().for_each(Optimizer::discard),
+            Effect::SavePins(text) => {
+                if let Some(dir) = &self.dir {
+                    let result = dir.write(PINS, text.as_bytes()).map_err(|e| e.to_string());
+                    let _ = self.tx.send(Event::PinsSaved(result));
+                }
+            }
+            Effect::Watch => {
+                if let (Some(b), None) = (&self.browse, &self.watcher) {
+                    self.watcher = Some(worker::watch(
+                        self.loaded.clone(),
+                        b.dir.clone(),
+                        b.follow,
+                        self.tx.clone(),
+                        self.stop_watch.clone(),
+                    )?);
+                }
             }
             Effect::Pause => self.optimizer.iter().for_each(Optimizer::pause),
             Effect::Resume => self.optimizer.iter().for_each(Optimizer::resume),
@@ -191,6 +260,17 @@ impl Shell {
             Effect::Quit => return Ok(true),
         }
         Ok(false)
+    }
+
+    /// The directory of run `run`, a new one beside the first run's.
+    fn next_dir(&self, run: u64) -> Result<Option<Arc<RunDir>>, RunDirError> {
+        match &self.base {
+            Some(base) => Ok(Some(Arc::new(RunDir::open(
+                &run_dir_for(base, run),
+                Intent::New,
+            )?))),
+            None => Ok(None),
+        }
     }
 
     /// Runs `work` on its own thread and sends what it returns.

@@ -2,17 +2,20 @@
 //! through the UI's one event channel; this is the only part of the explorer that evaluates
 //! designs.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::Arc;
 use std::thread::{self, JoinHandle};
+use std::time::Instant;
 
 use crate::design::file::{DesignFile, Provenance};
 use crate::design::front::id_label;
+use crate::design::front::RunInfo;
 use crate::design::problem::DesignProblem;
+use crate::design::run_dir::RunDir;
 use crate::design::{Design, Evaluator, Outcome};
-use crate::moo::{Config, Nsga2};
+use crate::moo::{Checkpoint, Config, GenerationReport, Nsga2, Progress};
 use crate::scenario::Loaded;
 use crate::sim::trace::{JointSeries, Trace};
 use crate::sim::Mode;
@@ -22,10 +25,31 @@ use super::event::{Event, ExportError, Simulation, Target};
 /// Samples per signal kept for drawing: a few per column of the widest plot.
 pub const PLOT_SAMPLES: usize = 600;
 
+/// Generations between saves of the run directory.
+pub const SAVE_EVERY: usize = 10;
+
+/// Where a run starts from and where it is saved.
+#[derive(Default)]
+pub struct Persist {
+    /// Continue this checkpoint instead of starting afresh.
+    pub resume: Option<Box<Checkpoint>>,
+    /// Save the run here every [`SAVE_EVERY`] generations, at its end and when stopped
+    /// (unless discarded).
+    pub dir: Option<Arc<RunDir>>,
+}
+
+/// The flags through which the UI steers a run.
+#[derive(Default)]
+struct Flags {
+    cancel: AtomicBool,
+    paused: AtomicBool,
+    /// Cleared by [`Optimizer::discard`]: a stopped run is then not saved.
+    discard: AtomicBool,
+}
+
 /// The optimizer thread of one run. It owns its engine; the UI talks to it through flags.
 pub struct Optimizer {
-    cancel: Arc<AtomicBool>,
-    paused: Arc<AtomicBool>,
+    flags: Arc<Flags>,
     thread: JoinHandle<()>,
 }
 
@@ -36,39 +60,49 @@ impl Optimizer {
         run: u64,
         tx: Sender<Event>,
     ) -> std::io::Result<Self> {
-        let cancel = Arc::new(AtomicBool::new(false));
-        let paused = Arc::new(AtomicBool::new(false));
-        let flags = (cancel.clone(), paused.clone());
+        Self::spawn_with(loaded, config, run, tx, Persist::default())
+    }
+
+    pub fn spawn_with(
+        loaded: Arc<Loaded>,
+        config: Config,
+        run: u64,
+        tx: Sender<Event>,
+        persist: Persist,
+    ) -> std::io::Result<Self> {
+        let flags = Arc::new(Flags::default());
+        let shared = flags.clone();
         let thread = thread::Builder::new()
             .name(format!("optimizer-{run}"))
             .spawn(move || {
-                let (cancel, paused) = flags;
-                let ended = optimize(&loaded, config, run, &tx, &cancel, &paused);
-                // A cancelled run says nothing: the UI has already moved on.
+                let ended = optimize(&loaded, config, run, &tx, &shared, persist);
+                // A cancelled run says nothing more: the UI has already moved on.
                 if let Some(error) = ended {
                     let _ = tx.send(Event::RunEnded { run, error });
                 }
             })?;
-        Ok(Optimizer {
-            cancel,
-            paused,
-            thread,
-        })
+        Ok(Optimizer { flags, thread })
+    }
+
+    /// The run, once stopped, is not saved.
+    pub fn discard(&self) {
+        self.flags.discard.store(true, Ordering::SeqCst);
     }
 
     /// Takes effect after the generation under way.
     pub fn pause(&self) {
-        self.paused.store(true, Ordering::SeqCst);
+        self.flags.paused.store(true, Ordering::SeqCst);
     }
 
     pub fn resume(&self) {
-        self.paused.store(false, Ordering::SeqCst);
+        self.flags.paused.store(false, Ordering::SeqCst);
         self.thread.thread().unpark();
     }
 
-    /// Asks the run to end after the generation under way, without waiting for it.
+    /// Asks the run to end, without waiting for it: the generation under way is abandoned
+    /// between two evaluations, and the run saved as its last complete generation left it.
     pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::SeqCst);
+        self.flags.cancel.store(true, Ordering::SeqCst);
         self.thread.thread().unpark();
     }
 
@@ -90,8 +124,8 @@ fn optimize(
     config: Config,
     run: u64,
     tx: &Sender<Event>,
-    cancel: &AtomicBool,
-    paused: &AtomicBool,
+    flags: &Flags,
+    persist: Persist,
 ) -> Option<Option<String>> {
     let evaluator = match Evaluator::new(&loaded.scenario, &loaded.catalog) {
         Ok(e) => e,
@@ -99,26 +133,97 @@ fn optimize(
     };
     let problem = DesignProblem::new(evaluator, Mode::Fast);
     let generations = config.generations;
-    let mut engine = match Nsga2::new(&problem, config) {
+    let started = Instant::now();
+    let engine = match persist.resume {
+        Some(cp) => Nsga2::resume(&problem, config, *cp),
+        None => Nsga2::new(&problem, config),
+    };
+    let mut engine = match engine {
         Ok(e) => e,
         Err(e) => return Some(Some(e.to_string())),
     };
+    let saver = Saver {
+        loaded,
+        problem: &problem,
+        dir: persist.dir.as_deref(),
+        run,
+        tx,
+        started,
+    };
+    if engine.generation() > 0 {
+        let _ = tx.send(history_event(run, engine.history()));
+    }
     let mut report = engine.report();
+    let (cancel, paused) = (&flags.cancel, &flags.paused);
     loop {
         let send = Event::Report {
             run,
-            report: Box::new(report),
+            report: Box::new(report.clone()),
         };
         if tx.send(send).is_err() || !wait_while_paused(paused, cancel) {
-            return None;
+            break;
         }
         if engine.generation() >= generations {
+            saver.save(&engine, &report);
             return Some(None);
         }
-        report = match engine.step() {
-            Ok(r) => r,
+        report = match engine.step_or_cancel(cancel) {
+            Ok(Some(r)) => r,
+            Ok(None) => break,
             Err(e) => return Some(Some(e.to_string())),
         };
+        if report.generation % SAVE_EVERY == 0 {
+            saver.save(&engine, &report);
+        }
+    }
+    if !flags.discard.load(Ordering::SeqCst) {
+        saver.save(&engine, &report);
+    }
+    None
+}
+
+/// The run's hypervolume history, for the status line's trend after a resume.
+pub fn history_event(run: u64, history: &[Progress]) -> Event {
+    Event::History {
+        run,
+        hypervolume: history.iter().map(|p| p.hypervolume).collect(),
+    }
+}
+
+/// Writes a run's directory and tells the UI how that went.
+struct Saver<'a> {
+    loaded: &'a Loaded,
+    problem: &'a DesignProblem<'a>,
+    dir: Option<&'a RunDir>,
+    run: u64,
+    tx: &'a Sender<Event>,
+    started: Instant,
+}
+
+impl Saver<'_> {
+    fn save(&self, engine: &Nsga2<'_, DesignProblem<'_>>, report: &GenerationReport) {
+        let Some(dir) = self.dir else { return };
+        let config = engine.config();
+        let info = RunInfo {
+            scenario: self.loaded.scenario.name.clone(),
+            scenario_hash: self.loaded.scenario.hash.clone(),
+            seed: config.seed,
+            population: config.population,
+            generations: report.generation,
+            evaluations: report.evaluations,
+            wall_time_s: self.started.elapsed().as_secs_f64(),
+            hypervolume: report.hypervolume,
+            no_feasible: report.no_feasible,
+        };
+        let result = dir
+            .save_checkpoint(&engine.checkpoint())
+            .and_then(|()| dir.save_front(&self.problem.evaluator, info, report))
+            .map_err(|e| e.to_string());
+        let _ = self.tx.send(Event::Saved {
+            run: self.run,
+            generation: report.generation,
+            result,
+        });
     }
 }
 
@@ -218,4 +323,81 @@ pub fn export(
     crate::util::write_atomic(path, file.to_toml().as_bytes())
         .map_err(|e| failed(e.to_string()))?;
     Ok(outcome)
+}
+
+/// How often a followed run directory is looked at.
+const FOLLOW_POLL: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Shows the run saved in `dir` as run 0: its history and last front, then, when
+/// following, again each time its checkpoint changes, until `stop`.
+pub fn watch(
+    loaded: Arc<Loaded>,
+    dir: PathBuf,
+    follow: bool,
+    tx: Sender<Event>,
+    stop: Arc<AtomicBool>,
+) -> std::io::Result<JoinHandle<()>> {
+    thread::Builder::new().name("watch".into()).spawn(move || {
+        let checkpoint = dir.join(crate::design::run_dir::CHECKPOINT);
+        let mut seen = None;
+        while !stop.load(Ordering::SeqCst) {
+            let stamp = std::fs::metadata(&checkpoint)
+                .and_then(|m| m.modified())
+                .ok();
+            if stamp.is_some() && stamp != seen {
+                seen = stamp;
+                let events = match load_saved(&loaded, &dir) {
+                    Ok(events) => events,
+                    Err(e) => vec![Event::RunEnded {
+                        run: 0,
+                        error: Some(format!("{e:#}")),
+                    }],
+                };
+                for event in events {
+                    if tx.send(event).is_err() {
+                        return;
+                    }
+                }
+            } else if stamp.is_none() && seen.is_none() && !follow {
+                let error = format!("{} has no saved run", dir.display());
+                let _ = tx.send(Event::RunEnded {
+                    run: 0,
+                    error: Some(error),
+                });
+                return;
+            }
+            if !follow && seen.is_some() {
+                return;
+            }
+            thread::sleep(FOLLOW_POLL);
+        }
+    })
+}
+
+/// The events that show a saved run: its history, its front, and whether it has ended.
+fn load_saved(loaded: &Loaded, dir: &Path) -> anyhow::Result<Vec<Event>> {
+    let cp = crate::design::run_dir::load_checkpoint(dir)?;
+    let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog)?;
+    let problem = DesignProblem::new(evaluator, Mode::Fast);
+    // One thread: nothing is evaluated, and a pool would be wasted.
+    let config = Config {
+        threads: 1,
+        ..cp.config.clone()
+    };
+    let finished = cp.generation >= cp.config.generations;
+    let engine = Nsga2::resume(&problem, config, cp)?;
+    let mut events = vec![
+        history_event(0, engine.history()),
+        Event::Report {
+            run: 0,
+            report: Box::new(engine.report()),
+        },
+    ];
+    if finished {
+        events.push(Event::RunEnded {
+            run: 0,
+            error: None,
+        });
+    }
+    Ok(events)
 }

@@ -30,6 +30,8 @@ pub const PICK_MARKS: [&str; 3] = ["1", "2", "K"];
 pub const SELECTED_MARK: &str = "◆";
 /// How an infeasible design is marked on the plots.
 pub const INFEASIBLE_MARK: &str = "×";
+/// How a pinned design is marked on the plots and in the table.
+pub const PIN_MARK: &str = "P";
 
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let l = layout::front(area, app.shown_plot);
@@ -145,6 +147,16 @@ fn scatter(frame: &mut Frame, app: &App, front: &Front, projection: usize, area:
         .zip(PICK_MARKS)
         .filter_map(|(i, mark)| Some((at(i?), mark, Role::Pick)))
         .collect();
+    // Pins where they are now, or where they were last when off the front; a pin the
+    // filter hides stays hidden.
+    for pin in &app.pins {
+        let entry = front
+            .find(pin.number())
+            .map_or(&pin.entry, |i| &front.entries[i]);
+        if front.filter.passes(entry) {
+            marks.push((point(&entry.objectives), PIN_MARK, Role::Focus));
+        }
+    }
     // Drawn last, so that the selection is never hidden under another mark; off the front
     // it is drawn where it was last.
     if let Some(e) = app.selected_entry() {
@@ -251,12 +263,15 @@ fn header(front: &Front) -> Row<'static> {
 fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
     let e = &front.entries[i];
     let p = front.picks;
-    let mark = [p.s1, p.s2, p.knee]
+    let mut mark = [p.s1, p.s2, p.knee]
         .iter()
         .zip(PICK_MARKS)
         .filter(|(pick, _)| **pick == Some(i))
         .map(|(_, m)| m)
         .collect::<String>();
+    if app.is_pinned(e.id) {
+        mark.insert_str(0, PIN_MARK);
+    }
     let last = if e.feasible {
         signed(e.worst_margin)
     } else {

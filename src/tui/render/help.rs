@@ -5,7 +5,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Clear, Paragraph, Wrap};
 use ratatui::Frame;
 
-use super::front::{INFEASIBLE_MARK, PICK_MARKS, SELECTED_MARK};
+use super::front::{INFEASIBLE_MARK, PICK_MARKS, PIN_MARK, SELECTED_MARK};
 use super::{pane, style};
 use crate::tui::app::App;
 use crate::tui::layout;
@@ -15,9 +15,12 @@ use crate::tui::theme::Role;
 pub const KEYS: &[(&str, &str)] = &[
     ("", "Anywhere"),
     ("?", "this help (any key closes it)"),
-    ("q  Ctrl-C", "quit (stops the optimizer cleanly)"),
+    (
+        "q  Ctrl-C",
+        "quit, saving the run (asks if unsaved; Ctrl-C twice forces)",
+    ),
     ("space", "pause / resume the optimizer"),
-    ("r", "restart the optimizer with the next seed"),
+    ("r", "restart with the next seed, in a new run directory"),
     (
         "e",
         "export the selected design as TOML (edit the path, Enter)",
@@ -31,7 +34,11 @@ pub const KEYS: &[(&str, &str)] = &[
     ),
     ("←→  h l", "plot: along its x axis"),
     ("PgUp PgDn g G", "table: page up / down, first / last row"),
-    ("1 2 3", "sort by f1 / f2 / f3 (again: reverse)"),
+    (
+        "1 2 3 4 i",
+        "sort by f1 / f2 / f3 / worst margin / id (again: reverse)",
+    ),
+    ("b  B", "pin or unpin the selected design / list the pins"),
     (
         "s  t  n",
         "select S1 (least energy) / S2 (least tracking) / knee",
@@ -62,8 +69,8 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     lines.push(Line::raw(""));
     lines.push(Line::styled(
         format!(
-            "Plots: {} S1, {} S2, {} knee (nearest the ideal point, objectives scaled 0..1), {} selected, {} infeasible",
-            PICK_MARKS[0], PICK_MARKS[1], PICK_MARKS[2], SELECTED_MARK, INFEASIBLE_MARK
+            "Plots: {} S1, {} S2, {} knee (nearest the ideal point, objectives scaled 0..1), {} selected, {} pinned, {} infeasible",
+            PICK_MARKS[0], PICK_MARKS[1], PICK_MARKS[2], SELECTED_MARK, PIN_MARK, INFEASIBLE_MARK
         ),
         style(app, Role::Dim),
     ));

@@ -32,6 +32,7 @@
 mod design;
 mod front;
 mod help;
+mod pins;
 mod status;
 
 use ratatui::style::Style;
@@ -48,6 +49,9 @@ pub fn draw(frame: &mut Frame, app: &App) {
     match app.view {
         View::Front => front::draw(frame, app, area),
         View::Design => design::draw(frame, app, area),
+    }
+    if app.pin_list.is_some() {
+        pins::draw(frame, app, area);
     }
     if app.help {
         help::draw(frame, app, area);

@@ -8,7 +8,8 @@ use ratatui::Frame;
 
 use super::{num, style};
 use crate::design::front::id_label;
-use crate::tui::app::{App, RunState, View};
+use crate::tui::app::{App, Confirm, RunState, View};
+use crate::tui::front::Filter;
 use crate::tui::theme::Role;
 
 /// Resolution of the sparkline's bars.
@@ -89,7 +90,10 @@ fn sparkline(app: &App, width: u16) -> Sparkline<'static> {
 /// The run state; while running without a feasible design, that is what it says instead.
 fn state_label(app: &App) -> Line<'static> {
     let no_feasible = app.front.as_ref().is_some_and(|f| f.no_feasible);
+    let browsing = app.browse.as_ref().map(|b| b.follow);
     let (text, role) = match app.run.state {
+        RunState::Running if browsing == Some(true) => ("following", Role::Good),
+        RunState::Running if browsing == Some(false) => ("browsing", Role::Title),
         RunState::Running if no_feasible => ("no feasible design yet", Role::Bad),
         RunState::Starting => ("starting", Role::Warn),
         RunState::Running => ("running", Role::Good),
@@ -101,6 +105,25 @@ fn state_label(app: &App) -> Line<'static> {
 }
 
 fn second_line(app: &App) -> Line<'static> {
+    if let Some(confirm) = app.confirm {
+        let what = match confirm {
+            Confirm::Quit => "quit",
+            Confirm::Restart => "restart",
+        };
+        let saved = match app.saved {
+            Some(g) => format!("saved at gen {g}"),
+            None => "not saved yet".into(),
+        };
+        return Line::from(vec![
+            Span::styled(
+                format!(" unsaved generations ({saved}): "),
+                style(app, Role::Warn),
+            ),
+            Span::raw(format!(
+                "y save and {what} · n {what} without saving · Esc stay"
+            )),
+        ]);
+    }
     if let Some(p) = app.prompt.as_ref().filter(|p| p.confirm_overwrite) {
         return Line::from(vec![
             Span::styled(
@@ -133,10 +156,23 @@ fn second_line(app: &App) -> Line<'static> {
             style(app, Role::Dim),
         ),
     ];
+    if !app.pins.is_empty() {
+        line.push(Span::styled(
+            format!(" · {} pins", app.pins.len()),
+            style(app, Role::Dim),
+        ));
+    }
+    if !app.filter.is_empty() {
+        line.push(Span::styled(
+            format!(" · filter {} (x clears)", filter_label(&app.filter)),
+            style(app, Role::Warn),
+        ));
+    }
     if let Some(sel) = app.selection.as_ref().filter(|_| app.view == View::Front) {
         let e = &sel.entry;
+        let pin = if app.is_pinned(e.id) { " pinned" } else { "" };
         line.push(Span::raw(format!(
-            " · {} ({}, {}, {})",
+            " ·{pin} {} ({}, {}, {})",
             id_label(e.id),
             num(e.objectives[0]),
             num(e.objectives[1]),
@@ -150,4 +186,18 @@ fn second_line(app: &App) -> Line<'static> {
         }
     }
     Line::from(line)
+}
+
+/// The filter as the status line shows it: `f1≤2e6 f3≤90 m≥0.05`.
+pub fn filter_label(f: &Filter) -> String {
+    let mut parts: Vec<String> = f
+        .max
+        .iter()
+        .enumerate()
+        .filter_map(|(k, cap)| cap.map(|c| format!("f{}≤{}", k + 1, num(c))))
+        .collect();
+    if let Some(m) = f.min_margin {
+        parts.push(format!("margin≥{}", num(m)));
+    }
+    parts.join(" ")
 }
