@@ -331,3 +331,39 @@ fn the_engine_can_move_to_a_worker_thread() {
     });
     assert!(matches!(generation, Ok(Ok(1))));
 }
+
+/// The hypervolume is normalized by bounds frozen at the first feasible front, so every
+/// generation's value is measured on the same scale, and a resumed run keeps them.
+#[test]
+fn hypervolume_bounds_are_fixed_for_the_run() {
+    use servopt::moo::{normalized_hypervolume, Checkpoint};
+    let problem = Zdt::standard(ZdtShape::Zdt1);
+    let mut engine = Nsga2::new(&problem, config(5, 1)).expect("valid setup");
+    let first = engine.report();
+    let bounds = engine
+        .hv_bounds()
+        .cloned()
+        .expect("ZDT1 is feasible from the start");
+    let points: Vec<&[f64]> = first
+        .front
+        .iter()
+        .map(|d| d.objectives.as_slice())
+        .collect();
+    assert_eq!(bounds, servopt::moo::front_bounds(&points, 2));
+    let mut values = vec![first.hypervolume];
+    for _ in 0..30 {
+        let r = engine.step().expect("step");
+        assert_eq!(engine.hv_bounds(), Some(&bounds), "frozen");
+        let points: Vec<&[f64]> = r.front.iter().map(|d| d.objectives.as_slice()).collect();
+        let expected = normalized_hypervolume(&points, Some(&bounds)).expect("volume");
+        assert_eq!(r.hypervolume, expected);
+        values.push(r.hypervolume);
+    }
+    // On one scale, progress shows: the last front covers far more than the first.
+    assert!(values[30] > 1.5 * values[0], "{values:?}");
+    let json = serde_json::to_string(&engine.checkpoint()).expect("serializes");
+    let cp: Checkpoint = serde_json::from_str(&json).expect("parses");
+    let resumed = Nsga2::resume(&problem, config(5, 1), cp).expect("resumes");
+    assert_eq!(resumed.hv_bounds(), Some(&bounds));
+    assert_eq!(resumed.report().hypervolume, values[30]);
+}

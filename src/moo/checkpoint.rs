@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::config::Config;
+use super::config::{Bounds, Config};
 use super::engine::{Individual, Progress};
 use super::error::MooError;
 use super::problem::{Problem, Variable};
@@ -35,6 +35,10 @@ pub struct Checkpoint {
     /// history. Empty in checkpoints written before it was kept.
     #[serde(default)]
     pub history: Vec<Progress>,
+    /// The run's hypervolume normalization once frozen (`Nsga2::hv_bounds`), so that a
+    /// resumed run's values compare with the earlier ones.
+    #[serde(default)]
+    pub hv_bounds: Option<Bounds>,
 }
 
 impl Checkpoint {

@@ -15,11 +15,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{setup_hash, Checkpoint, RngState};
+use super::config::Bounds;
 use super::config::Config;
 use super::encoding::Codec;
 use super::error::MooError;
 use super::fingerprint::{key, same_bits, KeySet};
-use super::hypervolume::normalized_volume;
+use super::hypervolume::{front_bounds, normalized_volume};
 use super::operators::{mutate, mutate_one, sbx};
 use super::problem::{Evaluation, Problem};
 use super::ranking::{rank, survivors, Ranking};
@@ -93,7 +94,8 @@ pub struct GenerationReport {
     /// The population's first non-dominated front, or up to [`LEAST_INFEASIBLE_SHOWN`]
     /// designs of lowest violation when `no_feasible`.
     pub front: Vec<Design>,
-    /// Exact hypervolume of the normalized front (see [`mod@super::hypervolume`]); 0 when
+    /// Exact hypervolume of the front normalized by the run's fixed bounds (see
+    /// [`Nsga2::hv_bounds`]), so that values compare across generations; 0 when
     /// `no_feasible`.
     pub hypervolume: f64,
     /// Wall time spent in the problem's `evaluate`, seconds.
@@ -161,6 +163,8 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     /// Every generation's progress, the initial population's first; kept in checkpoints, so
     /// that a resumed run has its whole history.
     history: Vec<Progress>,
+    /// The hypervolume's normalization, fixed for the run (see [`Nsga2::hv_bounds`]).
+    hv_bounds: Option<Bounds>,
     hash: String,
     eval_seconds: f64,
     engine_seconds: f64,
@@ -186,6 +190,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let never = AtomicBool::new(false);
         engine.population = engine.evaluate(children, &never)?.unwrap_or_default();
         engine.refresh_ranking();
+        engine.freeze_bounds();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
         let progress = Progress::of(&engine.report());
         engine.history.push(progress);
@@ -213,7 +218,11 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
         engine.history = checkpoint.history;
+        if engine.hv_bounds.is_none() {
+            engine.hv_bounds = checkpoint.hv_bounds;
+        }
         engine.refresh_ranking();
+        engine.freeze_bounds();
         Ok(engine)
     }
 
@@ -235,7 +244,6 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let hash = setup_hash(problem, &config)?;
         Ok(Self {
             problem,
-            config,
             codec,
             pool,
             rng,
@@ -244,6 +252,8 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             generation: 0,
             evaluations: 0,
             history: Vec::new(),
+            hv_bounds: config.hv_bounds.clone(),
+            config,
             hash,
             eval_seconds: 0.0,
             engine_seconds: 0.0,
@@ -275,6 +285,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         };
         self.survive(offspring);
         self.refresh_ranking();
+        self.freeze_bounds();
         self.generation += 1;
         self.engine_seconds = start.elapsed().as_secs_f64() - self.eval_seconds;
         let report = self.report();
@@ -296,6 +307,47 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             }
         }
         Ok(Stop::Completed)
+    }
+
+    /// The hypervolume's normalization: `config.hv_bounds` when given, else the ideal and
+    /// nadir of the first feasible front, frozen from then on (and saved in checkpoints).
+    /// Fixed bounds make the hypervolume of one generation comparable with another's; a
+    /// front renormalized by its own extremes would not be (its value can fall while the
+    /// front improves). Later fronts mostly lie inside the first feasible front's box, as
+    /// they dominate it; a part beyond the reference point (1.1 in normalized units) adds
+    /// nothing, as in any hypervolume with a fixed reference.
+    pub fn hv_bounds(&self) -> Option<&Bounds> {
+        self.hv_bounds.as_ref()
+    }
+
+    fn freeze_bounds(&mut self) {
+        if self.hv_bounds.is_some() {
+            return;
+        }
+        let m = self.problem.n_objectives();
+        let feasible: Vec<&[f64]> = self
+            .ranking
+            .fronts
+            .first()
+            .into_iter()
+            .flatten()
+            .map(|&i| &self.population[i].design)
+            .filter(|d| d.is_feasible())
+            .map(|d| d.objectives.as_slice())
+            .collect();
+        if feasible.is_empty() {
+            return;
+        }
+        let mut bounds = front_bounds(&feasible, m);
+        // A front of one design, or one flat in an objective, has no span to scale by: give
+        // that objective its own magnitude as span, so that later designs still fall inside.
+        for (lo, hi) in bounds.ideal.iter().zip(bounds.nadir.iter_mut()) {
+            let scale = lo.abs().max(1.0);
+            if *hi - *lo <= 1e-9 * scale {
+                *hi = *lo + scale;
+            }
+        }
+        self.hv_bounds = Some(bounds);
     }
 
     /// Every generation's progress so far, the initial population's first.
@@ -334,7 +386,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             let points: Vec<&[f64]> = front.iter().map(|d| d.objectives.as_slice()).collect();
             normalized_volume(
                 &points,
-                self.config.hv_bounds.as_ref(),
+                self.hv_bounds.as_ref(),
                 self.problem.n_objectives(),
             )
         };
@@ -361,6 +413,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             rng: RngState::save(&self.rng),
             population: self.population.clone(),
             history: self.history.clone(),
+            hv_bounds: self.hv_bounds.clone(),
         }
     }
 
