@@ -447,3 +447,73 @@ fn quit_and_restart_ask_when_generations_are_unsaved() {
     );
     assert_eq!(app.run_dir, Some(PathBuf::from("runs/x-r1")));
 }
+
+#[test]
+fn the_filter_caps_objectives_and_margins_and_one_key_clears_it() {
+    let mut app = front_app();
+    app.handle(ch('f'));
+    for c in "1e6".chars() {
+        app.handle(ch(c));
+    }
+    app.handle(press(KeyCode::Tab));
+    app.handle(press(KeyCode::Tab));
+    for c in "100".chars() {
+        app.handle(ch(c));
+    }
+    app.handle(press(KeyCode::Tab));
+    for c in "0.105".chars() {
+        app.handle(ch(c));
+    }
+    app.handle(press(KeyCode::Enter));
+    assert!(app.filter_dialog.is_none());
+    let front = app.front.as_ref().expect("a front");
+    assert!(!front.order.is_empty());
+    for (i, e) in front.entries.iter().enumerate() {
+        let passes = e.objectives[0] <= 1e6 && e.objectives[2] <= 100.0 && e.worst_margin >= 0.105;
+        assert_eq!(front.order.contains(&i), passes, "entry {i}");
+    }
+    assert!(render(&app).contains("designs pass the filter"));
+    app.handle(ch('s'));
+    let screen = render(&app);
+    assert!(
+        screen.contains("filter f1≤1.000e6 f3≤100.0 margin≥0.1050 (x clears)"),
+        "{screen}"
+    );
+    let s1 = app.selected_entry().expect("S1 among the shown");
+    assert!(s1.objectives[2] <= 100.0 && s1.worst_margin >= 0.105);
+    app.handle(ch('x'));
+    assert_eq!(app.front.as_ref().expect("a front").order.len(), 24);
+    // A bad number is refused in the dialog, which stays open.
+    app.handle(ch('f'));
+    app.handle(ch('z'));
+    app.handle(press(KeyCode::Enter));
+    let dialog = app.filter_dialog.as_ref().expect("still open");
+    assert!(dialog
+        .error
+        .as_ref()
+        .is_some_and(|e| e.contains("not a number")));
+}
+
+#[test]
+fn the_table_sorts_by_id_and_worst_margin() {
+    let mut app = front_app();
+    app.handle(ch('i'));
+    app.handle(ch('i'));
+    let front = app.front.as_ref().expect("a front");
+    let ids: Vec<u64> = front.order.iter().map(|&i| front.entries[i].id).collect();
+    assert!(
+        ids.windows(2).all(|w| w[0] > w[1]),
+        "descending ids: {ids:?}"
+    );
+    app.handle(ch('4'));
+    let front = app.front.as_ref().expect("a front");
+    let m: Vec<f64> = front
+        .order
+        .iter()
+        .map(|&i| front.entries[i].worst_margin)
+        .collect();
+    assert!(
+        m.windows(2).all(|w| w[0] <= w[1]),
+        "ascending margins: {m:?}"
+    );
+}

@@ -16,6 +16,7 @@ use crate::design::Design;
 use crate::scenario::Loaded;
 
 use super::event::{Effect, Event, ExportError, Simulation, Target};
+use super::filter::FilterDialog;
 use super::front::{Column, Entry, Filter, Front, Sort};
 use super::layout::{self, PROJECTIONS};
 use super::pins::{self, Pin};
@@ -180,6 +181,8 @@ pub struct App {
     pub help: bool,
     pub message: Option<Message>,
     pub pins: Vec<Pin>,
+    /// The filter dialog (`f`), while open.
+    pub filter_dialog: Option<FilterDialog>,
     /// The pins list (`B`) is open, with this pin selected.
     pub pin_list: Option<usize>,
     pub confirm: Option<Confirm>,
@@ -223,6 +226,7 @@ impl App {
             help: false,
             message: None,
             pins: Vec::new(),
+            filter_dialog: None,
             pin_list: None,
             confirm: None,
             run_dir: None,
@@ -456,6 +460,10 @@ impl App {
         if self.pin_list.is_some() {
             return self.on_pin_list_key(key.code);
         }
+        if self.filter_dialog.is_some() {
+            self.on_filter_key(key);
+            return Vec::new();
+        }
         match key.code {
             KeyCode::Char('?') => self.help = true,
             KeyCode::Char('q') => return self.quit(),
@@ -509,6 +517,8 @@ impl App {
         let plot = self.front_focus.checked_sub(1).map(|p| PROJECTIONS[p]);
         match (code, plot) {
             (KeyCode::Char('b'), _) => return self.toggle_pin(),
+            (KeyCode::Char('f'), _) => self.filter_dialog = Some(FilterDialog::new(&self.filter)),
+            (KeyCode::Char('x'), _) => self.set_filter(Filter::default()),
             (KeyCode::Up | KeyCode::Char('k'), None) => self.move_row(-1),
             (KeyCode::Down | KeyCode::Char('j'), None) => self.move_row(1),
             (KeyCode::PageUp, _) => self.move_row(-(PAGE as isize)),
@@ -643,6 +653,44 @@ impl App {
         self.view = View::Design;
         self.joint = 0;
         vec![Effect::Simulate { request, design }]
+    }
+
+    /// The filter dialog: Tab or ↑↓ between fields, typing edits, Enter applies, Esc
+    /// cancels.
+    fn on_filter_key(&mut self, key: KeyEvent) {
+        let Some(dialog) = &mut self.filter_dialog else {
+            return;
+        };
+        let n = dialog.fields.len();
+        let ctrl = key.modifiers.contains(KeyModifiers::CONTROL);
+        match key.code {
+            KeyCode::Esc => self.filter_dialog = None,
+            KeyCode::Tab | KeyCode::Down => dialog.focus = (dialog.focus + 1) % n,
+            KeyCode::BackTab | KeyCode::Up => dialog.focus = (dialog.focus + n - 1) % n,
+            KeyCode::Backspace => {
+                dialog.fields[dialog.focus].pop();
+            }
+            KeyCode::Char('u') if ctrl => dialog.fields[dialog.focus].clear(),
+            KeyCode::Char(c) if !ctrl => dialog.fields[dialog.focus].push(c),
+            KeyCode::Enter => match dialog.filter() {
+                Ok(filter) => {
+                    self.filter_dialog = None;
+                    self.set_filter(filter);
+                }
+                Err(e) => dialog.error = Some(e),
+            },
+            _ => {}
+        }
+    }
+
+    fn set_filter(&mut self, filter: Filter) {
+        self.filter = filter;
+        self.arrange();
+        let shown = self.front.as_ref().map(|f| f.order.len());
+        self.message = match shown {
+            Some(n) if !filter.is_empty() => Some(info(format!("{n} designs pass the filter"))),
+            _ => None,
+        };
     }
 
     /// Pins the selected design, or unpins it.

@@ -10,8 +10,9 @@ pub const STATUS_HEIGHT: u16 = 2;
 /// Width of a plot's y tick labels.
 pub const Y_TICKS_WIDTH: u16 = 7;
 
-/// Width of the table beside the plot in a compact front view: its numeric columns.
-pub const COMPACT_TABLE_WIDTH: u16 = 48;
+/// Width of the table beside the plot in a compact front view: its numeric columns and the
+/// motors by short names.
+pub const COMPACT_TABLE_WIDTH: u16 = 60;
 
 /// The three pairwise projections of the front: (x objective, y objective).
 pub const PROJECTIONS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];

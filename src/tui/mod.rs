@@ -8,6 +8,7 @@
 
 pub mod app;
 pub mod event;
+pub mod filter;
 pub mod front;
 pub mod layout;
 pub mod pins;

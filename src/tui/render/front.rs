@@ -209,6 +209,18 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
         ))
     };
     let wide = rect.width > layout::COMPACT_TABLE_WIDTH;
+    let title = if front.filter.is_empty() {
+        title
+    } else {
+        let shown = format!(
+            " {} of {} shown by the filter ",
+            front.order.len(),
+            front.entries.len()
+        );
+        let mut spans = title.spans;
+        spans.push(Span::styled(shown, style(app, Role::Warn)));
+        Line::from(spans)
+    };
     let visible = usize::from(layout::table_body(rect).height);
     let selected = app.selected_row();
     let offset = layout::table_offset(selected.unwrap_or(0), visible, front.order.len());
@@ -227,10 +239,10 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
 }
 
 fn widths(wide: bool) -> Vec<Constraint> {
-    let mut w = [ID_WIDTH, 2, 9, 9, 6, 7].map(Constraint::Length).to_vec();
-    if wide {
-        w.push(Constraint::Fill(1));
-    }
+    let numbers = if wide { [9, 9, 6, 7] } else { [7, 8, 6, 7] };
+    let mut w = vec![Constraint::Length(ID_WIDTH), Constraint::Length(2)];
+    w.extend(numbers.map(Constraint::Length));
+    w.push(Constraint::Fill(1));
     w
 }
 
@@ -285,15 +297,44 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
         Cell::from(format!("{:.2}", e.objectives[2])),
         Cell::from(last),
     ];
-    if wide {
-        cells.push(Cell::from(motor_ids(app, &e.x)));
-    }
+    cells.push(Cell::from(if wide {
+        motor_ids(app, &e.x)
+    } else {
+        short_motor_ids(app, &e.x)
+    }));
     let role = if e.feasible {
         Role::Plain
     } else {
         Role::Infeasible
     };
     Row::new(cells).style(style(app, role))
+}
+
+/// Each motor by the shortest tail of its catalog id (`-` separated) that no other motor of
+/// the catalog shares: `4150` for `abb-bsm100n-4150` when no other id ends so.
+fn short_motor_ids(app: &App, x: &[f64]) -> String {
+    let motors = &app.loaded.catalog.motors;
+    Design::from_vector(x, app.n_joints())
+        .motors
+        .iter()
+        .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
+        .map(|id| {
+            let cuts = id.match_indices('-').map(|(i, _)| i + 1).rev();
+            cuts.map(|i| &id[i..])
+                .find(|tail| {
+                    motors
+                        .iter()
+                        .filter(|m| {
+                            m.id.ends_with(tail)
+                                && m.id.as_bytes().get(m.id.len() - tail.len() - 1) == Some(&b'-')
+                        })
+                        .count()
+                        == 1
+                })
+                .unwrap_or(id)
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn motor_ids(app: &App, x: &[f64]) -> String {

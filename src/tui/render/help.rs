@@ -40,6 +40,10 @@ pub const KEYS: &[(&str, &str)] = &[
     ),
     ("b  B", "pin or unpin the selected design / list the pins"),
     (
+        "f  x",
+        "filter: caps on f1 f2 f3, a minimum worst margin / clear it",
+    ),
+    (
         "s  t  n",
         "select S1 (least energy) / S2 (least tracking) / knee",
     ),

@@ -30,6 +30,7 @@
 //! The help overlay and the export prompt draw over either view.
 
 mod design;
+mod filter;
 mod front;
 mod help;
 mod pins;
@@ -52,6 +53,9 @@ pub fn draw(frame: &mut Frame, app: &App) {
     }
     if app.pin_list.is_some() {
         pins::draw(frame, app, area);
+    }
+    if app.filter_dialog.is_some() {
+        filter::draw(frame, app, area);
     }
     if app.help {
         help::draw(frame, app, area);
