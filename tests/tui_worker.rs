@@ -203,3 +203,37 @@ fn a_quit_run_resumes_with_its_front_and_pins() {
         );
     }
 }
+
+/// `q` at population 3000: the run stops between two evaluations, whether it is drawing its
+/// initial population or in the middle of a generation.
+#[test]
+fn a_large_run_stops_within_a_fraction_of_a_second() {
+    let config = Config {
+        population: 3000,
+        generations: 1000,
+        seed: 3,
+        threads: 2,
+        ..Config::default()
+    };
+    let (tx, rx) = mpsc::channel();
+    let optimizer = Optimizer::spawn(tui_common::loaded(), config.clone(), 0, tx).expect("spawns");
+    std::thread::sleep(Duration::from_millis(300));
+    let t = std::time::Instant::now();
+    optimizer.stop();
+    let initial = t.elapsed();
+    assert!(
+        rx.try_recv().is_err(),
+        "stopped before generation 0 was complete"
+    );
+    let (tx, rx) = mpsc::channel();
+    let optimizer = Optimizer::spawn(tui_common::loaded(), config, 0, tx).expect("spawns");
+    until_generation(&rx, 0);
+    std::thread::sleep(Duration::from_millis(300));
+    let t = std::time::Instant::now();
+    optimizer.stop();
+    let during = t.elapsed();
+    eprintln!("stop took {initial:?} in the initial population, {during:?} in generation 1");
+    // 200 ms is the aim on an idle machine; a shared one may be several times slower.
+    assert!(initial < Duration::from_secs(1), "{initial:?}");
+    assert!(during < Duration::from_secs(1), "{during:?}");
+}

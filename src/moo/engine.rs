@@ -173,6 +173,18 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
 impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// Validates the settings, then draws and evaluates the initial population.
     pub fn new(problem: &'a P, config: Config) -> Result<Self, MooError> {
+        let never = AtomicBool::new(false);
+        Self::new_or_cancel(problem, config, &never)?
+            .ok_or_else(|| MooError::Problem("cancelled".into()))
+    }
+
+    /// [`Nsga2::new`], abandoned once `cancel` is set (checked before each evaluation):
+    /// `None` then.
+    pub fn new_or_cancel(
+        problem: &'a P,
+        config: Config,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Self>, MooError> {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut engine = Self::empty(problem, config, rng)?;
         let start = Instant::now();
@@ -187,14 +199,16 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
                 })
             })
             .collect();
-        let never = AtomicBool::new(false);
-        engine.population = engine.evaluate(children, &never)?.unwrap_or_default();
+        let Some(population) = engine.evaluate(children, cancel)? else {
+            return Ok(None);
+        };
+        engine.population = population;
         engine.refresh_ranking();
         engine.freeze_bounds();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
         let progress = Progress::of(&engine.report());
         engine.history.push(progress);
-        Ok(engine)
+        Ok(Some(engine))
     }
 
     /// Continues a run from `checkpoint`. `config` may differ from the saved one only in

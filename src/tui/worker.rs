@@ -135,11 +135,13 @@ fn optimize(
     let generations = config.generations;
     let started = Instant::now();
     let engine = match persist.resume {
-        Some(cp) => Nsga2::resume(&problem, config, *cp),
-        None => Nsga2::new(&problem, config),
+        Some(cp) => Nsga2::resume(&problem, config, *cp).map(Some),
+        None => Nsga2::new_or_cancel(&problem, config, &flags.cancel),
     };
     let mut engine = match engine {
-        Ok(e) => e,
+        Ok(Some(e)) => e,
+        // Stopped during the initial population: nothing to save yet.
+        Ok(None) => return None,
         Err(e) => return Some(Some(e.to_string())),
     };
     let saver = Saver {
