@@ -15,11 +15,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{setup_hash, Checkpoint, RngState};
+use super::config::Bounds;
 use super::config::Config;
 use super::encoding::Codec;
 use super::error::MooError;
 use super::fingerprint::{key, same_bits, KeySet};
-use super::hypervolume::normalized_volume;
+use super::hypervolume::{front_bounds, normalized_volume};
 use super::operators::{mutate, mutate_one, sbx};
 use super::problem::{Evaluation, Problem};
 use super::ranking::{rank, survivors, Ranking};
@@ -93,7 +94,8 @@ pub struct GenerationReport {
     /// The population's first non-dominated front, or up to [`LEAST_INFEASIBLE_SHOWN`]
     /// designs of lowest violation when `no_feasible`.
     pub front: Vec<Design>,
-    /// Exact hypervolume of the normalized front (see [`mod@super::hypervolume`]); 0 when
+    /// Exact hypervolume of the front normalized by the run's fixed bounds (see
+    /// [`Nsga2::hv_bounds`]), so that values compare across generations; 0 when
     /// `no_feasible`.
     pub hypervolume: f64,
     /// Wall time spent in the problem's `evaluate`, seconds.
@@ -161,6 +163,8 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     /// Every generation's progress, the initial population's first; kept in checkpoints, so
     /// that a resumed run has its whole history.
     history: Vec<Progress>,
+    /// The hypervolume's normalization, fixed for the run (see [`Nsga2::hv_bounds`]).
+    hv_bounds: Option<Bounds>,
     hash: String,
     eval_seconds: f64,
     engine_seconds: f64,
@@ -169,6 +173,18 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
 impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// Validates the settings, then draws and evaluates the initial population.
     pub fn new(problem: &'a P, config: Config) -> Result<Self, MooError> {
+        let never = AtomicBool::new(false);
+        Self::new_or_cancel(problem, config, &never)?
+            .ok_or_else(|| MooError::Problem("cancelled".into()))
+    }
+
+    /// [`Nsga2::new`], abandoned once `cancel` is set (checked before each evaluation):
+    /// `None` then.
+    pub fn new_or_cancel(
+        problem: &'a P,
+        config: Config,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Self>, MooError> {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut engine = Self::empty(problem, config, rng)?;
         let start = Instant::now();
@@ -188,13 +204,16 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             });
             children.push(child);
         }
-        let never = AtomicBool::new(false);
-        engine.population = engine.evaluate(children, &never)?.unwrap_or_default();
+        let Some(population) = engine.evaluate(children, cancel)? else {
+            return Ok(None);
+        };
+        engine.population = population;
         engine.refresh_ranking();
+        engine.freeze_bounds();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
         let progress = Progress::of(&engine.report());
         engine.history.push(progress);
-        Ok(engine)
+        Ok(Some(engine))
     }
 
     /// Continues a run from `checkpoint`. `config` may differ from the saved one only in
@@ -223,7 +242,11 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
         engine.history = checkpoint.history;
+        if engine.hv_bounds.is_none() {
+            engine.hv_bounds = checkpoint.hv_bounds;
+        }
         engine.refresh_ranking();
+        engine.freeze_bounds();
         Ok(engine)
     }
 
@@ -245,7 +268,6 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let hash = setup_hash(problem, &config)?;
         Ok(Self {
             problem,
-            config,
             codec,
             pool,
             rng,
@@ -254,6 +276,8 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             generation: 0,
             evaluations: 0,
             history: Vec::new(),
+            hv_bounds: config.hv_bounds.clone(),
+            config,
             hash,
             eval_seconds: 0.0,
             engine_seconds: 0.0,
@@ -285,6 +309,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         };
         self.survive(offspring);
         self.refresh_ranking();
+        self.freeze_bounds();
         self.generation += 1;
         self.engine_seconds = start.elapsed().as_secs_f64() - self.eval_seconds;
         let report = self.report();
@@ -306,6 +331,47 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             }
         }
         Ok(Stop::Completed)
+    }
+
+    /// The hypervolume's normalization: `config.hv_bounds` when given, else the ideal and
+    /// nadir of the first feasible front, frozen from then on (and saved in checkpoints).
+    /// Fixed bounds make the hypervolume of one generation comparable with another's; a
+    /// front renormalized by its own extremes would not be (its value can fall while the
+    /// front improves). Later fronts mostly lie inside the first feasible front's box, as
+    /// they dominate it; a part beyond the reference point (1.1 in normalized units) adds
+    /// nothing, as in any hypervolume with a fixed reference.
+    pub fn hv_bounds(&self) -> Option<&Bounds> {
+        self.hv_bounds.as_ref()
+    }
+
+    fn freeze_bounds(&mut self) {
+        if self.hv_bounds.is_some() {
+            return;
+        }
+        let m = self.problem.n_objectives();
+        let feasible: Vec<&[f64]> = self
+            .ranking
+            .fronts
+            .first()
+            .into_iter()
+            .flatten()
+            .map(|&i| &self.population[i].design)
+            .filter(|d| d.is_feasible())
+            .map(|d| d.objectives.as_slice())
+            .collect();
+        if feasible.is_empty() {
+            return;
+        }
+        let mut bounds = front_bounds(&feasible, m);
+        // A front of one design, or one flat in an objective, has no span to scale by: give
+        // that objective its own magnitude as span, so that later designs still fall inside.
+        for (lo, hi) in bounds.ideal.iter().zip(bounds.nadir.iter_mut()) {
+            let scale = lo.abs().max(1.0);
+            if *hi - *lo <= 1e-9 * scale {
+                *hi = *lo + scale;
+            }
+        }
+        self.hv_bounds = Some(bounds);
     }
 
     /// Every generation's progress so far, the initial population's first.
@@ -344,7 +410,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             let points: Vec<&[f64]> = front.iter().map(|d| d.objectives.as_slice()).collect();
             normalized_volume(
                 &points,
-                self.config.hv_bounds.as_ref(),
+                self.hv_bounds.as_ref(),
                 self.problem.n_objectives(),
             )
         };
@@ -371,6 +437,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             rng: RngState::save(&self.rng),
             population: self.population.clone(),
             history: self.history.clone(),
+            hv_bounds: self.hv_bounds.clone(),
         }
     }
 

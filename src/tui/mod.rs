@@ -9,8 +9,10 @@
 pub mod app;
 pub mod compare;
 pub mod event;
+pub mod filter;
 pub mod front;
 pub mod layout;
+pub mod pins;
 pub mod render;
 pub mod shell;
 pub mod signals;

@@ -31,8 +31,10 @@
 
 mod compare;
 mod design;
+mod filter;
 mod front;
 mod help;
+mod pins;
 mod plot;
 mod status;
 mod torque_speed;
@@ -52,6 +54,12 @@ pub fn draw(frame: &mut Frame, app: &App) {
         View::Front => front::draw(frame, app, area),
         View::Design => design::draw(frame, app, area),
         View::Compare => compare::draw(frame, app, area),
+    }
+    if app.pin_list.is_some() {
+        pins::draw(frame, app, area);
+    }
+    if app.filter_dialog.is_some() {
+        filter::draw(frame, app, area);
     }
     if app.help {
         help::draw(frame, app, area);
