@@ -4,8 +4,10 @@
 mod tui_common;
 
 use ratatui::crossterm::event::KeyCode;
+use ratatui::symbols::Marker;
+use servopt::tui::app::View;
 use servopt::tui::worker;
-use servopt::tui::Event;
+use servopt::tui::{Effect, Event};
 use tui_common::*;
 
 fn front_app(width: u16, height: u16) -> servopt::tui::App {
@@ -130,4 +132,136 @@ fn design_view_while_simulating() {
         app.handle(Event::Tick);
     }
     insta::assert_snapshot!(render(&app));
+}
+
+fn keys(app: &mut servopt::tui::App, keys: &str) {
+    for c in keys.chars() {
+        app.handle(ch(c));
+    }
+}
+
+#[test]
+fn zoomed_signals_120x40() {
+    let mut app = design_app(120, 40);
+    keys(&mut app, "+++");
+    let screen = render(&app);
+    assert!(screen.contains("0–1.0 s"), "the window is the first second");
+    insta::assert_snapshot!(screen);
+}
+
+#[test]
+fn zoomed_signals_80x24() {
+    let mut app = design_app(80, 24);
+    // A signal key brings the signals pane into view in the compact layout.
+    keys(&mut app, "++++]");
+    let screen = render(&app);
+    assert!(
+        screen.contains("0.25–0.75 s"),
+        "zoomed to 0.5 s, panned by half of it"
+    );
+    insta::assert_snapshot!(screen);
+}
+
+#[test]
+fn full_height_current_plot_120x40() {
+    let mut app = design_app(120, 40);
+    keys(&mut app, "j+z");
+    let screen = render(&app);
+    assert!(
+        screen.contains("q:i_q d:i_d"),
+        "the current plot, with its legend"
+    );
+    assert!(screen.contains("I_max"), "its limit, named");
+    insta::assert_snapshot!(screen);
+    app.handle(press(KeyCode::Esc));
+    assert_eq!(
+        app.view,
+        View::Design,
+        "Esc leaves the full-height plot first"
+    );
+    assert!(!app.signals.full);
+}
+
+/// Without colour and with the dot marker the phases still differ: by their letters.
+#[test]
+fn full_height_phases_80x24_no_color_dot_marker() {
+    let mut app = design_app(80, 24);
+    app.theme = servopt::tui::Theme { color: false };
+    app.marker = Marker::Dot;
+    keys(&mut app, "jjz");
+    let screen = render(&app);
+    for tag in ["a:v_a", "b:v_b", "c:v_c"] {
+        assert!(screen.contains(tag), "legend {tag}");
+    }
+    insta::assert_snapshot!(screen);
+}
+
+#[test]
+fn torque_speed_120x40() {
+    let mut app = design_app(120, 40);
+    keys(&mut app, "v");
+    let screen = render(&app);
+    assert!(screen.contains("T_rms") && screen.contains("corner"));
+    insta::assert_snapshot!(screen);
+}
+
+#[test]
+fn torque_speed_80x24() {
+    let mut app = design_app(80, 24);
+    keys(&mut app, "v");
+    insta::assert_snapshot!(render(&app));
+}
+
+/// The front of the compare fixtures' designs, `c` pressed, and each re-simulation it asked
+/// for run for real and delivered.
+fn compare_app(width: u16, height: u16) -> servopt::tui::App {
+    let loaded = loaded();
+    let designs: Vec<_> = COMPARE_MOTORS
+        .iter()
+        .map(|m| example_with_motor(&loaded, m))
+        .collect();
+    let report = real_report(&loaded, &designs, 12);
+    let mut app = app_with(loaded.clone(), width, height, true);
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(report),
+    });
+    let effects = app.handle(ch('c'));
+    assert_eq!(app.view, View::Compare);
+    let n = app.compare.as_ref().map_or(0, |c| c.entries.len());
+    assert!(n >= 2, "the selection beside S1, S2 and the knee: {n}");
+    assert_eq!(effects.len(), n, "one re-simulation per design");
+    for effect in effects {
+        let Effect::Simulate { request, design } = effect else {
+            panic!("unexpected {effect:?}");
+        };
+        let result = worker::simulate(&loaded, &design).map(Box::new);
+        app.handle(Event::Simulated { request, result });
+    }
+    app
+}
+
+#[test]
+fn compare_sheet_and_overlay_120x40() {
+    let mut app = compare_app(120, 40);
+    let sheet = render(&app);
+    assert!(!sheet.contains("simulating"), "every design re-simulated");
+    app.handle(press(KeyCode::Tab));
+    let overlay = render(&app);
+    insta::assert_snapshot!("compare_sheet_120x40", sheet);
+    insta::assert_snapshot!("compare_overlay_120x40", overlay);
+}
+
+#[test]
+fn compare_sheet_and_overlay_80x24() {
+    let mut app = compare_app(80, 24);
+    let sheet = render(&app);
+    keys(&mut app, "jjjjj");
+    let scrolled = render(&app);
+    // A zoom key shows the overlaid signals.
+    keys(&mut app, "++");
+    let overlay = render(&app);
+    insta::assert_snapshot!("compare_sheet_80x24", sheet);
+    insta::assert_snapshot!("compare_sheet_80x24_scrolled", scrolled);
+    insta::assert_snapshot!("compare_overlay_80x24_zoomed", overlay);
 }

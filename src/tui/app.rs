@@ -18,7 +18,7 @@ use super::compare::{Compare, COMPARE_PANES};
 use super::event::{Effect, Event, Simulation};
 use super::front::{Entry, Front, Sort};
 use super::layout::{self, PROJECTIONS};
-use super::signals::{Handled, SignalView};
+use super::signals::SignalView;
 use super::theme::Theme;
 
 /// Interval of [`Event::Tick`] while something is in progress, seconds.
@@ -378,7 +378,8 @@ impl App {
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
             KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
             _ => {
-                if self.signals.on_key(code) == Handled::FocusSignals {
+                // A signal key brings the signals pane into view (index 1 of DESIGN_PANES).
+                if self.signals.on_key(code) {
                     self.design_focus = 1;
                 }
             }

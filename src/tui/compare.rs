@@ -6,7 +6,6 @@ use ratatui::crossterm::event::KeyCode;
 
 use super::app::{App, Message, SimState, View};
 use super::event::Effect;
-use super::signals::Handled;
 use crate::design::{Constraint, Design, Margin};
 
 /// The panes of the compare view, in Tab order.
@@ -177,7 +176,7 @@ impl App {
             KeyCode::PageUp => compare.scroll = compare.scroll.saturating_sub(PAGE),
             KeyCode::Home | KeyCode::Char('g') => compare.scroll = 0,
             _ => {
-                if self.signals.on_key(code) != Handled::No {
+                if self.signals.on_key(code) {
                     // Zoom, plot and content keys act on the overlaid signals: show them.
                     compare.focus = 1;
                 }

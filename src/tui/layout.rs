@@ -62,16 +62,21 @@ pub struct PlotLayout {
     pub x_ticks: Rect,
 }
 
+/// By arithmetic rather than the layout solver: every plot of every frame calls this.
 pub fn plot(inner: Rect) -> PlotLayout {
-    let [top, x_row] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(inner);
-    let [y_ticks, y_axis, canvas] = Layout::horizontal([
-        Constraint::Length(Y_TICKS_WIDTH),
-        Constraint::Length(1),
-        Constraint::Fill(1),
-    ])
-    .areas(top);
-    let [_, x_ticks] =
-        Layout::horizontal([Constraint::Length(Y_TICKS_WIDTH), Constraint::Fill(1)]).areas(x_row);
+    let h = inner.height.saturating_sub(1);
+    let ticks = Y_TICKS_WIDTH.min(inner.width);
+    let axis = 1.min(inner.width - ticks);
+    let column = |x: u16, width: u16| Rect::new(inner.x + x, inner.y, width, h);
+    let y_ticks = column(0, ticks);
+    let y_axis = column(ticks, axis);
+    let canvas = column(ticks + axis, inner.width - ticks - axis);
+    let x_ticks = Rect::new(
+        inner.x + ticks,
+        inner.y + h,
+        inner.width - ticks,
+        inner.height.min(1),
+    );
     PlotLayout {
         y_ticks,
         y_axis,
@@ -159,4 +164,35 @@ pub fn table_offset(selected: usize, visible: usize, rows: usize) -> usize {
     selected
         .saturating_sub(visible / 2)
         .min(rows.saturating_sub(visible))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The arithmetic plot layout is the one the solver gives, for any plot with a canvas.
+    #[test]
+    fn plot_layout_matches_the_solver() {
+        for (w, h) in [(40, 12), (9, 3), (8, 2), (120, 38), (57, 5)] {
+            let inner = Rect::new(3, 5, w, h);
+            let [top, x_row] =
+                Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(inner);
+            let [y_ticks, y_axis, canvas] = Layout::horizontal([
+                Constraint::Length(Y_TICKS_WIDTH),
+                Constraint::Length(1),
+                Constraint::Fill(1),
+            ])
+            .areas(top);
+            let [_, x_ticks] =
+                Layout::horizontal([Constraint::Length(Y_TICKS_WIDTH), Constraint::Fill(1)])
+                    .areas(x_row);
+            let expected = PlotLayout {
+                y_ticks,
+                y_axis,
+                canvas,
+                x_ticks,
+            };
+            assert_eq!(plot(inner), expected, "{w}x{h}");
+        }
+    }
 }

@@ -43,15 +43,6 @@ impl Default for SignalView {
     }
 }
 
-/// What a key did to the signal view.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Handled {
-    No,
-    Yes,
-    /// It chose a plot: the signals pane should take the focus.
-    FocusSignals,
-}
-
 impl SignalView {
     /// The window [start, end] in seconds of a run of `t_f` seconds.
     pub fn window(&self, t_f: f64) -> (f64, f64) {
@@ -71,8 +62,10 @@ impl SignalView {
 
     /// `+` halves the window keeping its start (a step response happens at the start of its
     /// window, so zooming there keeps it in view), `-` doubles it, `[` and `]` move it by half
-    /// its width, `0` shows the whole run again.
-    pub fn on_key(&mut self, code: KeyCode) -> Handled {
+    /// its width, `0` shows the whole run again; `z` toggles the full-height plot, `v` the
+    /// content, `↑↓`/`jk` pick the plot. True when the key was one of these: the signals
+    /// should then be in view.
+    pub fn on_key(&mut self, code: KeyCode) -> bool {
         match code {
             KeyCode::Char('+' | '=') => self.zoom = (self.zoom + 1).min(MAX_ZOOM),
             KeyCode::Char('-') => self.zoom = self.zoom.saturating_sub(1),
@@ -89,18 +82,14 @@ impl SignalView {
                     Content::TorqueSpeed => Content::Time,
                 }
             }
-            KeyCode::Down | KeyCode::Char('j') => {
-                self.plot = (self.plot + 1) % PLOTS.len();
-                return Handled::FocusSignals;
-            }
+            KeyCode::Down | KeyCode::Char('j') => self.plot = (self.plot + 1) % PLOTS.len(),
             KeyCode::Up | KeyCode::Char('k') => {
-                self.plot = (self.plot + PLOTS.len() - 1) % PLOTS.len();
-                return Handled::FocusSignals;
+                self.plot = (self.plot + PLOTS.len() - 1) % PLOTS.len()
             }
-            _ => return Handled::No,
+            _ => return false,
         }
         self.start = self.start.clamp(0.0, 1.0 - self.span());
-        Handled::Yes
+        true
     }
 }
 
@@ -138,12 +127,14 @@ mod tests {
     }
 
     #[test]
-    fn plot_selection_cycles_and_asks_for_the_focus() {
+    fn plot_selection_cycles_and_other_keys_pass() {
         let mut v = SignalView::default();
-        assert_eq!(v.on_key(KeyCode::Up), Handled::FocusSignals);
+        assert!(v.on_key(KeyCode::Up));
         assert_eq!(v.plot, 3);
-        assert_eq!(v.on_key(KeyCode::Char('j')), Handled::FocusSignals);
+        assert!(v.on_key(KeyCode::Char('j')));
         assert_eq!(v.plot, 0);
-        assert_eq!(v.on_key(KeyCode::Char('x')), Handled::No);
+        assert!(!v.on_key(KeyCode::Char('x')));
+        assert!(v.on_key(KeyCode::Char('v')));
+        assert_eq!(v.content, Content::TorqueSpeed);
     }
 }

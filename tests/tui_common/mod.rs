@@ -184,3 +184,46 @@ pub fn real_report(loaded: &Loaded, designs: &[Design], generation: usize) -> Ge
         engine_seconds: 0.0,
     }
 }
+
+/// Motors the compare fixtures put on every joint of the example design, one per design.
+pub const COMPARE_MOTORS: [&str; 4] = [
+    "abb-bsm100n-4150",
+    "abb-bsm100n-2150",
+    "abb-bsm100n-3250",
+    "hnc-s180-2-350m10",
+];
+
+/// The example design with catalog motor `id` on every joint.
+pub fn example_with_motor(loaded: &Loaded, id: &str) -> Design {
+    let mut design = example_design(loaded);
+    let m = loaded
+        .catalog
+        .motors
+        .iter()
+        .position(|m| m.id == id)
+        .expect("a catalog motor");
+    design.motors.iter_mut().for_each(|x| *x = m);
+    design
+}
+
+/// `n` of the compare fixtures' designs, each re-simulated for real.
+pub fn compare_entries(loaded: &Loaded, n: usize) -> Vec<servopt::tui::compare::CompareEntry> {
+    COMPARE_MOTORS
+        .iter()
+        .take(n)
+        .enumerate()
+        .map(|(i, id)| {
+            let design = example_with_motor(loaded, id);
+            let sim = servopt::tui::worker::simulate(loaded, &design).expect("simulates");
+            servopt::tui::compare::CompareEntry {
+                id: format!("#{}", i + 1),
+                label: String::new(),
+                objectives: sim.outcome.objectives.as_array(),
+                margins: sim.outcome.margins.clone(),
+                design,
+                request: i as u64,
+                sim: servopt::tui::app::SimState::Done(Box::new(sim)),
+            }
+        })
+        .collect()
+}

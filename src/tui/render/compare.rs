@@ -211,7 +211,7 @@ pub fn overlay(frame: &mut Frame, app: &App, entries: &[CompareEntry], area: Rec
         })
         .collect();
     let waiting = entries.len() - done.len();
-    let mut title = signals_title(app);
+    let mut title = signals_title(app, area.width);
     if waiting > 0 {
         title.push_str(&format!("· {waiting} still simulating "));
     }
@@ -228,6 +228,7 @@ pub fn overlay(frame: &mut Frame, app: &App, entries: &[CompareEntry], area: Rec
                     let motor = e.design.motors.get(joint).and_then(|&m| catalog.get(m))?;
                     Some(torque_speed::Operating {
                         tag: char::from_digit(i as u32 + 1, 10)?,
+                        series: i as u8,
                         sim,
                         motor,
                     })

@@ -213,7 +213,7 @@ fn progress(inspect: &Inspect) -> String {
 }
 
 fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
-    let block = pane(app, signals_title(app), focused(app, 1));
+    let block = pane(app, signals_title(app, area.width), focused(app, 1));
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let SimState::Done(sim) = &inspect.sim else {
@@ -233,6 +233,7 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
             if let Some(motor) = motor {
                 let one = [torque_speed::Operating {
                     tag: '1',
+                    series: 0,
                     sim,
                     motor,
                 }];
@@ -247,24 +248,25 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     }
 }
 
-/// The joint, the time window and the keys that change them.
-pub fn signals_title(app: &App) -> String {
+/// The joint, the time window and, where there is room, the keys that change them.
+pub fn signals_title(app: &App, width: u16) -> String {
     let (t0, t1) = app.signals.window(app.loaded.scenario.task.final_time);
-    let what = match app.signals.content {
-        Content::Time => "Signals",
-        Content::TorqueSpeed => "Torque-speed",
+    let (what, other) = match app.signals.content {
+        Content::Time => ("Signals", "torque-speed"),
+        Content::TorqueSpeed => ("Torque-speed", "signals"),
     };
-    format!(
-        " {what} · joint J{} of {} (←/→) · {}–{} s (+ - [ ] 0) · z full · v {} ",
+    let mut title = format!(
+        " {what} · joint J{} of {} (←/→) · {}–{} s ",
         app.joint + 1,
         app.n_joints(),
         tick(t0),
         tick(t1),
-        match app.signals.content {
-            Content::Time => "torque-speed",
-            Content::TorqueSpeed => "signals",
-        }
-    )
+    );
+    if width >= 100 {
+        let full = if app.signals.full { "grid" } else { "full" };
+        title.push_str(&format!("· + - [ ] 0 window · z {full} · v {other} "));
+    }
+    title
 }
 
 /// The four time plots in a 2x2 grid, the selected one emphasised when the pane has the
@@ -304,7 +306,8 @@ pub fn rated_current_name(app: &App) -> String {
     }
 }
 
-fn limit(name: impl Into<String>, value: Option<f64>, from: f64) -> Option<PlotLimit> {
+/// A limit at ±value from time `from` on, when the margins know it.
+fn plus_minus(name: impl Into<String>, value: Option<f64>, from: f64) -> Option<PlotLimit> {
     value.map(|value| PlotLimit {
         name: name.into(),
         value,
@@ -331,7 +334,7 @@ fn joint_plots<'a>(app: &App, sim: &'a Simulation, joint: usize) -> Option<[Time
         TimePlot {
             unit: "rad",
             curves: vec![curve('e', "e", &j.e, 0)],
-            limits: limit("band", limit_of(o, Limit::Settling, joint), t_e)
+            limits: plus_minus("band", limit_of(o, Limit::Settling, joint), t_e)
                 .into_iter()
                 .collect(),
         },
@@ -339,8 +342,8 @@ fn joint_plots<'a>(app: &App, sim: &'a Simulation, joint: usize) -> Option<[Time
             unit: "A",
             curves: vec![curve('q', "i_q", &j.iq, 0), curve('d', "i_d", &j.id, 1)],
             limits: [
-                limit("I_max", limit_of(o, Limit::MaxCurrent, joint), 0.0),
-                limit(
+                plus_minus("I_max", limit_of(o, Limit::MaxCurrent, joint), 0.0),
+                plus_minus(
                     rated_current_name(app),
                     limit_of(o, Limit::ContinuousCurrent, joint),
                     0.0,
@@ -357,14 +360,14 @@ fn joint_plots<'a>(app: &App, sim: &'a Simulation, joint: usize) -> Option<[Time
                 curve('b', "v_b", &j.v_abc[1], 1),
                 curve('c', "v_c", &j.v_abc[2], 2),
             ],
-            limits: limit("V_max", limit_of(o, Limit::MaxVoltage, joint), 0.0)
+            limits: plus_minus("V_max", limit_of(o, Limit::MaxVoltage, joint), 0.0)
                 .into_iter()
                 .collect(),
         },
         TimePlot {
             unit: "N m",
             curves: vec![curve('T', "T_m", &j.tm, 0)],
-            limits: limit("T_max", limit_of(o, Limit::MaxTorque, joint), 0.0)
+            limits: plus_minus("T_max", limit_of(o, Limit::MaxTorque, joint), 0.0)
                 .into_iter()
                 .collect(),
         },
@@ -394,10 +397,16 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let n = app.n_joints();
     let mut columns = vec![Constraint::Length(LIMIT_NAME_WIDTH)];
     columns.extend((0..n).map(|_| Constraint::Ratio(1, n as u32)));
-    let rows = Layout::vertical(vec![Constraint::Length(1); Limit::ALL.len() + 1]).split(inner);
-    let header = Layout::horizontal(columns.clone())
-        .spacing(1)
-        .split(rows[0]);
+    // One row per line, all with the header's columns: solved once, not per row (the layout
+    // solver is most of a frame's time).
+    let rows: Vec<Rect> = (0..=Limit::ALL.len() as u16)
+        .take_while(|&r| r < inner.height)
+        .map(|r| Rect::new(inner.x, inner.y + r, inner.width, 1))
+        .collect();
+    let Some(&first) = rows.first() else {
+        return;
+    };
+    let header = Layout::horizontal(columns).spacing(1).split(first);
     frame.render_widget(
         Paragraph::new("constraint (eq.)").style(style(app, Role::Title)),
         header[0],
@@ -411,7 +420,7 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         );
     }
     for (c, row) in Limit::ALL.iter().zip(rows.iter().skip(1)) {
-        let cells = Layout::horizontal(columns.clone()).spacing(1).split(*row);
+        let cells: Vec<Rect> = header.iter().map(|c| Rect { y: row.y, ..*c }).collect();
         frame.render_widget(
             Paragraph::new(format!("{} {}", c.key(), c.equation())),
             cells[0],
@@ -461,9 +470,17 @@ fn margin_cell(frame: &mut Frame, app: &App, m: &Margin, area: Rect) {
         signed(m.margin)
     };
     let text_width = if detailed { DETAILED_TEXT_WIDTH } else { 7 };
-    let [bar, label] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(text_width)])
-        .spacing(1)
-        .areas(area);
+    // The text at the right, the bar in what is left but a space.
+    let label_width = text_width.min(area.width);
+    let label = Rect {
+        x: area.right() - label_width,
+        width: label_width,
+        ..area
+    };
+    let bar = Rect {
+        width: area.width.saturating_sub(label_width + 1),
+        ..area
+    };
     let gauge = Paragraph::new(gauge(m.margin.clamp(0.0, 1.0), bar.width)).style(style(app, role));
     frame.render_widget(gauge, bar);
     let label_role = if m.margin < 0.0 {

@@ -37,9 +37,14 @@ pub const KEYS: &[(&str, &str)] = &[
         "select S1 (least energy) / S2 (least tracking) / knee",
     ),
     ("Enter", "open the selected design (re-simulates it)"),
+    ("c", "compare the selected design with S1, S2 and the knee"),
     ("click", "select the nearest design or the clicked row"),
-    ("", "Design view"),
+    ("", "Design and compare views"),
     ("←→  h l", "previous / next joint's signals"),
+    ("↑↓  j k", "select a plot (compare sheet: scroll)"),
+    ("+ -  [ ]  0", "time window: zoom in / out, pan, whole run"),
+    ("z", "the selected plot full height (again or Esc: back)"),
+    ("v", "signals / torque-speed plane"),
     ("Esc  Backspace", "back to the front"),
 ];
 

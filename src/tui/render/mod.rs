@@ -22,12 +22,16 @@
 //! ```text
 //! ┌ status (2 rows) ───────────────────────────────────────────────────────────┐
 //! ├ motors per joint ─────────────┬ gains per joint ────────┬ objectives ──────┤ summary
-//! ├ signals of joint J (←/→): e │ i_q,i_d │ v_abc │ T_m, a 2x2 grid of charts   ┤ signals
+//! ├ signals of joint J (←/→): e │ i_q,i_d │ v_abc │ T_m, a 2x2 grid of plots    ┤ signals
+//! │   over one time window; or one plot full height (z), or the torque-speed plane (v) │
 //! ├ margins: one gauge per constraint (rows) and joint (columns) ──────────────┤ margins
 //! └────────────────────────────────────────────────────────────────────────────┘
 //! ```
 //!
-//! The help overlay and the export prompt draw over either view.
+//! Compare view: the status, a tab line, then the sheet (one column per design) or their
+//! signals overlaid in the design view's plots.
+//!
+//! The help overlay and the export prompt draw over any view.
 
 mod compare;
 mod design;

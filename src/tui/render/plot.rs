@@ -61,7 +61,12 @@ pub fn time_plot(
     area: Rect,
 ) {
     let (t0, t1) = (window.0, window.1.max(window.0 + f64::MIN_POSITIVE));
-    let visible: Vec<(usize, usize)> = plot.curves.iter().map(|c| in_window(c.x, t0, t1)).collect();
+    // Each curve's samples in the window (x and y of unequal length are cut to the shorter).
+    let visible: Vec<(usize, usize)> = plot
+        .curves
+        .iter()
+        .map(|c| in_window(&c.x[..c.x.len().min(c.y.len())], t0, t1))
+        .collect();
     let (lo, hi) = value_range(
         plot.curves
             .iter()
@@ -82,7 +87,7 @@ pub fn time_plot(
     let block = Block::bordered()
         .border_style(style(app, border))
         .title(legend(app, plot))
-        .title_bottom(limit_legend(app, &plot.limits, &shown));
+        .title_bottom(limit_legend(app, &plot.limits, &shown, area.width));
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let l = layout::plot(inner);
@@ -138,17 +143,20 @@ fn legend(app: &App, plot: &TimePlot) -> Line<'static> {
     Line::from(spans)
 }
 
-/// The limits, drawn ones first as `┄ name ±value`, those off the scale after `off:`.
-fn limit_legend(app: &App, limits: &[Limit], shown: &[&Limit]) -> Line<'static> {
-    let text = |l: &Limit| {
-        let sign = if l.both_signs { "±" } else { "" };
-        format!("{} {sign}{}", l.name, tick(l.value))
-    };
-    let drawn: Vec<String> = shown.iter().map(|l| text(l)).collect();
-    let off: Vec<String> = limits
+/// The limits, drawn ones as `┄ name ±value`, then the names of those off the scale, left
+/// out when they do not fit in `width`.
+fn limit_legend(app: &App, limits: &[Limit], shown: &[&Limit], width: u16) -> Line<'static> {
+    let drawn: Vec<String> = shown
+        .iter()
+        .map(|l| {
+            let sign = if l.both_signs { "±" } else { "" };
+            format!("{} {sign}{}", l.name, tick(l.value))
+        })
+        .collect();
+    let off: Vec<&str> = limits
         .iter()
         .filter(|l| !shown.contains(l))
-        .map(text)
+        .map(|l| l.name.as_str())
         .collect();
     let mut spans = Vec::new();
     if !drawn.is_empty() {
@@ -157,11 +165,12 @@ fn limit_legend(app: &App, limits: &[Limit], shown: &[&Limit]) -> Line<'static> 
             style(app, Role::Bad),
         ));
     }
-    if !off.is_empty() {
-        spans.push(Span::styled(
-            format!(" off scale: {} ", off.join(" · ")),
-            style(app, Role::Dim),
-        ));
+    let used: usize = spans.iter().map(|s| s.width()).sum();
+    let off = format!(" off scale: {} ", off.join(", "));
+    if !limits.iter().all(|l| shown.contains(&l))
+        && used + off.chars().count() + 2 <= usize::from(width)
+    {
+        spans.push(Span::styled(off, style(app, Role::Dim)));
     }
     Line::from(spans).right_aligned()
 }

@@ -34,6 +34,8 @@ const HEADROOM: f64 = 1.08;
 pub struct Operating<'a> {
     /// Tells designs apart when several share the plane.
     pub tag: char,
+    /// Its curve's colour: `Role::Series(series)`.
+    pub series: u8,
     pub sim: &'a Simulation,
     pub motor: &'a Motor,
 }
@@ -208,12 +210,7 @@ pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, a
         .paint(|ctx| {
             for (d, env, traj) in &parts {
                 draw_envelope(ctx, app, env, &text, many.then_some(d.tag));
-                let role = if many {
-                    Role::Series(d.tag as u8 - b'1')
-                } else {
-                    Role::Series(0)
-                };
-                polyline(ctx, &traj.points, app.theme.color(role));
+                polyline(ctx, &traj.points, app.theme.color(Role::Series(d.series)));
             }
             for (d, _, traj) in &parts {
                 let mark = if many {
