@@ -41,10 +41,9 @@ pub const KEYS: &[(&str, &str)] = &[
     ("click", "select the nearest design or the clicked row"),
     ("", "Design and compare views"),
     ("←→  h l", "previous / next joint's signals"),
-    ("↑↓  j k", "select a plot (compare sheet: scroll)"),
+    ("↑↓ j k  z", "select a plot, z: it full height (compare sheet: scroll)"),
     ("+ -  [ ]  0", "time window: zoom in / out, pan, whole run"),
-    ("z", "the selected plot full height (again or Esc: back)"),
-    ("v", "signals / torque-speed plane"),
+    ("v", "time plots / torque-speed plane"),
     ("Esc  Backspace", "back to the front"),
 ];
 
