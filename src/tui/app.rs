@@ -566,7 +566,8 @@ impl App {
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
             KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
             _ => {
-                if self.signals.on_key(code) == Handled::FocusSignals {
+                // A signal key brings the signals pane into view (index 1 of DESIGN_PANES).
+                if self.signals.on_key(code) {
                     self.design_focus = 1;
                 }
             }
