@@ -7,9 +7,11 @@ use std::io::Write;
 use std::path::Path;
 
 use clap::Parser;
-use dynamics_common::{diag, inertial, link, motor, nachi_robot, rel_diff, Rng, P1, SEED_P1};
+use dynamics_common::{
+    diag, inertial, link, motor, nachi_robot, rel_diff, solve_spd, Rng, P1, SEED_P1,
+};
 use servopt::cli::robot::{scenario_report, urdf_report, RobotArgs};
-use servopt::model::urdf::{robot_from_urdf_file, robot_from_urdf_str};
+use servopt::model::urdf::{robot_from_urdf_file, robot_from_urdf_str, urdf_from_str, JointLimits};
 use servopt::model::{solve_ik, ActuatedModel, ModelError};
 use servopt::scenario::{
     Actuator, Catalog, Coupling, JointKind, Motor, MotorBody, Mount, Reducer, Robot, Tcp,
@@ -62,6 +64,7 @@ const ARM: &str = r#"<?xml version="1.0"?>
   <joint name="tool_joint" type="fixed">
     <parent link="link3"/><child link="tool0"/>
     <origin xyz="0.2 0 0"/>
+    <axis xyz="0 0 0"/>
   </joint>
 </robot>
 "#;
@@ -186,6 +189,93 @@ fn urdf_arm_matches_the_hand_built_tree() {
     }
 }
 
+/// ARM as robot descriptions ship it: mounted on a `world` link by a fixed joint with a zero
+/// axis, with visual and collision blocks naming `package://` meshes (never opened), joint
+/// dynamics and calibration, transmissions and gazebo tags, at the top level and on a link.
+fn arm_in_the_wild() -> String {
+    let visual = r#"<visual><origin xyz="0 0 0.1"/><geometry><mesh filename="package://arm_description/meshes/visual/link1.dae" scale="0.001 0.001 0.001"/></geometry><material name="grey"><color rgba="0.5 0.5 0.5 1"/></material></visual>
+    <collision><geometry><mesh filename="package://arm_description/meshes/collision/link1.stl"/></geometry></collision>
+    <collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.05" length="0.3"/></geometry></collision>
+    <inertial>"#;
+    let link1 = ARM.find("<link name=\"link1\">").unwrap();
+    let first_inertial = link1 + ARM[link1..].find("<inertial>").unwrap();
+    let mut text = [
+        &ARM[..first_inertial],
+        visual,
+        &ARM[first_inertial + "<inertial>".len()..],
+    ]
+    .concat();
+    text = text.replace(
+        r#"<axis xyz="0 1 0"/>"#,
+        r#"<axis xyz="0 1 0"/><dynamics damping="0.5" friction="1.0"/><calibration rising="0.0"/>"#,
+    );
+    let extras = r#"
+  <link name="world"/>
+  <joint name="world_mount" type="fixed">
+    <parent link="world"/><child link="base_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 0"/>
+  </joint>
+  <transmission name="j1_trans">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="j1"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint>
+    <actuator name="j1_motor"><mechanicalReduction>100</mechanicalReduction></actuator>
+  </transmission>
+  <gazebo><plugin filename="libgazebo_ros_control.so" name="ros_control"/></gazebo>
+  <gazebo reference="link2"><selfCollide>true</selfCollide><material>Gazebo/Grey</material></gazebo>
+</robot>"#;
+    text.replace("</robot>", extras)
+}
+
+#[test]
+fn urdf_in_the_wild_has_the_same_dynamics() {
+    let wild = parse(&arm_in_the_wild()).unwrap();
+    assert_eq!(wild.coupling.actuated, ["j1", "j2", "j3"]);
+    assert_eq!(wild.links.len(), 6, "the world link joins the tree");
+    let plain = parse(ARM).unwrap();
+    let mut rng = Rng::new(52);
+    for _ in 0..10 {
+        let q = rng.vector(3, -3.0, 3.0);
+        let qd = rng.vector(3, -2.0, 2.0);
+        let (m1, h1, p1) = dynamics(&wild, &q, &qd);
+        let (m2, h2, p2) = dynamics(&plain, &q, &qd);
+        assert!(rel_diff(&m1, &m2) < 1e-14, "{m1:?}\n{m2:?}");
+        assert!(rel_diff(&h1, &h2) < 1e-14);
+        assert!(rel_diff(&p1, &p2) < 1e-14);
+    }
+}
+
+#[test]
+fn urdf_zero_axis_is_refused_on_a_moving_joint_only() {
+    let zero = ARM.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
+    match refused(&zero) {
+        ModelError::Axis { joint, norm, .. } => {
+            assert_eq!(joint, "j2");
+            assert_eq!(norm, 0.0);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn urdf_reports_joint_limits_in_file_order() {
+    let limits = urdf_from_str(ARM, Path::new("test.urdf")).unwrap().limits;
+    let revolute = |joint: &str| JointLimits {
+        joint: joint.into(),
+        position: Some([-3.0, 3.0]),
+        velocity: Some(2.0),
+        effort: Some(100.0),
+    };
+    // j2 is continuous without a <limit>: no position limit, and URDF 1.0's zeros mean none.
+    let continuous = JointLimits {
+        joint: "j2".into(),
+        position: None,
+        velocity: None,
+        effort: None,
+    };
+    assert_eq!(limits, [revolute("j1"), continuous, revolute("j3")]);
+}
+
 #[test]
 fn urdf_joint_order_is_the_files_order() {
     // The same arm with j3 listed first: coordinates follow the file, not the tree.
@@ -259,6 +349,32 @@ fn urdf_refuses_unsupported_joints() {
             other => panic!("{kind}: {other:?}"),
         }
     }
+}
+
+#[test]
+fn urdf_refuses_prismatic_and_mimic_joints_by_name() {
+    let err = refused(&two_joint_robot("prismatic", LINK));
+    assert_eq!(
+        err.to_string(),
+        "URDF joint 'bc' is prismatic; only revolute, continuous and fixed joints are supported"
+    );
+    let mimic = two_joint_robot("revolute", LINK).replace(
+        r#"<axis xyz="1 0 0"/>"#,
+        r#"<axis xyz="1 0 0"/><mimic joint="ab" multiplier="-1" offset="0.1"/>"#,
+    );
+    let err = refused(&mimic);
+    assert_eq!(
+        err,
+        ModelError::UrdfMimic {
+            joint: "bc".into(),
+            leader: "ab".into()
+        }
+    );
+    assert!(
+        err.to_string()
+            .starts_with("URDF joint 'bc' mimics joint 'ab'"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -369,7 +485,13 @@ fn robot_command_prints_urdf_dynamics_as_json() {
             .map(|x| x.as_f64().unwrap())
             .collect()
     };
-    assert_eq!(out.as_object().unwrap().len(), 3, "{out}");
+    assert_eq!(out.as_object().unwrap().len(), 4, "{out}");
+    assert_eq!(
+        out["joint_limits"][0],
+        serde_json::json!({"joint": "j1", "lower_rad": -3.0, "upper_rad": 3.0,
+            "velocity_rad_s": 2.0, "effort_nm": 100.0})
+    );
+    assert!(out["joint_limits"][1]["lower_rad"].is_null());
     assert!(rel_diff(&numbers(&out["mass_matrix"]), &m) < 1e-14);
     assert!(rel_diff(&numbers(&out["gravity"]), &g) < 1e-14);
     assert!(rel_diff(&numbers(&out["inverse_dynamics"]), &tau) < 1e-14);
@@ -378,6 +500,17 @@ fn robot_command_prints_urdf_dynamics_as_json() {
         table.contains("mass matrix [kg m^2]") && table.contains("inverse dynamics [N m]"),
         "{table}"
     );
+    let limits = &table[table.find("joint limits").expect("a limits table")..];
+    let rows: Vec<Vec<&str>> = limits
+        .lines()
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(
+        rows[1],
+        ["j1", "-3.000000", "3.000000", "2.000000", "100.000000"]
+    );
+    assert_eq!(rows[2], ["j2", "none", "none", "none", "none"]);
+    assert_eq!(rows.len(), 4, "{limits}");
 }
 
 #[test]
@@ -551,4 +684,116 @@ fn robot_command_runs_on_the_shipped_scenario() {
         m00(&bare)
     );
     assert_eq!(xstar["gravity"], bare["gravity"]);
+}
+
+/// The UR10 shipped under scenarios/robots/ (see its README for the source and license).
+const UR10: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/scenarios/robots/ur10/ur10.urdf"
+);
+
+fn ur10() -> ActuatedModel {
+    ActuatedModel::new(&robot_from_urdf_file(Path::new(UR10)).unwrap(), &[]).unwrap()
+}
+
+#[test]
+#[allow(clippy::approx_constant)] // 6.28318530718 is the file's limit, not 2 pi
+fn shipped_ur10_loads_its_six_joints_masses_and_limits() {
+    let imported = servopt::model::urdf::urdf_from_file(Path::new(UR10)).unwrap();
+    let names = [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ];
+    assert_eq!(imported.robot.coupling.actuated, names);
+    let mass: f64 = imported.robot.links.iter().map(|l| l.inertial.mass).sum();
+    assert!((mass - 32.7).abs() < 1e-12, "{mass}");
+    let first = &imported.limits[0];
+    assert_eq!(first.position, Some([-6.28318530718, 6.28318530718]));
+    assert_eq!((first.velocity, first.effort), (Some(2.16), Some(330.0)));
+    assert_eq!(imported.limits[2].effort, Some(150.0));
+}
+
+/// Stretched out (q = 0) the UR10's upper arm, forearm and wrist lie along the base x axis,
+/// 0.612 m and 0.5723 m long, so the lift and elbow hold the links' weights times their levers.
+#[test]
+fn shipped_ur10_holds_its_stretched_arm_against_gravity() {
+    let mut model = ur10();
+    let mut g = [0.0; 6];
+    model.gravity(&[0.0; 6], &mut g);
+    let wrist = 1.96 + 1.96 + 0.202;
+    let lift = 9.81 * (12.93 * 0.306 + 3.87 * (0.612 + 0.28615) + wrist * (0.612 + 0.5723));
+    let elbow = 9.81 * (3.87 * 0.28615 + wrist * 0.5723);
+    assert!((g[1].abs() - lift).abs() < 1e-10 * lift, "{g:?} vs {lift}");
+    assert!(
+        (g[2].abs() - elbow).abs() < 1e-10 * elbow,
+        "{g:?} vs {elbow}"
+    );
+    assert!(g[0].abs() < 1e-12 && g[5].abs() < 1e-12, "{g:?}");
+}
+
+#[test]
+fn shipped_ur10_gravity_is_the_gradient_of_its_potential() {
+    let mut model = ur10();
+    let mut rng = Rng::new(53);
+    let h = 1e-6;
+    for _ in 0..10 {
+        let q = rng.vector(6, -3.0, 3.0);
+        let mut g = vec![0.0; 6];
+        model.gravity(&q, &mut g);
+        let gradient: Vec<f64> = (0..6)
+            .map(|k| {
+                let mut step = q.clone();
+                step[k] += h;
+                let up = model.potential_energy(&step);
+                step[k] -= 2.0 * h;
+                (up - model.potential_energy(&step)) / (2.0 * h)
+            })
+            .collect();
+        assert!(rel_diff(&gradient, &g) < 1e-8, "{gradient:?}\n{g:?}");
+    }
+}
+
+#[test]
+fn shipped_ur10_mass_matrix_is_spd_and_gives_its_kinetic_energy() {
+    let mut model = ur10();
+    let mut rng = Rng::new(54);
+    for _ in 0..10 {
+        let q = rng.vector(6, -3.0, 3.0);
+        let qd = rng.vector(6, -2.0, 2.0);
+        let (mut m, mut h) = (vec![0.0; 36], vec![0.0; 6]);
+        model.mass_and_bias(&q, &qd, &mut m, &mut h);
+        let transpose: Vec<f64> = (0..36).map(|k| m[(k % 6) * 6 + k / 6]).collect();
+        assert!(rel_diff(&m, &transpose) < 1e-15, "{m:?}");
+        assert!(
+            solve_spd(&m, &[1.0; 6]).is_some(),
+            "not positive definite: {m:?}"
+        );
+        let quadratic: f64 = 0.5 * (0..36).map(|k| qd[k / 6] * m[k] * qd[k % 6]).sum::<f64>();
+        let kinetic = model.kinetic_energy(&q, &qd);
+        assert!(
+            (quadratic - kinetic).abs() < 1e-12 * kinetic,
+            "{quadratic} vs {kinetic}"
+        );
+    }
+}
+
+#[test]
+fn robot_command_runs_on_the_shipped_ur10() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_servopt"))
+        .args(["robot", "--urdf", UR10, "--q", "0,0,0,0,0,0", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(value["gravity"].as_array().unwrap().len(), 6);
+    assert_eq!(value["joint_limits"][1]["joint"], "shoulder_lift_joint");
+    assert_eq!(value["joint_limits"][1]["effort_nm"], 330.0);
 }

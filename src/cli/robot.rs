@@ -1,9 +1,9 @@
 //! `servopt robot`: the manipulator's dynamics at given coordinates.
 //!
 //! With `--urdf FILE --q ...` it prints M(q), g(q) and M qdd + C qd + g of eq. (1) for the
-//! movable joints in the file's order; with a scenario and `--qa ...` it prints M_A, g_A and
-//! tau_a of eqs. (12)-(15) and the TCP position, optionally with catalog motors mounted by the
-//! scenario's actuator mounts (eqs. 69-72). All values SI: rad, rad/s, rad/s^2, kg m^2, N m, m.
+//! movable joints in the file's order, and the file's joint limits; with a scenario and
+//! `--qa ...` it prints M_A, g_A and tau_a of eqs. (12)-(15) and the TCP position, optionally
+//! with catalog motors mounted by the scenario's actuator mounts (eqs. 69-72). All values SI: rad, rad/s, rad/s^2, kg m^2, N m, m.
 
 use std::path::{Path, PathBuf};
 
@@ -11,7 +11,7 @@ use anyhow::{bail, Context};
 use serde_json::json;
 
 use super::ScenarioArgs;
-use crate::model::urdf::robot_from_urdf_file;
+use crate::model::urdf::{urdf_from_file, JointLimits};
 use crate::model::{motor_inertial, ActuatedModel};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
 
@@ -91,14 +91,70 @@ pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The `--urdf` output.
+/// The `--urdf` output: the dynamics, then the file's joint limits.
 pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
-    let robot = robot_from_urdf_file(path)?;
-    let names = &robot.coupling.actuated;
+    let urdf = urdf_from_file(path)?;
+    let names = &urdf.robot.coupling.actuated;
     let given = [&args.q[..], &args.dq, &args.ddq];
     let state = State::new(["--q", "--dq", "--ddq"], given, names)?;
-    let result = evaluate(&robot, &[], &state)?;
-    Ok(render(names, &result, false, args.json))
+    let result = evaluate(&urdf.robot, &[], &state)?;
+    if args.json {
+        let mut value = json_value(&result, false);
+        value["joint_limits"] = limits_json(&urdf.limits);
+        return Ok(format!("{value}\n"));
+    }
+    Ok(render(names, &result, false, false) + &limits_table(&urdf.limits))
+}
+
+/// One object per joint; null where the file sets no limit.
+fn limits_json(limits: &[JointLimits]) -> serde_json::Value {
+    let rows: Vec<_> = limits
+        .iter()
+        .map(|l| {
+            json!({
+                "joint": l.joint,
+                "lower_rad": l.position.map(|p| p[0]),
+                "upper_rad": l.position.map(|p| p[1]),
+                "velocity_rad_s": l.velocity,
+                "effort_nm": l.effort,
+            })
+        })
+        .collect();
+    json!(rows)
+}
+
+fn limits_table(limits: &[JointLimits]) -> String {
+    const HEADER: [&str; 4] = [
+        "lower [rad]",
+        "upper [rad]",
+        "velocity [rad/s]",
+        "effort [N m]",
+    ];
+    let width = limits
+        .iter()
+        .map(|l| l.joint.len())
+        .chain(["joint limits".len()])
+        .max()
+        .unwrap_or(0);
+    let cell = |v: Option<f64>| match v {
+        Some(v) => format!(" {v:>16.6}"),
+        None => format!(" {:>16}", "none"),
+    };
+    let mut out = format!("\n{:<width$}", "joint limits");
+    out.extend(HEADER.map(|h| format!(" {h:>16}")));
+    out.push('\n');
+    for l in limits {
+        let values = [
+            l.position.map(|p| p[0]),
+            l.position.map(|p| p[1]),
+            l.velocity,
+            l.effort,
+        ];
+        out += &format!("{:<width$}", l.joint);
+        out.extend(values.map(cell));
+        out.push('\n');
+    }
+    out
 }
 
 /// The scenario output for `robot` with `actuators` (one per actuated coordinate, in order),
@@ -204,17 +260,21 @@ fn mounted_motors(
         .collect()
 }
 
+fn json_value(e: &Evaluation, with_tcp: bool) -> serde_json::Value {
+    let mut value = json!({
+        "mass_matrix": e.mass_matrix,
+        "gravity": e.gravity,
+        "inverse_dynamics": e.inverse_dynamics,
+    });
+    if with_tcp {
+        value["tcp_position"] = json!(e.tcp);
+    }
+    value
+}
+
 fn render(names: &[String], e: &Evaluation, with_tcp: bool, as_json: bool) -> String {
     if as_json {
-        let mut value = json!({
-            "mass_matrix": e.mass_matrix,
-            "gravity": e.gravity,
-            "inverse_dynamics": e.inverse_dynamics,
-        });
-        if with_tcp {
-            value["tcp_position"] = json!(e.tcp);
-        }
-        return format!("{value}\n");
+        return format!("{}\n", json_value(e, with_tcp));
     }
     const LABELS: [&str; 3] = [
         "mass matrix [kg m^2]",

@@ -84,6 +84,11 @@ pub enum ModelError {
         "URDF joint '{joint}' is {kind}; only revolute, continuous and fixed joints are supported"
     )]
     UrdfJointKind { joint: String, kind: String },
+    #[error(
+        "URDF joint '{joint}' mimics joint '{leader}'; mimic joints are not supported: every \
+         movable joint of a URDF becomes a coordinate of its own"
+    )]
+    UrdfMimic { joint: String, leader: String },
     #[error("URDF joint '{joint}' refers to link '{link}', which is not defined")]
     UrdfUnknownLink { joint: String, link: String },
     #[error("URDF link '{link}' is defined twice")]

@@ -1,5 +1,10 @@
 //! URDF import: a tree of revolute, continuous and fixed joints becomes a [`Robot`] whose
 //! actuated coordinates are the movable joints in the file's order.
+//!
+//! Files as robot descriptions ship them load unchanged: visual and collision blocks (and their
+//! `package://` meshes, never opened), `<transmission>`, `<gazebo>`, `<dynamics>` and
+//! `<calibration>` carry nothing the rigid-body model uses and are ignored, as is the axis of a
+//! fixed joint, which moves nothing.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -9,13 +14,36 @@ use crate::scenario::{Coupling, Inertial, Joint, JointKind, Link, Robot, Tcp};
 use super::error::ModelError;
 use super::spatial::{mat3, rpy_matrix, to_rows};
 
+/// The limits a URDF `<limit>` gives one movable joint, SI: rad, rad/s, N m. `None` where the
+/// file sets none: the position of a continuous joint, and a velocity or effort that is absent
+/// (URDF 1.0 reads an absent value as 0, which no movable joint could mean) or infinite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointLimits {
+    pub joint: String,
+    pub position: Option<[f64; 2]>,
+    pub velocity: Option<f64>,
+    pub effort: Option<f64>,
+}
+
+/// A converted URDF: the robot and the limits of its movable joints, in the coupling's order.
+#[derive(Debug, Clone)]
+pub struct UrdfRobot {
+    pub robot: Robot,
+    pub limits: Vec<JointLimits>,
+}
+
 /// Reads and converts a URDF file; see [`robot_from_urdf_str`].
 pub fn robot_from_urdf_file(path: &Path) -> Result<Robot, ModelError> {
+    urdf_from_file(path).map(|u| u.robot)
+}
+
+/// Reads and converts a URDF file, keeping its joint limits; see [`robot_from_urdf_str`].
+pub fn urdf_from_file(path: &Path) -> Result<UrdfRobot, ModelError> {
     let text = std::fs::read_to_string(path).map_err(|e| ModelError::UrdfParse {
         file: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    robot_from_urdf_str(&text, path)
+    urdf_from_str(&text, path)
 }
 
 /// Converts URDF text (`file` names it in errors). Links are reordered parents-first; the
@@ -23,10 +51,16 @@ pub fn robot_from_urdf_file(path: &Path) -> Result<Robot, ModelError> {
 /// file lists joints parents-first, as usual). The TCP is the origin of the last link reached.
 /// Gravity is -9.81 m/s^2 along z, URDF's convention.
 ///
-/// Refused: prismatic, floating, planar and spherical joints; a link with two parents or on a
-/// closed loop; more than one root; a moving link without `<inertial>`. Frame-only links on
-/// fixed joints (a `tool0`, say) may omit `<inertial>`: they carry no mass either way.
+/// Refused: prismatic, floating, planar and spherical joints; mimic joints, whose coordinate
+/// follows another's; a link with two parents or on a closed loop; more than one root; a
+/// moving link without `<inertial>`. Frame-only links on fixed joints (a `tool0`, say) may omit
+/// `<inertial>`: they carry no mass either way.
 pub fn robot_from_urdf_str(text: &str, file: &Path) -> Result<Robot, ModelError> {
+    urdf_from_str(text, file).map(|u| u.robot)
+}
+
+/// [`robot_from_urdf_str`], keeping the joint limits.
+pub fn urdf_from_str(text: &str, file: &Path) -> Result<UrdfRobot, ModelError> {
     let urdf = urdf_rs::read_from_string(text).map_err(|e| ModelError::UrdfParse {
         file: file.to_path_buf(),
         message: e.to_string(),
@@ -46,7 +80,14 @@ pub fn robot_from_urdf_str(text: &str, file: &Path) -> Result<Robot, ModelError>
     }
     let tree_joints: Vec<usize> = order.iter().filter_map(|&l| parent_joint[l]).collect();
     let coupling = coupling(&urdf, &tree_joints);
-    Ok(Robot {
+    // The movable joints in file order: the coupling's coordinates.
+    let limits = urdf
+        .joints
+        .iter()
+        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+        .map(joint_limits)
+        .collect();
+    let robot = Robot {
         gravity: [0.0, 0.0, -9.81],
         tcp: Tcp {
             link: links.len() - 1,
@@ -55,7 +96,21 @@ pub fn robot_from_urdf_str(text: &str, file: &Path) -> Result<Robot, ModelError>
         links,
         coupling,
         loop_closures: Vec::new(),
-    })
+    };
+    Ok(UrdfRobot { robot, limits })
+}
+
+fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
+    let l = &joint.limit;
+    let given = |x: f64| (x.is_finite() && x > 0.0).then_some(x);
+    let bounded = joint.joint_type == urdf_rs::JointType::Revolute;
+    JointLimits {
+        joint: joint.name.clone(),
+        position: (bounded && l.lower.is_finite() && l.upper.is_finite())
+            .then_some([l.lower, l.upper]),
+        velocity: given(l.velocity),
+        effort: given(l.effort),
+    }
 }
 
 fn link_index(urdf: &urdf_rs::Robot) -> Result<HashMap<&str, usize>, ModelError> {
@@ -92,6 +147,12 @@ fn parent_joints(
             return Err(ModelError::UrdfJointKind {
                 joint: joint.name.clone(),
                 kind: format!("{:?}", joint.joint_type).to_lowercase(),
+            });
+        }
+        if let Some(mimic) = &joint.mimic {
+            return Err(ModelError::UrdfMimic {
+                joint: joint.name.clone(),
+                leader: mimic.joint.clone(),
             });
         }
         find(index, &joint.name, &joint.parent.link)?;
@@ -184,7 +245,12 @@ fn convert_link(
                 },
                 origin_xyz: j.origin.xyz.0,
                 origin_rpy: j.origin.rpy.0,
-                axis: unit(&j.name, j.axis.xyz.0)?,
+                // Never read for a fixed joint, whose file axis is often "0 0 0".
+                axis: if moving {
+                    unit(&j.name, j.axis.xyz.0)?
+                } else {
+                    [0.0, 0.0, 1.0]
+                },
             },
         ),
     };
