@@ -65,7 +65,7 @@ fn torque_speed_view(c: &mut Criterion) {
         entry,
         design: e.design,
         generation: 57,
-        number: 1,
+        id: 1,
         sim: e.sim,
     });
     app.view = View::Design;

@@ -195,16 +195,6 @@ pub fn config(scenario: &Scenario, args: &Args, resumed: Option<&Config>) -> Con
     engine_config(scenario, overrides)
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn utc_stamps_read_as_calendar_time() {
-        assert_eq!(super::utc_stamp(0), "19700101-000000");
-        assert_eq!(super::utc_stamp(951_782_400), "20000229-000000");
-        assert_eq!(super::utc_stamp(1_781_654_399), "20260616-235959");
-    }
-}
-
 impl Marker {
     /// Braille, unless `term` names a terminal whose fonts lack it: the Linux console
     /// (`linux`), vt100-style terminals (`vt100`, `vt220`, ...) and the BSD consoles (`cons25`,
@@ -230,6 +220,13 @@ impl Marker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn utc_stamps_read_as_calendar_time() {
+        assert_eq!(utc_stamp(0), "19700101-000000");
+        assert_eq!(utc_stamp(951_782_400), "20000229-000000");
+        assert_eq!(utc_stamp(1_781_654_399), "20260616-235959");
+    }
 
     #[test]
     fn consoles_without_braille_get_dots() {

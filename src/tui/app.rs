@@ -21,7 +21,7 @@ use super::filter::FilterDialog;
 use super::front::{Column, Entry, Filter, Front, Sort};
 use super::layout::{self, PROJECTIONS};
 use super::pins::{self, Pin};
-use super::signals::{Handled, SignalView};
+use super::signals::SignalView;
 use super::theme::Theme;
 
 /// Interval of [`Event::Tick`] while something is in progress, seconds.
