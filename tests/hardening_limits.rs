@@ -519,13 +519,20 @@ fn the_engine_refuses_a_population_it_cannot_allocate() {
 #[test]
 fn errors_of_a_foreign_catalog_name_the_key_that_pulled_it_in() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let foreign = write(dir.path(), "os-release", "NAME=\"Debian\"\nVERSION_CODENAME=bookworm\n");
+    let foreign = write(
+        dir.path(),
+        "os-release",
+        "NAME=\"Debian\"\nVERSION_CODENAME=bookworm\n",
+    );
     let path = scenario_naming(dir.path(), foreign.to_str().expect("utf-8"));
     let out = servopt(&["check", path.to_str().expect("utf-8")]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     let lines: Vec<&str> = err.lines().collect();
-    assert!(lines[0].starts_with(&format!("{}:", foreign.display())), "{err}");
+    assert!(
+        lines[0].starts_with(&format!("{}:", foreign.display())),
+        "{err}"
+    );
     let text = std::fs::read_to_string(&path).expect("scenario");
     let line = line_of(&text, "catalog = \"/");
     assert!(

@@ -14,10 +14,10 @@ use crate::sim::trace::Trace;
 use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
 /// Steps of an unbudgeted fast run (`simulate`, `report`, the explorer's design view): ten
-/// times the 10^5 steps of the slowest design that rings for the whole task. At 5-10 us a step
-/// this bounds one run to about 5-10 s of wall time; a run that needs more ends as
-/// [`RunEnd::StepLimit`], "did not finish", with its objectives not available.
-pub const UNBUDGETED_STEPS: usize = 1_000_000;
+/// times the 10^5 steps of the slowest design that rings for the whole task. At 5-20 us a step
+/// (idle to busy machine) this bounds one run to some 5-20 s of wall time; a run that needs
+/// more ends as [`RunEnd::StepLimit`], "did not finish", with its objectives not available.
+const UNBUDGETED_STEPS: usize = 1_000_000;
 
 /// Inverse kinematics must land this close to P1 and P2, m.
 const IK_TOLERANCE: f64 = 1e-9;

@@ -113,7 +113,7 @@ fn sortable(v: f64) -> f64 {
 }
 
 /// The objective value the engine sees for a run that did not finish.
-pub const NOT_FINISHED: f64 = 1e30;
+const NOT_FINISHED: f64 = 1e30;
 
 /// Overrides of the scenario's optimizer settings (command line, explorer).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
