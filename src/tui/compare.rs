@@ -1,11 +1,12 @@
 //! The compare view's state: two or more designs side by side, each re-simulated for its
-//! margins and signals. `c` on the front compares the selected design with S1, S2 and the
-//! knee; [`Compare::new`] takes any list of entries, so other sources (pins) feed it alike.
+//! margins and signals. `c` on the front compares the pins when two or more are pinned, and
+//! otherwise the selected design with S1, S2 and the knee.
 
 use ratatui::crossterm::event::KeyCode;
 
 use super::app::{App, Message, SimState, View};
 use super::event::Effect;
+use super::front::Entry;
 use crate::design::{Constraint, Design, Margin};
 
 /// The panes of the compare view, in Tab order.
@@ -95,55 +96,38 @@ impl Compare {
 }
 
 impl App {
-    /// `c`: the selected design beside S1, S2 and the knee, each once.
+    /// `c`: the pins side by side when two or more are pinned; otherwise the selected design
+    /// beside S1, S2 and the knee, each once.
     pub fn open_compare(&mut self) -> Vec<Effect> {
-        let Some(front) = &self.front else {
-            self.message = Some(Message {
-                error: true,
-                text: "no front to compare yet".into(),
-            });
-            return Vec::new();
+        let picked = if self.pins.len() >= 2 {
+            self.pins
+                .iter()
+                .map(|p| (p.entry.clone(), vec!["pinned"]))
+                .collect()
+        } else {
+            self.selection_and_picks()
         };
-        let p = front.picks;
-        let mut picked: Vec<(usize, Vec<&str>)> = Vec::new();
-        let candidates = [
-            (self.selected(), "selected"),
-            (p.s1, "S1"),
-            (p.s2, "S2"),
-            (p.knee, "knee"),
-        ];
-        for (i, label) in candidates {
-            let Some(i) = i.filter(|&i| i < front.entries.len()) else {
-                continue;
-            };
-            match picked.iter_mut().find(|(j, _)| *j == i) {
-                Some((_, labels)) => labels.push(label),
-                None => picked.push((i, vec![label])),
-            }
-        }
         if picked.len() < 2 {
             self.message = Some(Message {
                 error: true,
-                text: "nothing to compare: the selection is S1, S2 and the knee at once".into(),
+                text: "nothing to compare: pin two designs (b), or select one other than S1, S2 \
+                       and the knee"
+                    .into(),
             });
             return Vec::new();
         }
         let n = self.n_joints();
         let mut entries = Vec::with_capacity(picked.len());
-        for (i, labels) in picked {
-            let e = &front.entries[i];
+        for (e, labels) in picked {
             entries.push(CompareEntry {
                 id: crate::design::front::id_label(e.id),
                 label: labels.join(" "),
                 design: Design::from_vector(&e.x, n),
                 objectives: e.objectives,
                 margins: Vec::new(),
-                request: 0,
+                request: self.next_request,
                 sim: SimState::Running { ticks: 0 },
             });
-        }
-        for e in &mut entries {
-            e.request = self.next_request;
             self.next_request += 1;
         }
         let compare = Compare::new(entries);
@@ -151,6 +135,26 @@ impl App {
         self.compare = Some(compare);
         self.view = View::Compare;
         effects
+    }
+
+    /// The selected design and the front's S1, S2 and knee, each once, with the names it has.
+    fn selection_and_picks(&self) -> Vec<(Entry, Vec<&'static str>)> {
+        let Some(front) = &self.front else {
+            return Vec::new();
+        };
+        let p = front.picks;
+        let selected = self.selected_entry().cloned();
+        let picks = [(p.s1, "S1"), (p.s2, "S2"), (p.knee, "knee")]
+            .into_iter()
+            .filter_map(|(i, label)| Some((front.entries.get(i?)?.clone(), label)));
+        let mut picked: Vec<(Entry, Vec<&'static str>)> = Vec::new();
+        for (e, label) in selected.map(|e| (e, "selected")).into_iter().chain(picks) {
+            match picked.iter_mut().find(|(f, _)| f.id == e.id) {
+                Some((_, labels)) => labels.push(label),
+                None => picked.push((e, vec![label])),
+            }
+        }
+        picked
     }
 
     pub(crate) fn on_compare_key(&mut self, code: KeyCode) {
