@@ -517,3 +517,36 @@ fn the_table_sorts_by_id_and_worst_margin() {
         "ascending margins: {m:?}"
     );
 }
+
+/// `c` compares the pins once two are pinned, even after they left the front, and asks for
+/// one re-simulation each; with fewer pins it compares the selection with the picks.
+#[test]
+fn c_compares_the_pins_and_otherwise_the_picks() {
+    let mut app = front_app();
+    app.handle(ch('n'));
+    app.handle(ch('b'));
+    let knee = app.selected_entry().expect("the knee").id;
+    app.handle(ch('s'));
+    app.handle(ch('b'));
+    let s1 = app.selected_entry().expect("S1").id;
+    app.handle(report_without(6, &[knee, s1]));
+    let effects = app.handle(ch('c'));
+    assert_eq!(app.view, View::Compare);
+    let compare = app.compare.as_ref().expect("the compare view");
+    let ids: Vec<String> = compare.entries.iter().map(|e| e.id.clone()).collect();
+    assert_eq!(ids, [format!("e{knee}"), format!("e{s1}")]);
+    assert!(compare.entries.iter().all(|e| e.label == "pinned"));
+    let simulations = effects
+        .iter()
+        .filter(|e| matches!(e, Effect::Simulate { .. }))
+        .count();
+    assert_eq!(simulations, 2, "one re-simulation per pin");
+
+    let mut app = front_app();
+    app.handle(ch('n'));
+    app.handle(ch('c'));
+    let compare = app.compare.as_ref().expect("the compare view");
+    assert!(compare.entries.len() >= 2);
+    assert!(compare.entries[0].label.contains("selected"));
+    assert!(compare.entries[0].label.contains("knee"));
+}
