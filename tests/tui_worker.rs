@@ -237,3 +237,58 @@ fn a_large_run_stops_within_a_fraction_of_a_second() {
     assert!(initial < Duration::from_secs(1), "{initial:?}");
     assert!(during < Duration::from_secs(1), "{during:?}");
 }
+
+/// `explore --front DIR --follow`: a run saved by `optimize` is shown, then shown again as
+/// its writer saves later generations.
+#[test]
+fn a_followed_run_is_reloaded_as_it_is_written() {
+    use std::process::Command;
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let dir = tmp.path().join("run");
+    let optimize = |extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_servopt"))
+            .args(["optimize", "--seed", "5", "--population", "12", "--out"])
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .expect("runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    optimize(&["--generations", "2"]);
+    let stop = Arc::new(AtomicBool::new(false));
+    let (tx, rx) = mpsc::channel();
+    let watcher =
+        servopt::tui::worker::watch(tui_common::loaded(), dir.clone(), true, tx, stop.clone())
+            .expect("watches");
+    let first = until_generation(&rx, 2);
+    assert_eq!(first.generation, 2);
+    optimize(&[
+        "--generations",
+        "4",
+        "--resume",
+        dir.to_str().expect("utf-8"),
+    ]);
+    // Each load of a finished run also says it has ended; the watcher goes on regardless.
+    let later = loop {
+        match rx.recv_timeout(PATIENCE).expect("reloads") {
+            Event::Report { report, .. } if report.generation >= 4 => break *report,
+            Event::RunEnded { error: Some(e), .. } => panic!("{e}"),
+            _ => {}
+        }
+    };
+    assert_eq!(later.generation, 4);
+    stop.store(true, std::sync::atomic::Ordering::SeqCst);
+    watcher.join().expect("the watcher ends");
+    // The browsed front is the one optimize wrote: the same ids as its front.csv.
+    let csv = std::fs::read_to_string(dir.join("front.csv")).expect("front.csv");
+    for d in &later.front {
+        assert!(
+            csv.contains(&format!("\ne{},", d.id)),
+            "e{} in front.csv",
+            d.id
+        );
+    }
+}

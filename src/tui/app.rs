@@ -382,7 +382,8 @@ impl App {
         // A resumed or reloaded run repeats generations its history already holds.
         r.hypervolume.truncate(report.generation);
         r.hypervolume.push(report.hypervolume);
-        if r.state == RunState::Starting {
+        // A followed run may go on after it was last seen finished (a resumed `optimize`).
+        if r.state == RunState::Starting || self.browse.is_some() {
             r.state = RunState::Running;
         }
         let front = Front::new(report, self.sort, self.filter);
