@@ -106,7 +106,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
 }
 
 /// Generations between checkpoints: a few seconds of work at the paper's population.
-pub const CHECKPOINT_EVERY: usize = 10;
+const CHECKPOINT_EVERY: usize = 10;
 
 fn intent(args: &Args) -> Intent {
     match &args.resume {

@@ -204,11 +204,6 @@ impl Front {
         self.picks = self.find_picks();
     }
 
-    /// Whether entry `i` passes the filter (is in the table and on the plots).
-    pub fn shown(&self, i: usize) -> bool {
-        self.filter.passes(&self.entries[i])
-    }
-
     /// The row an entry not in the table would take in it: where the sort puts it.
     pub fn row_for(&self, entry: &Entry) -> usize {
         let key = self.sort.key(entry);
