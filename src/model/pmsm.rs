@@ -79,7 +79,8 @@ impl Pmsm {
         let a = self.flux.powi(2) + (self.lq * i).powi(2);
         let b = 2.0 * self.resistance * self.flux * i;
         let c = (self.resistance * i).powi(2) - v_max.powi(2);
-        if c > 0.0 || !(a > 0.0) {
+        // a is 0 (or NaN) only for a motor without flux or inductance: no finite root.
+        if c > 0.0 || a.is_nan() || a <= 0.0 {
             return None;
         }
         // The root as 2c / (-b - sqrt(...)): no cancellation when b dominates.

@@ -111,12 +111,10 @@ pub fn design(area: Rect, n_joints: usize, focus: usize, full: bool) -> DesignLa
     } else if is_wide(area) {
         let summary = (n_joints.max(6) + 3) as u16;
         let margins = (Limit::ALL.len() + 3) as u16;
-        let [a, b, c] = Layout::vertical([
-            Constraint::Length(summary),
-            Constraint::Fill(1),
-            Constraint::Length(margins),
-        ])
-        .areas(body);
+        // Fixed summary and margins, the signals between: the wide layout's height leaves
+        // the signals at least 8 rows.
+        let [a, rest] = rows(body, summary);
+        let [b, c] = rows(rest, rest.height.saturating_sub(margins));
         DesignLayout {
             status,
             tabs: None,
@@ -147,8 +145,24 @@ pub fn centered(area: Rect, width: u16, height: u16) -> Rect {
     )
 }
 
+/// The status rows and the body below them.
 fn split_status(area: Rect) -> [Rect; 2] {
-    Layout::vertical([Constraint::Length(STATUS_HEIGHT), Constraint::Fill(1)]).areas(area)
+    rows(area, STATUS_HEIGHT)
+}
+
+/// The first `top` rows of `area` (fewer when it is lower) and the rest: what
+/// `Layout::vertical([Length(top), Fill(1)])` gives, without running the layout solver, which
+/// takes much of a frame's time.
+pub fn rows(area: Rect, top: u16) -> [Rect; 2] {
+    let top = top.min(area.height);
+    [
+        Rect { height: top, ..area },
+        Rect {
+            y: area.y + top,
+            height: area.height - top,
+            ..area
+        },
+    ]
 }
 
 /// The rows of a bordered table with one header row.
@@ -171,6 +185,16 @@ mod tests {
     use super::*;
 
     /// The arithmetic plot layout is the one the solver gives, for any plot with a canvas.
+    #[test]
+    fn rows_match_the_solver() {
+        for (h, top) in [(40, 2), (24, 9), (1, 2), (0, 2), (13, 13)] {
+            let area = Rect::new(2, 3, 50, h);
+            let solved: [Rect; 2] =
+                Layout::vertical([Constraint::Length(top), Constraint::Fill(1)]).areas(area);
+            assert_eq!(rows(area, top), solved, "{h} rows, {top} on top");
+        }
+    }
+
     #[test]
     fn plot_layout_matches_the_solver() {
         for (w, h) in [(40, 12), (9, 3), (8, 2), (120, 38), (57, 5)] {

@@ -242,7 +242,7 @@ fn levels(limit: &Limit) -> Vec<f64> {
 fn dotted(ctx: &mut Context, app: &App, limit: &Limit, x0: f64, text: &TextGrid) {
     let (_, x1) = text.x;
     let step = LIMIT_DOT_SPACING * text.cell_width();
-    if !(step > 0.0) || x0 >= x1 {
+    if step.is_nan() || step <= 0.0 || x0 >= x1 {
         return;
     }
     for y in levels(limit) {

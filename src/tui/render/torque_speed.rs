@@ -7,7 +7,7 @@
 //! (58), (59) and (63) hold for either sign, and braking needs less voltage, so the motoring
 //! corner is the one that binds).
 
-use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::{Canvas, Context, Points};
 use ratatui::widgets::{Block, Paragraph};
@@ -172,8 +172,7 @@ pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, a
         })
         .collect();
     let rows = (parts.len() as u16).min(area.height / 3);
-    let [plot_area, info] =
-        Layout::vertical([Constraint::Fill(1), Constraint::Length(rows)]).areas(area);
+    let [plot_area, info] = layout::rows(area, area.height - rows);
     let x_max = parts
         .iter()
         .flat_map(|(_, e, t)| {
