@@ -274,6 +274,22 @@ fn urdf_reports_joint_limits_in_file_order() {
         effort: None,
     };
     assert_eq!(limits, [revolute("j1"), continuous, revolute("j3")]);
+    // URDF 1.0 reads absent bounds as 0: an empty range, no position limit.
+    let unbounded = ARM.replacen(
+        r#"<limit lower="-3" upper="3" effort="100" velocity="2"/>"#,
+        r#"<limit effort="100" velocity="2"/>"#,
+        1,
+    );
+    let limits = urdf_from_str(&unbounded, Path::new("test.urdf"))
+        .unwrap()
+        .limits;
+    assert_eq!(
+        limits[0],
+        JointLimits {
+            position: None,
+            ..revolute("j1")
+        }
+    );
 }
 
 #[test]

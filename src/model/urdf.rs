@@ -15,8 +15,10 @@ use super::error::ModelError;
 use super::spatial::{mat3, rpy_matrix, to_rows};
 
 /// The limits a URDF `<limit>` gives one movable joint, SI: rad, rad/s, N m. `None` where the
-/// file sets none: the position of a continuous joint, and a velocity or effort that is absent
-/// (URDF 1.0 reads an absent value as 0, which no movable joint could mean) or infinite.
+/// file sets none: the position of a continuous joint, or of a revolute one whose range is
+/// empty, and a velocity or effort that is 0 or infinite. URDF 1.0 reads an absent value as 0
+/// (URDF 1.2 as infinite), and an empty range or a zero speed or torque is no limit a moving
+/// joint could have.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointLimits {
     pub joint: String,
@@ -103,11 +105,13 @@ pub fn urdf_from_str(text: &str, file: &Path) -> Result<UrdfRobot, ModelError> {
 fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
     let l = &joint.limit;
     let given = |x: f64| (x.is_finite() && x > 0.0).then_some(x);
-    let bounded = joint.joint_type == urdf_rs::JointType::Revolute;
+    let bounded = joint.joint_type == urdf_rs::JointType::Revolute
+        && l.lower.is_finite()
+        && l.upper.is_finite()
+        && l.lower < l.upper;
     JointLimits {
         joint: joint.name.clone(),
-        position: (bounded && l.lower.is_finite() && l.upper.is_finite())
-            .then_some([l.lower, l.upper]),
+        position: bounded.then_some([l.lower, l.upper]),
         velocity: given(l.velocity),
         effort: given(l.effort),
     }
