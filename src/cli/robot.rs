@@ -3,7 +3,8 @@
 //! With `--urdf FILE --q ...` it prints M(q), g(q) and M qdd + C qd + g of eq. (1) for the
 //! movable joints in the file's order, and the file's joint limits; with a scenario and
 //! `--qa ...` it prints M_A, g_A and tau_a of eqs. (12)-(15) and the TCP position, optionally
-//! with catalog motors mounted by the scenario's actuator mounts (eqs. 69-72). All values SI: rad, rad/s, rad/s^2, kg m^2, N m, m.
+//! with catalog motors mounted by the scenario's actuator mounts (eqs. 69-72). All values SI:
+//! rad, rad/s, rad/s^2, kg m^2, N m, m.
 
 use std::path::{Path, PathBuf};
 
