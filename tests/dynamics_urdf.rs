@@ -530,6 +530,28 @@ fn robot_command_prints_urdf_dynamics_as_json() {
 }
 
 #[test]
+fn robot_command_names_the_file_of_a_refused_urdf() {
+    let mut file = tempfile::Builder::new().suffix(".urdf").tempfile().unwrap();
+    let mimic = two_joint_robot("revolute", LINK).replace(
+        r#"<axis xyz="1 0 0"/>"#,
+        r#"<axis xyz="1 0 0"/><mimic joint="ab"/>"#,
+    );
+    file.write_all(mimic.as_bytes()).unwrap();
+    let path = file.path().to_str().unwrap().to_string();
+    let args = cli(&["--urdf", &path, "--q", "0,0"]);
+    let err = urdf_report(file.path(), &args).unwrap_err();
+    let expected = format!("{path}: URDF joint 'bc' mimics joint 'ab';");
+    assert!(format!("{err:#}").starts_with(&expected), "{err:#}");
+    // A parse error names the file once, by itself.
+    std::fs::write(file.path(), "<robot name=\"r\"><link name=\"a\"></robot>").unwrap();
+    let err = urdf_report(file.path(), &args).unwrap_err();
+    assert!(
+        format!("{err:#}").starts_with(&format!("URDF {path}: ")),
+        "{err:#}"
+    );
+}
+
+#[test]
 fn robot_command_rejects_wrong_value_counts() {
     let file = arm_file();
     let path = file.path().to_str().unwrap();

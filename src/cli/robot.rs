@@ -13,7 +13,7 @@ use serde_json::json;
 
 use super::ScenarioArgs;
 use crate::model::urdf::{urdf_from_file, JointLimits};
-use crate::model::{motor_inertial, ActuatedModel};
+use crate::model::{motor_inertial, ActuatedModel, ModelError};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
 
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -94,7 +94,11 @@ pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
 
 /// The `--urdf` output: the dynamics, then the file's joint limits.
 pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
-    let urdf = urdf_from_file(path)?;
+    // Only a parse error names the file itself; the others name joints and links.
+    let urdf = urdf_from_file(path).map_err(|e| match e {
+        ModelError::UrdfParse { .. } => anyhow::Error::new(e),
+        other => anyhow::Error::new(other).context(path.display().to_string()),
+    })?;
     let names = &urdf.robot.coupling.actuated;
     let given = [&args.q[..], &args.dq, &args.ddq];
     let state = State::new(["--q", "--dq", "--ddq"], given, names)?;
