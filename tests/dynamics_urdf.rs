@@ -274,6 +274,22 @@ fn urdf_reports_joint_limits_in_file_order() {
         effort: None,
     };
     assert_eq!(limits, [revolute("j1"), continuous, revolute("j3")]);
+    // URDF 1.0 reads absent bounds as 0: an empty range, no position limit.
+    let unbounded = ARM.replacen(
+        r#"<limit lower="-3" upper="3" effort="100" velocity="2"/>"#,
+        r#"<limit effort="100" velocity="2"/>"#,
+        1,
+    );
+    let limits = urdf_from_str(&unbounded, Path::new("test.urdf"))
+        .unwrap()
+        .limits;
+    assert_eq!(
+        limits[0],
+        JointLimits {
+            position: None,
+            ..revolute("j1")
+        }
+    );
 }
 
 #[test]
@@ -511,6 +527,28 @@ fn robot_command_prints_urdf_dynamics_as_json() {
     );
     assert_eq!(rows[2], ["j2", "none", "none", "none", "none"]);
     assert_eq!(rows.len(), 4, "{limits}");
+}
+
+#[test]
+fn robot_command_names_the_file_of_a_refused_urdf() {
+    let mut file = tempfile::Builder::new().suffix(".urdf").tempfile().unwrap();
+    let mimic = two_joint_robot("revolute", LINK).replace(
+        r#"<axis xyz="1 0 0"/>"#,
+        r#"<axis xyz="1 0 0"/><mimic joint="ab"/>"#,
+    );
+    file.write_all(mimic.as_bytes()).unwrap();
+    let path = file.path().to_str().unwrap().to_string();
+    let args = cli(&["--urdf", &path, "--q", "0,0"]);
+    let err = urdf_report(file.path(), &args).unwrap_err();
+    let expected = format!("{path}: URDF joint 'bc' mimics joint 'ab';");
+    assert!(format!("{err:#}").starts_with(&expected), "{err:#}");
+    // A parse error names the file once, by itself.
+    std::fs::write(file.path(), "<robot name=\"r\"><link name=\"a\"></robot>").unwrap();
+    let err = urdf_report(file.path(), &args).unwrap_err();
+    assert!(
+        format!("{err:#}").starts_with(&format!("URDF {path}: ")),
+        "{err:#}"
+    );
 }
 
 #[test]

@@ -3,7 +3,8 @@
 //! With `--urdf FILE --q ...` it prints M(q), g(q) and M qdd + C qd + g of eq. (1) for the
 //! movable joints in the file's order, and the file's joint limits; with a scenario and
 //! `--qa ...` it prints M_A, g_A and tau_a of eqs. (12)-(15) and the TCP position, optionally
-//! with catalog motors mounted by the scenario's actuator mounts (eqs. 69-72). All values SI: rad, rad/s, rad/s^2, kg m^2, N m, m.
+//! with catalog motors mounted by the scenario's actuator mounts (eqs. 69-72). All values SI:
+//! rad, rad/s, rad/s^2, kg m^2, N m, m.
 
 use std::path::{Path, PathBuf};
 
@@ -12,7 +13,7 @@ use serde_json::json;
 
 use super::ScenarioArgs;
 use crate::model::urdf::{urdf_from_file, JointLimits};
-use crate::model::{motor_inertial, ActuatedModel};
+use crate::model::{motor_inertial, ActuatedModel, ModelError};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
 use crate::util::Num;
 
@@ -94,7 +95,11 @@ pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
 
 /// The `--urdf` output: the dynamics, then the file's joint limits.
 pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
-    let urdf = urdf_from_file(path)?;
+    // Only a parse error names the file itself; the others name joints and links.
+    let urdf = urdf_from_file(path).map_err(|e| match e {
+        ModelError::UrdfParse { .. } => anyhow::Error::new(e),
+        other => anyhow::Error::new(other).context(path.display().to_string()),
+    })?;
     let names = &urdf.robot.coupling.actuated;
     let given = [&args.q[..], &args.dq, &args.ddq];
     let state = State::new(["--q", "--dq", "--ddq"], given, names)?;
