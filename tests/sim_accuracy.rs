@@ -104,6 +104,71 @@ fn compare(k: usize, fast: &Outcome, reference: &Outcome, failures: &mut Vec<Str
     }
 }
 
+/// Fast-mode peaks (53)-(56), (64) agree with the reference's to this fraction of the
+/// reference's peak. Measured over the 27 designs here and the 48 of
+/// [`peaks_agree_on_more_random_designs`], from the holding start: at most 1.2e-3 and 3.3e-3.
+/// From the unpowered start: 2.4e-3 and 2.6e-3, against 3.5e-3 and 5.8e-3 with the peaks read
+/// at the step points only (before `servopt::sim::peak_search`). What is left is the
+/// integrator's own error at the peak, not sampling: it shrinks with rtol (at 3e-6 instead of
+/// the scenario's 3e-5, to 3e-4 on all but two of the 48, with the first version of the
+/// interpolant, whose Hermite currents overshot on those two).
+const PEAK_TOLERANCE: f64 = 4e-3;
+
+/// The largest relative peak difference over the completed runs, with where it was; and
+/// every peak that breaks [`PEAK_TOLERANCE`] pushed to `failures`.
+fn compare_peaks(
+    k: usize,
+    fast: &Outcome,
+    reference: &Outcome,
+    worst: &mut (f64, String),
+    failures: &mut Vec<String>,
+) {
+    let done = |o: &Outcome| matches!(o.end, RunEnd::Completed);
+    if !(done(fast) && done(reference)) {
+        return;
+    }
+    for (j, (f, r)) in fast
+        .metrics
+        .joints
+        .iter()
+        .zip(&reference.metrics.joints)
+        .enumerate()
+    {
+        for (what, a, b) in [
+            ("torque", f.peak_torque, r.peak_torque),
+            ("motor speed", f.peak_motor_speed, r.peak_motor_speed),
+            ("current", f.peak_current, r.peak_current),
+            ("voltage", f.peak_voltage, r.peak_voltage),
+            ("load torque", f.peak_load_torque, r.peak_load_torque),
+        ] {
+            let rel = (a - b).abs() / b.abs().max(1e-300);
+            let here = format!(
+                "design {k} joint {} peak {what}: fast {a:.8e} vs reference {b:.8e}",
+                j + 1
+            );
+            if rel > worst.0 {
+                *worst = (rel, here.clone());
+            }
+            if rel > PEAK_TOLERANCE {
+                failures.push(here);
+            }
+        }
+    }
+}
+
+/// Fast and reference outcomes of every design, in parallel.
+fn evaluate_both(ev: &Evaluator, designs: &[Design]) -> Vec<(Outcome, Outcome)> {
+    designs
+        .par_iter()
+        .map(|d| {
+            (
+                ev.evaluate(d, Mode::Fast, None).expect("fast"),
+                ev.evaluate(d, Mode::Reference, None).expect("reference"),
+            )
+        })
+        .collect()
+}
+
 #[test]
 fn fast_mode_agrees_with_the_reference_on_random_designs() {
     let loaded = servopt::scenario::load_default().expect("embedded scenario");
@@ -112,16 +177,9 @@ fn fast_mode_agrees_with_the_reference_on_random_designs() {
     let mut designs: Vec<Design> = (0..12).map(|_| random_design(&mut rng, &ev)).collect();
     designs.extend((0..12).map(|_| moderate_design(&mut rng, &ev)));
     designs.extend(feasible_designs());
-    let results: Vec<(Outcome, Outcome)> = designs
-        .par_iter()
-        .map(|d| {
-            (
-                ev.evaluate(d, Mode::Fast, None).expect("fast"),
-                ev.evaluate(d, Mode::Reference, None).expect("reference"),
-            )
-        })
-        .collect();
+    let results = evaluate_both(&ev, &designs);
     let mut failures = Vec::new();
+    let mut worst = (0.0, String::new());
     let (mut feasible, mut infeasible, mut diverged) = (0, 0, 0);
     for (k, (f, r)) in results.iter().enumerate() {
         eprintln!("design {k:2}: {:?} {:>6} fast / {:>8} ref steps, f1 {:.4e}/{:.4e} f2 {:.4e}/{:.4e} feasible {}", r.end, f.steps, r.steps, f.objectives.energy, r.objectives.energy, f.objectives.tracking, r.objectives.tracking, r.feasible());
@@ -135,11 +193,141 @@ fn fast_mode_agrees_with_the_reference_on_random_designs() {
             (false, false) => diverged += 1,
         }
         compare(k, f, r, &mut failures);
+        compare_peaks(k, f, r, &mut worst, &mut failures);
     }
     eprintln!("{feasible} feasible, {infeasible} infeasible, {diverged} diverged");
+    eprintln!("largest peak difference {:.3e}: {}", worst.0, worst.1);
     assert!(
         feasible > 0 && infeasible + diverged > 0,
         "the sample must hold both kinds"
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// 48 more designs drawn the same way (another seed), for the peaks: what the peak
+/// tolerance was measured on, besides the designs above.
+#[test]
+fn peaks_agree_on_more_random_designs() {
+    let loaded = servopt::scenario::load_default().expect("embedded scenario");
+    let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK of P1 and P2");
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut designs: Vec<Design> = (0..24).map(|_| random_design(&mut rng, &ev)).collect();
+    designs.extend((0..24).map(|_| moderate_design(&mut rng, &ev)));
+    let mut failures = Vec::new();
+    let mut worst = (0.0, String::new());
+    let mut completed = 0;
+    for (k, (f, r)) in evaluate_both(&ev, &designs).iter().enumerate() {
+        completed += usize::from(matches!(r.end, RunEnd::Completed));
+        compare_peaks(k, f, r, &mut worst, &mut failures);
+    }
+    eprintln!(
+        "{completed} of 48 completed; largest peak difference {:.3e}: {}",
+        worst.0, worst.1
+    );
+    assert!(completed >= 24, "most of the sample must run to the end");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Sampled signals agree with the reference's within this fraction of the signal's peak
+/// from t = 0.1 s on (issue #20's goal: 0.5 %).
+const SIGNAL_TOLERANCE: f64 = 5e-3;
+/// ... and within this one over the first 0.1 s, where the step reference's torque demand
+/// jumps at t = 0: there the fast solution itself is off at its step points, not its
+/// interpolant. Measured: 1.09e-2 at the scenario's rtol 3e-5 (design 4 joint 1 v_q), 4.0e-3
+/// at 1e-5, 1.3e-3 at 3e-6, the same with the currents interpolated by values or by Hermite
+/// on those short steps.
+const START_TOLERANCE: f64 = 1.3e-2;
+
+/// The sampled signals (what `simulate --out` writes and the explorer plots) come from the
+/// fast integrator's interpolant (`servopt::sim::dense`), checked on the feasible designs and
+/// six moderate ones at every sample against the reference's (i_d and v_d measured against
+/// the peaks of |i_dq| and |v_dq|, since they stay near zero).
+#[test]
+fn sampled_signals_agree_with_the_reference() {
+    use servopt::sim::trace::{JointSeries, Trace};
+    let loaded = servopt::scenario::load_default().expect("embedded scenario");
+    let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK of P1 and P2");
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut designs = feasible_designs();
+    designs.extend((0..6).map(|_| moderate_design(&mut rng, &ev)));
+    let interval = loaded.scenario.simulation.output_interval;
+    let traces: Vec<(Outcome, Trace, Trace)> = designs
+        .par_iter()
+        .map(|d| {
+            let (mut fast, mut reference) = (Trace::new(3, interval), Trace::new(3, interval));
+            let o = ev.evaluate(d, Mode::Fast, Some(&mut fast)).expect("fast");
+            ev.evaluate(d, Mode::Reference, Some(&mut reference))
+                .expect("reference");
+            (o, fast, reference)
+        })
+        .collect();
+    let signals = |s: &JointSeries| {
+        [
+            ("q", s.q.clone()),
+            ("qdot", s.qd.clone()),
+            ("e", s.e.clone()),
+            ("i_q", s.iq.clone()),
+            ("i_d", s.id.clone()),
+            ("v_q", s.vq.clone()),
+            ("v_d", s.vd.clone()),
+            ("T_m", s.tm.clone()),
+            ("tau", s.tau.clone()),
+        ]
+    };
+    let mut failures = Vec::new();
+    let mut worst = (0.0, String::new());
+    let mut worst_start = (0.0, String::new());
+    for (k, (o, fast, reference)) in traces.iter().enumerate() {
+        if !matches!(o.end, RunEnd::Completed) {
+            continue;
+        }
+        assert_eq!(fast.t.len(), reference.t.len(), "design {k}: sample count");
+        for (j, (f, r)) in fast.joints.iter().zip(&reference.joints).enumerate() {
+            let top = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0_f64, |m, x| m.max(x.abs()));
+            // i_d and v_d stay near zero: they are measured against |i_dq| and |v_dq|, as
+            // the error control measures both currents against one scale
+            let current = top(&mut r.iq.iter().zip(&r.id).map(|(q, d)| q.hypot(*d)));
+            let voltage = top(&mut r.vq.iter().zip(&r.vd).map(|(q, d)| q.hypot(*d)));
+            for ((what, a), (_, b)) in signals(f).into_iter().zip(signals(r)) {
+                let peak = match what {
+                    "i_d" => current,
+                    "v_d" => voltage,
+                    _ => top(&mut b.iter().copied()),
+                };
+                // the largest deviation over the samples from `from` s on
+                let largest = |from: f64| {
+                    a.iter()
+                        .zip(&b)
+                        .zip(&fast.t)
+                        .enumerate()
+                        .filter(|(_, (_, t))| **t >= from)
+                        .map(|(i, ((x, y), _))| (i, (x - y).abs() / peak.max(1e-300)))
+                        .fold((0, 0.0), |m, (i, d)| if d > m.1 { (i, d) } else { m })
+                };
+                for (from, tolerance, worst) in [
+                    (0.0, START_TOLERANCE, &mut worst_start),
+                    (0.1, SIGNAL_TOLERANCE, &mut worst),
+                ] {
+                    let (at, rel) = largest(from);
+                    let here = format!(
+                        "design {k} joint {} {what}: {rel:.3e} of its peak {peak:.4e} at t = {:.3} s",
+                        j + 1,
+                        fast.t[at]
+                    );
+                    if rel > worst.0 {
+                        *worst = (rel, here.clone());
+                    }
+                    if rel > tolerance {
+                        failures.push(here);
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("largest signal difference {:.3e}: {}", worst.0, worst.1);
+    eprintln!(
+        "largest from t = 0 on {:.3e}: {}",
+        worst_start.0, worst_start.1
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

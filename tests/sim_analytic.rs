@@ -3,8 +3,9 @@
 use servopt::model::control::JointGains;
 use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
-use servopt::scenario::Reference;
+use servopt::scenario::{InitialState, Reference};
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
+use servopt::sim::integrate::OdeSystem;
 use servopt::sim::metrics::Metrics;
 use servopt::sim::motion::Motion;
 use servopt::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
@@ -66,6 +67,7 @@ fn settings(mode: Mode, n: usize) -> RunSettings {
         current_limit: vec![1e4; n],
         speed_limit: vec![1e5; n],
         max_steps: 1_000_000,
+        initial_state: InitialState::Unpowered,
     }
 }
 
@@ -242,4 +244,124 @@ fn an_early_stop_that_fires_ends_the_run_at_its_first_check() {
         (40..=40 + r.rejected).contains(&attempts),
         "{attempts} attempts"
     );
+}
+
+/// The peak search (`servopt::sim::peak_search`) finds the maxima of the signals on the
+/// interpolant between steps: a trace sampled on that interpolant 200 times per step on
+/// average exceeds no peak by more than the search's convergence (1e-6), and comes as close
+/// to them as its sampling allows.
+#[test]
+fn peaks_are_the_maxima_of_the_interpolated_signals() {
+    let s = settings(Mode::Fast, 3);
+    let r = run(&mut three_joints(), &s, None, None);
+    let interval = s.final_time / (200.0 * r.steps as f64);
+    let mut trace = servopt::sim::trace::Trace::new(3, interval);
+    let traced = run(&mut three_joints(), &s, Some(&mut trace), None);
+    assert_eq!(traced.metrics, r.metrics, "sampling a run changes nothing");
+    let top = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0_f64, |m, x| m.max(x.abs()));
+    for (k, (j, m)) in trace.joints.iter().zip(&r.metrics.joints).enumerate() {
+        let pairs = [
+            ("torque", m.peak_torque, top(&mut j.tm.iter().copied())),
+            (
+                "speed",
+                m.peak_motor_speed,
+                top(&mut j.qd.iter().map(|w| 100.0 * w)),
+            ),
+            (
+                "current",
+                m.peak_current,
+                top(&mut j.iq.iter().zip(&j.id).map(|(q, d)| q.hypot(*d))),
+            ),
+            (
+                "voltage",
+                m.peak_voltage,
+                top(&mut j.vq.iter().zip(&j.vd).map(|(q, d)| q.hypot(*d))),
+            ),
+            (
+                "load torque",
+                m.peak_load_torque,
+                top(&mut j.tau.iter().copied()),
+            ),
+        ];
+        for (what, peak, sampled) in pairs {
+            let rel = (sampled - peak) / peak;
+            eprintln!("joint {k} {what}: peak {peak:.9e}, sampled {sampled:.9e} ({rel:+.1e})");
+            assert!(
+                rel <= 1e-6 && rel > -1e-4,
+                "joint {k} {what}: peak {peak} vs sampled {sampled}"
+            );
+        }
+    }
+}
+
+/// `three_joints` with a quintic reference, and optionally a controller whose gravity model
+/// is off by 10 % (a payload mismatch).
+fn three_joints_quintic(mismatch: bool) -> ClosedLoop<Lumped> {
+    let cl = three_joints();
+    let motion = Motion {
+        kind: Reference::Quintic { duration: 4.0 },
+        ..cl.motion().clone()
+    };
+    let plant = Lumped {
+        m: vec![320.0, 40.0, -15.0, 40.0, 210.0, 25.0, -15.0, 25.0, 150.0],
+        g: vec![0.0, 1500.0, -700.0],
+    };
+    let nominal = mismatch.then(|| Lumped {
+        m: plant.m.clone(),
+        g: plant.g.iter().map(|g| 0.9 * g).collect(),
+    });
+    let gains = [
+        (3.0, 300.0, 2.0, 3.0),
+        (0.5, 40.0, 5.0, 4.0),
+        (8.0, 900.0, 1.0, 2.5),
+    ];
+    let drives = gains
+        .iter()
+        .map(|&(kp, ki, k1, k2)| {
+            drive(JointGains {
+                kp_q: kp,
+                kp_d: kp,
+                ki_q: ki,
+                ki_d: ki,
+                k1,
+                k2,
+            })
+        })
+        .collect();
+    ClosedLoop::new(plant, nominal, drives, motion, &[scale(); 3])
+}
+
+/// The holding start is a steady state: f = 0 over the core states at t = 0, to round-off,
+/// with the controller's model equal to the plant (the arm rests at the start) and off by a
+/// 10 % gravity mismatch (it rests a little off the start, where K_1 e makes up for it).
+#[test]
+fn the_holding_start_is_a_steady_state() {
+    for mismatch in [false, true] {
+        let mut cl = three_joints_quintic(mismatch);
+        let l = cl.layout();
+        let x = cl.holding_state();
+        let mut dx = vec![0.0; l.dim()];
+        assert!(cl.rhs(0.0, &x, &mut dx));
+        let worst = dx[..l.core()].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let offset: Vec<f64> = (0..3).map(|k| x[l.q(k)] - cl.motion().start[k]).collect();
+        eprintln!("mismatch {mismatch}: max |f| {worst:.1e}, q - q_start {offset:?}, x {x:.4?}");
+        // i_q' = (K_I z_q - R i_q)/L_q and qdot' = H^-1 (T_m - bias): rounding of A and N m
+        // terms over mH and kg m^2
+        assert!(worst < 1e-9, "max |f| = {worst:e}: {dx:?}");
+        // the hold carries the load: i_q is not zero where gravity pulls
+        assert!(x[l.iq(1)].abs() > 0.1 && x[l.iq(2)].abs() > 0.1);
+        let moved = offset.iter().any(|d| d.abs() > 1e-6);
+        assert_eq!(moved, mismatch, "{offset:?}");
+    }
+}
+
+/// The unpowered start falls: at t = 0 the arm accelerates under gravity.
+#[test]
+fn the_unpowered_start_is_not_steady() {
+    let mut cl = three_joints_quintic(false);
+    let l = cl.layout();
+    let x = cl.initial_state();
+    let mut dx = vec![0.0; l.dim()];
+    assert!(cl.rhs(0.0, &x, &mut dx));
+    assert!(dx[l.w(1)].abs() > 1.0, "{dx:?}");
 }

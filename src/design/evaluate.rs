@@ -278,6 +278,7 @@ impl<'a> Evaluator<'a> {
             } else {
                 UNBUDGETED_STEPS
             },
+            initial_state: s.simulation.initial_state,
         }
     }
 }

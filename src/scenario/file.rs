@@ -241,6 +241,17 @@ pub struct SimulationFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steps_infeasible: Option<usize>,
     pub output_interval_s: f64,
+    /// Absent: "holding".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_state: Option<InitialStateFile>,
+}
+
+/// `simulation.initial_state`: "holding" or "unpowered".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialStateFile {
+    Holding,
+    Unpowered,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

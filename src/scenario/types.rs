@@ -247,6 +247,19 @@ pub struct SimulationSettings {
     pub max_steps_infeasible: usize,
     /// Sample interval for exported time series, s.
     pub output_interval: f64,
+    /// How the drives stand at t = 0.
+    pub initial_state: InitialState,
+}
+
+/// The drives' state at t = 0 (`simulation.initial_state`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InitialState {
+    /// Enabled and holding the arm at rest against gravity, in the steady state of the
+    /// design's own loops (`crate::sim::closed_loop::ClosedLoop::holding_state`).
+    #[default]
+    Holding,
+    /// Currents and PI integrators zero: the arm falls until the loops catch it.
+    Unpowered,
 }
 
 /// The simulated plant may differ from the controller's nominal model (robustness studies).

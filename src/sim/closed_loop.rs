@@ -318,16 +318,142 @@ impl<M: Mechanics> ClosedLoop<M> {
         &self.motion
     }
 
+    /// The current loops' rates (K_p + R)/L, 1/s, by state index of i_q and i_d: how stiff
+    /// they are (`crate::sim::dense`).
+    pub fn current_loop_rates(&self) -> Vec<(usize, f64)> {
+        let l = self.layout;
+        self.drives
+            .iter()
+            .enumerate()
+            .flat_map(|(k, d)| {
+                let (m, g) = (d.motor, d.gains);
+                [
+                    (l.iq(k), (g.kp_q + m.resistance) / m.lq),
+                    (l.id(k), (g.kp_d + m.resistance) / m.ld),
+                ]
+            })
+            .collect()
+    }
+
     /// Signals of the most recent evaluation.
     pub fn signals(&self) -> &Signals {
         &self.sig
     }
 
-    /// Initial state: at rest at the motion's start, currents and integrators zero.
+    /// The unpowered start: at rest at the motion's start, currents and integrators zero.
     pub fn initial_state(&self) -> Vec<f64> {
         let mut x = vec![0.0; self.layout.dim()];
         x[..self.layout.n].copy_from_slice(&self.motion.start);
         x
+    }
+
+    /// The holding start: at rest, every drive holding its gravity load in the steady state
+    /// of the design's own loops under the reference held at its start (what the drive did
+    /// before the move). Solved from f = 0 over the core states:
+    /// - q' = qdot = 0 and qdot' = H^-1 (T_m - bias) = 0: T_m = bias(q, 0), the gravity load
+    ///   at the motor shaft (46);
+    /// - z_d' = -i_d = 0, so T_m = 1.5 n_P lambda i_q (47): i_q = bias / k_t;
+    /// - i_d' = v_d / L_d = 0 with i_d = 0: z_d = 0;
+    /// - z_q' = I_q* - i_q = 0: the controller's torque (44) must equal the plant's load,
+    ///   which holds at q = q_start when the controller's model is the plant; with a
+    ///   mismatched plant it holds a little off the start, where K_1 e makes up the
+    ///   difference (`holding_position`);
+    /// - i_q' = (v_q - R i_q) / L_q = 0 with v_q = K_I z_q (the PI's error is zero):
+    ///   z_q = R i_q / K_I.
+    ///
+    /// With a quintic reference the state's derivative is zero at t = 0; a step reference
+    /// moves the set-point at t = 0 itself, so there only the arm's hold is steady.
+    pub fn holding_state(&mut self) -> Vec<f64> {
+        let l = self.layout;
+        let q = self.holding_position();
+        let rest = vec![0.0; l.n];
+        self.mechanics(&q, &rest);
+        let mut x = vec![0.0; l.dim()];
+        x[..l.n].copy_from_slice(&q);
+        for (k, d) in self.drives.iter().enumerate() {
+            let iq = self.ws.bias_plant[k] / d.motor.torque_per_iq(0.0);
+            x[l.iq(k)] = iq;
+            // without integral action no current is steady; the integrator then starts empty
+            if d.gains.ki_q != 0.0 {
+                x[l.zq(k)] = d.motor.resistance * iq / d.gains.ki_q;
+            }
+        }
+        x
+    }
+
+    /// Where the held arm rests: q with T_m*(q) = bias_plant(q) at rest, the controller's
+    /// torque (44) for the reference held at the start against the plant's load. That is
+    /// the start itself unless the plant differs from the controller's model; then Newton's
+    /// method from the start, with a forward-difference Jacobian. Should it not converge
+    /// (a mismatch no gain can hold), the start: the run then begins with a small transient.
+    fn holding_position(&mut self) -> Vec<f64> {
+        let n = self.layout.n;
+        let start = self.motion.start.clone();
+        let mut q = start.clone();
+        let mut r = self.holding_residual(&q);
+        let scale = self
+            .ws
+            .bias_plant
+            .iter()
+            .fold(1.0_f64, |m, b| m.max(b.abs()));
+        let mut jac = vec![0.0; n * n];
+        for _ in 0..20 {
+            if r.iter().all(|v| v.abs() <= 1e-13 * scale) {
+                return q;
+            }
+            for j in 0..n {
+                let dq = 1e-7 * (1.0 + q[j].abs());
+                let mut qp = q.clone();
+                qp[j] += dq;
+                let rp = self.holding_residual(&qp);
+                for i in 0..n {
+                    jac[i * n + j] = (rp[i] - r[i]) / dq;
+                }
+            }
+            let mut inv = vec![0.0; n * n];
+            let (mut lu, mut piv) = (vec![0.0; n * (n + 1)], vec![0; n]);
+            if !crate::sim::linalg::invert(&jac, n, &mut inv, &mut lu, &mut piv) {
+                break;
+            }
+            for i in 0..n {
+                q[i] -= (0..n).map(|j| inv[i * n + j] * r[j]).sum::<f64>();
+            }
+            r = self.holding_residual(&q);
+        }
+        if r.iter().all(|v| v.abs() <= 1e-9 * scale) {
+            q
+        } else {
+            start
+        }
+    }
+
+    /// T_m*(q) - bias_plant(q) at rest with the reference held at the start.
+    fn holding_residual(&mut self, q: &[f64]) -> Vec<f64> {
+        let n = self.layout.n;
+        let rest = vec![0.0; n];
+        self.mechanics(q, &rest);
+        let e: Vec<f64> = self
+            .motion
+            .start
+            .iter()
+            .zip(q)
+            .map(|(s, q)| s - q)
+            .collect();
+        let mut tm_ref = vec![0.0; n];
+        computed_torque(
+            &self.ws.h_nom,
+            &self.ws.bias_nom,
+            &rest,
+            &e,
+            &rest,
+            &self.gains,
+            &mut tm_ref,
+        );
+        tm_ref
+            .iter()
+            .zip(&self.ws.bias_plant)
+            .map(|(t, b)| t - b)
+            .collect()
     }
 
     /// Evaluates the mechanism for plant and controller, filling H and bias for both.

@@ -85,7 +85,8 @@ pub struct Control {
     pub max_steps: usize,
 }
 
-/// One accepted step, with the derivatives at both ends (for cubic Hermite interpolation).
+/// One accepted step, with the derivatives at both ends (for its interpolation,
+/// `crate::sim::dense`).
 pub struct StepView<'a> {
     pub t0: f64,
     pub x0: &'a [f64],
@@ -95,24 +96,6 @@ pub struct StepView<'a> {
     pub f1: &'a [f64],
     /// Attempts so far, accepted and rejected, this step's included: what the run has cost.
     pub attempts: usize,
-}
-
-impl StepView<'_> {
-    /// Cubic Hermite interpolation of component i at t in [t0, t1].
-    pub fn interpolate(&self, t: f64, out: &mut [f64]) {
-        let h = self.t1 - self.t0;
-        let s = if h > 0.0 { (t - self.t0) / h } else { 1.0 };
-        let (s2, s3) = (s * s, s * s * s);
-        let (h00, h10, h01, h11) = (
-            2.0 * s3 - 3.0 * s2 + 1.0,
-            s3 - 2.0 * s2 + s,
-            -2.0 * s3 + 3.0 * s2,
-            s3 - s2,
-        );
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = h00 * self.x0[i] + h10 * h * self.f0[i] + h01 * self.x1[i] + h11 * h * self.f1[i];
-        }
-    }
 }
 
 /// What the observer wants after a step.

@@ -2,7 +2,8 @@
 
 use crate::sim::closed_loop::{Layout, Signals};
 
-/// Peaks tracked over the accepted step points of a run.
+/// Peaks of a run: over its accepted step points and the maxima found between them
+/// (`crate::sim::peak_search`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Peaks {
     /// ||T_m||_inf, eq. (53)
@@ -35,18 +36,33 @@ impl Peaks {
     /// Folds in the signals at one point; `in_band` is true from t_e on.
     pub fn record(&mut self, sig: &Signals, x: &[f64], layout: Layout, in_band: bool) {
         for k in 0..layout.n {
-            let current = x[layout.iq(k)].hypot(x[layout.id(k)]);
-            up(&mut self.torque[k], sig.tm[k]);
-            up(&mut self.motor_speed[k], sig.motor_speed[k]);
+            let [torque, speed, current, voltage, load] = peaked(sig, x, layout, k);
+            up(&mut self.torque[k], torque);
+            up(&mut self.motor_speed[k], speed);
             up(&mut self.current[k], current);
-            up(&mut self.voltage[k], sig.vq[k].hypot(sig.vd[k]));
-            up(&mut self.load_torque[k], sig.tau[k]);
+            up(&mut self.voltage[k], voltage);
+            up(&mut self.load_torque[k], load);
             if in_band {
                 up(&mut self.settling_error[k], sig.e[k]);
             }
         }
     }
 }
+
+/// Joint k's peak-constrained quantities at one point, in the order of [`Peaks`]' fields:
+/// T_m, motor speed, |i_dq|, |v_dq|, tau_a (signed where the signal is; [`Peaks`] takes |.|).
+pub fn peaked(sig: &Signals, x: &[f64], layout: Layout, k: usize) -> [f64; PEAKED] {
+    [
+        sig.tm[k],
+        sig.motor_speed[k],
+        x[layout.iq(k)].hypot(x[layout.id(k)]),
+        sig.vq[k].hypot(sig.vd[k]),
+        sig.tau[k],
+    ]
+}
+
+/// How many peak-constrained quantities each joint has.
+pub const PEAKED: usize = 5;
 
 fn up(peak: &mut f64, v: f64) {
     // NaN must not hide: a poisoned value makes the peak infinite

@@ -1,20 +1,26 @@
 //! Integration of the closed loop, signals and metrics.
 
 pub mod closed_loop;
+pub mod dense;
 pub mod dopri;
 pub mod integrate;
 pub mod linalg;
 pub mod metrics;
 pub mod motion;
+pub mod peak_search;
 pub mod rosenbrock;
 pub mod slopes;
 pub mod step_matrix;
 pub mod trace;
 
 use closed_loop::{ClosedLoop, Mechanics};
+use dense::Dense;
 use integrate::{Control, Ending, Flow, Integration, OdeSystem, StepView, Stepper};
 use metrics::{Metrics, Peaks};
+use peak_search::PeakSearch;
 use trace::Trace;
+
+use crate::scenario::InitialState;
 
 /// Which integrator to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -39,6 +45,8 @@ pub struct RunSettings {
     pub speed_limit: Vec<f64>,
     /// Step budget of the fast mode (the reference has none).
     pub max_steps: usize,
+    /// How the drives stand at t = 0.
+    pub initial_state: InitialState,
 }
 
 /// How a run ended.
@@ -124,11 +132,17 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
 ) -> RunResult {
     let l = cl.layout();
     let mut peaks = Peaks::new(l.n);
-    let x0 = cl.initial_state();
-    let Some(mut run) = Integration::start(cl, 0.0, x0, ctl.h_init) else {
-        return diverged_at_start(cl, s);
+    let x0 = match s.initial_state {
+        InitialState::Holding => cl.holding_state(),
+        InitialState::Unpowered => cl.initial_state(),
+    };
+    let Some(mut run) = Integration::start(cl, 0.0, x0.clone(), ctl.h_init) else {
+        return diverged_at_start(cl, &x0, s);
     };
     peaks.record(cl.signals(), &run.x, l, s.settling_time <= 0.0);
+    let mut search = PeakSearch::new(cl, &run.x);
+    let mut dense = Dense::new(cl.current_loop_rates(), 0.0, &run.x, &run.fx);
+    let stops = breakpoints(cl, s);
     if let Some(tr) = trace.as_deref_mut() {
         tr.push(0.0, &run.x, cl.signals(), l);
     }
@@ -144,6 +158,8 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
             l,
             v.t1 >= s.settling_time * (1.0 - 1e-12),
         );
+        dense.push(stops.contains(&v.t0), v.t1, v.x1, v.f1);
+        search.after_step(sys, &dense, v.x1, &mut peaks, s.settling_time);
         runaway = (0..l.n).any(|k| {
             peaks.current[k] > s.current_limit[k] || peaks.motor_speed[k] > s.speed_limit[k]
         });
@@ -152,7 +168,7 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
                 && tr.next_time() <= s.final_time * (1.0 + 1e-12)
             {
                 let t = tr.next_time();
-                v.interpolate(t, &mut interp);
+                dense.state_at(t, &mut interp);
                 sys.rhs(t, &interp, &mut scratch);
                 tr.push(t, &interp, sys.signals(), l);
             }
@@ -171,7 +187,7 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
         }
     };
     let mut ending = Ending::Reached;
-    for t_stop in breakpoints(cl, s) {
+    for &t_stop in &stops {
         ending = run.advance(cl, stepper, ctl, t_stop, &mut observe);
         if ending != Ending::Reached {
             break;
@@ -222,9 +238,9 @@ fn breakpoints<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> Vec<f64> {
     b
 }
 
-fn diverged_at_start<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> RunResult {
+fn diverged_at_start<M: Mechanics>(cl: &ClosedLoop<M>, x0: &[f64], s: &RunSettings) -> RunResult {
     let peaks = Peaks::new(cl.layout().n);
-    let metrics = metrics_at(cl, &cl.initial_state(), &peaks, s.final_time, 0.0);
+    let metrics = metrics_at(cl, x0, &peaks, s.final_time, 0.0);
     RunResult {
         metrics,
         end: RunEnd::Diverged { t: 0.0 },

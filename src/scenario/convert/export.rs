@@ -55,6 +55,10 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             max_steps: s.simulation.max_steps,
             max_steps_infeasible: Some(s.simulation.max_steps_infeasible),
             output_interval_s: s.simulation.output_interval,
+            initial_state: Some(match s.simulation.initial_state {
+                InitialState::Holding => InitialStateFile::Holding,
+                InitialState::Unpowered => InitialStateFile::Unpowered,
+            }),
         },
         plant: PlantFile {
             payload_link: s.plant.payload_link.map(link_name),

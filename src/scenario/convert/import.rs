@@ -559,6 +559,10 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
         max_steps: f.max_steps,
         max_steps_infeasible,
         output_interval: dt,
+        initial_state: match f.initial_state {
+            None | Some(InitialStateFile::Holding) => InitialState::Holding,
+            Some(InitialStateFile::Unpowered) => InitialState::Unpowered,
+        },
     }
 }
 
