@@ -283,6 +283,7 @@ impl<'a> Evaluator<'a> {
             } else {
                 UNBUDGETED_STEPS
             },
+            initial_state: s.simulation.initial_state,
         }
     }
 }
