@@ -72,6 +72,24 @@ fn help_overlay_80x24() {
     insta::assert_snapshot!(render(&app));
 }
 
+/// On a short terminal the keys scroll: the last line comes into view, and a key other than
+/// the scroll keys closes the overlay.
+#[test]
+fn help_overlay_scrolls_at_80x24() {
+    let mut app = front_app(80, 24);
+    app.handle(ch('?'));
+    assert!(!render(&app).contains("infeasible"));
+    for _ in 0..3 {
+        app.handle(press(KeyCode::PageDown));
+    }
+    let screen = render(&app);
+    assert!(screen.contains("infeasible"), "{screen}");
+    assert!(screen.contains("Esc  Backspace"), "{screen}");
+    insta::assert_snapshot!(screen);
+    app.handle(ch('x'));
+    assert!(!app.help);
+}
+
 #[test]
 fn help_overlay_120x40() {
     let mut app = front_app(120, 40);

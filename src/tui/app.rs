@@ -186,6 +186,8 @@ pub struct App {
     pub compare: Option<Compare>,
     pub prompt: Option<Prompt>,
     pub help: bool,
+    /// First line of the help overlay shown: it scrolls where the terminal is too short.
+    pub help_scroll: u16,
     pub message: Option<Message>,
     pub pins: Vec<Pin>,
     /// The filter dialog (`f`), while open.
@@ -233,6 +235,7 @@ impl App {
             compare: None,
             prompt: None,
             help: false,
+            help_scroll: 0,
             message: None,
             pins: Vec::new(),
             filter_dialog: None,
@@ -461,7 +464,7 @@ impl App {
         // A message stays until the user does something else.
         self.message = None;
         if self.help {
-            self.help = false;
+            self.on_help_key(key.code);
             return Vec::new();
         }
         if let Some(confirm) = self.confirm.take() {
@@ -623,6 +626,21 @@ impl App {
             seed: self.run.seed,
             overwrite,
         }]
+    }
+
+    /// In the help overlay, the arrows, `j k` and the page keys scroll; any other key closes it.
+    fn on_help_key(&mut self, code: KeyCode) {
+        let page = 10;
+        match code {
+            KeyCode::Down | KeyCode::Char('j') => self.help_scroll = self.help_scroll.saturating_add(1),
+            KeyCode::Up | KeyCode::Char('k') => self.help_scroll = self.help_scroll.saturating_sub(1),
+            KeyCode::PageDown => self.help_scroll = self.help_scroll.saturating_add(page),
+            KeyCode::PageUp => self.help_scroll = self.help_scroll.saturating_sub(page),
+            _ => {
+                self.help = false;
+                self.help_scroll = 0;
+            }
+        }
     }
 
     fn open_prompt(&mut self) {

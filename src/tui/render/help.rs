@@ -2,7 +2,7 @@
 
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Clear, Paragraph, Wrap};
+use ratatui::widgets::{Clear, Paragraph};
 use ratatui::Frame;
 
 use super::front::{INFEASIBLE_MARK, PICK_MARKS, PIN_MARK, SELECTED_MARK};
@@ -14,7 +14,7 @@ use crate::tui::theme::Role;
 /// (keys, what they do); a key of "" starts a section named by the description.
 pub const KEYS: &[(&str, &str)] = &[
     ("", "Anywhere"),
-    ("?", "this help (any key closes it)"),
+    ("?", "this help (↑↓ PgUp PgDn scroll it, any other key closes it)"),
     (
         "q  Ctrl-C",
         "quit, saving the run (asks if unsaved; Ctrl-C twice forces)",
@@ -48,7 +48,7 @@ pub const KEYS: &[(&str, &str)] = &[
         "select S1 (least energy) / S2 (least tracking) / knee",
     ),
     ("Enter", "open the selected design (re-simulates it)"),
-    ("c", "compare the selected design with S1, S2 and the knee"),
+    ("c", "compare the pins, or the selection with S1, S2 and the knee"),
     ("click", "select the nearest design or the clicked row"),
     ("", "Design and compare views"),
     ("←→  h l", "previous / next joint's signals"),
@@ -58,8 +58,9 @@ pub const KEYS: &[(&str, &str)] = &[
     ("Esc  Backspace", "back to the front"),
 ];
 
+/// Draws the keys over the view, unwrapped (each line fits 78 columns), scrolled by
+/// `app.help_scroll` where the terminal is shorter than the list.
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
-    let rect = layout::centered(area, 76, (KEYS.len() + 5) as u16);
     let key_style = style(app, Role::Focus);
     let mut lines: Vec<Line> = KEYS
         .iter()
@@ -77,14 +78,27 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     lines.push(Line::raw(""));
     lines.push(Line::styled(
         format!(
-            "Plots: {} S1, {} S2, {} knee (nearest the ideal point, objectives scaled 0..1), {} selected, {} pinned, {} infeasible",
-            PICK_MARKS[0], PICK_MARKS[1], PICK_MARKS[2], SELECTED_MARK, PIN_MARK, INFEASIBLE_MARK
+            "Plots: {} S1, {} S2, {} knee (nearest the ideal point, objectives scaled 0..1),",
+            PICK_MARKS[0], PICK_MARKS[1], PICK_MARKS[2]
         ),
         style(app, Role::Dim),
     ));
+    lines.push(Line::styled(
+        format!("       {SELECTED_MARK} selected, {PIN_MARK} pinned, {INFEASIBLE_MARK} infeasible"),
+        style(app, Role::Dim),
+    ));
+    let rect = layout::centered(area, 80, lines.len() as u16 + 2);
+    let shown = rect.height.saturating_sub(2);
+    let hidden = (lines.len() as u16).saturating_sub(shown);
+    let scroll = app.help_scroll.min(hidden);
+    let title = if hidden > 0 {
+        format!(" Keys · {}-{} of {} · ↑↓ scroll ", scroll + 1, scroll + shown, lines.len())
+    } else {
+        " Keys ".to_string()
+    };
     frame.render_widget(Clear, rect);
     let help = Paragraph::new(lines)
-        .wrap(Wrap { trim: false })
-        .block(pane(app, " Keys ", true));
+        .scroll((scroll, 0))
+        .block(pane(app, title, true));
     frame.render_widget(help, rect);
 }
