@@ -9,8 +9,7 @@
 //! nothing panics.
 //!
 //! Cases per property: `SERVOPT_FUZZ_CASES` (default: a few dozen, so that CI stays within
-//! a minute or two). The properties marked `#[ignore]` hold the parts of the contract that
-//! other branches of issue #19 fix; run them with `-- --include-ignored`.
+//! a minute or two).
 
 mod fuzz_common;
 
@@ -317,7 +316,6 @@ fn mutations_reach_every_stage() {
 /// `check` refuses it refuses at a file and line; and a run that ended early never reports an
 /// energy or tracking of exactly 0.
 #[test]
-#[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn check_valid_means_runs() {
     // The issue's own examples first, then random mutations.
     let motor_17_flux = CATALOG.replacen(
@@ -580,7 +578,6 @@ fn real_checkpoint_resumes_and_re_evaluates() {
 /// #19 item 6: a checkpoint that resumes carries the evaluations its members really have, so
 /// an edit that fakes feasibility or objectives is refused (digest) or undone (re-evaluation).
 #[test]
-#[ignore = "needs #19 item 6 from harden-out; lead un-ignores at merge"]
 fn accepted_checkpoint_is_untampered() {
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(cases(48)));
     runner
@@ -789,7 +786,6 @@ proptest! {
 /// cannot fit is refused with a message; threads are capped. Each line must end within seconds
 /// without a panic or an abort.
 #[test]
-#[ignore = "needs #19 items 1-3 from harden-check; lead un-ignores at merge"]
 fn extreme_sizes_are_refused_in_time() {
     let case = Case::new();
     let mut tiny_interval =
@@ -829,7 +825,6 @@ fn extreme_sizes_are_refused_in_time() {
 
 /// #19 item 8: non-finite coordinates are refused, not printed as NaN tables.
 #[test]
-#[ignore = "needs #19 item 8 from harden-out; lead un-ignores at merge"]
 fn non_finite_input_is_refused() {
     let case = Case::new();
     for qa in ["nan,0,0", "inf,0,0", "0,-inf,0", "0,0,NaN"] {
