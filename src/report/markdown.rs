@@ -179,7 +179,7 @@ fn outcome_text(o: &Outcome) -> String {
     let end = match o.end {
         RunEnd::Completed => "completed".to_string(),
         RunEnd::Diverged { t } => format!("diverged at t = {t:.4} s"),
-        RunEnd::StepLimit { t } => format!("hit the step limit at t = {t:.4} s"),
+        RunEnd::StepLimit { t } => format!("did not finish: out of steps at t = {t:.4} s"),
     };
     format!(
         "Re-simulated (fast integrator): f1 = {} W^2 s, f2 = {} rad^2 s, f3 = {} kg; the run \

@@ -200,7 +200,7 @@ fn run_end(end: &RunEnd) -> String {
     match end {
         RunEnd::Completed => "completed".into(),
         RunEnd::Diverged { t } => format!("diverged at {t:.3} s"),
-        RunEnd::StepLimit { t } => format!("step limit at {t:.3} s"),
+        RunEnd::StepLimit { t } => format!("did not finish (out of steps at {t:.3} s)"),
     }
 }
 
