@@ -230,23 +230,34 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
         .map(|&i| table_row(app, front, i, wide))
         .collect();
     let mut state = TableState::default().with_selected(selected.map(|s| s - offset));
-    let table = Table::new(rows, widths(wide))
-        .header(header(front).style(style(app, Role::Title)))
+    let id_width = front.order[offset..]
+        .iter()
+        .take(visible)
+        .map(|&i| id_label(front.entries[i].id).len() as u16)
+        .fold(3, u16::max);
+    let table = Table::new(rows, widths(wide, id_width))
+        .header(header(front, wide).style(style(app, Role::Title)))
         .block(pane(app, title, focused))
         .row_highlight_style(style(app, Role::Selected))
         .highlight_symbol("▶");
     frame.render_stateful_widget(table, rect, &mut state);
 }
 
-fn widths(wide: bool) -> Vec<Constraint> {
-    let numbers = if wide { [9, 9, 6, 7] } else { [7, 8, 6, 7] };
-    let mut w = vec![Constraint::Length(ID_WIDTH), Constraint::Length(2)];
+/// Column widths; the compact table (80x24) gives the motors every column it can spare: ids
+/// as wide as the longest shown, objectives without units, the weight to one decimal.
+fn widths(wide: bool, id_width: u16) -> Vec<Constraint> {
+    let (id, numbers) = if wide {
+        (ID_WIDTH, [9, 9, 6, 7])
+    } else {
+        (id_width, [7, 5, 5, 6])
+    };
+    let mut w = vec![Constraint::Length(id), Constraint::Length(2)];
     w.extend(numbers.map(Constraint::Length));
     w.push(Constraint::Fill(1));
     w
 }
 
-fn header(front: &Front) -> Row<'static> {
+fn header(front: &Front, wide: bool) -> Row<'static> {
     let arrow = |column: Column| match (front.sort.column == column, front.sort.descending) {
         (false, _) => "",
         (true, false) => "▲",
@@ -254,7 +265,8 @@ fn header(front: &Front) -> Row<'static> {
     };
     let objective = |k: usize| {
         let (_, unit) = AXES[k];
-        format!("f{} {unit}{}", k + 1, arrow(Column::Objective(k)))
+        let unit = if wide { format!(" {unit}") } else { String::new() };
+        format!("f{}{unit}{}", k + 1, arrow(Column::Objective(k)))
     };
     let last = if front.no_feasible {
         "violat."
@@ -294,7 +306,11 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
         Cell::from(Span::styled(mark, style(app, Role::Pick))),
         Cell::from(num(e.objectives[0])),
         Cell::from(num(e.objectives[1])),
-        Cell::from(format!("{:.2}", e.objectives[2])),
+        Cell::from(if wide {
+            format!("{:.2}", e.objectives[2])
+        } else {
+            format!("{:.1}", e.objectives[2])
+        }),
         Cell::from(last),
     ];
     cells.push(Cell::from(if wide {
