@@ -32,6 +32,24 @@ fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
     path
 }
 
+/// A two-generation run of 12 with `seed`, written to `dir/run`; returns that directory.
+fn small_run(dir: &Path, seed: &str) -> std::path::PathBuf {
+    let run = dir.join("run");
+    let o = servopt(&[
+        "optimize",
+        "--seed",
+        seed,
+        "--population",
+        "12",
+        "--generations",
+        "2",
+        "--out",
+        utf8(&run),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    run
+}
+
 #[test]
 fn simulate_csv_never_replaces_the_design_it_reads() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -221,19 +239,7 @@ fn a_design_exported_under_an_edited_scenario_warns_and_strict_refuses() {
 #[test]
 fn report_warns_about_a_stale_design_and_strict_refuses() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let run = dir.path().join("run");
-    let o = servopt(&[
-        "optimize",
-        "--seed",
-        "2",
-        "--population",
-        "12",
-        "--generations",
-        "2",
-        "--out",
-        utf8(&run),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let run = small_run(dir.path(), "2");
     let stale = write(
         dir.path(),
         "stale.toml",
@@ -345,19 +351,7 @@ fn simulate_picks_a_front_member_by_id() {
 #[test]
 fn simulate_reads_a_real_front_file() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let run = dir.path().join("run");
-    let o = servopt(&[
-        "optimize",
-        "--seed",
-        "4",
-        "--population",
-        "12",
-        "--generations",
-        "2",
-        "--out",
-        utf8(&run),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let run = small_run(dir.path(), "4");
     let front = run.join("front.toml");
     let o = servopt(&[
         "simulate",
