@@ -171,22 +171,28 @@ fn dynamics(robot: &Robot, q: &[f64], qd: &[f64]) -> (Vec<f64>, Vec<f64>, [f64; 
     (m, h, tcp)
 }
 
+/// `a` and `b` agree on M, h and the TCP position, to round-off, at `samples` random states
+/// of the three-joint arm drawn from `seed`.
+fn assert_same_dynamics(a: &Robot, b: &Robot, seed: u64, samples: usize) {
+    let mut rng = Rng::new(seed);
+    for _ in 0..samples {
+        let q = rng.vector(3, -3.0, 3.0);
+        let qd = rng.vector(3, -2.0, 2.0);
+        let (m1, h1, p1) = dynamics(a, &q, &qd);
+        let (m2, h2, p2) = dynamics(b, &q, &qd);
+        assert!(rel_diff(&m1, &m2) < 1e-14, "{m1:?}\n{m2:?}");
+        assert!(rel_diff(&h1, &h2) < 1e-14);
+        assert!(rel_diff(&p1, &p2) < 1e-14);
+    }
+}
+
 #[test]
 fn urdf_arm_matches_the_hand_built_tree() {
     let imported = parse(ARM).unwrap();
     assert_eq!(imported.coupling.actuated, ["j1", "j2", "j3"]);
     assert_eq!(imported.links.len(), 5);
     let by_hand = arm_by_hand();
-    let mut rng = Rng::new(51);
-    for _ in 0..20 {
-        let q = rng.vector(3, -3.0, 3.0);
-        let qd = rng.vector(3, -2.0, 2.0);
-        let (m1, h1, p1) = dynamics(&imported, &q, &qd);
-        let (m2, h2, p2) = dynamics(&by_hand, &q, &qd);
-        assert!(rel_diff(&m1, &m2) < 1e-14, "{m1:?}\n{m2:?}");
-        assert!(rel_diff(&h1, &h2) < 1e-14);
-        assert!(rel_diff(&p1, &p2) < 1e-14);
-    }
+    assert_same_dynamics(&imported, &by_hand, 51, 20);
 }
 
 /// ARM as robot descriptions ship it: mounted on a `world` link by a fixed joint with a zero
@@ -233,16 +239,7 @@ fn urdf_in_the_wild_has_the_same_dynamics() {
     assert_eq!(wild.coupling.actuated, ["j1", "j2", "j3"]);
     assert_eq!(wild.links.len(), 6, "the world link joins the tree");
     let plain = parse(ARM).unwrap();
-    let mut rng = Rng::new(52);
-    for _ in 0..10 {
-        let q = rng.vector(3, -3.0, 3.0);
-        let qd = rng.vector(3, -2.0, 2.0);
-        let (m1, h1, p1) = dynamics(&wild, &q, &qd);
-        let (m2, h2, p2) = dynamics(&plain, &q, &qd);
-        assert!(rel_diff(&m1, &m2) < 1e-14, "{m1:?}\n{m2:?}");
-        assert!(rel_diff(&h1, &h2) < 1e-14);
-        assert!(rel_diff(&p1, &p2) < 1e-14);
-    }
+    assert_same_dynamics(&wild, &plain, 52, 10);
 }
 
 #[test]
@@ -684,6 +681,20 @@ fn rpy_follows_the_urdf_convention() {
     assert!((servopt::model::spatial::rpy_matrix([r, p, y]) - expected).amax() < 1e-15);
 }
 
+/// Runs the binary with `args`, which must succeed, and parses what it prints as JSON.
+fn robot_json(args: &[&str]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_servopt"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn robot_command_runs_on_the_shipped_scenario() {
     let mut model = ActuatedModel::new(&nachi_robot(), &[]).unwrap();
@@ -693,19 +704,8 @@ fn robot_command_runs_on_the_shipped_scenario() {
         .map(|x| x.to_string())
         .collect::<Vec<_>>()
         .join(",");
-    let run = |extra: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_servopt"))
-            .args(["robot", "--json", &format!("--qa={qa}")])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
-    };
+    let qa = format!("--qa={qa}");
+    let run = |extra: &[&str]| robot_json(&[&["robot", "--json", &qa][..], extra].concat());
     let bare = run(&[]);
     let tcp: Vec<f64> = serde_json::from_value(bare["tcp_position"].clone()).unwrap();
     assert!(rel_diff(&tcp, &P1) < 1e-10, "{tcp:?}");
@@ -821,16 +821,7 @@ fn shipped_ur10_mass_matrix_is_spd_and_gives_its_kinetic_energy() {
 
 #[test]
 fn robot_command_runs_on_the_shipped_ur10() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_servopt"))
-        .args(["robot", "--urdf", UR10, "--q", "0,0,0,0,0,0", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let value = robot_json(&["robot", "--urdf", UR10, "--q", "0,0,0,0,0,0", "--json"]);
     assert_eq!(value["gravity"].as_array().unwrap().len(), 6);
     assert_eq!(value["joint_limits"][1]["joint"], "shoulder_lift_joint");
     assert_eq!(value["joint_limits"][1]["effort_nm"], 330.0);
