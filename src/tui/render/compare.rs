@@ -4,10 +4,12 @@
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Cell, Row, Table, Tabs};
+use ratatui::widgets::{Cell, Row, Table};
 use ratatui::Frame;
 
-use super::design::{limit_of, rated_current_name, signal_grid, signals_title};
+use super::design::{
+    limit_of, pane_tabs, rated_current_name, signal_grid, signals_title, GAINS, THIN_MARGIN,
+};
 use super::front::AXES;
 use super::plot::{Curve, Limit as PlotLimit, TimePlot};
 use super::{num, pane, signed, status, style, torque_speed};
@@ -18,19 +20,8 @@ use crate::tui::compare::{sheet_len, CompareEntry, COMPARE_PANES};
 use crate::tui::signals::Content;
 use crate::tui::theme::Role;
 
-/// Gain rows: name and unit, in the order of `GAIN_FAMILIES`.
-const GAINS: [(&str, &str); 6] = [
-    ("Kp,q", "V/A"),
-    ("Kp,d", "V/A"),
-    ("KI,q", "V/(A s)"),
-    ("KI,d", "V/(A s)"),
-    ("K1", "1/s²"),
-    ("K2", "1/s"),
-];
 /// Width of the sheet's row names.
 const NAME_WIDTH: u16 = 24;
-/// Margins below this are shown as a warning.
-const THIN_MARGIN: f64 = 0.1;
 
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let [status_area, tabs, body] = Layout::vertical([
@@ -43,12 +34,7 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let Some(compare) = &app.compare else {
         return;
     };
-    let titles = COMPARE_PANES.iter().map(|p| format!(" {p} "));
-    let t = Tabs::new(titles)
-        .select(compare.focus)
-        .style(style(app, Role::Dim))
-        .highlight_style(style(app, Role::Focus));
-    frame.render_widget(t, tabs);
+    pane_tabs(frame, app, &COMPARE_PANES, compare.focus, tabs);
     match compare.focus {
         0 => sheet(frame, app, &compare.entries, compare.scroll, body),
         _ => overlay(frame, app, &compare.entries, body),

@@ -19,7 +19,7 @@ use crate::tui::signals::Content;
 use crate::tui::theme::Role;
 
 /// Gain names and units, in the order of `GAIN_FAMILIES`.
-const GAINS: [(&str, &str); 6] = [
+pub const GAINS: [(&str, &str); 6] = [
     ("Kp,q", "V/A"),
     ("Kp,d", "V/A"),
     ("KI,q", "V/(A s)"),
@@ -36,7 +36,7 @@ const DETAILED_CELL_WIDTH: u16 = 30;
 /// Room for the widest detailed margin text, e.g. `+0.027 1.6e-3/1.6e-3 rad`.
 const DETAILED_TEXT_WIDTH: u16 = 24;
 /// Margins below this are shown as a warning.
-const THIN_MARGIN: f64 = 0.1;
+pub const THIN_MARGIN: f64 = 0.1;
 const SPINNER: [&str; 4] = ["-", "\\", "|", "/"];
 
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
@@ -46,12 +46,7 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
         return;
     };
     if let Some(tabs) = l.tabs {
-        let titles = DESIGN_PANES.iter().map(|p| format!(" {p} "));
-        let t = Tabs::new(titles)
-            .select(app.design_focus)
-            .style(style(app, Role::Dim))
-            .highlight_style(style(app, Role::Focus));
-        frame.render_widget(t, tabs);
+        pane_tabs(frame, app, &DESIGN_PANES, app.design_focus, tabs);
     }
     let [summary, signals, margins] = l.panes;
     if let Some(r) = summary {
@@ -63,6 +58,16 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     if let Some(r) = margins {
         draw_margins(frame, app, inspect, r);
     }
+}
+
+/// A view's pane names as tabs, the focused one highlighted.
+pub fn pane_tabs(frame: &mut Frame, app: &App, panes: &[&str], focus: usize, area: Rect) {
+    let titles = panes.iter().map(|p| format!(" {p} "));
+    let t = Tabs::new(titles)
+        .select(focus)
+        .style(style(app, Role::Dim))
+        .highlight_style(style(app, Role::Focus));
+    frame.render_widget(t, area);
 }
 
 fn focused(app: &App, pane: usize) -> bool {
