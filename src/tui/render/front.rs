@@ -6,6 +6,7 @@ use ratatui::widgets::canvas::{Canvas, Points};
 use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 use ratatui::Frame;
 
+use super::plot::y_axis;
 use super::{num, pane, signed, status, style, tick};
 use crate::design::front::id_label;
 use crate::design::Design;
@@ -77,23 +78,9 @@ fn plot(frame: &mut Frame, app: &App, projection: usize, rect: Rect) {
 
 /// Tick labels at the centres of the first, middle and last rows and columns.
 fn axes(frame: &mut Frame, app: &App, l: &PlotLayout, x: Scale, y: Scale) {
-    let dim = style(app, Role::Dim);
-    let h = l.canvas.height;
     let [y0, y1] = y.bounds();
-    let rows: Vec<u16> = if h >= 3 {
-        vec![0, h / 2, h - 1]
-    } else {
-        vec![0]
-    };
-    let mut labels = vec![Line::raw(""); usize::from(h)];
-    let mut axis = vec![Line::styled("│", dim); usize::from(h)];
-    for &r in &rows {
-        let v = y1 - (f64::from(r) + 0.5) / f64::from(h) * (y1 - y0);
-        labels[usize::from(r)] = Line::raw(label(v, y)).right_aligned();
-        axis[usize::from(r)] = Line::styled("┤", dim);
-    }
-    frame.render_widget(Paragraph::new(labels).style(dim), l.y_ticks);
-    frame.render_widget(Paragraph::new(axis), l.y_axis);
+    y_axis(frame, app, l, (y0, y1), |v| label(v, y));
+    let dim = style(app, Role::Dim);
     frame.render_widget(
         Paragraph::new(x_ticks(l.canvas.width, x)).style(dim),
         l.x_ticks,

@@ -396,6 +396,22 @@ pub fn axes(
     (y0, y1): (f64, f64),
     x_label: impl Fn(f64) -> String,
 ) {
+    y_axis(frame, app, l, (y0, y1), tick);
+    let dim = style(app, Role::Dim);
+    let w = usize::from(l.canvas.width);
+    let row = tick_row(w, &x_label(x0), &x_label(0.5 * (x0 + x1)), &x_label(x1));
+    frame.render_widget(Paragraph::new(row).style(dim), l.x_ticks);
+}
+
+/// The y axis and its tick labels, `y_label` of the value at the centres of the first, middle
+/// and last rows.
+pub fn y_axis(
+    frame: &mut Frame,
+    app: &App,
+    l: &PlotLayout,
+    (y0, y1): (f64, f64),
+    y_label: impl Fn(f64) -> String,
+) {
     let dim = style(app, Role::Dim);
     let h = l.canvas.height;
     let rows: Vec<u16> = if h >= 3 {
@@ -407,14 +423,11 @@ pub fn axes(
     let mut axis = vec![Line::styled("│", dim); usize::from(h)];
     for &r in &rows {
         let v = y1 - (f64::from(r) + 0.5) / f64::from(h) * (y1 - y0);
-        labels[usize::from(r)] = Line::raw(tick(v)).right_aligned();
+        labels[usize::from(r)] = Line::raw(y_label(v)).right_aligned();
         axis[usize::from(r)] = Line::styled("┤", dim);
     }
     frame.render_widget(Paragraph::new(labels).style(dim), l.y_ticks);
     frame.render_widget(Paragraph::new(axis), l.y_axis);
-    let w = usize::from(l.canvas.width);
-    let row = tick_row(w, &x_label(x0), &x_label(0.5 * (x0 + x1)), &x_label(x1));
-    frame.render_widget(Paragraph::new(row).style(dim), l.x_ticks);
 }
 
 /// `└left   mid   right` over a canvas `w` cells wide, leaving out what does not fit.
