@@ -117,6 +117,17 @@ pub fn abc_to_qd0(abc: [f64; 3], theta_e: f64) -> [f64; 3] {
 mod tests {
     use super::*;
 
+    /// A salient motor (L_q != L_d) with resistance.
+    fn motor() -> Pmsm {
+        Pmsm {
+            resistance: 0.7,
+            lq: 6e-3,
+            ld: 4e-3,
+            flux: 0.26,
+            pole_pairs: 4.0,
+        }
+    }
+
     #[test]
     fn park_round_trip_and_amplitude() {
         for k in 0..50 {
@@ -140,13 +151,7 @@ mod tests {
 
     #[test]
     fn voltage_limited_speed_is_where_the_steady_state_voltage_reaches_the_limit() {
-        let m = Pmsm {
-            resistance: 0.7,
-            lq: 6e-3,
-            ld: 4e-3,
-            flux: 0.26,
-            pole_pairs: 4.0,
-        };
+        let m = motor();
         let v_max = 180.0;
         // No current: the no-load speed v_max / lambda_af.
         let w0 = m.voltage_limited_speed(0.0, v_max).unwrap();
@@ -180,13 +185,7 @@ mod tests {
     #[test]
     fn electrical_power_balance() {
         // (3/2)(v_q i_q + v_d i_d) = copper loss + mechanical power + d/dt magnetic energy
-        let m = Pmsm {
-            resistance: 0.7,
-            lq: 6e-3,
-            ld: 4e-3,
-            flux: 0.26,
-            pole_pairs: 4.0,
-        };
+        let m = motor();
         let (iq, id, vq, vd, wm) = (12.0, -3.0, 150.0, -20.0, 80.0);
         let we = m.pole_pairs * wm;
         let (diq, did) = m.current_derivatives(vq, vd, iq, id, we);
