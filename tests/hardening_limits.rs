@@ -541,3 +541,29 @@ fn errors_of_a_foreign_catalog_name_the_key_that_pulled_it_in() {
         "{err}"
     );
 }
+
+/// A byte that is not UTF-8 (a flipped byte, a Latin-1 comment) is refused at its line and
+/// column, in the scenario, in the catalog it names and in a design file alike.
+#[test]
+fn text_that_is_not_utf8_is_refused_at_its_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let line = line_of(DEFAULT_SCENARIO_TOML, "[task]");
+    let mut bytes = DEFAULT_SCENARIO_TOML.as_bytes().to_vec();
+    let at = DEFAULT_SCENARIO_TOML.find("[task]").expect("a task table");
+    bytes.splice(at..at, *b"# caf\xe9\n");
+    let path = dir.path().join("latin1.toml");
+    std::fs::write(&path, &bytes).expect("writes");
+    let o = servopt(&["check", path.to_str().expect("utf-8 path")]);
+    assert_eq!(o.status.code(), Some(1));
+    let expected = format!("{}:{line}:6: <document>: expected UTF-8 text", path.display());
+    assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
+
+    let design = dir.path().join("x.design.toml");
+    let mut text = std::fs::read(DESIGN).expect("the X* design");
+    text.splice(0..0, *b"\xff\n");
+    std::fs::write(&design, &text).expect("writes");
+    let o = servopt(&["simulate", "--design", design.to_str().expect("utf-8 path")]);
+    assert_eq!(o.status.code(), Some(1));
+    let expected = format!("{}:1:1: <document>: expected UTF-8 text", design.display());
+    assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
+}

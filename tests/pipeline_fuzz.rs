@@ -408,8 +408,16 @@ fn check_valid_means_runs_case(bytes: &[u8], catalog: Option<&[u8]>) {
             "simulate of a valid scenario ran past {RUN_TIME:?}"
         );
         assert!(!sim.panicked(), "{sim:?}");
+        // A mutated catalog may drop or rename a motor X* uses: the design, not the scenario,
+        // is then refused, at its own file and line.
+        let at_design = format!("{}:", arg(&design));
+        let design_refused = sim.code() == Some(1)
+            && sim.stderr.lines().any(|l| {
+                l.strip_prefix(&at_design)
+                    .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+            });
         assert!(
-            matches!(sim.code(), Some(0 | 3)),
+            matches!(sim.code(), Some(0 | 3)) || design_refused,
             "simulate of a scenario check calls valid: {sim:?}"
         );
         let nan = sim

@@ -33,7 +33,7 @@ use crate::design::decision::{gain, Design, GAIN_FAMILIES};
 use crate::design::evaluate::Outcome;
 use crate::model::control::JointGains;
 use crate::scenario::locate::{Pending, Source};
-use crate::scenario::{Catalog, Issue, Scenario, ScenarioError};
+use crate::scenario::{read_text, Catalog, Issue, Scenario, ScenarioError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -302,7 +302,7 @@ pub fn load_member(
     scenario: &Scenario,
     catalog: &Catalog,
 ) -> Result<LoadedDesign, ScenarioError> {
-    let text = read(path)?;
+    let text = read_text(path)?;
     parse_member(
         &text,
         &path.display().to_string(),
@@ -476,14 +476,7 @@ pub fn load_design(
     scenario: &Scenario,
     catalog: &Catalog,
 ) -> Result<(Design, DesignFile), ScenarioError> {
-    parse_design(&read(path)?, &path.display().to_string(), scenario, catalog)
-}
-
-fn read(path: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-        path: path.to_path_buf(),
-        source,
-    })
+    parse_design(&read_text(path)?, &path.display().to_string(), scenario, catalog)
 }
 
 /// Unused families guard: the file keys and the decision-vector families must line up.

@@ -132,7 +132,7 @@ pub fn load_checked(
     catalog_override: Option<&Path>,
 ) -> Result<Checked, ScenarioError> {
     let (scenario_text, scenario_file) = match path {
-        Some(p) => (read(p)?, p.display().to_string()),
+        Some(p) => (read_text(p)?, p.display().to_string()),
         None => (
             DEFAULT_SCENARIO_TOML.to_string(),
             DEFAULT_SCENARIO_FILE.to_string(),
@@ -146,7 +146,7 @@ pub fn load_checked(
     let (catalog_file, catalog_text, catalog_origin) = match catalog_override {
         Some(p) => (
             p.display().to_string(),
-            read(p)?,
+            read_text(p)?,
             CatalogOrigin::Override(p.to_path_buf()),
         ),
         None => referenced_catalog(&scenario, source)?,
@@ -212,7 +212,7 @@ fn catalog_from_text(source: Source<'_>) -> Result<(Catalog, Vec<Issue>), Scenar
 
 /// Read, parse and validate a catalog file.
 pub fn load_catalog(path: &Path) -> Result<Catalog, ScenarioError> {
-    parse_catalog(&read(path)?, &path.display().to_string())
+    parse_catalog(&read_text(path)?, &path.display().to_string())
 }
 
 /// The text of an embedded catalog, by name.
@@ -270,16 +270,40 @@ fn parse_error(source: Source<'_>, err: &toml::de::Error) -> ScenarioError {
     ScenarioError::Invalid(vec![source.parse_issue(err)])
 }
 
-/// The text of a regular file of at most [`MAX_FILE_BYTES`]. A named pipe, a device or a
-/// directory is refused before it is opened: reading a FIFO would block forever.
-fn read(path: &Path) -> Result<String, ScenarioError> {
-    read_regular(path).map_err(|source| ScenarioError::Read {
+/// The text of a regular file of at most [`MAX_FILE_BYTES`], for every TOML file servopt
+/// reads (scenario, catalog, design). A named pipe, a device or a directory is refused before
+/// it is opened: reading a FIFO would block forever. Text that is not UTF-8 is refused at the
+/// line and column of its first bad byte.
+pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    let read_error = |source| ScenarioError::Read {
         path: path.to_path_buf(),
         source,
+    };
+    utf8(path, read_regular(path).map_err(read_error)?)
+}
+
+/// `bytes` as text, or an issue at the line and column of the first byte that is not UTF-8.
+fn utf8(path: &Path, bytes: Vec<u8>) -> Result<String, ScenarioError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        // `good` is valid UTF-8 by construction
+        let before = std::str::from_utf8(good).unwrap_or_default();
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        ScenarioError::Invalid(vec![Issue {
+            file: path.display().to_string(),
+            key: "<document>".into(),
+            line,
+            column,
+            message: format!(
+                "expected UTF-8 text, found the byte 0x{:02x}",
+                e.as_bytes()[good.len()]
+            ),
+        }])
     })
 }
 
-fn read_regular(path: &Path) -> std::io::Result<String> {
+fn read_regular(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::io::{Error, ErrorKind, Read};
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
@@ -300,18 +324,18 @@ fn read_regular(path: &Path) -> std::io::Result<String> {
         );
         return Err(Error::new(ErrorKind::InvalidInput, message));
     }
-    let mut text = String::new();
+    let mut bytes = Vec::new();
     // the size may change between the check and the read: never read more than the cap
     std::fs::File::open(path)?
         .take(MAX_FILE_BYTES + 1)
-        .read_to_string(&mut text)?;
-    if text.len() as u64 > MAX_FILE_BYTES {
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
         return Err(Error::new(
             ErrorKind::InvalidInput,
             "grew past the size limit while read",
         ));
     }
-    Ok(text)
+    Ok(bytes)
 }
 
 /// Whether a relative path written in a scenario stays inside the scenario's directory.
@@ -357,7 +381,7 @@ fn referenced_catalog(
         CatalogOrigin::Outside(path.clone())
     };
     match read_regular(&path) {
-        Ok(text) => Ok((path.display().to_string(), text, origin)),
+        Ok(bytes) => Ok((path.display().to_string(), utf8(&path, bytes)?, origin)),
         Err(err) => {
             let names: Vec<&str> = EMBEDDED_CATALOGS.iter().map(|(n, _)| *n).collect();
             let message = format!(
