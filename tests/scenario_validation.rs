@@ -873,3 +873,30 @@ fn the_shipped_files_raise_no_range_warning() {
     let checked = scenario::load_checked(None, None).expect("shipped files load");
     assert!(checked.warnings.is_empty(), "{}", render(&checked.warnings));
 }
+
+#[test]
+fn hypervolume_bounds_upside_down() {
+    refused_at(
+        "seed = 1                       # RNG seed",
+        "hypervolume_bounds = { energy_w2_s = [1e5, 1e8], tracking_rad2_s = [2.0, 1.0], weight_kg = [60.0, 140.0] }\nseed = 1  # RNG seed",
+        "optimizer.hypervolume_bounds.tracking_rad2_s",
+        "hypervolume_bounds",
+        "0 <= lower < upper",
+    );
+}
+
+/// Bounds set in the scenario reach the engine as its fixed hypervolume box, in the
+/// objectives' order (f1, f2, f3), lower bounds as the ideal and upper ones as the nadir.
+#[test]
+fn hypervolume_bounds_reach_the_engine() {
+    let (text, _) = edit(
+        DEFAULT_SCENARIO_TOML,
+        "seed = 1                       # RNG seed",
+        "hypervolume_bounds = { energy_w2_s = [1e5, 1e8], tracking_rad2_s = [1.0, 6.0], weight_kg = [60.0, 140.0] }\nseed = 1  # RNG seed",
+    );
+    let scenario = scenario::parse_scenario(&text, FILE).expect("valid");
+    let config = servopt::design::problem::engine_config(&scenario, Default::default());
+    let bounds = config.hv_bounds.expect("the scenario's bounds");
+    assert_eq!(bounds.ideal, [1e5, 1.0, 60.0]);
+    assert_eq!(bounds.nadir, [1e8, 6.0, 140.0]);
+}

@@ -138,6 +138,9 @@ pub fn engine_config(s: &crate::scenario::Scenario, o: Overrides) -> crate::moo:
         threads: o
             .threads
             .map_or(0, |t| t.min(crate::design::preflight::thread_cap())),
-        hv_bounds: None,
+        hv_bounds: opt.hypervolume_bounds.map(|b| crate::moo::Bounds {
+            ideal: b.iter().map(|[lo, _]| *lo).collect(),
+            nadir: b.iter().map(|[_, hi]| *hi).collect(),
+        }),
     }
 }

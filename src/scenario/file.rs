@@ -228,6 +228,19 @@ pub struct OptimizerFile {
     pub mutation_probability: Option<f64>,
     pub mutation_eta: f64,
     pub seed: u64,
+    /// Absent: the first feasible front's ideal and nadir, frozen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hypervolume_bounds: Option<HypervolumeBoundsFile>,
+}
+
+/// `[lower, upper]` of each objective for the run's hypervolume; the reference point lies
+/// 10 % of each span past `upper`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HypervolumeBoundsFile {
+    pub energy_w2_s: [f64; 2],
+    pub tracking_rad2_s: [f64; 2],
+    pub weight_kg: [f64; 2],
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -229,6 +229,8 @@ pub struct OptimizerSettings {
     pub mutation_probability: Option<f64>,
     pub mutation_eta: f64,
     pub seed: u64,
+    /// `[lower, upper]` of f1 (W^2 s), f2 (rad^2 s) and f3 (kg) for the hypervolume, when set.
+    pub hypervolume_bounds: Option<[[f64; 2]; 3]>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -47,6 +47,13 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             mutation_probability: s.optimizer.mutation_probability,
             mutation_eta: s.optimizer.mutation_eta,
             seed: s.optimizer.seed,
+            hypervolume_bounds: s.optimizer.hypervolume_bounds.map(|[f1, f2, f3]| {
+                HypervolumeBoundsFile {
+                    energy_w2_s: f1,
+                    tracking_rad2_s: f2,
+                    weight_kg: f3,
+                }
+            }),
         },
         simulation: SimulationFile {
             rtol: s.simulation.rtol,

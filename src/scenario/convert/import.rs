@@ -551,7 +551,27 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
             .map(|p| c.probability("optimizer.mutation_probability", p)),
         mutation_eta: index(c, "optimizer.mutation_eta", f.mutation_eta),
         seed: f.seed,
+        hypervolume_bounds: f.hypervolume_bounds.map(|b| hypervolume_bounds(&b, c)),
     }
+}
+
+fn hypervolume_bounds(b: &HypervolumeBoundsFile, c: &mut Checker) -> [[f64; 2]; 3] {
+    let spans = [
+        ("energy_w2_s", b.energy_w2_s, "W^2 s"),
+        ("tracking_rad2_s", b.tracking_rad2_s, "rad^2 s"),
+        ("weight_kg", b.weight_kg, "kg"),
+    ];
+    spans.map(|(name, [lo, hi], unit)| {
+        let key = format!("optimizer.hypervolume_bounds.{name}");
+        let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo;
+        c.require(
+            ok,
+            &key,
+            format!("[lower, upper] in {unit}, finite, with 0 <= lower < upper"),
+            format!("[{lo}, {hi}]"),
+        );
+        [lo, hi]
+    })
 }
 
 fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> SimulationSettings {
