@@ -29,14 +29,7 @@ fn moderate_design(rng: &mut ChaCha8Rng, ev: &Evaluator) -> Design {
 /// Designs that a short search found feasible: mid-size motors, current loops a few hundred
 /// rad/s fast, an outer loop that settles in about 5 s.
 fn feasible_designs() -> Vec<Design> {
-    let g = |kp: f64, ki: f64, k1: f64, k2: f64| JointGains {
-        kp_q: kp,
-        kp_d: kp,
-        ki_q: ki,
-        ki_d: ki,
-        k1,
-        k2,
-    };
+    let g = JointGains::equal_loops;
     vec![
         Design {
             motors: vec![21, 21, 21],

@@ -317,16 +317,7 @@ fn three_joints_quintic(mismatch: bool) -> ClosedLoop<Lumped> {
     ];
     let drives = gains
         .iter()
-        .map(|&(kp, ki, k1, k2)| {
-            drive(JointGains {
-                kp_q: kp,
-                kp_d: kp,
-                ki_q: ki,
-                ki_d: ki,
-                k1,
-                k2,
-            })
-        })
+        .map(|&(kp, ki, k1, k2)| drive(JointGains::equal_loops(kp, ki, k1, k2)))
         .collect();
     ClosedLoop::new(plant, nominal, drives, motion, &[scale(); 3])
 }

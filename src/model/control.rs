@@ -17,6 +17,21 @@ pub struct JointGains {
     pub k2: f64,
 }
 
+impl JointGains {
+    /// Gains whose d and q current loops are tuned alike (K_p,d = K_p,q, K_I,d = K_I,q), as
+    /// hand-tuned designs usually are.
+    pub fn equal_loops(kp: f64, ki: f64, k1: f64, k2: f64) -> Self {
+        JointGains {
+            kp_q: kp,
+            kp_d: kp,
+            ki_q: ki,
+            ki_d: ki,
+            k1,
+            k2,
+        }
+    }
+}
+
 /// Desired motor torques, eq. (44) with the correction K_2 P -> K_2 edot (docs/model.md section 3):
 /// T_m* = H (qdd* + K_1 e + K_2 edot) + D qdot + F_R qdot + G, where `bias` holds the last three.
 /// Under T_m = T_m* the closed loop is (45): edd = -K_1 e - K_2 edot.
