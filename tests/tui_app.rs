@@ -550,3 +550,21 @@ fn c_compares_the_pins_and_otherwise_the_picks() {
     assert!(compare.entries[0].label.contains("selected"));
     assert!(compare.entries[0].label.contains("knee"));
 }
+
+/// Before the user picks anything the selection is the explorer's own, the current knee: it
+/// moves on when that design leaves the front instead of staying behind as "off the front".
+#[test]
+fn the_automatic_selection_follows_the_knee_until_the_user_picks() {
+    let mut app = front_app();
+    let first = app.selected_entry().expect("the knee").id;
+    app.handle(report_without(6, &[first]));
+    let selection = app.selection.clone().expect("a selection");
+    assert_ne!(selection.entry.id, first);
+    assert_eq!(selection.off_since, None);
+    assert!(!selection.chosen);
+    app.handle(ch('n'));
+    let chosen = app.selected_entry().expect("the knee").id;
+    app.handle(report_without(7, &[chosen]));
+    let selection = app.selection.clone().expect("a selection");
+    assert_eq!((selection.entry.id, selection.off_since), (chosen, Some(7)));
+}

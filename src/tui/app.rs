@@ -125,6 +125,9 @@ pub struct Selection {
     pub generation: usize,
     /// The first generation whose front no longer held it.
     pub off_since: Option<usize>,
+    /// Picked by the user. Until then the explorer keeps its own pick, the current knee, so
+    /// that a fresh run never shows a design the user did not choose as "off the front".
+    pub chosen: bool,
 }
 
 /// The export path being edited, and what it will export.
@@ -299,6 +302,7 @@ impl App {
                 entry: entry.clone(),
                 generation: front.generation,
                 off_since: None,
+                chosen: true,
             });
         }
     }
@@ -400,7 +404,7 @@ impl App {
         }
         let front = Front::new(report, self.sort, self.filter);
         match &mut self.selection {
-            Some(s) => match front.find(s.entry.id) {
+            Some(s) if s.chosen => match front.find(s.entry.id) {
                 Some(i) => {
                     s.entry = front.entries[i].clone();
                     s.generation = front.generation;
@@ -410,11 +414,12 @@ impl App {
                     s.off_since.get_or_insert(front.generation);
                 }
             },
-            None => {
+            _ => {
                 self.selection = front.picks.knee.map(|i| Selection {
                     entry: front.entries[i].clone(),
                     generation: front.generation,
                     off_since: None,
+                    chosen: false,
                 })
             }
         }
@@ -816,6 +821,7 @@ impl App {
                     entry: pin.entry.clone(),
                     generation: pin.generation,
                     off_since: since.filter(|&g| g > pin.generation),
+                    chosen: true,
                 });
             }
         }
