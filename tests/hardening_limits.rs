@@ -555,7 +555,10 @@ fn text_that_is_not_utf8_is_refused_at_its_line() {
     std::fs::write(&path, &bytes).expect("writes");
     let o = servopt(&["check", path.to_str().expect("utf-8 path")]);
     assert_eq!(o.status.code(), Some(1));
-    let expected = format!("{}:{line}:6: <document>: expected UTF-8 text", path.display());
+    let expected = format!(
+        "{}:{line}:6: <document>: expected UTF-8 text",
+        path.display()
+    );
     assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
 
     let design = dir.path().join("x.design.toml");

@@ -476,7 +476,12 @@ pub fn load_design(
     scenario: &Scenario,
     catalog: &Catalog,
 ) -> Result<(Design, DesignFile), ScenarioError> {
-    parse_design(&read_text(path)?, &path.display().to_string(), scenario, catalog)
+    parse_design(
+        &read_text(path)?,
+        &path.display().to_string(),
+        scenario,
+        catalog,
+    )
 }
 
 /// Unused families guard: the file keys and the decision-vector families must line up.

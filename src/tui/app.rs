@@ -637,8 +637,12 @@ impl App {
     fn on_help_key(&mut self, code: KeyCode) {
         let page = 10;
         match code {
-            KeyCode::Down | KeyCode::Char('j') => self.help_scroll = self.help_scroll.saturating_add(1),
-            KeyCode::Up | KeyCode::Char('k') => self.help_scroll = self.help_scroll.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => {
+                self.help_scroll = self.help_scroll.saturating_add(1)
+            }
+            KeyCode::Up | KeyCode::Char('k') => {
+                self.help_scroll = self.help_scroll.saturating_sub(1)
+            }
             KeyCode::PageDown => self.help_scroll = self.help_scroll.saturating_add(page),
             KeyCode::PageUp => self.help_scroll = self.help_scroll.saturating_sub(page),
             _ => {

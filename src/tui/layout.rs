@@ -157,7 +157,10 @@ fn split_status(area: Rect) -> [Rect; 2] {
 pub fn rows(area: Rect, top: u16) -> [Rect; 2] {
     let top = top.min(area.height);
     [
-        Rect { height: top, ..area },
+        Rect {
+            height: top,
+            ..area
+        },
         Rect {
             y: area.y + top,
             height: area.height - top,

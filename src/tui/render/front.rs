@@ -252,7 +252,11 @@ fn header(front: &Front, wide: bool) -> Row<'static> {
     };
     let objective = |k: usize| {
         let (_, unit) = AXES[k];
-        let unit = if wide { format!(" {unit}") } else { String::new() };
+        let unit = if wide {
+            format!(" {unit}")
+        } else {
+            String::new()
+        };
         format!("f{}{unit}{}", k + 1, arrow(Column::Objective(k)))
     };
     let last = if front.no_feasible {

@@ -14,7 +14,10 @@ use crate::tui::theme::Role;
 /// (keys, what they do); a key of "" starts a section named by the description.
 pub const KEYS: &[(&str, &str)] = &[
     ("", "Anywhere"),
-    ("?", "this help (↑↓ PgUp PgDn scroll it, any other key closes it)"),
+    (
+        "?",
+        "this help (↑↓ PgUp PgDn scroll it, any other key closes it)",
+    ),
     (
         "q  Ctrl-C",
         "quit, saving the run (asks if unsaved; Ctrl-C twice forces)",
@@ -48,11 +51,17 @@ pub const KEYS: &[(&str, &str)] = &[
         "select S1 (least energy) / S2 (least tracking) / knee",
     ),
     ("Enter", "open the selected design (re-simulates it)"),
-    ("c", "compare the pins, or the selection with S1, S2 and the knee"),
+    (
+        "c",
+        "compare the pins, or the selection with S1, S2 and the knee",
+    ),
     ("click", "select the nearest design or the clicked row"),
     ("", "Design and compare views"),
     ("←→  h l", "previous / next joint's signals"),
-    ("↑↓ j k  z", "select a plot, z: it full height (compare sheet: scroll)"),
+    (
+        "↑↓ j k  z",
+        "select a plot, z: it full height (compare sheet: scroll)",
+    ),
     ("+ -  [ ]  0", "time window: zoom in / out, pan, whole run"),
     ("v", "time plots / torque-speed plane"),
     ("Esc  Backspace", "back to the front"),
@@ -92,7 +101,12 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let hidden = (lines.len() as u16).saturating_sub(shown);
     let scroll = app.help_scroll.min(hidden);
     let title = if hidden > 0 {
-        format!(" Keys · {}-{} of {} · ↑↓ scroll ", scroll + 1, scroll + shown, lines.len())
+        format!(
+            " Keys · {}-{} of {} · ↑↓ scroll ",
+            scroll + 1,
+            scroll + shown,
+            lines.len()
+        )
     } else {
         " Keys ".to_string()
     };
