@@ -160,27 +160,23 @@ pub fn read_pins(dir: &Path, loaded: &Loaded) -> anyhow::Result<Vec<Pin>> {
 
 /// `runs/explore-<UTC date>-<time>` under the working directory.
 fn default_dir() -> PathBuf {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    PathBuf::from("runs").join(format!("explore-{}", utc_stamp(secs)))
+    PathBuf::from("runs").join(format!(
+        "explore-{}",
+        utc_stamp(time::OffsetDateTime::now_utc())
+    ))
 }
 
-/// `YYYYMMDD-HHMMSS` in UTC for seconds since the Unix epoch (Howard Hinnant's
-/// days-to-civil algorithm).
-pub fn utc_stamp(secs: u64) -> String {
-    let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    let (h, m, s) = (rest / 3600, rest / 60 % 60, rest % 60);
-    format!("{year:04}{month:02}{day:02}-{h:02}{m:02}{s:02}")
+/// `YYYYMMDD-HHMMSS` of a UTC time.
+pub fn utc_stamp(t: time::OffsetDateTime) -> String {
+    format!(
+        "{:04}{:02}{:02}-{:02}{:02}{:02}",
+        t.year(),
+        u8::from(t.month()),
+        t.day(),
+        t.hour(),
+        t.minute(),
+        t.second()
+    )
 }
 
 /// The run settings: the scenario's `[optimizer]` table, with the command line's seed and
@@ -223,9 +219,10 @@ mod tests {
 
     #[test]
     fn utc_stamps_read_as_calendar_time() {
-        assert_eq!(utc_stamp(0), "19700101-000000");
-        assert_eq!(utc_stamp(951_782_400), "20000229-000000");
-        assert_eq!(utc_stamp(1_781_654_399), "20260616-235959");
+        let at = |secs| utc_stamp(time::OffsetDateTime::from_unix_timestamp(secs).unwrap());
+        assert_eq!(at(0), "19700101-000000");
+        assert_eq!(at(951_782_400), "20000229-000000");
+        assert_eq!(at(1_781_654_399), "20260616-235959");
     }
 
     #[test]
