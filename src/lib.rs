@@ -7,11 +7,14 @@
 //! - [`sim`]: integration of the closed loop, signals and metrics;
 //! - [`design`]: the decision vector, objectives, constraints and margins;
 //! - [`moo`]: a generic NSGA-II and hypervolume, knowing nothing of motors;
-//! - [`tui`] and [`cli`]: the user-facing shells.
+//! - [`tui`] and [`cli`]: the user-facing shells;
+//! - `cluster` (feature `mpi`): one search over MPI ranks, for any [`moo::Problem`].
 //!
 //! [`util`] (atomic output files, number formatting) knows none of them, so any layer may use it.
 
 pub mod cli;
+#[cfg(feature = "mpi")]
+pub mod cluster;
 pub mod design;
 pub mod model;
 pub mod moo;

@@ -1,4 +1,5 @@
-//! `servopt optimize`: headless NSGA-II with a progress bar, checkpoints and resume.
+//! `servopt optimize`: headless NSGA-II with a progress bar, checkpoints and resume; built
+//! with the `mpi` feature, also one search over the ranks of `mpirun -n N servopt optimize`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,7 +18,7 @@ use crate::design::preflight::Request;
 use crate::design::problem::{engine_config, DesignProblem, Overrides};
 use crate::design::run_dir::{self, Intent, RunDir};
 use crate::design::Evaluator;
-use crate::moo::{GenerationReport, Nsga2};
+use crate::moo::{Executor, GenerationReport, Local, MooError, Nsga2};
 use crate::sim::Mode;
 
 #[derive(Debug, Clone, clap::Args)]
@@ -46,36 +47,91 @@ pub struct Args {
     /// Replace the earlier run in --out.
     #[arg(long)]
     pub force: bool,
+    /// Under mpirun: seconds rank 0 waits for another rank's answer (or its start-up) before
+    /// it names that rank as hung or lost and aborts the job.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_name = "SECONDS", default_value_t = 120.0)]
+    pub rank_timeout: f64,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let overrides = Overrides {
+    #[cfg(feature = "mpi")]
+    let cluster = crate::cluster::Cluster::join().map_err(anyhow::Error::msg)?;
+    #[cfg(feature = "mpi")]
+    if cluster.size() > 1 {
+        return on_cluster::run(args, cluster);
+    }
+    let loaded = args.scenario.preflight(&Request {
+        overrides: overrides(args),
+    })?;
+    let problem = design_problem(&loaded)?;
+    let config = engine_config(&loaded.scenario, overrides(args));
+    let local = Local::new(config.threads)?;
+    search(args, &loaded, &problem, Box::new(local))
+}
+
+fn overrides(args: &Args) -> Overrides {
+    Overrides {
         seed: args.seed,
         threads: args.threads,
         population: args.population,
         generations: args.generations,
-    };
-    let loaded = args.scenario.preflight(&Request { overrides })?;
-    let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
-    let evaluator = Evaluator::new(scenario, catalog)?;
-    let problem = DesignProblem::new(evaluator, Mode::Fast);
-    let config = engine_config(scenario, overrides);
+    }
+}
+
+fn design_problem(loaded: &crate::scenario::Loaded) -> anyhow::Result<DesignProblem<'_>> {
+    let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog)?;
+    Ok(DesignProblem::new(evaluator, Mode::Fast))
+}
+
+/// The search, its outputs and checkpoints, with the evaluations run by `executor`.
+fn search<'a>(
+    args: &Args,
+    loaded: &'a crate::scenario::Loaded,
+    problem: &'a DesignProblem<'a>,
+    executor: Box<dyn Executor + 'a>,
+) -> anyhow::Result<ExitCode> {
+    let scenario = &loaded.scenario;
+    let config = engine_config(scenario, overrides(args));
     let run_dir = RunDir::open(&args.out, intent(args))?;
-    let mut engine = match &args.resume {
-        Some(dir) => Nsga2::resume(&problem, config.clone(), run_dir::load_checkpoint(dir)?)?,
-        None => Nsga2::new(&problem, config.clone())?,
-    };
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
         .context("installing the Ctrl-C handler")?;
+    let mut engine = match &args.resume {
+        Some(dir) => {
+            let checkpoint = run_dir::load_checkpoint(dir)?;
+            Nsga2::resume_on(problem, config.clone(), checkpoint, executor)?
+        }
+        None => match Nsga2::new_on(problem, config.clone(), &cancel, executor)? {
+            Some(engine) => engine,
+            None => {
+                eprintln!("stopped during the initial population; nothing saved");
+                return Ok(ExitCode::FAILURE);
+            }
+        },
+    };
     let started = Instant::now();
     let bar = progress_bar(config.generations as u64, engine.generation() as u64);
     let mut report = engine.report();
     while engine.generation() < config.generations {
         // Ctrl-C abandons the generation under way, leaving the last complete one.
-        let Some(next) = engine.step_or_cancel(&cancel)? else {
-            break;
+        let next = match engine.step_or_cancel(&cancel) {
+            Ok(Some(next)) => next,
+            Ok(None) => break,
+            Err(e @ MooError::Executor(_)) => {
+                // a lost worker: keep the last complete generation, which resumes exactly
+                bar.finish_and_clear();
+                run_dir.save_checkpoint(&engine.checkpoint())?;
+                return Err(anyhow::Error::new(e).context(format!(
+                    "stopped in generation {}; the checkpoint of generation {} is saved in {} \
+                     (continue with --resume)",
+                    engine.generation() + 1,
+                    engine.generation(),
+                    args.out.display()
+                )));
+            }
+            Err(e) => return Err(e.into()),
         };
         report = next;
         bar.set_position(report.generation as u64);
@@ -166,5 +222,88 @@ fn say_summary(dir: &Path, r: &GenerationReport, cancelled: bool) {
             r.front.len(),
             dir.join("front.toml").display()
         );
+    }
+}
+
+/// `mpirun -n N servopt optimize ...`: rank 0 runs the search above with the other ranks as
+/// its executor; they evaluate and print nothing (rank 0 reports for them).
+#[cfg(feature = "mpi")]
+mod on_cluster {
+    use std::time::Duration;
+
+    use super::*;
+    use crate::cluster::{serve, Cluster, Leader};
+    use crate::design::preflight::{preflight, thread_cap};
+
+    pub fn run(args: &Args, cluster: Cluster) -> anyhow::Result<ExitCode> {
+        let timeout = Duration::try_from_secs_f64(args.rank_timeout)
+            .ok()
+            .filter(|t| !t.is_zero());
+        let Some(timeout) = timeout else {
+            if cluster.rank() == 0 {
+                eprintln!(
+                    "servopt: error: --rank-timeout: expected a positive number of seconds, found {}",
+                    args.rank_timeout
+                );
+            }
+            cluster.abort(2);
+        };
+        if cluster.rank() != 0 {
+            return Ok(follow(args, cluster));
+        }
+        let loaded = match args.scenario.preflight(&Request {
+            overrides: overrides(args),
+        }) {
+            Ok(loaded) => loaded,
+            // the other ranks are waiting to be told what to do: end them with this one
+            Err(e) => stop_job(&e, &cluster),
+        };
+        let problem = match design_problem(&loaded) {
+            Ok(p) => p,
+            Err(e) => stop_job(&e, &cluster),
+        };
+        let threads = engine_config(&loaded.scenario, overrides(args)).threads;
+        let leader =
+            Leader::start(cluster, &problem, threads, timeout).map_err(anyhow::Error::msg)?;
+        let result = search(args, &loaded, &problem, Box::new(&leader));
+        if leader.lost_a_rank() {
+            // MPI cannot end cleanly without every rank: say why, then end the job
+            if let Err(e) = &result {
+                crate::cli::print_error(e);
+            }
+            leader.abort(1);
+        }
+        leader.finish();
+        result
+    }
+
+    fn stop_job(e: &anyhow::Error, cluster: &Cluster) -> ! {
+        crate::cli::print_error(e);
+        cluster.abort(1)
+    }
+
+    /// A rank other than 0: builds the same problem, without printing warnings (rank 0 does),
+    /// and serves rank 0 until it says stop.
+    fn follow(args: &Args, cluster: Cluster) -> ExitCode {
+        let loaded = load_quietly(args);
+        let problem = match &loaded {
+            Ok(loaded) => design_problem(loaded).map_err(|e| format!("{e:#}")),
+            Err(e) => Err(e.clone()),
+        };
+        let threads = args.threads.map_or(0, |t| t.min(thread_cap()));
+        match serve(cluster, problem.as_ref().map_err(Clone::clone), threads) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(()) => ExitCode::FAILURE,
+        }
+    }
+
+    fn load_quietly(args: &Args) -> Result<crate::scenario::Loaded, String> {
+        let checked = args.scenario.load_checked().map_err(|e| e.to_string())?;
+        let request = Request {
+            overrides: overrides(args),
+        };
+        preflight(&checked, &request)
+            .map_err(|e| format!("{:#}", crate::cli::preflight_error(e)))?;
+        Ok(checked.loaded)
     }
 }

@@ -5,13 +5,12 @@
 //! and only the evaluations run in parallel, collected in order; a seed therefore gives the
 //! same run bit for bit whatever the thread count.
 
-use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{setup_hash, Checkpoint, RngState};
@@ -19,6 +18,7 @@ use super::config::Bounds;
 use super::config::Config;
 use super::encoding::Codec;
 use super::error::MooError;
+use super::executor::{Executor, Local};
 use super::fingerprint::{key, same_bits, KeySet};
 use super::hypervolume::{front_bounds, normalized_volume};
 use super::operators::{mutate, mutate_one, sbx};
@@ -151,9 +151,8 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     problem: &'a P,
     config: Config,
     codec: Codec,
-    /// Evaluation threads; `None` for one thread, which evaluates on the caller's thread
-    /// and so spares the hand-off to a pool worker each generation.
-    pool: Option<rayon::ThreadPool>,
+    /// Runs each generation's evaluations: [`Local`] threads unless the caller gave another.
+    executor: Box<dyn Executor + 'a>,
     rng: ChaCha8Rng,
     population: Vec<Individual>,
     /// Ranks and crowding of `population`, for the tournament and the report.
@@ -185,8 +184,20 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         config: Config,
         cancel: &AtomicBool,
     ) -> Result<Option<Self>, MooError> {
+        let local = Box::new(Local::new(config.threads)?);
+        Self::new_on(problem, config, cancel, local)
+    }
+
+    /// [`Nsga2::new_or_cancel`] with the evaluations run by `executor` (another process's
+    /// workers, say) instead of threads of this one; `config.threads` is then not used.
+    pub fn new_on(
+        problem: &'a P,
+        config: Config,
+        cancel: &AtomicBool,
+        executor: Box<dyn Executor + 'a>,
+    ) -> Result<Option<Self>, MooError> {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let mut engine = Self::empty(problem, config, rng)?;
+        let mut engine = Self::empty(problem, config, rng, executor)?;
         let start = Instant::now();
         let mut seen = KeySet::default();
         let n = engine.config.population;
@@ -229,7 +240,19 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         config: Config,
         checkpoint: Checkpoint,
     ) -> Result<Self, MooError> {
-        let mut engine = Self::empty(problem, config, checkpoint.rng.restore()?)?;
+        let local = Box::new(Local::new(config.threads)?);
+        Self::resume_on(problem, config, checkpoint, local)
+    }
+
+    /// [`Nsga2::resume`] with the evaluations run by `executor` (see [`Nsga2::new_on`]).
+    pub fn resume_on(
+        problem: &'a P,
+        config: Config,
+        checkpoint: Checkpoint,
+        executor: Box<dyn Executor + 'a>,
+    ) -> Result<Self, MooError> {
+        let rng = checkpoint.rng.restore()?;
+        let mut engine = Self::empty(problem, config, rng, executor)?;
         if checkpoint.hash != engine.hash {
             return Err(MooError::CheckpointMismatch {
                 expected: engine.hash,
@@ -237,7 +260,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
             });
         }
         engine.check_saved(&checkpoint.population)?;
-        engine.verify_saved(&checkpoint.population)?;
+        engine.verify_saved(&checkpoint.population, checkpoint.generation)?;
         engine.population = checkpoint.population;
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
@@ -250,26 +273,22 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         Ok(engine)
     }
 
-    fn empty(problem: &'a P, config: Config, rng: ChaCha8Rng) -> Result<Self, MooError> {
+    fn empty(
+        problem: &'a P,
+        config: Config,
+        rng: ChaCha8Rng,
+        executor: Box<dyn Executor + 'a>,
+    ) -> Result<Self, MooError> {
         if problem.n_objectives() == 0 {
             return Err(MooError::Problem("no objectives".into()));
         }
         config.validate(problem.variables().len(), problem.n_objectives())?;
         let codec = Codec::new(problem.variables())?;
-        let pool = if config.threads == 1 {
-            None
-        } else {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(config.threads)
-                .build()
-                .map_err(|e| MooError::ThreadPool(e.to_string()))?;
-            Some(pool)
-        };
         let hash = setup_hash(problem, &config)?;
         Ok(Self {
             problem,
             codec,
-            pool,
+            executor,
             rng,
             population: Vec::new(),
             ranking: Ranking::default(),
@@ -295,7 +314,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// [`Nsga2::step`], abandoned as soon as `cancel` is set: it is checked before each
     /// evaluation, so a generation of slow evaluations stops within about one of them per
     /// thread. `None` when cancelled; the engine is then exactly as before the call (the RNG
-    /// included), so a checkpoint taken then resumes the same run.
+    /// included), so a checkpoint taken then resumes the same run. So it is after an error.
     pub fn step_or_cancel(
         &mut self,
         cancel: &AtomicBool,
@@ -303,9 +322,13 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         let start = Instant::now();
         let rng = self.rng.clone();
         let children = self.breed();
-        let Some(offspring) = self.evaluate(children, cancel)? else {
-            self.rng = rng;
-            return Ok(None);
+        let offspring = match self.evaluate(children, cancel) {
+            Ok(Some(offspring)) => offspring,
+            // as if the generation had not started, so that a checkpoint still resumes the run
+            other => {
+                self.rng = rng;
+                return other.map(|_| None);
+            }
         };
         self.survive(offspring);
         self.refresh_ranking();
@@ -559,9 +582,11 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     ) -> Result<Option<Vec<Individual>>, MooError> {
         let start = Instant::now();
         let xs: Vec<&[f64]> = children.iter().map(|(_, x)| x.as_slice()).collect();
-        let evaluations = self.evaluate_all(&xs, cancel);
+        // the batch belongs to the next generation, or is the initial population's
+        let generation = self.generation + usize::from(!self.population.is_empty());
+        let evaluations = self.evaluate_all(generation, &xs, cancel);
         self.eval_seconds = start.elapsed().as_secs_f64();
-        let Some(evaluations) = evaluations else {
+        let Some(evaluations) = evaluations? else {
             return Ok(None);
         };
         let first = self.evaluations as u64 + 1;
@@ -578,14 +603,26 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         Ok(Some(evaluated))
     }
 
-    /// The problem's evaluations of `xs`, in parallel when there is a pool, in order; `None`
-    /// when `cancel` was raised before every design was evaluated.
-    fn evaluate_all(&self, xs: &[&[f64]], cancel: &AtomicBool) -> Option<Vec<Evaluation>> {
+    /// The problem's evaluations of `xs`, in order, by the executor; `None` when `cancel`
+    /// was raised before every design was evaluated.
+    fn evaluate_all(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Evaluation>>, MooError> {
         let problem = self.problem;
-        let one = |x: &&[f64]| (!cancel.load(AtomicOrdering::Relaxed)).then(|| problem.evaluate(x));
-        match &self.pool {
-            Some(pool) => pool.install(|| xs.par_iter().map(one).collect()),
-            None => xs.iter().map(one).collect(),
+        let evaluate = |x: &[f64]| problem.evaluate(x);
+        let evaluations = self
+            .executor
+            .evaluate_batch(generation, xs, &evaluate, cancel)?;
+        match evaluations {
+            Some(e) if e.len() != xs.len() => Err(MooError::Executor(format!(
+                "the executor returned {} evaluations for {} designs",
+                e.len(),
+                xs.len()
+            ))),
+            other => Ok(other),
         }
     }
 
@@ -692,10 +729,12 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
     /// differs bit for bit from the problem's. Evaluation is a pure function of `x`, so an
     /// honest checkpoint always matches; a mismatch means an edit (or a problem changed
     /// behind an unchanged identity).
-    fn verify_saved(&self, population: &[Individual]) -> Result<(), MooError> {
+    fn verify_saved(&self, population: &[Individual], generation: usize) -> Result<(), MooError> {
         let xs: Vec<&[f64]> = population.iter().map(|m| m.design.x.as_slice()).collect();
         let never = AtomicBool::new(false);
-        let fresh_all = self.evaluate_all(&xs, &never).unwrap_or_default();
+        let fresh_all = self
+            .evaluate_all(generation, &xs, &never)?
+            .unwrap_or_default();
         for (k, (member, e)) in population.iter().zip(fresh_all).enumerate() {
             let fresh = self.design(member.design.x.clone(), e, member.design.id)?;
             if let Some(what) = first_difference(&member.design, &fresh) {

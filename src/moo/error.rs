@@ -42,4 +42,7 @@ pub enum MooError {
     CheckpointMismatch { expected: String, found: String },
     #[error("checkpoint is inconsistent: {0}")]
     CheckpointCorrupt(String),
+    /// The executor running the evaluations failed (a lost worker process, say).
+    #[error("{0}")]
+    Executor(String),
 }

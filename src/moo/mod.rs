@@ -26,6 +26,7 @@ pub mod config;
 mod encoding;
 pub mod engine;
 pub mod error;
+pub mod executor;
 mod fingerprint;
 pub mod hypervolume;
 mod operators;
@@ -41,5 +42,6 @@ pub use engine::{
     NON_FINITE_PENALTY,
 };
 pub use error::MooError;
+pub use executor::{EvaluateFn, Executor, Local};
 pub use hypervolume::{front_bounds, hypervolume, normalized_hypervolume, REFERENCE};
 pub use problem::{Evaluation, Problem, VarKind, Variable};

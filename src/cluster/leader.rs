@@ -1,0 +1,447 @@
+//! Rank 0: hands out chunks of each batch, evaluates some itself, gathers the answers in
+//! order, and watches for ranks that stop answering.
+
+use std::cell::RefCell;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use mpi::point_to_point::MatchedReceiveVec;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::{Communicator, Destination, Source};
+
+use super::wire::{decode_done, encode_work};
+use super::{Cluster, Hello, DONE, HELLO, STOP, WORK};
+use crate::moo::{EvaluateFn, Evaluation, Executor, Local, MooError, Problem};
+
+/// How long rank 0 sleeps between looks for answers: short against an evaluation, long
+/// enough that the look costs its evaluation threads nothing.
+const POLL: Duration = Duration::from_micros(20);
+
+/// Bytes MPI adds to each buffered message (`MPI_BSEND_OVERHEAD` is about 100 in OpenMPI
+/// and MPICH), rounded up.
+const BSEND_OVERHEAD: usize = 1024;
+
+/// Rank 0 of the job, and the engine's executor there.
+pub struct Leader {
+    /// Borrowed mutably only to grow the buffer of buffered sends, between batches.
+    cluster: RefCell<Cluster>,
+    world: SimpleCommunicator,
+    local: Local,
+    /// Evaluation threads of ranks 1, 2, ...
+    workers: Vec<usize>,
+    timeout: Duration,
+    state: RefCell<State>,
+}
+
+#[derive(Default)]
+struct State {
+    next_batch: u64,
+    /// What each worker was sent and has not answered yet.
+    busy: Vec<Option<Sent>>,
+    /// Bytes of MPI's buffer for buffered sends.
+    buffer: usize,
+    /// A rank stopped answering: the job can only be aborted.
+    lost: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Sent {
+    batch: u64,
+    range: (usize, usize),
+    generation: usize,
+    at: Instant,
+}
+
+impl Leader {
+    /// Waits for every other rank's [`Hello`] and refuses the job, naming the ranks, when one
+    /// could not start or runs another binary or problem (the other ranks are then told to
+    /// stop). `threads` are rank 0's own evaluation threads; `timeout` bounds every wait for
+    /// another rank.
+    pub fn start<P: Problem + ?Sized>(
+        cluster: Cluster,
+        problem: &P,
+        threads: usize,
+        timeout: Duration,
+    ) -> Result<Self, String> {
+        let world = cluster.universe.world();
+        let n = cluster.size();
+        if n < 2 {
+            return Err("a leader needs at least one other rank".into());
+        }
+        let local = Local::new(threads).map_err(|e| e.to_string())?;
+        let mut leader = Self {
+            cluster: RefCell::new(cluster),
+            world,
+            workers: vec![0; n - 1],
+            timeout,
+            state: RefCell::new(State {
+                busy: vec![None; n - 1],
+                ..State::default()
+            }),
+            local,
+        };
+        leader.reserve_buffer(&mut leader.state.borrow_mut(), 0, 0);
+        let mine = Hello::new(problem, leader.local.threads());
+        match leader.greet(&mine) {
+            Ok(()) => Ok(leader),
+            Err(why) => {
+                leader.stop_all(1);
+                Err(why)
+            }
+        }
+    }
+
+    fn greet(&mut self, mine: &Hello) -> Result<(), String> {
+        let deadline = Instant::now() + self.timeout;
+        let mut heard = vec![false; self.workers.len()];
+        let mut refusals = Vec::new();
+        while heard.iter().any(|h| !h) {
+            let Some(probed) = self
+                .world
+                .any_process()
+                .immediate_matched_probe_with_tag(HELLO)
+            else {
+                if Instant::now() > deadline {
+                    let silent: Vec<String> = (1..=heard.len())
+                        .filter(|r| !heard[r - 1])
+                        .map(|r| r.to_string())
+                        .collect();
+                    return Err(format!(
+                        "rank(s) {} did not report within {} s of start-up; raise --rank-timeout \
+                         if loading the scenario takes longer",
+                        silent.join(", "),
+                        self.timeout.as_secs_f64()
+                    ));
+                }
+                std::thread::sleep(POLL);
+                continue;
+            };
+            let (bytes, status) = probed.matched_receive_vec::<u8>();
+            let rank = status.source_rank() as usize;
+            let hello: Hello = serde_json::from_slice(&bytes)
+                .map_err(|e| format!("rank {rank} sent an unreadable hello: {e}"))?;
+            heard[rank - 1] = true;
+            self.workers[rank - 1] = hello.threads.max(1);
+            refusals.extend(hello.refusal(rank, mine));
+        }
+        if refusals.is_empty() {
+            Ok(())
+        } else {
+            Err(refusals.join("\n"))
+        }
+    }
+
+    /// Ranks in the job, rank 0 included.
+    pub fn ranks(&self) -> usize {
+        self.workers.len() + 1
+    }
+
+    /// Whether a rank stopped answering; the job must then be [`abort`](Leader::abort)ed,
+    /// as MPI cannot end cleanly with a rank that does not take part.
+    pub fn lost_a_rank(&self) -> bool {
+        self.state.borrow().lost
+    }
+
+    /// Ends the job at once with `code`: the MPI launcher stops every rank.
+    pub fn abort(&self, code: i32) -> ! {
+        self.world.abort(code)
+    }
+
+    /// Waits for the answers still due (to batches abandoned by a cancel), then tells every
+    /// rank to stop. Aborts the job, after saying why, if a rank does not answer in time.
+    pub fn finish(self) {
+        let mut state = self.state.borrow_mut();
+        while state.busy.iter().any(Option::is_some) {
+            if let Err(e) = self.receive(&mut state, None) {
+                eprintln!("servopt: error: {e}");
+                self.abort(1);
+            }
+        }
+        drop(state);
+        self.stop_all(0);
+    }
+
+    fn stop_all(&self, code: u64) {
+        for rank in 1..self.ranks() {
+            self.world
+                .process_at_rank(rank as i32)
+                .buffered_send_with_tag(&[code][..], STOP);
+        }
+    }
+
+    /// Hands out the first chunks, then takes answers and hands out the rest until every
+    /// chunk is answered: `Ok(true)`. `Ok(false)` as soon as `cancel` is seen; the chunks
+    /// still out are then answered into a later batch's gather, which drops them.
+    fn gather(
+        &self,
+        state: &mut State,
+        batch: (u64, usize),
+        xs: &[&[f64]],
+        queue: &Mutex<Queue>,
+        results: &mut [Option<Evaluation>],
+        cancel: &AtomicBool,
+    ) -> Result<bool, MooError> {
+        for w in 0..self.workers.len() {
+            // a worker still on an abandoned batch gets work once it answers
+            if state.busy[w].is_none() {
+                self.send_next(state, w, batch, xs, queue);
+            }
+        }
+        loop {
+            if cancel.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            let due = state.busy.iter().flatten().any(|s| s.batch == batch.0);
+            if !due && lock(queue).is_empty() {
+                return Ok(true);
+            }
+            if let Some((w, (range, evaluations))) = self.receive(state, Some(batch.0))? {
+                for (slot, e) in results[range.0..range.1].iter_mut().zip(evaluations) {
+                    *slot = Some(e);
+                }
+                self.send_next(state, w, batch, xs, queue);
+            }
+        }
+    }
+
+    /// One answer, if one arrived within [`POLL`]: the worker it came from, and the answered
+    /// range with its evaluations (empty when it is not of batch `current`). Refuses a rank
+    /// that is overdue.
+    #[allow(clippy::type_complexity)]
+    fn receive(
+        &self,
+        state: &mut State,
+        current: Option<u64>,
+    ) -> Result<Option<(usize, ((usize, usize), Vec<Evaluation>))>, MooError> {
+        let Some(probed) = self
+            .world
+            .any_process()
+            .immediate_matched_probe_with_tag(DONE)
+        else {
+            self.check_deadlines(state)?;
+            std::thread::sleep(POLL);
+            return Ok(None);
+        };
+        let (words, status) = probed.matched_receive_vec::<u64>();
+        let rank = status.source_rank() as usize;
+        let fault = |what: String| MooError::Executor(format!("rank {rank}: {what}"));
+        let sent = rank
+            .checked_sub(1)
+            .and_then(|w| state.busy.get_mut(w))
+            .and_then(Option::take)
+            .ok_or_else(|| fault("answered work it was not given".into()))?;
+        let done = decode_done(&words).map_err(|e| fault(e.to_string()))?;
+        let (start, end) = sent.range;
+        if done.batch != sent.batch || done.start != start || done.evaluations.len() != end - start
+        {
+            return Err(fault("answered other designs than it was sent".into()));
+        }
+        if current != Some(done.batch) {
+            // the answer to an abandoned batch: the rank is free again, its answer not needed
+            return Ok(Some((rank - 1, ((start, start), Vec::new()))));
+        }
+        Ok(Some((rank - 1, (sent.range, done.evaluations))))
+    }
+
+    fn check_deadlines(&self, state: &mut State) -> Result<(), MooError> {
+        let late = state
+            .busy
+            .iter()
+            .enumerate()
+            .find_map(|(w, s)| s.filter(|s| s.at.elapsed() > self.timeout).map(|s| (w, s)));
+        let Some((w, sent)) = late else {
+            return Ok(());
+        };
+        state.lost = true;
+        Err(MooError::Executor(format!(
+            "rank {} has not answered for {} s in generation {} (it was evaluating designs \
+             {}-{} of the batch): it has hung, or its node is lost (see --rank-timeout)",
+            w + 1,
+            self.timeout.as_secs_f64(),
+            sent.generation,
+            sent.range.0 + 1,
+            sent.range.1
+        )))
+    }
+
+    fn send_next(
+        &self,
+        state: &mut State,
+        w: usize,
+        batch: (u64, usize),
+        xs: &[&[f64]],
+        queue: &Mutex<Queue>,
+    ) {
+        let Some(range) = lock(queue).take(self.workers[w]) else {
+            return;
+        };
+        let words = encode_work(batch.0, range.start, &xs[range.clone()]);
+        self.world
+            .process_at_rank(w as i32 + 1)
+            .buffered_send_with_tag(&words[..], WORK);
+        state.busy[w] = Some(Sent {
+            batch: batch.0,
+            range: (range.start, range.end),
+            generation: batch.1,
+            at: Instant::now(),
+        });
+    }
+
+    /// Makes MPI's buffer for buffered sends large enough for a batch of `len` designs of
+    /// `dim` variables. Rank 0 sends with `MPI_Bsend`, which never waits for the receiver,
+    /// so that a hung rank cannot block it past its timeout. A worker holds at most one
+    /// unanswered chunk, and has received it once it answers, so the buffer needs one chunk
+    /// per worker (the chunks out at once sum to at most half the batch plus one design per
+    /// worker thread) and a stop message each. It only grows when the batch does (once, at
+    /// the initial population): growing waits until the buffer's messages are delivered.
+    fn reserve_buffer(&self, state: &mut State, len: usize, dim: usize) {
+        let threads: usize = self.workers.iter().sum();
+        let designs = len / 2 + threads + self.workers.len();
+        let words = designs * dim + self.workers.len() * 8;
+        let needed = words * 8 + self.workers.len() * 2 * BSEND_OVERHEAD + 4096;
+        if needed > state.buffer {
+            self.cluster.borrow_mut().universe.set_buffer_size(needed);
+            state.buffer = needed;
+        }
+    }
+}
+
+impl Executor for Leader {
+    fn evaluate_batch(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Evaluation>>, MooError> {
+        let mut state = self.state.borrow_mut();
+        if state.lost {
+            return Err(MooError::Executor("a rank was lost earlier".into()));
+        }
+        let batch = state.next_batch;
+        state.next_batch += 1;
+        self.reserve_buffer(&mut state, xs.len(), xs.first().map_or(0, |x| x.len()));
+        let all_threads = self.local.threads() + self.workers.iter().sum::<usize>();
+        let queue = Mutex::new(Queue::new(xs.len(), all_threads));
+        let mut results: Vec<Option<Evaluation>> = vec![None; xs.len()];
+        let abandon = AtomicBool::new(false);
+        let local = &self.local;
+        let (remote, mine) = std::thread::scope(|s| {
+            let mine = s.spawn(|| evaluate_here(local, &queue, xs, evaluate, &abandon));
+            let remote = self.gather(
+                &mut state,
+                (batch, generation),
+                xs,
+                &queue,
+                &mut results,
+                cancel,
+            );
+            if !matches!(remote, Ok(true)) {
+                abandon.store(true, Ordering::Relaxed);
+            }
+            let mine = mine.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+            (remote, mine)
+        });
+        if !remote? {
+            return Ok(None);
+        }
+        let Some(mine) = mine else {
+            return Ok(None);
+        };
+        for (start, evaluations) in mine {
+            for (slot, e) in results[start..].iter_mut().zip(evaluations) {
+                *slot = Some(e);
+            }
+        }
+        Ok(results.into_iter().collect())
+    }
+}
+
+/// Rank 0's own share: chunks taken from the queue and evaluated on its threads, with where
+/// each starts. `None` once `abandon` is set.
+fn evaluate_here(
+    local: &Local,
+    queue: &Mutex<Queue>,
+    xs: &[&[f64]],
+    evaluate: EvaluateFn<'_>,
+    abandon: &AtomicBool,
+) -> Option<Vec<(usize, Vec<Evaluation>)>> {
+    let mut done = Vec::new();
+    while let Some(range) = lock(queue).take(local.threads()) {
+        let evaluations = local.evaluate(&xs[range.clone()], evaluate, abandon)?;
+        done.push((range.start, evaluations));
+    }
+    Some(done)
+}
+
+fn lock(queue: &Mutex<Queue>) -> std::sync::MutexGuard<'_, Queue> {
+    queue.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The designs of a batch not yet handed out, dealt in guided chunks: a rank with `t`
+/// threads takes `t / T` of half of what remains (`T` all ranks' threads), and never less
+/// than one design per thread. Early chunks are large (few messages), late ones small, so
+/// that ranks finish together however evaluation times vary.
+#[derive(Debug)]
+pub struct Queue {
+    next: usize,
+    len: usize,
+    all_threads: usize,
+}
+
+impl Queue {
+    pub fn new(len: usize, all_threads: usize) -> Self {
+        Self {
+            next: 0,
+            len,
+            all_threads: all_threads.max(1),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.next == self.len
+    }
+
+    pub fn take(&mut self, threads: usize) -> Option<Range<usize>> {
+        let remaining = self.len - self.next;
+        if remaining == 0 {
+            return None;
+        }
+        let guided = (remaining * threads).div_ceil(2 * self.all_threads);
+        let size = guided.max(threads).clamp(1, remaining);
+        let start = self.next;
+        self.next += size;
+        Some(start..self.next)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guided_chunks_cover_the_batch_once_and_shrink() {
+        let mut queue = Queue::new(100, 2);
+        let mut sizes = Vec::new();
+        let mut next = 0;
+        while let Some(r) = queue.take(1) {
+            assert_eq!(r.start, next);
+            next = r.end;
+            sizes.push(r.len());
+        }
+        assert_eq!(next, 100);
+        assert_eq!(sizes[0], 25);
+        assert!(sizes.windows(2).all(|w| w[1] <= w[0]), "{sizes:?}");
+        assert_eq!(*sizes.last().unwrap(), 1);
+    }
+
+    #[test]
+    fn a_rank_gets_at_least_one_design_per_thread() {
+        let mut queue = Queue::new(10, 16);
+        assert_eq!(queue.take(8), Some(0..8));
+        assert_eq!(queue.take(8), Some(8..10));
+        assert_eq!(queue.take(8), None);
+    }
+}

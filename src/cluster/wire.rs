@@ -1,0 +1,168 @@
+//! The messages between ranks, as flat `u64` words: a float travels as its bit pattern, so
+//! every value (NaN and infinities included) arrives bit for bit, whatever the problem's
+//! number of variables, objectives or constraints.
+
+use crate::moo::Evaluation;
+
+/// A contiguous run of a batch's designs sent to one rank: `[batch, start, count, dim, x...]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Work {
+    /// The batch's number, so that a late answer to an abandoned batch is told apart.
+    pub batch: u64,
+    /// Index of the first design in the batch.
+    pub start: usize,
+    pub xs: Vec<Vec<f64>>,
+}
+
+/// A rank's answer to a [`Work`]: `[batch, start, count, then per design m, c, f..., g...]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Done {
+    pub batch: u64,
+    pub start: usize,
+    pub evaluations: Vec<Evaluation>,
+}
+
+/// Why a message could not be read: a truncated or garbled one (never expected between
+/// ranks running the same binary).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("malformed {0} message")]
+pub struct Malformed(&'static str);
+
+pub fn encode_work(batch: u64, start: usize, xs: &[&[f64]]) -> Vec<u64> {
+    let dim = xs.first().map_or(0, |x| x.len());
+    let mut words = Vec::with_capacity(4 + xs.len() * dim);
+    words.extend([batch, start as u64, xs.len() as u64, dim as u64]);
+    for x in xs {
+        words.extend(x.iter().map(|v| v.to_bits()));
+    }
+    words
+}
+
+pub fn decode_work(words: &[u64]) -> Result<Work, Malformed> {
+    let bad = || Malformed("work");
+    let [batch, start, count, dim, rest @ ..] = words else {
+        return Err(bad());
+    };
+    let (count, dim) = (size(*count).ok_or_else(bad)?, size(*dim).ok_or_else(bad)?);
+    if count.checked_mul(dim) != Some(rest.len()) {
+        return Err(bad());
+    }
+    let xs = if dim == 0 {
+        vec![Vec::new(); count]
+    } else {
+        rest.chunks(dim).map(|c| floats(c)).collect()
+    };
+    Ok(Work {
+        batch: *batch,
+        start: size(*start).ok_or_else(bad)?,
+        xs,
+    })
+}
+
+pub fn encode_done(batch: u64, start: usize, evaluations: &[Evaluation]) -> Vec<u64> {
+    let mut words = vec![batch, start as u64, evaluations.len() as u64];
+    for e in evaluations {
+        words.extend([e.objectives.len() as u64, e.constraints.len() as u64]);
+        words.extend(
+            e.objectives
+                .iter()
+                .chain(&e.constraints)
+                .map(|v| v.to_bits()),
+        );
+    }
+    words
+}
+
+pub fn decode_done(words: &[u64]) -> Result<Done, Malformed> {
+    let bad = || Malformed("result");
+    let [batch, start, count, body @ ..] = words else {
+        return Err(bad());
+    };
+    let mut rest: &[u64] = body;
+    let count = size(*count).ok_or_else(bad)?;
+    // every evaluation takes at least its two length words
+    let mut evaluations = Vec::with_capacity(count.min(rest.len() / 2));
+    for _ in 0..count {
+        let [m, c, tail @ ..] = rest else {
+            return Err(bad());
+        };
+        let (m, c) = (size(*m).ok_or_else(bad)?, size(*c).ok_or_else(bad)?);
+        let n = m
+            .checked_add(c)
+            .filter(|&n| n <= tail.len())
+            .ok_or_else(bad)?;
+        evaluations.push(Evaluation {
+            objectives: floats(&tail[..m]),
+            constraints: floats(&tail[m..n]),
+        });
+        rest = &tail[n..];
+    }
+    if !rest.is_empty() {
+        return Err(bad());
+    }
+    Ok(Done {
+        batch: *batch,
+        start: size(*start).ok_or_else(bad)?,
+        evaluations,
+    })
+}
+
+fn size(word: u64) -> Option<usize> {
+    usize::try_from(word).ok()
+}
+
+fn floats(words: &[u64]) -> Vec<f64> {
+    words.iter().map(|&w| f64::from_bits(w)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_round_trips_bit_for_bit() {
+        let a = [1.5, -0.0, f64::NAN];
+        let b = [f64::INFINITY, 1e-310, 3.0];
+        let words = encode_work(7, 40, &[&a, &b]);
+        let work = decode_work(&words).unwrap();
+        assert_eq!((work.batch, work.start, work.xs.len()), (7, 40, 2));
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&work.xs[0]), bits(&a));
+        assert_eq!(bits(&work.xs[1]), bits(&b));
+    }
+
+    #[test]
+    fn results_of_any_shape_round_trip() {
+        let evaluations = vec![
+            Evaluation {
+                objectives: vec![1.0, f64::NEG_INFINITY],
+                constraints: vec![],
+            },
+            Evaluation {
+                objectives: vec![2.0],
+                constraints: vec![-0.5, 0.25, f64::NAN],
+            },
+        ];
+        let done = decode_done(&encode_done(3, 9, &evaluations)).unwrap();
+        assert_eq!((done.batch, done.start), (3, 9));
+        assert_eq!(done.evaluations[0], evaluations[0]);
+        assert_eq!(done.evaluations[1].objectives, evaluations[1].objectives);
+        assert!(done.evaluations[1].constraints[2].is_nan());
+    }
+
+    #[test]
+    fn truncated_or_padded_messages_are_refused() {
+        let words = encode_work(1, 0, &[&[1.0, 2.0]]);
+        assert!(decode_work(&words[..words.len() - 1]).is_err());
+        assert!(decode_work(&[1, 0]).is_err());
+        let e = Evaluation {
+            objectives: vec![1.0],
+            constraints: vec![2.0],
+        };
+        let mut words = encode_done(1, 0, &[e]);
+        words.push(0);
+        assert!(decode_done(&words).is_err());
+        assert!(decode_done(&words[..words.len() - 2]).is_err());
+        assert!(decode_done(&[1, 0, u64::MAX, u64::MAX, 0]).is_err());
+    }
+}

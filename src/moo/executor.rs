@@ -1,0 +1,99 @@
+//! Where a generation's evaluations run: the engine hands each generation's decision vectors
+//! to an [`Executor`] as one batch and takes the evaluations back in order.
+//!
+//! [`Local`] runs them on a rayon pool in this process (the default). Another executor may
+//! spread them over processes or machines; the engine's results do not depend on which one
+//! runs the batch, as long as it returns every evaluation of `xs` in the order of `xs`
+//! (evaluation being a pure function of `x`).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use rayon::prelude::*;
+
+use super::error::MooError;
+use super::problem::Evaluation;
+
+/// The problem's evaluation of one decision vector, as the engine lends it to an executor.
+pub type EvaluateFn<'f> = &'f (dyn Fn(&[f64]) -> Evaluation + Sync);
+
+/// Evaluates a batch of decision vectors.
+pub trait Executor {
+    /// The evaluations of `xs`, in the order of `xs`; `Ok(None)` when `cancel` was raised
+    /// before every design was evaluated. `generation` is the generation the batch belongs to
+    /// (0 for the initial population), for error messages. An `Err` is a failure of the
+    /// executor itself (a lost worker, say), never of a design.
+    fn evaluate_batch(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Evaluation>>, MooError>;
+}
+
+impl<E: Executor + ?Sized> Executor for &E {
+    fn evaluate_batch(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Evaluation>>, MooError> {
+        (**self).evaluate_batch(generation, xs, evaluate, cancel)
+    }
+}
+
+/// Evaluation in this process: in parallel on a rayon pool, or on the caller's thread.
+pub struct Local {
+    /// `None` for one thread, which evaluates on the caller's thread and so spares the
+    /// hand-off to a pool worker each generation.
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Local {
+    /// `threads`: 0 lets rayon choose (one per core), 1 evaluates on the caller's thread.
+    pub fn new(threads: usize) -> Result<Self, MooError> {
+        let pool = if threads == 1 {
+            None
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| MooError::ThreadPool(e.to_string()))?;
+            Some(pool)
+        };
+        Ok(Self { pool })
+    }
+
+    /// Threads evaluating at once.
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    /// The evaluations of `xs` in order; `None` once `cancel` is seen set before an
+    /// evaluation (checked before each one).
+    pub fn evaluate(
+        &self,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Option<Vec<Evaluation>> {
+        let one = |x: &&[f64]| (!cancel.load(Ordering::Relaxed)).then(|| evaluate(x));
+        match &self.pool {
+            Some(pool) => pool.install(|| xs.par_iter().map(one).collect()),
+            None => xs.iter().map(one).collect(),
+        }
+    }
+}
+
+impl Executor for Local {
+    fn evaluate_batch(
+        &self,
+        _generation: usize,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Evaluation>>, MooError> {
+        Ok(self.evaluate(xs, evaluate, cancel))
+    }
+}
