@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -67,7 +67,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let problem = design_problem(&loaded)?;
     let config = engine_config(&loaded.scenario, overrides(args));
     let local = Local::new(config.threads)?;
-    search(args, &loaded, &problem, Box::new(local))
+    search(args, &loaded, &problem, Box::new(local), false).map(|_| ExitCode::SUCCESS)
 }
 
 fn overrides(args: &Args) -> Overrides {
@@ -84,20 +84,34 @@ fn design_problem(loaded: &crate::scenario::Loaded) -> anyhow::Result<DesignProb
     Ok(DesignProblem::new(evaluator, Mode::Fast))
 }
 
-/// The search, its outputs and checkpoints, with the evaluations run by `executor`.
+/// The search, its outputs and checkpoints, with the evaluations run by `executor`; whether
+/// a signal stopped it. `announce`: say at once, naming the generation, that a signal
+/// arrived (under mpirun it usually means the launcher is ending the job).
 fn search<'a>(
     args: &Args,
     loaded: &'a crate::scenario::Loaded,
     problem: &'a DesignProblem<'a>,
     executor: Box<dyn Executor + 'a>,
-) -> anyhow::Result<ExitCode> {
+    announce: bool,
+) -> anyhow::Result<bool> {
     let scenario = &loaded.scenario;
     let config = engine_config(scenario, overrides(args));
     let run_dir = RunDir::open(&args.out, intent(args))?;
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-        .context("installing the Ctrl-C handler")?;
+    let current = Arc::new(AtomicUsize::new(0));
+    let now = current.clone();
+    ctrlc::set_handler(move || {
+        flag.store(true, Ordering::SeqCst);
+        if announce {
+            eprintln!(
+                "servopt: rank 0 received a termination signal in generation {}: stopping; the \
+                 last checkpoint stays intact (if another rank died, the MPI launcher names it)",
+                now.load(Ordering::SeqCst)
+            );
+        }
+    })
+    .context("installing the Ctrl-C handler")?;
     let mut engine = match &args.resume {
         Some(dir) => {
             let checkpoint = run_dir::load_checkpoint(dir)?;
@@ -107,7 +121,7 @@ fn search<'a>(
             Some(engine) => engine,
             None => {
                 eprintln!("stopped during the initial population; nothing saved");
-                return Ok(ExitCode::FAILURE);
+                return Ok(true);
             }
         },
     };
@@ -115,6 +129,7 @@ fn search<'a>(
     let bar = progress_bar(config.generations as u64, engine.generation() as u64);
     let mut report = engine.report();
     while engine.generation() < config.generations {
+        current.store(engine.generation() + 1, Ordering::SeqCst);
         // Ctrl-C abandons the generation under way, leaving the last complete one.
         let next = match engine.step_or_cancel(&cancel) {
             Ok(Some(next)) => next,
@@ -158,8 +173,9 @@ fn search<'a>(
         no_feasible: report.no_feasible,
     };
     run_dir.save_front(&problem.evaluator, info, &report)?;
-    say_summary(&args.out, &report, cancel.load(Ordering::SeqCst));
-    Ok(ExitCode::SUCCESS)
+    let cancelled = cancel.load(Ordering::SeqCst);
+    say_summary(&args.out, &report, cancelled);
+    Ok(cancelled)
 }
 
 /// Generations between checkpoints: a few seconds of work at the paper's population.
@@ -265,16 +281,24 @@ mod on_cluster {
         let threads = engine_config(&loaded.scenario, overrides(args)).threads;
         let leader =
             Leader::start(cluster, &problem, threads, timeout).map_err(anyhow::Error::msg)?;
-        let result = search(args, &loaded, &problem, Box::new(&leader));
-        if leader.lost_a_rank() {
+        let result = search(args, &loaded, &problem, Box::new(&leader), true);
+        match result {
             // MPI cannot end cleanly without every rank: say why, then end the job
-            if let Err(e) = &result {
-                crate::cli::print_error(e);
+            Err(e) if leader.lost_a_rank() => {
+                crate::cli::print_error(&e);
+                leader.abort(1)
             }
-            leader.abort(1);
+            // a signal: the other ranks may be gone or going, so do not wait for them
+            Ok(true) => leader.abort(1),
+            Ok(false) => {
+                leader.finish();
+                Ok(ExitCode::SUCCESS)
+            }
+            Err(e) => {
+                leader.finish();
+                Err(e)
+            }
         }
-        leader.finish();
-        result
     }
 
     fn stop_job(e: &anyhow::Error, cluster: &Cluster) -> ! {
