@@ -179,7 +179,7 @@ mod tests {
         let leader = Hello::new(&Zdt::standard(ZdtShape::Zdt1), 2);
         let same = Hello::new(&Zdt::standard(ZdtShape::Zdt1), 4);
         assert_eq!(same.refusal(1, &leader), None, "thread counts may differ");
-        let other = Hello::new(&Zdt::standard(ZdtShape::Zdt4), 2);
+        let other = Hello::new(&Zdt::new(ZdtShape::Zdt1, 5), 2);
         let why = other.refusal(2, &leader).unwrap();
         assert!(
             why.contains("rank 2") && why.contains("another problem"),
