@@ -27,7 +27,7 @@ pub enum Constraint {
     ReducerTorque,
     /// omega_G,max >= max |n_r qdot_a|, eq. (65)
     ReducerSpeed,
-    /// band >= max |e| over [t_e, t_f] (Section V: within 2 % from t_e on)
+    /// band >= max |e| over each move's settling window (Section V: within 2 % from t_e on)
     Settling,
 }
 
@@ -106,19 +106,14 @@ pub struct Margin {
 /// The worst margin a constraint may report: keeps violations finite when a run blew up.
 pub const MARGIN_FLOOR: f64 = -1e6;
 
-/// Builds all margins of one run. `travel` is |q_a(P2) - q_a(P1)| per joint.
-pub fn margins(
-    joints: &[JointMetrics],
-    motors: &[&Motor],
-    scenario: &Scenario,
-    travel: &[f64],
-) -> Vec<Margin> {
+/// Builds all margins of one run. The settling band is the run's (its worst window's,
+/// `crate::sim::metrics::Peaks`): fraction x that move's travel per joint.
+pub fn margins(joints: &[JointMetrics], motors: &[&Motor], scenario: &Scenario) -> Vec<Margin> {
     let el = &scenario.electrical;
     let rpm = 60.0 / (2.0 * std::f64::consts::PI);
     let mut out = Vec::with_capacity(joints.len() * Constraint::ALL.len());
     for (k, (m, motor)) in joints.iter().zip(motors).enumerate() {
         let red = &scenario.actuators[k].reducer;
-        let band = scenario.task.settling_band * travel[k].max(1e-9);
         for c in Constraint::ALL {
             let (value, limit) = match c {
                 Constraint::ContinuousTorque => (m.rms_torque, motor.rated_torque),
@@ -139,7 +134,7 @@ pub fn margins(
                 }
                 Constraint::ReducerTorque => (m.peak_load_torque, red.max_output_torque),
                 Constraint::ReducerSpeed => (m.peak_motor_speed * rpm, red.max_input_speed * rpm),
-                Constraint::Settling => (m.settling_error, band),
+                Constraint::Settling => (m.settling_error, m.settling_band),
             };
             out.push(Margin {
                 constraint: c,

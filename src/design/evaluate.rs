@@ -5,11 +5,13 @@ use crate::design::constraints::{margins, total_violation, Margin};
 use crate::design::decision::Design;
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::Powertrain;
-use crate::model::{motor_inertial, solve_ik, ActuatedModel, ModelError};
-use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario};
+use crate::model::{
+    motor_inertial, solve_pose_ik, spatial::rpy_matrix, spatial::to_rows, ActuatedModel, ModelError,
+};
+use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario, Waypoint};
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::Metrics;
-use crate::sim::motion::Motion;
+use crate::sim::motion::{Cycle, CycleError};
 use crate::sim::trace::Trace;
 use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
@@ -19,7 +21,7 @@ use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 /// more ends as [`RunEnd::StepLimit`], "did not finish", with its objectives not available.
 const UNBUDGETED_STEPS: usize = 1_000_000;
 
-/// Inverse kinematics must land this close to P1 and P2, m.
+/// Inverse kinematics must land this close to every waypoint, m (and rad for an orientation).
 const IK_TOLERANCE: f64 = 1e-9;
 
 /// Errors that stop a design from being evaluated at all (as opposed to being infeasible).
@@ -27,11 +29,9 @@ const IK_TOLERANCE: f64 = 1e-9;
 pub enum DesignError {
     // The model errors are part of the message and deliberately not `#[source]`: a chain
     // printer would repeat them.
-    #[error("inverse kinematics of {point}: {error}")]
-    Ik {
-        point: &'static str,
-        error: ModelError,
-    },
+    /// A waypoint cannot be reached, or a move cannot meet its duration within its limits.
+    #[error("the task's cycle: {0}")]
+    Cycle(CycleError),
     #[error("joint {joint}: {error}")]
     Model { joint: usize, error: ModelError },
     #[error("the mechanism model: {0}")]
@@ -98,14 +98,13 @@ impl Outcome {
     }
 }
 
-/// A scenario and catalog prepared for many evaluations: IK of P1 and P2 done once.
+/// A scenario and catalog prepared for many evaluations: the task's cycle resolved (inverse
+/// kinematics of every waypoint, every time) once.
 pub struct Evaluator<'a> {
     pub scenario: &'a Scenario,
     pub catalog: &'a Catalog,
-    pub start: Vec<f64>,
-    pub goal: Vec<f64>,
-    /// IK residuals at P1 and P2, m.
-    pub ik_residuals: [f64; 2],
+    /// The task in joint space.
+    pub cycle: Cycle,
     /// Whether fast-mode runs keep the search's step budgets; otherwise every design runs to
     /// the end. The search sets it: there a design that rings for the whole task is not worth
     /// its 10^4 steps (`simulation.max_steps`), nor one already known to be infeasible its
@@ -118,12 +117,7 @@ pub struct Evaluator<'a> {
 
 impl<'a> Evaluator<'a> {
     pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
-        let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
-        let t = &scenario.task;
-        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE)
-            .map_err(|error| DesignError::Ik { point: "P1", error })?;
-        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE)
-            .map_err(|error| DesignError::Ik { point: "P2", error })?;
+        let cycle = resolve_cycle(scenario)?;
         let plant = plant_robot(scenario);
         if let Some(robot) = &plant {
             // a scale the model cannot take must fail here, not in every evaluation
@@ -132,9 +126,7 @@ impl<'a> Evaluator<'a> {
         Ok(Evaluator {
             scenario,
             catalog,
-            ik_residuals: [p1.residual, p2.residual],
-            start: p1.qa,
-            goal: p2.qa,
+            cycle,
             budgeted: false,
             plant,
         })
@@ -154,13 +146,7 @@ impl<'a> Evaluator<'a> {
         let motors = self.motors(design)?;
         let mut cl = self.closed_loop(design, &motors)?;
         let settings = self.run_settings(mode, &motors);
-        let travel: Vec<f64> = self
-            .start
-            .iter()
-            .zip(&self.goal)
-            .map(|(a, b)| (b - a).abs())
-            .collect();
-        let margins_of = |m: &Metrics| margins(&m.joints, &motors, self.scenario, &travel);
+        let margins_of = |m: &Metrics| margins(&m.joints, &motors, self.scenario);
         let infeasible = |m: &Metrics| margins_of(m).iter().any(|m| m.margin < 0.0);
         let early = (self.budgeted && mode == Mode::Fast).then_some(EarlyStop {
             after: self.scenario.simulation.max_steps_infeasible,
@@ -168,7 +154,7 @@ impl<'a> Evaluator<'a> {
         });
         let r = run(&mut cl, &settings, trace, early);
         let margins = margins_of(&r.metrics);
-        let completion = completion_margin(&r.end, self.scenario.task.final_time);
+        let completion = completion_margin(&r.end, self.cycle.duration);
         let objectives = Objectives {
             energy: over_the_task(&r.end, r.metrics.energy),
             tracking: over_the_task(&r.end, r.metrics.tracking),
@@ -243,11 +229,6 @@ impl<'a> Evaluator<'a> {
                 }
             })
             .collect();
-        let motion = Motion {
-            start: self.start.clone(),
-            goal: self.goal.clone(),
-            kind: s.task.reference,
-        };
         let scales: Vec<Scale> = motors
             .iter()
             .zip(&s.actuators)
@@ -256,10 +237,38 @@ impl<'a> Evaluator<'a> {
                 speed: m.max_speed / a.reducer.ratio,
                 voltage: s.electrical.max_voltage_per_bus * m.bus_voltage,
                 torque: m.max_torque,
-                duration: s.task.final_time,
+                duration: self.cycle.duration,
             })
             .collect();
-        Ok(ClosedLoop::new(plant, nominal, drives, motion, &scales))
+        let payloads = self.payload_models(&bodies)?;
+        Ok(
+            ClosedLoop::new(plant, nominal, drives, self.cycle.clone(), &scales)
+                .with_payload_models(payloads),
+        )
+    }
+
+    /// Plant and controller models for each payload state of the cycle after the first.
+    #[allow(clippy::type_complexity)]
+    fn payload_models(
+        &self,
+        bodies: &[(usize, Inertial)],
+    ) -> Result<Vec<Option<(ActuatedModel, Option<ActuatedModel>)>>, DesignError> {
+        let s = self.scenario;
+        let model =
+            |robot: &Robot| ActuatedModel::new(robot, bodies).map_err(DesignError::Mechanism);
+        let mut out = vec![None];
+        for state in self.cycle.payloads.iter().skip(1) {
+            let mut nominal = s.robot.clone();
+            for (link, inertial) in state {
+                nominal.links[*link].inertial = *inertial;
+            }
+            let plant = scaled_payload(s, &nominal);
+            out.push(Some(match plant {
+                Some(robot) => (model(&robot)?, Some(model(&nominal)?)),
+                None => (model(&nominal)?, None),
+            }));
+        }
+        Ok(out)
     }
 
     fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {
@@ -271,8 +280,9 @@ impl<'a> Evaluator<'a> {
                 Mode::Fast => s.simulation.rtol,
                 Mode::Reference => s.simulation.reference_rtol,
             },
-            final_time: s.task.final_time,
-            settling_time: s.task.settling_time,
+            final_time: self.cycle.duration,
+            // the cycle's own settling windows apply; this is their first start
+            settling_time: self.cycle.windows.first().map_or(0.0, |w| w.start),
             current_limit: motors
                 .iter()
                 .map(|m| f * s.electrical.current_to_amplitude * m.max_current)
@@ -300,12 +310,17 @@ impl Mechanics for ActuatedModel {
 
 /// The robot as the plant has it, when the scenario's payload mismatch makes it differ.
 fn plant_robot(s: &Scenario) -> Option<Robot> {
+    scaled_payload(s, &s.robot)
+}
+
+/// `robot` with the `[plant]` payload scale applied, when it makes a difference.
+fn scaled_payload(s: &Scenario, robot: &Robot) -> Option<Robot> {
     let link = s.plant.payload_link?;
     let scale = s.plant.payload_scale;
     if scale == 1.0 {
         return None;
     }
-    let mut robot = s.robot.clone();
+    let mut robot = robot.clone();
     let inertial = &mut robot.links[link].inertial;
     inertial.mass *= scale;
     inertial
@@ -334,4 +349,21 @@ fn over_the_task(end: &RunEnd, integral: f64) -> f64 {
         RunEnd::Completed if integral.is_finite() => integral,
         _ => f64::INFINITY,
     }
+}
+
+/// The task in joint space: every waypoint solved from its seed (or the previous waypoint),
+/// every move timed.
+pub fn resolve_cycle(scenario: &Scenario) -> Result<Cycle, DesignError> {
+    let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
+    let solve = |w: &Waypoint, previous: &[f64]| match w {
+        Waypoint::Joints(q) => Ok(q.clone()),
+        Waypoint::Pose { tcp, rpy, seed } => {
+            let seed = seed.as_deref().unwrap_or(previous);
+            let rotation = rpy.map(|r| to_rows(&rpy_matrix(r)));
+            solve_pose_ik(&mut bare, *tcp, rotation, seed, IK_TOLERANCE)
+                .map(|sol| sol.qa)
+                .map_err(|e| e.to_string())
+        }
+    };
+    Cycle::resolve(&scenario.task, solve).map_err(DesignError::Cycle)
 }

@@ -23,7 +23,8 @@ use crate::design::evaluate::{DesignError, Evaluator};
 use crate::design::problem::Overrides;
 use crate::model::motor_inertial;
 use crate::scenario::ranges::num;
-use crate::scenario::{Checked, Issue, ScenarioError};
+use crate::scenario::{Checked, Issue, ScenarioError, Segment, Task, Waypoint};
+use crate::sim::motion::CycleError;
 
 /// Memory budget where `/proc/meminfo` cannot be read (not Linux, or a sandbox).
 pub const FALLBACK_MEMORY: u64 = 4 << 30;
@@ -135,30 +136,70 @@ fn threads(requested: Option<usize>) -> (Option<usize>, Vec<String>) {
 fn evaluator_issue(checked: &Checked, e: &DesignError) -> Issue {
     let task = &checked.loaded.scenario.task;
     let (key, message) = match e {
-        DesignError::Ik { point, error } => {
-            let (key, target, seed) = if *point == "P1" {
-                ("task.p1_m", task.p1, "task.ik_seed_p1_rad")
-            } else {
-                ("task.p2_m", task.p2, "task.ik_seed_p2_rad")
-            };
-            let message = format!(
-                "expected a point the robot reaches (inverse kinematics from {seed}), found {target:?} m: {error}"
-            );
-            (key, message)
-        }
+        DesignError::Cycle(error) => cycle_issue(task, error),
         DesignError::Plant(error) => (
-            "plant.payload_scale",
+            "plant.payload_scale".to_string(),
             format!(
                 "expected a payload scale the plant model can take, found {}: {error}",
                 num(checked.loaded.scenario.plant.payload_scale)
             ),
         ),
         other => (
-            "robot",
+            "robot".to_string(),
             format!("expected a mechanism the model can build: {other}"),
         ),
     };
-    checked.scenario_issue(key, message)
+    checked.scenario_issue(&key, message)
+}
+
+/// A cycle's refusal at the key of its waypoint or move.
+fn cycle_issue(task: &Task, e: &CycleError) -> (String, String) {
+    match e {
+        CycleError::Waypoint { waypoint, message } => {
+            let (key, seed) = match (task.legacy, *waypoint) {
+                (true, 0) => ("p1_m".to_string(), "task.ik_seed_p1_rad".to_string()),
+                (true, _) => ("p2_m".to_string(), "task.ik_seed_p2_rad".to_string()),
+                (false, 0) => ("start.tcp_m".to_string(), "its seed_rad".to_string()),
+                (false, w) => (
+                    format!("segments[{}].move.tcp_m", w - 1),
+                    "its seed_rad or the previous waypoint".to_string(),
+                ),
+            };
+            let key = format!("{}.{key}", task.key);
+            let target = match waypoint_of(task, *waypoint) {
+                Some(Waypoint::Pose { tcp, .. }) => format!("{tcp:?} m"),
+                _ => "the waypoint".to_string(),
+            };
+            let message = format!(
+                "expected a point the robot reaches (inverse kinematics from {seed}), found {target}: {message}"
+            );
+            (key, message)
+        }
+        CycleError::TooShort {
+            segment,
+            joint,
+            needed,
+            duration,
+        } => (
+            format!("{}.segments[{segment}].duration_s", task.key),
+            format!(
+                "expected a duration the move's limits can meet, found {} s: joint {} needs {} s within its v_max/a_max/j_max",
+                num(*duration),
+                joint + 1,
+                num(*needed)
+            ),
+        ),
+    }
+}
+
+fn waypoint_of(task: &Task, i: usize) -> Option<&Waypoint> {
+    if i == 0 {
+        return Some(&task.start);
+    }
+    match task.segments.get(i - 1)? {
+        Segment::Move(m) => Some(&m.to),
+        _ => None,
+    }
 }
 
 /// Every catalog motor must mount on every actuator: the search may pick any of them.
@@ -188,7 +229,7 @@ fn estimate(
     let population = o.population.unwrap_or(s.optimizer.population);
     let generations = o.generations.unwrap_or(s.optimizer.generations);
     let n_a = s.actuators.len() as u128;
-    let samples = (s.task.final_time / s.simulation.output_interval).floor();
+    let samples = (s.task.duration() / s.simulation.output_interval).floor();
     // +2: the sample at t = 0 and the one at t_f; a ratio past u128 saturates
     let trace_samples = if samples.is_finite() {
         samples as u128 + 2
@@ -273,7 +314,7 @@ fn size_problems(
             "expected a sample interval whose time series fits in memory, found {} s: {} samples over task.final_time_s = {} s need about {}, more than the {budget}; an interval of at least {} s fits",
             num(s.simulation.output_interval),
             e.trace_samples,
-            num(s.task.final_time),
+            num(s.task.duration()),
             bytes(e.trace_bytes),
             num(round_up(s.simulation.output_interval * fit))
         );

@@ -151,6 +151,19 @@ impl<C: CouplingMap> ActuatedModel<C> {
         self.psi.right_multiply(&self.jac, jac);
     }
 
+    /// World orientation of the TCP link's frame at q_a (see [`TreeModel::tcp_rotation`]).
+    pub fn tcp_rotation(&mut self, qa: &[f64]) -> [[f64; 3]; 3] {
+        self.coupling.joint_positions(qa, &mut self.q);
+        self.tree.tcp_rotation(&self.q)
+    }
+
+    /// d(tcp angular velocity)/dqdot_a, row-major `3 x n_a`: the tree's angular Jacobian times Psi.
+    pub fn tcp_angular_jacobian(&mut self, qa: &[f64], jac: &mut [f64]) {
+        self.set_position(qa);
+        self.tree.tcp_angular_jacobian(&self.q, &mut self.jac);
+        self.psi.right_multiply(&self.jac, jac);
+    }
+
     pub fn potential_energy(&mut self, qa: &[f64]) -> f64 {
         self.coupling.joint_positions(qa, &mut self.q);
         self.tree.potential_energy(&self.q)

@@ -21,6 +21,6 @@ pub mod urdf;
 pub use actuated::ActuatedModel;
 pub use coupling::{AffineCoupling, CouplingMap};
 pub use error::ModelError;
-pub use ik::{solve_ik, IkSolution};
+pub use ik::{solve_ik, solve_pose_ik, IkSolution};
 pub use mounting::{combine_inertials, motor_inertial};
 pub use tree::{Pose, TreeModel};

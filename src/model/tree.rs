@@ -267,6 +267,30 @@ impl TreeModel {
         }
     }
 
+    /// World orientation of the tool centre point: the rotation of its link's frame (the
+    /// offset only moves the point), row-major, mapping link to world coordinates.
+    pub fn tcp_rotation(&mut self, q: &[f64]) -> [[f64; 3]; 3] {
+        let (rot, _) = self.link_world(q, self.tcp_link);
+        to_rows(&rot)
+    }
+
+    /// d(tcp angular velocity)/dqdot, row-major `3 x dof`: column j is joint j's world axis
+    /// when the joint moves the TCP's link, else zero.
+    pub fn tcp_angular_jacobian(&mut self, q: &[f64], jac: &mut [f64]) {
+        let n = self.dof();
+        assert_eq!(jac.len(), 3 * n, "tcp angular jacobian buffer");
+        self.update(q, false);
+        jac.fill(0.0);
+        let mut body = self.links[self.tcp_link].body;
+        while let Some(j) = body {
+            let w = self.state[j].s.w;
+            for k in 0..3 {
+                jac[k * n + j] = w[k];
+            }
+            body = self.bodies[j].parent;
+        }
+    }
+
     fn link_world(&mut self, q: &[f64], link: usize) -> (Mat3, Vec3) {
         self.update(q, false);
         let frame = self.links[link];

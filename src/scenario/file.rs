@@ -154,17 +154,96 @@ pub struct MountFile {
     pub axis: [f64; 3],
 }
 
+/// `[task]`: either the legacy one-move form (`p1_m`, `p2_m`, `final_time_s`,
+/// `settling_time_s`, `reference`, `ik_seed_*`) or a cycle (`start`, `segments`, `repeat`,
+/// `settling_window_s`), not both (`scenario::convert::task`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskFile {
-    pub p1_m: [f64; 3],
-    pub p2_m: [f64; 3],
-    pub final_time_s: f64,
-    pub settling_time_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p1_m: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p2_m: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub final_time_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling_time_s: Option<f64>,
     pub settling_band_fraction: f64,
-    pub reference: ReferenceFile,
-    pub ik_seed_p1_rad: Vec<f64>,
-    pub ik_seed_p2_rad: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ik_seed_p1_rad: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ik_seed_p2_rad: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<WaypointFile>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<SegmentFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repeat: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling_band_min_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling_window_s: Option<f64>,
+}
+
+/// `{ q_rad = [...] }` or `{ tcp_m = [x, y, z], rpy_rad = [r, p, y], seed_rad = [...] }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_rad: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tcp_m: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpy_rad: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed_rad: Option<Vec<f64>>,
+}
+
+/// One `[[task.segments]]`: exactly one of `move`, `dwell_s`, `payload`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentFile {
+    #[serde(rename = "move", default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<WaypointFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<ProfileFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_max_rad_s: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_max_rad_s2: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub j_max_rad_s3: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub synchronized: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadFile>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProfileFile {
+    Step,
+    Quintic,
+    Trapezoidal,
+    SCurve,
+}
+
+/// The payload a link carries from a segment's instant on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadFile {
+    pub link: String,
+    pub mass_kg: f64,
+    #[serde(default)]
+    pub com_m: [f64; 3],
+    #[serde(default)]
+    pub inertia_kg_m2: [[f64; 3]; 3],
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -160,29 +160,120 @@ pub enum MotorBody {
     Cylinder,
 }
 
+/// The robot's work: a cycle of segments from a start waypoint, run `repeat` times back to
+/// back (`scenario::convert::task`). The paper's task is a one-move cycle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {
-    /// TCP start and goal in the world frame, m (eqs. 90-91).
-    pub p1: [f64; 3],
-    pub p2: [f64; 3],
-    /// t_f, s.
-    pub final_time: f64,
-    /// t_e, s: from here on every joint must stay inside the band.
-    pub settling_time: f64,
-    /// Band half-width as a fraction of each joint's travel |q_a(P2) - q_a(P1)| (0.02 = 2 %).
+    pub start: Waypoint,
+    pub segments: Vec<Segment>,
+    /// How many times the cycle runs back to back (>= 1).
+    pub repeat: usize,
+    /// Band half-width as a fraction of each joint's travel in the move being settled (0.02 = 2 %).
     pub settling_band: f64,
-    pub reference: Reference,
-    /// Seed configurations (actuated coordinates, rad) that fix the IK branch for P1 and P2.
-    pub ik_seed_p1: Vec<f64>,
-    pub ik_seed_p2: Vec<f64>,
+    /// Floor of the band, rad. `None`: fraction x max(travel, 1e-9 rad), the paper case's rule.
+    pub settling_band_min: Option<f64>,
+    /// s: the band is checked over this long before the next move starts (or the run ends).
+    pub settling_window: f64,
+    /// Whether the file gave the legacy P1/P2 form (export writes it back so; errors name its keys).
+    pub legacy: bool,
+    /// The file's table this task came from (`task`, or `tasks.<name>`), for error locations.
+    pub key: String,
 }
 
+/// A configuration to move to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Waypoint {
+    /// Actuated coordinates, rad.
+    Joints(Vec<f64>),
+    /// A TCP position (m, world frame), optionally an orientation (roll-pitch-yaw of the TCP
+    /// link's frame, URDF convention R = Rz(y) Ry(p) Rx(r)), solved by inverse kinematics from
+    /// `seed` (actuated coordinates; `None`: the previous waypoint's solution).
+    Pose {
+        tcp: [f64; 3],
+        rpy: Option<[f64; 3]>,
+        seed: Option<Vec<f64>>,
+    },
+}
+
+/// One step of a cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Segment {
+    Move(Move),
+    /// Hold the last waypoint for this long, s.
+    Dwell(f64),
+    /// From this instant `link` carries this payload (mass, centre of mass and inertia).
+    Payload {
+        link: usize,
+        inertial: Inertial,
+    },
+}
+
+/// A move from where the reference is to `to`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Move {
+    pub to: Waypoint,
+    pub profile: Profile,
+    /// s; `None` when the limits set the time.
+    pub duration: Option<f64>,
+    pub limits: Option<Limits>,
+}
+
+/// Per-joint limits of a profiled move (actuated coordinates).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// rad/s
+    pub velocity: Vec<f64>,
+    /// rad/s^2
+    pub acceleration: Vec<f64>,
+    /// rad/s^3 (s-curve, and optionally quintic)
+    pub jerk: Option<Vec<f64>>,
+    /// All joints finish together (the slowest joint's time), rather than each as early as it can.
+    pub synchronized: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Profile {
+    /// The paper's set-point: the reference jumps to the waypoint with zero desired velocity.
+    Step,
+    /// s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5: rest to rest, continuous acceleration.
+    Quintic,
+    /// Constant acceleration, cruise, constant deceleration: continuous velocity.
+    Trapezoidal,
+    /// Seven phases with bounded jerk: continuous acceleration.
+    SCurve,
+}
+
+/// The legacy `task.reference` of the P1/P2 form.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Reference {
     /// Start at rest at IK(P1) and regulate to IK(P2) with zero desired velocity (docs/model.md section 4).
     Step,
     /// Quintic point-to-point from IK(P1) to IK(P2) over `duration` seconds, then hold.
     Quintic { duration: f64 },
+}
+
+impl Task {
+    /// The run's length t_f, s: the cycle's time x `repeat`, as far as the file fixes it. A
+    /// move given by limits alone takes its time from the joint travel, known once the
+    /// waypoints are solved (`crate::sim::motion::Cycle::duration`); here it counts 0.
+    pub fn duration(&self) -> f64 {
+        let cycle: f64 = self
+            .segments
+            .iter()
+            .map(|s| match s {
+                Segment::Move(m) => m.duration.unwrap_or(0.0),
+                Segment::Dwell(d) => *d,
+                Segment::Payload { .. } => 0.0,
+            })
+            .sum();
+        cycle * self.repeat as f64
+    }
+
+    /// Where the last settling window begins, s (t_e of the paper's task).
+    pub fn last_settling_start(&self) -> f64 {
+        let end = self.duration();
+        (end - self.settling_window).max(0.0)
+    }
 }
 
 /// Catalog rating conventions and the limits the catalog does not print (eqs. 60-63).

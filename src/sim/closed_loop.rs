@@ -12,7 +12,7 @@ use crate::model::control::{computed_torque, pi_voltage, JointGains};
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StepMatrix, StiffSystem};
-use crate::sim::motion::Motion;
+use crate::sim::motion::Cycle;
 use crate::sim::slopes::{Evaluated, MotorSide, Slopes};
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
@@ -54,13 +54,14 @@ const RMS_FLOOR: f64 = 0.02;
 /// constraints (57), (60), (62) and f1 are integrals of fast signals (the PI voltages spike
 /// with each current transient), and a step that is accurate for the states can still
 /// misjudge them. Their floors are [`RMS_FLOOR`] of the limit's RMS over the run (1 % for f1).
-fn error_scales(l: Layout, motion: &Motion, scales: &[Scale]) -> Vec<f64> {
+fn error_scales(l: Layout, motion: &Cycle, scales: &[Scale]) -> Vec<f64> {
     let mut out = vec![0.0; l.dim()];
     let sq = |x: f64, t: f64, frac: f64| (frac * x).powi(2) * t;
     let mut power = 0.0;
     let mut travel_sq = 0.0;
+    let travels = motion.travel();
     for (k, s) in scales.iter().enumerate() {
-        let travel = (motion.goal[k] - motion.start[k]).abs().max(1e-3);
+        let travel = travels[k].max(1e-3);
         out[l.q(k)] = travel;
         out[l.w(k)] = s.speed;
         out[l.iq(k)] = s.current;
@@ -243,7 +244,7 @@ pub struct ClosedLoop<M: Mechanics> {
     gains: Vec<JointGains>,
     plant_pt: Vec<Powertrain>,
     nominal_pt: Vec<Powertrain>,
-    motion: Motion,
+    motion: Cycle,
     ws: Workspace,
     sig: Signals,
     /// Where the last successful evaluation was, so the Jacobian can reuse it.
@@ -252,6 +253,12 @@ pub struct ClosedLoop<M: Mechanics> {
     scratch: Vec<f64>,
     /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
     scales: Vec<f64>,
+    /// The piece of the cycle the reference follows, and the payload state in force.
+    piece: usize,
+    payload: usize,
+    /// (plant, controller's model) per payload state of the cycle; `None` at the one in force
+    /// (it is `plant` and `nominal`) and at states never set up.
+    payload_models: Vec<Option<(M, Option<M>)>>,
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
@@ -260,9 +267,10 @@ impl<M: Mechanics> ClosedLoop<M> {
         plant: M,
         nominal: Option<M>,
         drives: Vec<Drive>,
-        motion: Motion,
+        motion: impl Into<Cycle>,
         scales: &[Scale],
     ) -> Self {
+        let motion: Cycle = motion.into();
         let n = drives.len();
         let z = |len: usize| vec![0.0; len];
         let layout = Layout { n };
@@ -307,14 +315,55 @@ impl<M: Mechanics> ClosedLoop<M> {
             last_x: z(layout.dim()),
             scratch: z(layout.dim()),
             sig: Signals::new(n),
+            piece: 0,
+            payload: 0,
+            payload_models: Vec::new(),
         }
+    }
+
+    /// The mechanics of the cycle's payload states (index as [`Cycle::payloads`]), `None` at
+    /// state 0, which is the `plant` and `nominal` given to [`ClosedLoop::new`].
+    pub fn with_payload_models(mut self, models: Vec<Option<(M, Option<M>)>>) -> Self {
+        self.payload_models = models;
+        self
+    }
+
+    /// Continues on piece `piece` of the cycle from a stop: the reference follows it, and
+    /// plant and controller switch to its payload at this instant (the controller is told
+    /// the load, as a robot controller is). Returns whether anything changed.
+    pub fn enter(&mut self, piece: usize) -> bool {
+        let changed = piece != self.piece;
+        self.piece = piece;
+        let wanted = self
+            .motion
+            .pieces
+            .get(piece)
+            .map_or(self.payload, |p| p.payload);
+        if wanted == self.payload {
+            return changed;
+        }
+        let Some((plant, nominal)) = self.payload_models.get_mut(wanted).and_then(Option::take)
+        else {
+            return changed;
+        };
+        let old = (
+            std::mem::replace(&mut self.plant, plant),
+            std::mem::replace(&mut self.nominal, nominal),
+        );
+        if self.payload_models.len() <= self.payload {
+            self.payload_models.resize_with(self.payload + 1, || None);
+        }
+        self.payload_models[self.payload] = Some(old);
+        self.payload = wanted;
+        self.last_t = f64::NAN;
+        true
     }
 
     pub fn layout(&self) -> Layout {
         self.layout
     }
 
-    pub fn motion(&self) -> &Motion {
+    pub fn motion(&self) -> &Cycle {
         &self.motion
     }
 
@@ -496,6 +545,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         let (q, w) = (&x[..n], &x[n..2 * n]);
         self.mechanics(q, w);
         self.motion.at(
+            self.piece,
             t,
             &mut self.ws.qref,
             &mut self.ws.dqref,

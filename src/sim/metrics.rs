@@ -16,8 +16,13 @@ pub struct Peaks {
     pub voltage: Vec<f64>,
     /// max |tau_a|, eq. (64)
     pub load_torque: Vec<f64>,
-    /// max |e| over [t_e, t_f]: the settling band's test
+    /// max |e| over the settling window that comes nearest its band (relative to the band):
+    /// the settling band's test. With one window (the paper's [t_e, t_f]), max |e| there.
     pub settling_error: Vec<f64>,
+    /// The band of that window, rad.
+    pub settling_band: Vec<f64>,
+    /// The band of the window the run is in now (set by the driver at each stop).
+    band_now: Vec<f64>,
 }
 
 impl Peaks {
@@ -29,7 +34,16 @@ impl Peaks {
             current: z.clone(),
             voltage: z.clone(),
             load_torque: z.clone(),
-            settling_error: z,
+            settling_error: z.clone(),
+            settling_band: z.clone(),
+            band_now: z,
+        }
+    }
+
+    /// The run is now in a settling window with this band per joint (empty: in none).
+    pub fn enter_window(&mut self, band: &[f64]) {
+        if !band.is_empty() {
+            self.band_now.copy_from_slice(band);
         }
     }
 
@@ -43,7 +57,7 @@ impl Peaks {
             up(&mut self.voltage[k], voltage);
             up(&mut self.load_torque[k], load);
             if in_band {
-                up(&mut self.settling_error[k], sig.e[k]);
+                self.settle(k, sig.e[k]);
             }
         }
     }
@@ -63,6 +77,25 @@ pub fn peaked(sig: &Signals, x: &[f64], layout: Layout, k: usize) -> [f64; PEAKE
 
 /// How many peak-constrained quantities each joint has.
 pub const PEAKED: usize = 5;
+
+impl Peaks {
+    /// Folds |e| of joint k into the worst window: against the same band, the larger error;
+    /// against another band, the error nearer its band (the smaller margin).
+    fn settle(&mut self, k: usize, e: f64) {
+        let band = self.band_now[k];
+        if band == self.settling_band[k] || self.settling_band[k] == 0.0 {
+            self.settling_band[k] = band;
+            up(&mut self.settling_error[k], e);
+            return;
+        }
+        let mut a = 0.0;
+        up(&mut a, e);
+        if a / band > self.settling_error[k] / self.settling_band[k] {
+            self.settling_error[k] = a;
+            self.settling_band[k] = band;
+        }
+    }
+}
 
 fn up(peak: &mut f64, v: f64) {
     // NaN must not hide: a poisoned value makes the peak infinite
@@ -89,6 +122,8 @@ pub struct JointMetrics {
     pub settling_error: f64,
     /// |e| at the end of the run
     pub final_error: f64,
+    /// The band `settling_error` is held against, rad (its window's).
+    pub settling_band: f64,
 }
 
 /// Everything one simulation measured.
@@ -126,6 +161,7 @@ impl Metrics {
                 peak_load_torque: peaks.load_torque[k],
                 settling_error: peaks.settling_error[k],
                 final_error: final_error[k].abs(),
+                settling_band: peaks.settling_band[k],
             })
             .collect();
         Metrics {

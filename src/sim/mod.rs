@@ -132,17 +132,24 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
 ) -> RunResult {
     let l = cl.layout();
     let mut peaks = Peaks::new(l.n);
+    let windows = settling_windows(cl, s);
+    peaks.settling_band = windows[0].band.clone();
+    peaks.enter_window(&windows[0].band);
+    cl.enter(0);
     let x0 = match s.initial_state {
         InitialState::Holding => cl.holding_state(),
         InitialState::Unpowered => cl.initial_state(),
     };
     let Some(mut run) = Integration::start(cl, 0.0, x0.clone(), ctl.h_init) else {
-        return diverged_at_start(cl, &x0, s);
+        return diverged_at_start(cl, &x0, s, &windows[0].band);
     };
-    peaks.record(cl.signals(), &run.x, l, s.settling_time <= 0.0);
+    peaks.record(cl.signals(), &run.x, l, windows[0].start <= 0.0);
     let mut search = PeakSearch::new(cl, &run.x);
     let mut dense = Dense::new(cl.current_loop_rates(), 0.0, &run.x, &run.fx);
     let stops = breakpoints(cl, s);
+    // per stop interval (t_prev, t_stop]: where its settling window starts (+inf: none)
+    let bands = settling_per_stop(&stops, &windows);
+    let interval = std::cell::Cell::new(0);
     if let Some(tr) = trace.as_deref_mut() {
         tr.push(0.0, &run.x, cl.signals(), l);
     }
@@ -152,14 +159,11 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
     let mut next_check = early.as_ref().map(|e| e.after);
     let mut known_infeasible = false;
     let mut observe = |sys: &mut ClosedLoop<M>, v: &StepView| {
-        peaks.record(
-            sys.signals(),
-            v.x1,
-            l,
-            v.t1 >= s.settling_time * (1.0 - 1e-12),
-        );
+        let (band_start, band) = &bands[interval.get()];
+        peaks.enter_window(band);
+        peaks.record(sys.signals(), v.x1, l, v.t1 >= band_start * (1.0 - 1e-12));
         dense.push(stops.contains(&v.t0), v.t1, v.x1, v.f1);
-        search.after_step(sys, &dense, v.x1, &mut peaks, s.settling_time);
+        search.after_step(sys, &dense, v.x1, &mut peaks, *band_start);
         runaway = (0..l.n).any(|k| {
             peaks.current[k] > s.current_limit[k] || peaks.motor_speed[k] > s.speed_limit[k]
         });
@@ -187,9 +191,16 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
         }
     };
     let mut ending = Ending::Reached;
-    for &t_stop in &stops {
+    for (i, &t_stop) in stops.iter().enumerate() {
+        interval.set(i);
         ending = run.advance(cl, stepper, ctl, t_stop, &mut observe);
         if ending != Ending::Reached {
+            break;
+        }
+        // the next piece of the cycle (a new move, a payload picked up) starts here: the
+        // right-hand side changes at this instant, so the integrator restarts from f there
+        if cl.enter(cl.motion().piece_after(t_stop)) && !cl.rhs(run.t, &run.x, &mut run.fx) {
+            ending = Ending::StepTooSmall;
             break;
         }
     }
@@ -218,28 +229,65 @@ fn metrics_at<M: Mechanics>(
     t: f64,
 ) -> Metrics {
     let l = cl.layout();
-    let final_error: Vec<f64> = (0..l.n).map(|k| cl.motion().goal[k] - x[l.q(k)]).collect();
+    let final_error: Vec<f64> = (0..l.n)
+        .map(|k| cl.motion().goal()[k] - x[l.q(k)])
+        .collect();
     Metrics::from_run(x, l, peaks, final_time, t, &final_error)
 }
 
-/// Times the integrator must land on: the end of the reference motion, t_e, and t_f.
+/// Times the integrator must land on: where a piece of the cycle begins or a profile ends
+/// (the reference, and with a payload event the plant, change there), where a settling
+/// window begins or ends, and t_f.
 fn breakpoints<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> Vec<f64> {
-    let mut b: Vec<f64> = [
-        cl.motion().end_time(),
-        Some(s.settling_time),
-        Some(s.final_time),
-    ]
-    .into_iter()
-    .flatten()
-    .filter(|t| *t > 0.0 && *t <= s.final_time)
-    .collect();
+    let mut b: Vec<f64> = cl.motion().stops();
+    b.extend(
+        settling_windows(cl, s)
+            .iter()
+            .flat_map(|w| [w.start, w.end]),
+    );
+    b.push(s.final_time);
+    b.retain(|t| *t > 0.0 && *t <= s.final_time);
     b.sort_by(f64::total_cmp);
     b.dedup();
     b
 }
 
-fn diverged_at_start<M: Mechanics>(cl: &ClosedLoop<M>, x0: &[f64], s: &RunSettings) -> RunResult {
-    let peaks = Peaks::new(cl.layout().n);
+/// The cycle's settling windows; a cycle without any (a legacy [`motion::Motion`]) is
+/// settled over [settling_time, t_f].
+fn settling_windows<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> Vec<motion::Window> {
+    let windows = &cl.motion().windows;
+    if windows.is_empty() {
+        return vec![motion::Window {
+            start: s.settling_time,
+            end: s.final_time,
+            band: vec![1.0; cl.layout().n],
+        }];
+    }
+    windows.clone()
+}
+
+/// For each stop interval (t_prev, t_stop]: the start of the settling window that holds
+/// t_stop (the points from there on are in it) and its band, or +inf when none does.
+fn settling_per_stop(stops: &[f64], windows: &[motion::Window]) -> Vec<(f64, Vec<f64>)> {
+    stops
+        .iter()
+        .map(|&t| {
+            windows
+                .iter()
+                .find(|w| w.start <= t && t <= w.end)
+                .map_or((f64::INFINITY, Vec::new()), |w| (w.start, w.band.clone()))
+        })
+        .collect()
+}
+
+fn diverged_at_start<M: Mechanics>(
+    cl: &ClosedLoop<M>,
+    x0: &[f64],
+    s: &RunSettings,
+    band: &[f64],
+) -> RunResult {
+    let mut peaks = Peaks::new(cl.layout().n);
+    peaks.settling_band = band.to_vec();
     let metrics = metrics_at(cl, x0, &peaks, s.final_time, 0.0);
     RunResult {
         metrics,

@@ -32,7 +32,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             .iter()
             .map(|a| actuator_to_file(a, &s.robot.coupling, &link_name))
             .collect(),
-        task: task_to_file(&s.task),
+        task: super::task::task_to_file(&s.task, &link_name),
         electrical: ElectricalFile {
             catalog_current: current_convention(s.electrical.current_to_amplitude),
             max_voltage_per_bus: s.electrical.max_voltage_per_bus,
@@ -173,29 +173,6 @@ fn actuator_to_file(
             position_m: a.mount.position,
             axis: a.mount.axis,
         },
-    }
-}
-
-fn task_to_file(t: &Task) -> TaskFile {
-    let reference = match t.reference {
-        Reference::Step => ReferenceFile {
-            kind: ReferenceKind::Step,
-            duration_s: None,
-        },
-        Reference::Quintic { duration } => ReferenceFile {
-            kind: ReferenceKind::Quintic,
-            duration_s: Some(duration),
-        },
-    };
-    TaskFile {
-        p1_m: t.p1,
-        p2_m: t.p2,
-        final_time_s: t.final_time,
-        settling_time_s: t.settling_time,
-        settling_band_fraction: t.settling_band,
-        reference,
-        ik_seed_p1_rad: t.ik_seed_p1.clone(),
-        ik_seed_p2_rad: t.ik_seed_p2.clone(),
     }
 }
 

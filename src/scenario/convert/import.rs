@@ -25,8 +25,8 @@ pub(crate) fn scenario_from_file(
     c.non_empty("scenario.name", &f.scenario.name);
     c.non_empty("scenario.catalog", &f.scenario.catalog);
     let robot = robot(&f.robot, c);
-    let task = task(&f.task, robot.actuated_dof(), c);
-    let simulation = simulation(&f.simulation, task.final_time, c);
+    let task = super::task_from_file(&f.task, "task", &robot, c);
+    let simulation = simulation(&f.simulation, task.duration(), c);
     Scenario {
         name: f.scenario.name.clone(),
         description: f.scenario.description.clone(),
@@ -53,7 +53,7 @@ fn link_names(links: &[Link]) -> Vec<&str> {
 }
 
 /// Index of a link named at `key`, reporting an unknown name.
-fn link_ref(links: &[Link], key: &str, name: &str, c: &mut Checker) -> usize {
+pub(super) fn link_ref(links: &[Link], key: &str, name: &str, c: &mut Checker) -> usize {
     let found = links.iter().position(|l| l.name == name);
     let expected = format!("the name of a link (one of {:?})", link_names(links));
     c.require(found.is_some(), key, expected, format!("\"{name}\""));
@@ -384,75 +384,6 @@ fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
     }
 }
 
-fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
-    let final_time = c.positive("task.final_time_s", f.final_time_s, "s");
-    checked(c, "task.final_time_s", final_time, &r::TASK_TIME);
-    let settling_time = c.positive("task.settling_time_s", f.settling_time_s, "s");
-    checked(c, "task.settling_time_s", settling_time, &r::TASK_TIME);
-    c.require(
-        settling_time < final_time,
-        "task.settling_time_s",
-        format!("< task.final_time_s = {final_time} s"),
-        settling_time,
-    );
-    let seed = |key: &str, v: &[f64], c: &mut Checker| {
-        c.require(
-            v.len() == n_a,
-            key,
-            format!("{n_a} angles in rad (one per actuated coordinate)"),
-            v.len(),
-        );
-        v.iter()
-            .enumerate()
-            .for_each(|(j, x)| _ = checked(c, &format!("{key}[{j}]"), *x, &r::ANGLE));
-        v.to_vec()
-    };
-    Task {
-        p1: length3(c, "task.p1_m", f.p1_m),
-        p2: length3(c, "task.p2_m", f.p2_m),
-        final_time,
-        settling_time,
-        settling_band: c.between(
-            "task.settling_band_fraction",
-            f.settling_band_fraction,
-            0.0,
-            1.0,
-            false,
-        ),
-        reference: reference(&f.reference, settling_time, c),
-        ik_seed_p1: seed("task.ik_seed_p1_rad", &f.ik_seed_p1_rad, c),
-        ik_seed_p2: seed("task.ik_seed_p2_rad", &f.ik_seed_p2_rad, c),
-    }
-}
-
-/// A quintic must arrive by the settling time, or the settling constraint could never hold.
-fn reference(f: &ReferenceFile, settling_time: f64, c: &mut Checker) -> Reference {
-    let key = "task.reference.duration_s";
-    match (f.kind, f.duration_s) {
-        (ReferenceKind::Step, None) => Reference::Step,
-        (ReferenceKind::Step, Some(d)) => {
-            c.fail(key, "no duration for a step reference", d);
-            Reference::Step
-        }
-        (ReferenceKind::Quintic, Some(d)) => {
-            let ok = d > 0.0 && d <= settling_time;
-            c.require(
-                ok,
-                key,
-                format!("a duration in (0, task.settling_time_s = {settling_time}] s"),
-                d,
-            );
-            Reference::Quintic { duration: d }
-        }
-        (ReferenceKind::Quintic, None) => {
-            c.fail(key, "a duration in s for a quintic reference", "none");
-            Reference::Quintic {
-                duration: settling_time,
-            }
-        }
-    }
-}
-
 fn electrical(f: &ElectricalFile, c: &mut Checker) -> ElectricalLimits {
     let max = c.between(
         "electrical.max_voltage_per_bus",
@@ -661,7 +592,7 @@ fn scale(c: &mut Checker, key: &str, x: f64) -> f64 {
 }
 
 /// A finite value inside its plausible range ([`crate::scenario::ranges`]).
-fn checked(c: &mut Checker, key: &str, x: f64, range: &Plausible) -> f64 {
+pub(super) fn checked(c: &mut Checker, key: &str, x: f64, range: &Plausible) -> f64 {
     if !c.failed(key) {
         c.finite(key, x);
     }
@@ -674,6 +605,6 @@ fn checked3(c: &mut Checker, key: &str, v: [f64; 3], range: &Plausible) -> [f64;
 }
 
 /// A position in m, finite and within a robot cell.
-fn length3(c: &mut Checker, key: &str, v: [f64; 3]) -> [f64; 3] {
+pub(super) fn length3(c: &mut Checker, key: &str, v: [f64; 3]) -> [f64; 3] {
     checked3(c, key, v, &r::LENGTH)
 }

@@ -258,7 +258,7 @@ fn overlay_plots<'a>(
             .collect::<Vec<_>>()
     };
     let j = |s: &'a crate::tui::event::Simulation| s.trace.joints.get(joint);
-    let t_e = app.loaded.scenario.task.settling_time;
+    let t_e = app.loaded.scenario.task.last_settling_start();
     let limits = |c: Limit, name: String, both: bool, from: f64| {
         merged_limits(done, c, &name, both, from, joint)
     };

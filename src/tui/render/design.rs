@@ -259,7 +259,7 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
 
 /// The joint, the time window and, where there is room, the keys that change them.
 pub fn signals_title(app: &App, width: u16) -> String {
-    let (t0, t1) = app.signals.window(app.loaded.scenario.task.final_time);
+    let (t0, t1) = app.signals.window(app.loaded.scenario.task.duration());
     let (what, other) = match app.signals.content {
         Content::Time => ("Signals", "torque-speed"),
         Content::TorqueSpeed => ("Torque-speed", "signals"),
@@ -281,7 +281,7 @@ pub fn signals_title(app: &App, width: u16) -> String {
 /// The four time plots in a 2x2 grid, the selected one emphasised when the pane has the
 /// focus; or the selected one alone (`z`).
 pub fn signal_grid(frame: &mut Frame, app: &App, plots: &[TimePlot; 4], focus: bool, area: Rect) {
-    let window = app.signals.window(app.loaded.scenario.task.final_time);
+    let window = app.signals.window(app.loaded.scenario.task.duration());
     let selected = app.signals.plot.min(plots.len() - 1);
     if app.signals.full {
         time_plot(frame, app, &plots[selected], window, true, area);
@@ -338,7 +338,7 @@ fn joint_plots<'a>(app: &App, sim: &'a Simulation, joint: usize) -> Option<[Time
         y,
         role: Role::Series(i),
     };
-    let t_e = app.loaded.scenario.task.settling_time;
+    let t_e = app.loaded.scenario.task.last_settling_start();
     Some([
         TimePlot {
             unit: "rad",

@@ -135,7 +135,7 @@ fn trajectory(app: &App, sim: &Simulation, joint: usize) -> Option<Trajectory> {
     let ratio = app.loaded.scenario.actuators.get(joint)?.reducer.ratio;
     let speed: Vec<f64> = j.qd.iter().map(|w| (ratio * w).abs() * RPM).collect();
     let torque: Vec<f64> = j.tm.iter().map(|t| t.abs()).collect();
-    let (t0, t1) = app.signals.window(app.loaded.scenario.task.final_time);
+    let (t0, t1) = app.signals.window(app.loaded.scenario.task.duration());
     let t = &sim.trace.t;
     let (a, b) = (
         t.partition_point(|&v| v < t0),
