@@ -5,7 +5,7 @@ use std::fmt::Debug;
 use std::fs;
 use std::path::Path;
 
-use servopt::scenario::{self, JointKind, Reference, ScenarioError};
+use servopt::scenario::{self, JointKind, Profile, ScenarioError, Segment};
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
 
@@ -29,7 +29,10 @@ fn default_scenario_loads_with_section_v_values() -> Result<(), scenario::Scenar
             < 1e-9
     );
     assert_eq!(s.electrical.current_to_amplitude, std::f64::consts::SQRT_2);
-    assert_eq!(s.task.reference, Reference::Step);
+    let [Segment::Move(one)] = s.task.segments.as_slice() else {
+        panic!("the paper's task is one move, got {:?}", s.task.segments);
+    };
+    assert_eq!((one.profile, one.duration), (Profile::Step, Some(8.0)));
     assert_eq!(s.optimizer.mutation_probability, None);
     assert_eq!(s.plant.payload_link, Some(7));
     assert_eq!(

@@ -299,8 +299,9 @@ fn peaks_are_the_maxima_of_the_interpolated_signals() {
 fn three_joints_quintic(mismatch: bool) -> ClosedLoop<Lumped> {
     let cl = three_joints();
     let motion = Motion {
+        start: cl.motion().start.clone(),
+        goal: cl.motion().goal().to_vec(),
         kind: Reference::Quintic { duration: 4.0 },
-        ..cl.motion().clone()
     };
     let plant = Lumped {
         m: vec![320.0, 40.0, -15.0, 40.0, 210.0, 25.0, -15.0, 25.0, 150.0],
