@@ -475,7 +475,12 @@ impl Cycle {
         for k in 0..p.to.len() {
             let (s, ds, dds) = p.shapes[k].at(t - p.t0);
             let travel = p.to[k] - p.from[k];
-            q[k] = p.from[k] + s * travel;
+            // from the nearer end, so that both ends are exact: s = 1 gives the waypoint
+            q[k] = if s < 0.5 {
+                p.from[k] + s * travel
+            } else {
+                p.to[k] - (1.0 - s) * travel
+            };
             dq[k] = ds * travel;
             ddq[k] = dds * travel;
         }
