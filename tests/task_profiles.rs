@@ -36,11 +36,20 @@ fn every_profile_reaches_its_waypoint_at_rest() {
             assert_eq!(s.at(at), (1.0, 0.0, 0.0), "{p:?} d={d} at {at}");
         }
         let (s0, v0, a0) = s.at(0.0);
-        assert!(s0.abs() < 1e-15 && v0.abs() < 1e-15, "{p:?}: starts at rest");
-        assert!(a0.abs() < 1e-12 || p == Profile::Trapezoidal, "{p:?}: a(0) = {a0}");
+        assert!(
+            s0.abs() < 1e-15 && v0.abs() < 1e-15,
+            "{p:?}: starts at rest"
+        );
+        assert!(
+            a0.abs() < 1e-12 || p == Profile::Trapezoidal,
+            "{p:?}: a(0) = {a0}"
+        );
         // just before the end: the position has (nearly) arrived and the velocity is small
         let (s1, v1, _) = s.at(t * (1.0 - 1e-9));
-        assert!((s1 - 1.0).abs() < 1e-9 && v1.abs() < 1e-6, "{p:?}: {s1} {v1}");
+        assert!(
+            (s1 - 1.0).abs() < 1e-9 && v1.abs() < 1e-6,
+            "{p:?}: {s1} {v1}"
+        );
     }
 }
 
@@ -62,10 +71,15 @@ fn the_trapezoids_area_is_the_travel() {
             .sum();
         assert!((area - d).abs() < 1e-6 * d, "area {area} vs travel {d}");
         // the limits hold, and the faster one is reached
-        let peak_v = (0..=1000).map(|i| scaled(&s, t * i as f64 / 1000.0, d).1).fold(0.0, f64::max);
+        let peak_v = (0..=1000)
+            .map(|i| scaled(&s, t * i as f64 / 1000.0, d).1)
+            .fold(0.0, f64::max);
         assert!(peak_v <= v * (1.0 + 1e-12), "v {peak_v} > {v}");
         let (_, _, a0) = scaled(&s, 1e-9, d);
-        assert!((a0 - a).abs() < 1e-9 * a, "accelerates at a_max: {a0} vs {a}");
+        assert!(
+            (a0 - a).abs() < 1e-9 * a,
+            "accelerates at a_max: {a0} vs {a}"
+        );
     }
 }
 
@@ -92,7 +106,11 @@ fn the_s_curve_keeps_its_jerk_acceleration_and_velocity_bounds() {
         assert!(max[1] <= a * (1.0 + 1e-9), "{d}: a {} > {a}", max[1]);
         assert!(max[2] <= j * (1.0 + 1e-6), "{d}: jerk {} > {j}", max[2]);
         // time-optimal: some bound is reached (the jerk always is)
-        assert!(max[2] >= j * 0.999, "{d}: jerk {} never reaches {j}", max[2]);
+        assert!(
+            max[2] >= j * 0.999,
+            "{d}: jerk {} never reaches {j}",
+            max[2]
+        );
     }
 }
 
@@ -108,12 +126,22 @@ fn derivatives_match_finite_differences_and_are_continuous() {
             let (sp, dsp, _) = s.at(at + h);
             let (sm, dsm, _) = s.at(at - h);
             // (at the trapezoid's corners the difference straddles a jump of the acceleration)
-            let tol = if p == Profile::Trapezoidal { 1e-5 } else { 1e-6 };
-            assert!(((sp - sm) / (2.0 * h) - ds).abs() < tol * (1.0 + ds.abs()), "{p:?} ds at {at}");
+            let tol = if p == Profile::Trapezoidal {
+                1e-5
+            } else {
+                1e-6
+            };
+            assert!(
+                ((sp - sm) / (2.0 * h) - ds).abs() < tol * (1.0 + ds.abs()),
+                "{p:?} ds at {at}"
+            );
             // acceleration jumps at the trapezoid's corners: there only one side agrees
             if p != Profile::Trapezoidal {
                 let fd = (dsp - dsm) / (2.0 * h);
-                assert!((fd - dds).abs() < 1e-5 * (1.0 + dds.abs()), "{p:?} dds at {at}: {fd} vs {dds}");
+                assert!(
+                    (fd - dds).abs() < 1e-5 * (1.0 + dds.abs()),
+                    "{p:?} dds at {at}: {fd} vs {dds}"
+                );
             }
         }
         // continuity across every phase boundary: position and velocity always, the
@@ -123,9 +151,15 @@ fn derivatives_match_finite_differences_and_are_continuous() {
             let at = t * i as f64 / 2000.0;
             let (s0, v0, a0) = s.at(at - eps);
             let (s1, v1, a1) = s.at(at + eps);
-            assert!((s1 - s0).abs() < 1e-8 && (v1 - v0).abs() < 1e-7, "{p:?} jump at {at}");
+            assert!(
+                (s1 - s0).abs() < 1e-8 && (v1 - v0).abs() < 1e-7,
+                "{p:?} jump at {at}"
+            );
             if p != Profile::Trapezoidal {
-                assert!((a1 - a0).abs() < 1e-6 * (1.0 + a0.abs()), "{p:?} acceleration jump at {at}");
+                assert!(
+                    (a1 - a0).abs() < 1e-6 * (1.0 + a0.abs()),
+                    "{p:?} acceleration jump at {at}"
+                );
             }
         }
     }
@@ -188,7 +222,15 @@ fn a_cycle_joins_its_moves_continuously_and_arrives_at_each_waypoint() {
         to(&[1.0, -0.5], Profile::SCurve, None, Some(limits(false))),
         Segment::Dwell(0.5),
         to(&[0.2, 0.7], Profile::Quintic, Some(1.2), None),
-        to(&[0.2, 0.0], Profile::Trapezoidal, None, Some(Limits { jerk: None, ..limits(true) })),
+        to(
+            &[0.2, 0.0],
+            Profile::Trapezoidal,
+            None,
+            Some(Limits {
+                jerk: None,
+                ..limits(true)
+            }),
+        ),
         to(&[0.0, 0.0], Profile::SCurve, Some(4.0), Some(limits(true))),
     ]);
     let c = resolve(&t).unwrap();
@@ -212,7 +254,10 @@ fn a_cycle_joins_its_moves_continuously_and_arrives_at_each_waypoint() {
         let after = reference(&c, t + 1e-9);
         for k in 0..2 {
             assert!((before[0][k] - after[0][k]).abs() < 1e-7, "q jumps at {t}");
-            assert!((before[1][k] - after[1][k]).abs() < 1e-6, "qdot jumps at {t}");
+            assert!(
+                (before[1][k] - after[1][k]).abs() < 1e-6,
+                "qdot jumps at {t}"
+            );
         }
     }
     assert_eq!(c.goal(), &[0.0, 0.0]);
@@ -221,9 +266,27 @@ fn a_cycle_joins_its_moves_continuously_and_arrives_at_each_waypoint() {
 
 #[test]
 fn synchronized_joints_finish_together_and_unsynchronized_each_at_its_own_time() {
-    let free = resolve(&task(vec![to(&[1.0, 0.1], Profile::SCurve, None, Some(limits(false)))])).unwrap();
-    let sync = resolve(&task(vec![to(&[1.0, 0.1], Profile::SCurve, None, Some(limits(true)))])).unwrap();
-    let ends = |c: &Cycle| c.pieces[0].shapes.iter().map(Shape::duration).collect::<Vec<_>>();
+    let free = resolve(&task(vec![to(
+        &[1.0, 0.1],
+        Profile::SCurve,
+        None,
+        Some(limits(false)),
+    )]))
+    .unwrap();
+    let sync = resolve(&task(vec![to(
+        &[1.0, 0.1],
+        Profile::SCurve,
+        None,
+        Some(limits(true)),
+    )]))
+    .unwrap();
+    let ends = |c: &Cycle| {
+        c.pieces[0]
+            .shapes
+            .iter()
+            .map(Shape::duration)
+            .collect::<Vec<_>>()
+    };
     let (f, s) = (ends(&free), ends(&sync));
     assert!(f[1] < f[0], "the short joint finishes early: {f:?}");
     assert_eq!(s[0], s[1]);
@@ -233,15 +296,31 @@ fn synchronized_joints_finish_together_and_unsynchronized_each_at_its_own_time()
 
 #[test]
 fn a_move_that_cannot_meet_its_duration_within_its_limits_is_refused() {
-    let t = task(vec![to(&[1.0, 0.1], Profile::SCurve, Some(0.5), Some(limits(false)))]);
+    let t = task(vec![to(
+        &[1.0, 0.1],
+        Profile::SCurve,
+        Some(0.5),
+        Some(limits(false)),
+    )]);
     match resolve(&t) {
-        Err(CycleError::TooShort { segment: 0, joint: 0, needed, duration }) => {
+        Err(CycleError::TooShort {
+            segment: 0,
+            joint: 0,
+            needed,
+            duration,
+        }) => {
             assert!(needed > duration && duration == 0.5);
         }
         other => panic!("expected TooShort, got {other:?}"),
     }
     // with time to spare, the move is stretched to the duration and keeps its limits
-    let c = resolve(&task(vec![to(&[1.0, 0.1], Profile::SCurve, Some(5.0), Some(limits(false)))])).unwrap();
+    let c = resolve(&task(vec![to(
+        &[1.0, 0.1],
+        Profile::SCurve,
+        Some(5.0),
+        Some(limits(false)),
+    )]))
+    .unwrap();
     assert_eq!(c.duration, 5.0);
     assert!(c.pieces[0].shapes.iter().all(|s| s.duration() == 5.0));
 }

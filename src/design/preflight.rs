@@ -91,12 +91,17 @@ pub enum PreflightError {
 /// Runs the pre-flight of a command (`check` passes the default request).
 pub fn preflight(checked: &Checked, request: &Request) -> Result<Cleared, PreflightError> {
     let mut issues = Vec::new();
-    if let Err(e) = Evaluator::new(&checked.loaded.scenario, &checked.loaded.catalog) {
-        issues.push(evaluator_issue(checked, &e));
-    }
+    // the run's length: the resolved cycle's (moves timed by their limits included)
+    let duration = match Evaluator::new(&checked.loaded.scenario, &checked.loaded.catalog) {
+        Ok(evaluator) => evaluator.cycle.duration,
+        Err(e) => {
+            issues.push(evaluator_issue(checked, &e));
+            checked.loaded.scenario.task.duration()
+        }
+    };
     issues.extend(mounting_issues(checked));
     let (memory, memory_source) = memory_budget();
-    let estimate = estimate(checked, request, memory, memory_source);
+    let estimate = estimate(checked, request, duration, memory, memory_source);
     let mut flags = Vec::new();
     size_problems(checked, request, &estimate, &mut issues, &mut flags);
     if !flags.is_empty() {
@@ -221,6 +226,7 @@ fn mounting_issues(checked: &Checked) -> Vec<Issue> {
 fn estimate(
     checked: &Checked,
     request: &Request,
+    duration: f64,
     memory: u64,
     memory_source: &'static str,
 ) -> Estimate {
@@ -229,7 +235,7 @@ fn estimate(
     let population = o.population.unwrap_or(s.optimizer.population);
     let generations = o.generations.unwrap_or(s.optimizer.generations);
     let n_a = s.actuators.len() as u128;
-    let samples = (s.task.duration() / s.simulation.output_interval).floor();
+    let samples = (duration / s.simulation.output_interval).floor();
     // +2: the sample at t = 0 and the one at t_f; a ratio past u128 saturates
     let trace_samples = if samples.is_finite() {
         samples as u128 + 2

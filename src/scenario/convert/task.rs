@@ -38,7 +38,8 @@ pub(crate) fn task_from_file(f: &TaskFile, key: &str, robot: &Robot, c: &mut Che
         1.0,
         false,
     );
-    if legacy || !general {
+    // with both, the cycle is read (the error above says why the rest is not)
+    if !general {
         legacy_task(f, key, band, robot.actuated_dof(), c)
     } else {
         cycle_task(f, key, band, robot, c)
