@@ -224,6 +224,14 @@ impl Workspace {
     }
 }
 
+/// An evaluation set aside ([`ClosedLoop::exchange_evaluation`]).
+pub struct EvaluationStore {
+    ws: Workspace,
+    sig: Signals,
+    last_t: f64,
+    last_x: Vec<f64>,
+}
+
 /// How a model's motor-side H and bias are made, for the Jacobian's speed columns.
 fn motor_side_form(drives: &[Drive], pick: impl Fn(&Drive) -> Powertrain) -> MotorSide {
     MotorSide {
@@ -338,6 +346,32 @@ impl<M: Mechanics> ClosedLoop<M> {
     /// Signals of the most recent evaluation.
     pub fn signals(&self) -> &Signals {
         &self.sig
+    }
+
+    /// A place to keep an evaluation in while the closed loop is evaluated elsewhere
+    /// ([`ClosedLoop::exchange_evaluation`]).
+    pub fn evaluation_store(&self) -> EvaluationStore {
+        EvaluationStore {
+            ws: self.ws.clone(),
+            sig: self.sig.clone(),
+            last_t: f64::NAN,
+            last_x: self.last_x.clone(),
+        }
+    }
+
+    /// Exchanges what the last evaluation left (signals, mechanics, H^-1, the point) with
+    /// `store`'s, in O(1). An observer that evaluates between the steps (the peak search, the
+    /// sampled signals) puts the accepted point's evaluation aside first and brings it back
+    /// after, so that the Jacobian there still finds it, as the stepper expects; evaluating
+    /// it again cost 1 % of a run's instructions. The mechanism's slopes stay: they belong to
+    /// the Jacobian, not to an evaluation. Everything [`ClosedLoop::evaluate`] writes lives
+    /// in `ws`, `sig`, `last_t` and `last_x`.
+    pub fn exchange_evaluation(&mut self, store: &mut EvaluationStore) {
+        std::mem::swap(&mut self.ws, &mut store.ws);
+        std::mem::swap(&mut self.ws.slopes, &mut store.ws.slopes);
+        std::mem::swap(&mut self.sig, &mut store.sig);
+        std::mem::swap(&mut self.last_t, &mut store.last_t);
+        std::mem::swap(&mut self.last_x, &mut store.last_x);
     }
 
     /// The unpowered start: at rest at the motion's start, currents and integrators zero.

@@ -36,15 +36,20 @@ impl Peaks {
     /// Folds in the signals at one point; `in_band` is true from t_e on.
     pub fn record(&mut self, sig: &Signals, x: &[f64], layout: Layout, in_band: bool) {
         for k in 0..layout.n {
-            let [torque, speed, current, voltage, load] = peaked(sig, x, layout, k);
-            up(&mut self.torque[k], torque);
-            up(&mut self.motor_speed[k], speed);
-            up(&mut self.current[k], current);
-            up(&mut self.voltage[k], voltage);
-            up(&mut self.load_torque[k], load);
-            if in_band {
-                up(&mut self.settling_error[k], sig.e[k]);
-            }
+            self.record_joint(k, peaked(sig, x, layout, k), sig.e[k], in_band);
+        }
+    }
+
+    /// Folds in joint k's [`peaked`] quantities and its tracking error e at one point.
+    pub fn record_joint(&mut self, k: usize, quantities: [f64; PEAKED], e: f64, in_band: bool) {
+        let [torque, speed, current, voltage, load] = quantities;
+        up(&mut self.torque[k], torque);
+        up(&mut self.motor_speed[k], speed);
+        up(&mut self.current[k], current);
+        up(&mut self.voltage[k], voltage);
+        up(&mut self.load_torque[k], load);
+        if in_band {
+            up(&mut self.settling_error[k], e);
         }
     }
 }

@@ -151,26 +151,29 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
     let mut runaway = false;
     let mut next_check = early.as_ref().map(|e| e.after);
     let mut known_infeasible = false;
+    // the accepted point's evaluation, set aside while the signals are sampled
+    let mut aside = trace.is_some().then(|| cl.evaluation_store());
     let mut observe = |sys: &mut ClosedLoop<M>, v: &StepView| {
-        peaks.record(
-            sys.signals(),
-            v.x1,
-            l,
-            v.t1 >= s.settling_time * (1.0 - 1e-12),
-        );
         dense.push(stops.contains(&v.t0), v.t1, v.x1, v.f1);
-        search.after_step(sys, &dense, v.x1, &mut peaks, s.settling_time);
+        let in_band = v.t1 >= s.settling_time * (1.0 - 1e-12);
+        search.after_step(sys, &dense, v.x1, &mut peaks, in_band, s.settling_time);
         runaway = (0..l.n).any(|k| {
             peaks.current[k] > s.current_limit[k] || peaks.motor_speed[k] > s.speed_limit[k]
         });
-        if let Some(tr) = trace.as_deref_mut() {
-            while tr.next_time() <= v.t1 * (1.0 + 1e-12)
-                && tr.next_time() <= s.final_time * (1.0 + 1e-12)
-            {
-                let t = tr.next_time();
-                dense.state_at(t, &mut interp);
-                sys.rhs(t, &interp, &mut scratch);
-                tr.push(t, &interp, sys.signals(), l);
+        if let (Some(tr), Some(aside)) = (trace.as_deref_mut(), aside.as_mut()) {
+            let due = |tr: &Trace| {
+                tr.next_time() <= v.t1 * (1.0 + 1e-12)
+                    && tr.next_time() <= s.final_time * (1.0 + 1e-12)
+            };
+            if due(tr) {
+                sys.exchange_evaluation(aside);
+                while due(tr) {
+                    let t = tr.next_time();
+                    dense.state_at(t, &mut interp);
+                    sys.rhs(t, &interp, &mut scratch);
+                    tr.push(t, &interp, sys.signals(), l);
+                }
+                sys.exchange_evaluation(aside);
             }
         }
         if let (Some(e), Some(at)) = (&early, next_check) {

@@ -21,7 +21,7 @@
 //! `MAX_REFINEMENTS` evaluations). Maxima well below the running peak cost nothing: on a
 //! ringing design the search evaluates only the few swings that set the peak.
 
-use crate::sim::closed_loop::{ClosedLoop, Layout, Mechanics};
+use crate::sim::closed_loop::{ClosedLoop, EvaluationStore, Layout, Mechanics};
 use crate::sim::dense::Dense;
 use crate::sim::integrate::OdeSystem;
 use crate::sim::metrics::{peaked, Peaks, PEAKED};
@@ -42,6 +42,10 @@ pub struct PeakSearch {
     dx: Vec<f64>,
     /// Closed-loop evaluations the search has made.
     pub evaluations: usize,
+    /// Where the accepted point's evaluation waits while the search evaluates elsewhere
+    /// (`set_aside` while it does): the stepper's Jacobian there reuses it.
+    store: EvaluationStore,
+    set_aside: bool,
 }
 
 impl PeakSearch {
@@ -56,26 +60,38 @@ impl PeakSearch {
             x: vec![0.0; l.dim()],
             dx: vec![0.0; l.dim()],
             evaluations: 0,
+            store: cl.evaluation_store(),
+            set_aside: false,
         };
         quantities(cl, x0, &mut s.at_c);
         s
     }
 
     /// After an accepted step, with its end x1 pushed onto `dense` and `cl` still holding
-    /// the signals there (the peaks at that point already recorded): looks for maxima in [a, c]
-    /// around the step's start b and folds what it finds into `peaks`. `settling_time` is
-    /// t_e, where the settling band begins.
+    /// the signals there: records the peaks at x1 (`in_band` from t_e on), then looks for
+    /// maxima in [a, c] around the step's start b and folds what it finds into `peaks`.
+    /// `settling_time` is t_e, where the settling band begins.
     pub fn after_step<M: Mechanics>(
         &mut self,
         cl: &mut ClosedLoop<M>,
         dense: &Dense,
         x1: &[f64],
         peaks: &mut Peaks,
+        in_band: bool,
         settling_time: f64,
     ) {
         std::mem::swap(&mut self.at_a, &mut self.at_b);
         std::mem::swap(&mut self.at_b, &mut self.at_c);
-        quantities(cl, x1, &mut self.at_c);
+        // the quantities once, for the peaks and the search (computing them twice cost 0.8 %
+        // of a run's instructions)
+        let (l, sig) = (self.layout, cl.signals());
+        for (k, chunk) in self.at_c.chunks_exact_mut(PEAKED).enumerate() {
+            let q = peaked(sig, x1, l, k);
+            peaks.record_joint(k, q, sig.e[k], in_band);
+            for (o, v) in chunk.iter_mut().zip(q) {
+                *o = v.abs();
+            }
+        }
         let (Some(t_a), Some(t_b), Some(t_c)) =
             (dense.time_back(2), dense.time_back(1), dense.time_back(0))
         else {
@@ -93,6 +109,10 @@ impl PeakSearch {
                     settling_time,
                 );
             }
+        }
+        if self.set_aside {
+            cl.exchange_evaluation(&mut self.store);
+            self.set_aside = false;
         }
     }
 
@@ -156,6 +176,10 @@ impl PeakSearch {
     ) -> Option<f64> {
         dense.state_at(t, &mut self.x);
         self.evaluations += 1;
+        if !self.set_aside {
+            cl.exchange_evaluation(&mut self.store);
+            self.set_aside = true;
+        }
         if !cl.rhs(t, &self.x, &mut self.dx) {
             return None;
         }
