@@ -25,8 +25,12 @@ pub fn serve<P: Problem + ?Sized>(
     };
     let bytes = serde_json::to_vec(&hello).unwrap_or_default();
     leader.send_with_tag(&bytes[..], HELLO);
+    let mut last = None;
     loop {
-        let (message, status) = leader.matched_probe();
+        let Some((message, status)) = leader.immediate_matched_probe() else {
+            super::leader::pause(last);
+            continue;
+        };
         if status.tag() == STOP {
             let (code, _) = (message, status).matched_receive_vec::<u64>();
             return if code.first() == Some(&0) {
@@ -49,5 +53,7 @@ pub fn serve<P: Problem + ?Sized>(
         let evaluations = local.evaluate(&xs, &evaluate, &never).unwrap_or_default();
         let answer = encode_done(work.batch, work.start, &evaluations);
         leader.send_with_tag(&answer[..], DONE);
+        // the next chunk usually follows at once
+        last = Some(std::time::Instant::now());
     }
 }

@@ -15,9 +15,24 @@ use super::wire::{decode_done, encode_work};
 use super::{Cluster, Hello, DONE, HELLO, STOP, WORK};
 use crate::moo::{EvaluateFn, Evaluation, Executor, Local, MooError, Problem};
 
-/// How long rank 0 sleeps between looks for answers: short against an evaluation, long
-/// enough that the look costs its evaluation threads nothing.
-const POLL: Duration = Duration::from_micros(20);
+/// How long a rank sleeps between looks for a message: short against an evaluation, long
+/// enough that looking costs the evaluation threads nothing (an MPI blocking receive would
+/// spin a core instead).
+pub(super) const POLL: Duration = Duration::from_micros(20);
+
+/// For how long after a message a rank keeps looking without sleeping: messages come in
+/// bursts (each answer is followed by the next chunk), and a sleep lasts tens of
+/// microseconds longer than asked on a loaded machine.
+pub(super) const SPIN: Duration = Duration::from_micros(100);
+
+/// Spins or sleeps until the next look for a message, by the time since the last one.
+pub(super) fn pause(last: Option<Instant>) {
+    if last.is_some_and(|t| t.elapsed() < SPIN) {
+        std::hint::spin_loop();
+    } else {
+        std::thread::sleep(POLL);
+    }
+}
 
 /// Bytes MPI adds to each buffered message (`MPI_BSEND_OVERHEAD` is about 100 in OpenMPI
 /// and MPICH), rounded up.
@@ -40,6 +55,8 @@ struct State {
     next_batch: u64,
     /// What each worker was sent and has not answered yet.
     busy: Vec<Option<Sent>>,
+    /// When rank 0 last received an answer (see [`SPIN`]).
+    last_answer: Option<Instant>,
     /// Bytes of MPI's buffer for buffered sends.
     buffer: usize,
     /// A rank stopped answering: the job can only be aborted.
@@ -221,9 +238,10 @@ impl Leader {
             .immediate_matched_probe_with_tag(DONE)
         else {
             self.check_deadlines(state)?;
-            std::thread::sleep(POLL);
+            pause(state.last_answer);
             return Ok(None);
         };
+        state.last_answer = Some(Instant::now());
         let (words, status) = probed.matched_receive_vec::<u64>();
         let rank = status.source_rank() as usize;
         let fault = |what: String| MooError::Executor(format!("rank {rank}: {what}"));
