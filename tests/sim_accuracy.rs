@@ -34,6 +34,7 @@ fn feasible_designs() -> Vec<Design> {
         Design {
             motors: vec![21, 21, 21],
             gains: vec![g(5.0, 500.0, 1.5, 3.0); 3],
+            reducers: Vec::new(),
         },
         Design {
             motors: vec![19, 21, 21],
@@ -42,10 +43,12 @@ fn feasible_designs() -> Vec<Design> {
                 g(5.0, 500.0, 1.5, 3.0),
                 g(8.0, 900.0, 2.0, 3.5),
             ],
+            reducers: Vec::new(),
         },
         Design {
             motors: vec![21, 22, 21],
             gains: vec![g(10.0, 2000.0, 2.0, 3.0); 3],
+            reducers: Vec::new(),
         },
     ]
 }

@@ -86,10 +86,10 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&json_report(&design, catalog, &outcome))?
+            serde_json::to_string_pretty(&json_report(&design, catalog, &outcome, &evaluator))?
         );
     } else {
-        print!("{}", text_report(&design, catalog, &outcome));
+        print!("{}", text_report(&design, catalog, &outcome, &evaluator));
     }
     Ok(if outcome.feasible() {
         ExitCode::SUCCESS
@@ -118,8 +118,26 @@ fn refuse_input_as_output(csv: &Path, args: &Args) -> anyhow::Result<()> {
 /// Exit status of a run that completed but found the design infeasible.
 const INFEASIBLE: u8 = 3;
 
-fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
+/// Per joint: the reducer's catalog id (`None` when fixed) and ratio.
+fn reducer_rows(design: &Design, ev: &Evaluator) -> Vec<(Option<String>, f64)> {
+    let ratios = ev.reducers(design).unwrap_or_default();
+    let cat = ev.scenario.reducer_catalog.as_ref();
+    ratios
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let id = design
+                .reducer(k)
+                .and_then(|i| cat.and_then(|c| c.reducers.get(i)))
+                .map(|r| r.id.clone());
+            (id, r.ratio)
+        })
+        .collect()
+}
+
+fn text_report(design: &Design, catalog: &Catalog, o: &Outcome, ev: &Evaluator) -> String {
     let mut s = String::new();
+    let reducers = reducer_rows(design, ev);
     for (k, &m) in design.motors.iter().enumerate() {
         let motor = &catalog.motors[m];
         s += &format!(
@@ -131,10 +149,13 @@ fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
             motor.model,
             Num(motor.mass)
         );
+        if let Some((Some(id), ratio)) = reducers.get(k) {
+            s += &format!("         reducer {id}, ratio {:.4}\n", Num(*ratio));
+        }
     }
     let ob = &o.objectives;
     s += &format!(
-        "f1 energy   {:.6e} W^2 s\nf2 tracking {:.6e} rad^2 s\nf3 weight   {:.3} kg\n",
+        "f1 energy   {:.6e} W^2 s\nf2 tracking {:.6e} rad^2 s\nf3 weight   {:.3} kg (drive train: motors and catalog reducers)\n",
         ob.energy,
         ob.tracking,
         Num(ob.weight)
@@ -176,7 +197,16 @@ fn end_text(end: &RunEnd) -> String {
     }
 }
 
-fn json_report(design: &Design, catalog: &Catalog, o: &Outcome) -> serde_json::Value {
+fn json_report(
+    design: &Design,
+    catalog: &Catalog,
+    o: &Outcome,
+    ev: &Evaluator,
+) -> serde_json::Value {
+    let reducers: Vec<serde_json::Value> = reducer_rows(design, ev)
+        .into_iter()
+        .map(|(id, ratio)| json!({"id": id, "ratio": ratio}))
+        .collect();
     let margins: Vec<serde_json::Value> = o
         .margins
         .iter()
@@ -194,6 +224,7 @@ fn json_report(design: &Design, catalog: &Catalog, o: &Outcome) -> serde_json::V
         "violation": o.violation(),
         "run": {"end": end_text(&o.end), "steps": o.steps},
         "margins": margins,
+        "reducers": reducers,
     })
 }
 

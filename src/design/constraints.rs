@@ -1,7 +1,7 @@
 //! Feasibility as margins: (limit - value) / limit per constraint and joint, positive when
 //! met. Constraints (57)-(65) of the paper plus the settling band of Section V.
 
-use crate::scenario::{Motor, Scenario};
+use crate::scenario::{Motor, Reducer, Scenario};
 use crate::sim::metrics::JointMetrics;
 use serde::{Deserialize, Serialize};
 
@@ -106,10 +106,13 @@ pub struct Margin {
 /// The worst margin a constraint may report: keeps violations finite when a run blew up.
 pub const MARGIN_FLOOR: f64 = -1e6;
 
-/// Builds all margins of one run. `travel` is |q_a(P2) - q_a(P1)| per joint.
+/// Builds all margins of one run. `travel` is |q_a(P2) - q_a(P1)| per joint; `reducers` are
+/// the design's reducers, one per joint (the fixed one or the chosen catalog reducer, whose
+/// peak output torque (64) and maximum input speed (65) they carry).
 pub fn margins(
     joints: &[JointMetrics],
     motors: &[&Motor],
+    reducers: &[Reducer],
     scenario: &Scenario,
     travel: &[f64],
 ) -> Vec<Margin> {
@@ -117,7 +120,7 @@ pub fn margins(
     let rpm = 60.0 / (2.0 * std::f64::consts::PI);
     let mut out = Vec::with_capacity(joints.len() * Constraint::ALL.len());
     for (k, (m, motor)) in joints.iter().zip(motors).enumerate() {
-        let red = &scenario.actuators[k].reducer;
+        let red = &reducers[k];
         let band = scenario.task.settling_band * travel[k].max(1e-9);
         for c in Constraint::ALL {
             let (value, limit) = match c {

@@ -1,8 +1,9 @@
-//! The decision vector X = [z_m, x_c] of Section IV.B: one catalog motor per actuated joint
-//! and six gains per joint.
+//! The decision vector X = [z_m, z_r, x_c]: one catalog motor per actuated joint (Section
+//! IV.B), one reducer gene per joint that lists `reducers` (none in the paper's case, whose X
+//! is unchanged), and six gains per joint.
 
 use crate::model::control::JointGains;
-use crate::scenario::{Bounds, Catalog, Scenario};
+use crate::scenario::{Bounds, Catalog, ReducerCatalog, Scenario};
 
 /// One candidate design.
 #[derive(Debug, Clone, PartialEq)]
@@ -10,6 +11,9 @@ pub struct Design {
     /// Positions in the catalog (0-based), one per actuated joint.
     pub motors: Vec<usize>,
     pub gains: Vec<JointGains>,
+    /// Reducer-catalog position per joint, `None` for the scenario's fixed reducer. Empty
+    /// means every joint's reducer is fixed.
+    pub reducers: Vec<Option<usize>>,
 }
 
 /// The six gain families in the paper's order of x_c:
@@ -32,7 +36,11 @@ impl Design {
                 k2: g(5, k),
             })
             .collect();
-        Design { motors, gains }
+        Design {
+            motors,
+            gains,
+            reducers: Vec::new(),
+        }
     }
 
     pub fn to_vector(&self) -> Vec<f64> {
@@ -43,10 +51,77 @@ impl Design {
         x
     }
 
-    /// f_3, eq. (78): the mass of the chosen motors, kg.
-    pub fn weight(&self, catalog: &Catalog) -> f64 {
-        self.motors.iter().map(|&m| catalog.motors[m].mass).sum()
+    /// f_3, the drive-train weight, kg: the chosen motors (eq. 78) plus the chosen catalog
+    /// reducers. A fixed reducer has no mass key, so the paper's f_3 is its motor weight.
+    pub fn weight(&self, catalog: &Catalog, reducers: Option<&ReducerCatalog>) -> f64 {
+        let motors: f64 = self.motors.iter().map(|&m| catalog.motors[m].mass).sum();
+        match reducers {
+            Some(cat) if self.reducers.iter().any(Option::is_some) => {
+                motors
+                    + self
+                        .reducers
+                        .iter()
+                        .flatten()
+                        .map(|&r| cat.reducers[r].mass)
+                        .sum::<f64>()
+            }
+            _ => motors,
+        }
     }
+
+    /// Joint k's chosen reducer (catalog position), or `None` for its fixed one.
+    pub fn reducer(&self, k: usize) -> Option<usize> {
+        self.reducers.get(k).copied().flatten()
+    }
+
+    /// Reads X = [motors (n), reducer genes (one per joint of [`reducer_joints`]), gains
+    /// (6 n)]. A reducer gene indexes the joint's `reducer_choices`.
+    pub fn decode(x: &[f64], s: &Scenario) -> Self {
+        let n = s.actuators.len();
+        let joints = reducer_joints(s);
+        if joints.is_empty() {
+            return Design::from_vector(x, n);
+        }
+        let m = joints.len();
+        let mut motors_and_gains = x[..n].to_vec();
+        motors_and_gains.extend_from_slice(&x[n + m..]);
+        let mut d = Design::from_vector(&motors_and_gains, n);
+        d.reducers = vec![None; n];
+        for (g, &k) in joints.iter().enumerate() {
+            let choices = &s.actuators[k].reducer_choices;
+            let i = (x[n + g].round().max(0.0) as usize).min(choices.len() - 1);
+            d.reducers[k] = Some(choices[i]);
+        }
+        d
+    }
+
+    /// The inverse of [`Design::decode`]. A chosen reducer outside the joint's choices
+    /// encodes as the first choice.
+    pub fn encode(&self, s: &Scenario) -> Vec<f64> {
+        let n = s.actuators.len();
+        let mut x = self.to_vector();
+        let genes = reducer_joints(s).into_iter().map(|k| {
+            let choices = &s.actuators[k].reducer_choices;
+            let pos = self
+                .reducer(k)
+                .and_then(|r| choices.iter().position(|&c| c == r));
+            pos.unwrap_or(0) as f64
+        });
+        let tail = x.split_off(n);
+        x.extend(genes);
+        x.extend(tail);
+        x
+    }
+}
+
+/// The joints that carry a reducer gene: those whose actuator lists `reducers`, in order.
+pub fn reducer_joints(s: &Scenario) -> Vec<usize> {
+    s.actuators
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| !a.reducer_choices.is_empty())
+        .map(|(k, _)| k)
+        .collect()
 }
 
 /// Gain `family` (index into [`GAIN_FAMILIES`]) of one joint.
@@ -82,6 +157,22 @@ impl Design {
         let motors = (0..n)
             .map(|_| rng.random_range(0..catalog.motors.len()))
             .collect();
-        Design { motors, gains }
+        let mut d = Design {
+            motors,
+            gains,
+            reducers: Vec::new(),
+        };
+        // drawn after the rest, so that the paper's case keeps its draws
+        if !reducer_joints(s).is_empty() {
+            d.reducers = s
+                .actuators
+                .iter()
+                .map(|a| {
+                    let c = &a.reducer_choices;
+                    (!c.is_empty()).then(|| c[rng.random_range(0..c.len())])
+                })
+                .collect();
+        }
+        d
     }
 }

@@ -6,7 +6,7 @@ use crate::design::decision::Design;
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::Powertrain;
 use crate::model::{motor_inertial, solve_ik, ActuatedModel, ModelError};
-use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario};
+use crate::scenario::{Catalog, Inertial, Motor, Reducer, Robot, Scenario};
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::Metrics;
 use crate::sim::motion::Motion;
@@ -43,6 +43,9 @@ pub enum DesignError {
     Arity { expected: usize, got: usize },
     #[error("design names catalog position {index}, but the catalog has {len} motors")]
     UnknownMotor { index: usize, len: usize },
+    /// A reducer that is not among the joint's `reducers` choices (or any on a fixed joint).
+    #[error("joint {joint}: design names reducer-catalog position {index}, which is not one of the joint's reducer choices")]
+    UnknownReducer { joint: usize, index: usize },
 }
 
 /// The three objectives of (80).
@@ -152,7 +155,8 @@ impl<'a> Evaluator<'a> {
         trace: Option<&mut Trace>,
     ) -> Result<Outcome, DesignError> {
         let motors = self.motors(design)?;
-        let mut cl = self.closed_loop(design, &motors)?;
+        let reducers = self.reducers(design)?;
+        let mut cl = self.closed_loop(design, &motors, &reducers)?;
         let settings = self.run_settings(mode, &motors);
         let travel: Vec<f64> = self
             .start
@@ -160,7 +164,8 @@ impl<'a> Evaluator<'a> {
             .zip(&self.goal)
             .map(|(a, b)| (b - a).abs())
             .collect();
-        let margins_of = |m: &Metrics| margins(&m.joints, &motors, self.scenario, &travel);
+        let margins_of =
+            |m: &Metrics| margins(&m.joints, &motors, &reducers, self.scenario, &travel);
         let infeasible = |m: &Metrics| margins_of(m).iter().any(|m| m.margin < 0.0);
         let early = (self.budgeted && mode == Mode::Fast).then_some(EarlyStop {
             after: self.scenario.simulation.max_steps_infeasible,
@@ -172,7 +177,7 @@ impl<'a> Evaluator<'a> {
         let objectives = Objectives {
             energy: over_the_task(&r.end, r.metrics.energy),
             tracking: over_the_task(&r.end, r.metrics.tracking),
-            weight: design.weight(self.catalog),
+            weight: design.weight(self.catalog, self.scenario.reducer_catalog.as_ref()),
         };
         Ok(Outcome {
             objectives,
@@ -185,7 +190,11 @@ impl<'a> Evaluator<'a> {
     }
 
     fn motors(&self, design: &Design) -> Result<Vec<&'a Motor>, DesignError> {
-        if design.motors.len() != self.n_joints() || design.gains.len() != self.n_joints() {
+        let reducers_ok = design.reducers.is_empty() || design.reducers.len() == self.n_joints();
+        if design.motors.len() != self.n_joints()
+            || design.gains.len() != self.n_joints()
+            || !reducers_ok
+        {
             return Err(DesignError::Arity {
                 expected: self.n_joints(),
                 got: design.motors.len(),
@@ -204,10 +213,43 @@ impl<'a> Evaluator<'a> {
             .collect()
     }
 
-    /// The mounted-motor bodies of (69)-(72), one per actuator.
-    fn motor_bodies(&self, motors: &[&Motor]) -> Result<Vec<(usize, Inertial)>, DesignError> {
+    /// Each joint's reducer: the scenario's fixed one, or the chosen catalog reducer with the
+    /// scenario's friction coefficients.
+    pub fn reducers(&self, design: &Design) -> Result<Vec<Reducer>, DesignError> {
         let s = self.scenario;
         s.actuators
+            .iter()
+            .enumerate()
+            .map(|(k, a)| match design.reducer(k) {
+                None => Ok(a.reducer),
+                Some(i) => {
+                    let cat = s.reducer_catalog.as_ref();
+                    let entry = cat
+                        .filter(|_| a.reducer_choices.contains(&i))
+                        .and_then(|c| c.reducers.get(i))
+                        .ok_or(DesignError::UnknownReducer { joint: k, index: i })?;
+                    Ok(crate::scenario::convert::chosen_reducer(
+                        entry,
+                        a.reducer.viscous_friction,
+                        a.reducer.motor_viscous_friction,
+                    ))
+                }
+            })
+            .collect()
+    }
+
+    /// The mounted-motor bodies of (69)-(72), one per actuator, then the chosen catalog
+    /// reducers' masses. A reducer's housing is flanged to its motor on the link that carries
+    /// the motor (its output drives the joint): it rides on `mount.link` at the motor's mount
+    /// point, as a point mass, since reducer catalogs give no dimensions to spread it over.
+    fn motor_bodies(
+        &self,
+        motors: &[&Motor],
+        design: &Design,
+    ) -> Result<Vec<(usize, Inertial)>, DesignError> {
+        let s = self.scenario;
+        let mut bodies = s
+            .actuators
             .iter()
             .zip(motors)
             .enumerate()
@@ -215,16 +257,30 @@ impl<'a> Evaluator<'a> {
                 motor_inertial(m, &a.mount, s.motor_body)
                     .map_err(|error| DesignError::Model { joint: k, error })
             })
-            .collect()
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(cat) = &s.reducer_catalog {
+            for (k, a) in s.actuators.iter().enumerate() {
+                if let Some(r) = design.reducer(k).and_then(|i| cat.reducers.get(i)) {
+                    let body = Inertial {
+                        mass: r.mass,
+                        com: a.mount.position,
+                        inertia: [[0.0; 3]; 3],
+                    };
+                    bodies.push((a.mount.link, body));
+                }
+            }
+        }
+        Ok(bodies)
     }
 
     fn closed_loop(
         &self,
         design: &Design,
         motors: &[&Motor],
+        reducers: &[Reducer],
     ) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
         let s = self.scenario;
-        let bodies = self.motor_bodies(motors)?;
+        let bodies = self.motor_bodies(motors, design)?;
         let model =
             |robot: &Robot| ActuatedModel::new(robot, &bodies).map_err(DesignError::Mechanism);
         // The controller's model is the scenario's robot; the plant differs only by mismatch.
@@ -234,12 +290,12 @@ impl<'a> Evaluator<'a> {
         };
         let drives: Vec<Drive> = (0..self.n_joints())
             .map(|k| {
-                let (a, m) = (&s.actuators[k], motors[k]);
+                let (r, m) = (&reducers[k], motors[k]);
                 Drive {
                     motor: Pmsm::from_motor(m),
                     gains: design.gains[k],
-                    plant: Powertrain::new(a, m, s.plant.friction_scale),
-                    nominal: Powertrain::new(a, m, 1.0),
+                    plant: Powertrain::new(r, m, s.plant.friction_scale),
+                    nominal: Powertrain::new(r, m, 1.0),
                 }
             })
             .collect();
@@ -250,10 +306,10 @@ impl<'a> Evaluator<'a> {
         };
         let scales: Vec<Scale> = motors
             .iter()
-            .zip(&s.actuators)
-            .map(|(m, a)| Scale {
+            .zip(reducers)
+            .map(|(m, r)| Scale {
                 current: s.electrical.current_to_amplitude * m.max_current,
-                speed: m.max_speed / a.reducer.ratio,
+                speed: m.max_speed / r.ratio,
                 voltage: s.electrical.max_voltage_per_bus * m.bus_voltage,
                 torque: m.max_torque,
                 duration: s.task.final_time,

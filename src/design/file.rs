@@ -65,6 +65,10 @@ pub struct DesignFile {
 #[serde(deny_unknown_fields)]
 pub struct Header {
     pub motors: Vec<String>,
+    /// Reducer-catalog ids, one per joint, `""` for a joint with the scenario's fixed reducer;
+    /// absent when every reducer is fixed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reducers: Vec<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -153,6 +157,7 @@ impl DesignFile {
                     .iter()
                     .map(|&m| catalog.motors[m].id.clone())
                     .collect(),
+                reducers: reducer_ids(design, scenario),
                 scenario: Some(scenario.name.clone()),
                 scenario_hash: Some(scenario.hash.clone()),
                 catalog_hash: Some(catalog.hash.clone()),
@@ -184,6 +189,24 @@ impl DesignFile {
         // Serializing plain structs of strings, numbers and arrays cannot fail.
         toml::to_string(self).unwrap_or_default()
     }
+}
+
+/// The design's reducer ids per joint (`""` where fixed), or none when all are fixed.
+fn reducer_ids(design: &Design, scenario: &Scenario) -> Vec<String> {
+    let Some(cat) = &scenario.reducer_catalog else {
+        return Vec::new();
+    };
+    if design.reducers.iter().all(Option::is_none) {
+        return Vec::new();
+    }
+    (0..scenario.actuators.len())
+        .map(|k| {
+            design
+                .reducer(k)
+                .and_then(|i| cat.reducers.get(i))
+                .map_or_else(String::new, |r| r.id.clone())
+        })
+        .collect()
 }
 
 fn margin_record(m: &Margin) -> MarginRecord {
@@ -394,6 +417,7 @@ fn check_design(
             ),
         }
     }
+    let reducers = check_reducers(&parsed.design.reducers, scenario, &mut fail);
     for (f, values) in parsed.gains.families().iter().enumerate() {
         let key = GAIN_KEYS[f];
         if values.len() != n {
@@ -425,7 +449,76 @@ fn check_design(
             k2: g[5][k],
         })
         .collect();
-    Ok(Design { motors, gains })
+    Ok(Design {
+        motors,
+        gains,
+        reducers,
+    })
+}
+
+/// `design.reducers`: one id per joint, of the joint's choices, `""` on a fixed joint. Absent
+/// is allowed only when no joint chooses its reducer.
+fn check_reducers(
+    ids: &[String],
+    scenario: &Scenario,
+    fail: &mut impl FnMut(String, String),
+) -> Vec<Option<usize>> {
+    let n = scenario.actuators.len();
+    let choosing = scenario
+        .actuators
+        .iter()
+        .any(|a| !a.reducer_choices.is_empty());
+    if ids.is_empty() {
+        if choosing {
+            fail(
+                "design.reducers".into(),
+                format!("expected {n} reducer ids (\"\" for a fixed reducer): this scenario chooses reducers, found none"),
+            );
+        }
+        return Vec::new();
+    }
+    if ids.len() != n {
+        fail(
+            "design.reducers".into(),
+            format!(
+                "expected {n} reducer ids (one per joint, \"\" for a fixed reducer), found {}",
+                ids.len()
+            ),
+        );
+        return Vec::new();
+    }
+    let cat = scenario.reducer_catalog.as_ref();
+    ids.iter()
+        .zip(&scenario.actuators)
+        .enumerate()
+        .map(|(k, (id, a))| {
+            let key = format!("design.reducers[{k}]");
+            let choices = &a.reducer_choices;
+            if id.is_empty() {
+                if !choices.is_empty() {
+                    fail(key, "expected a reducer id: this joint chooses its reducer, found \"\"".into());
+                }
+                return None;
+            }
+            let pos = cat.and_then(|c| c.reducers.iter().position(|r| r.id == *id));
+            match pos {
+                Some(p) if choices.contains(&p) => Some(p),
+                Some(_) if choices.is_empty() => {
+                    fail(key, format!("expected \"\" (this joint's reducer is fixed), found '{id}'"));
+                    None
+                }
+                Some(_) => {
+                    fail(key, format!("expected one of this joint's reducer choices, found '{id}', which is not among them"));
+                    None
+                }
+                None => {
+                    let name = cat.map_or("(none)", |c| c.name.as_str());
+                    fail(key, format!("expected a reducer id of reducer catalog '{name}', found unknown id '{id}'"));
+                    None
+                }
+            }
+        })
+        .collect()
 }
 
 /// The recorded hashes that do not match the scenario and catalog in use, located.

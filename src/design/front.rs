@@ -54,12 +54,11 @@ pub struct Member {
 /// Re-evaluates the designs of a report's front (cheap next to a run; it also guards the
 /// files against any drift between what the engine stored and what the model says).
 pub fn members(ev: &Evaluator, report: &GenerationReport) -> Vec<Member> {
-    let n = ev.n_joints();
     report
         .front
         .iter()
         .filter_map(|d| {
-            let design = Design::from_vector(&d.x, n);
+            let design = Design::decode(&d.x, ev.scenario);
             ev.evaluate(&design, Mode::Fast, None)
                 .ok()
                 .map(|outcome| Member {
@@ -94,6 +93,17 @@ pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Erro
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["id".to_string()];
     header.extend((1..=n).map(|k| format!("motor_{k}")));
+    // reducer columns only when the scenario chooses reducers: fixed-reducer fronts keep
+    // their columns
+    let reducers = ev.scenario.reducer_catalog.as_ref().filter(|_| {
+        ev.scenario
+            .actuators
+            .iter()
+            .any(|a| !a.reducer_choices.is_empty())
+    });
+    if reducers.is_some() {
+        header.extend((1..=n).map(|k| format!("reducer_{k}")));
+    }
     for f in GAIN_FAMILIES {
         header.extend((1..=n).map(|k| format!("{f}_{k}")));
     }
@@ -116,6 +126,13 @@ pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Erro
                 .iter()
                 .map(|&i| ev.catalog.motors[i].id.clone()),
         );
+        if let Some(cat) = reducers {
+            row.extend((0..n).map(|k| {
+                m.design
+                    .reducer(k)
+                    .map_or_else(String::new, |i| cat.reducers[i].id.clone())
+            }));
+        }
         row.extend(m.design.to_vector()[n..].iter().map(|v| v.to_string()));
         let o = &m.outcome;
         row.extend(

@@ -2,16 +2,17 @@
 //! numbers only, this adapter knows they are motors and gains.
 
 use crate::design::constraints::{Constraint, MARGIN_FLOOR};
-use crate::design::decision::{gain_bounds, Design, GAIN_FAMILIES};
+use crate::design::decision::{gain_bounds, reducer_joints, Design, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::moo::{Evaluation, Problem, Variable};
 use crate::sim::Mode;
 
-/// Objective names and units, in the order of (80): f_1, f_2, f_3.
+/// Objective names and units, in the order of (80): f_1, f_2, f_3. f_3 is the drive-train
+/// weight: motors plus chosen catalog reducers (motors only when the reducers are fixed).
 pub const OBJECTIVES: [(&str, &str); 3] = [
     ("energy", "W^2 s"),
     ("tracking", "rad^2 s"),
-    ("weight", "kg"),
+    ("drive-train weight", "kg"),
 ];
 
 /// Mixed-integer design problem: n_a motor indexes and 6 n_a gains (Section IV.B).
@@ -30,6 +31,10 @@ impl<'a> DesignProblem<'a> {
         let mut variables: Vec<Variable> = (0..n)
             .map(|k| Variable::integer(&format!("motor_{}", k + 1), 0.0, last))
             .collect();
+        for k in reducer_joints(s) {
+            let last = (s.actuators[k].reducer_choices.len() - 1) as f64;
+            variables.push(Variable::integer(&format!("reducer_{}", k + 1), 0.0, last));
+        }
         for (family, name) in GAIN_FAMILIES.iter().enumerate() {
             let b = gain_bounds(s, family);
             for k in 0..n {
@@ -46,7 +51,7 @@ impl<'a> DesignProblem<'a> {
 
     /// Decision vector to design.
     pub fn design(&self, x: &[f64]) -> Design {
-        Design::from_vector(x, self.evaluator.n_joints())
+        Design::decode(x, self.evaluator.scenario)
     }
 
     /// Number of margins per design: every constraint on every joint, plus completion.
@@ -81,8 +86,12 @@ impl Problem for DesignProblem<'_> {
     /// changed (or under the other integrator) would mix two problems in one population.
     fn identity(&self) -> String {
         let e = &self.evaluator;
+        let reducers = match &e.scenario.reducer_catalog {
+            Some(r) => format!(" reducers {}", r.hash),
+            None => String::new(),
+        };
         format!(
-            "scenario {} catalog {} integrator {:?}",
+            "scenario {} catalog {} integrator {:?}{reducers}",
             e.scenario.hash, e.catalog.hash, self.mode
         )
     }

@@ -3,7 +3,7 @@
 //! All the powertrain matrices are diagonal, so they are kept per joint, and the coupled
 //! matrices H, D, G of (17) are formed from the mechanism's M_A and h_A on the fly.
 
-use crate::scenario::{Actuator, Motor};
+use crate::scenario::{Motor, Reducer};
 
 /// One joint's powertrain, SI, seen from the motor shaft.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,8 +19,9 @@ pub struct Powertrain {
 }
 
 impl Powertrain {
-    pub fn new(actuator: &Actuator, motor: &Motor, friction_scale: f64) -> Self {
-        let r = &actuator.reducer;
+    /// The powertrain of `motor` driving through reducer `r` (the actuator's fixed one or a
+    /// catalog choice).
+    pub fn new(r: &Reducer, motor: &Motor, friction_scale: f64) -> Self {
         Powertrain {
             ratio: r.ratio,
             efficiency: r.efficiency,

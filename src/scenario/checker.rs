@@ -56,6 +56,14 @@ impl Checker {
         x
     }
 
+    /// A warning at `key`: the value passes, but looks wrong (a lint).
+    pub fn warn(&mut self, key: &str, message: String) {
+        self.warnings.push(Pending {
+            key: key.to_string(),
+            message,
+        });
+    }
+
     /// [`Checker::plausible`] for each component, at `key[i]`.
     pub fn plausible3(&mut self, key: &str, v: [f64; 3], range: &Plausible) -> [f64; 3] {
         for (i, x) in v.iter().enumerate() {

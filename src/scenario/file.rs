@@ -31,6 +31,21 @@ pub struct Header {
     pub description: String,
     /// An embedded catalog name (`paper-pmsm`) or a path relative to the scenario file.
     pub catalog: String,
+    /// An embedded reducer catalog name (`robot-reducers`) or a path relative to the
+    /// scenario file; needed by actuators that list `reducers`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reducer_catalog: Option<String>,
+    /// "paper" or "power-flow"; absent: "power-flow".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency_model: Option<EfficiencyModelFile>,
+}
+
+/// `scenario.efficiency_model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EfficiencyModelFile {
+    Paper,
+    PowerFlow,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -132,18 +147,30 @@ pub struct ActuatorFile {
     pub coordinate: String,
     pub reducer: ReducerFile,
     pub mount: MountFile,
+    /// Ids or globs (`*`, `?`) in the scenario's reducer catalog: the search picks one.
+    /// The catalog then supplies ratio, efficiency, inertia and ratings, and `reducer` gives
+    /// only the two friction coefficients.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reducers: Vec<String>,
 }
 
+/// The keys marked optional are required for a fixed reducer and refused when the
+/// actuator lists `reducers` (the catalog supplies them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReducerFile {
-    pub ratio: f64,
-    pub efficiency: f64,
-    pub inertia_kg_m2: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_kg_m2: Option<f64>,
     pub viscous_friction_nm_s_per_rad: f64,
     pub motor_viscous_friction_nm_s_per_rad: f64,
-    pub max_output_torque_nm: f64,
-    pub max_input_speed_rpm: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_output_torque_nm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_input_speed_rpm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -324,4 +351,36 @@ pub struct MotorFile {
     pub resistance_ohm: f64,
     pub poles: u32,
     pub back_emf_v_per_krpm: f64,
+}
+
+/// A reducer catalog file (`catalog/reducers-<name>.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReducerCatalogFile {
+    pub catalog: CatalogHeader,
+    pub reducers: Vec<ReducerEntryFile>,
+}
+
+/// One reducer as its datasheet prints it: torques at the output, speeds and inertia at the
+/// input (motor) side.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReducerEntryFile {
+    pub id: String,
+    pub brand: String,
+    pub model: String,
+    pub ratio: f64,
+    pub efficiency: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backdrive_efficiency: Option<f64>,
+    pub input_inertia_kg_m2: f64,
+    pub rated_output_torque_nm: f64,
+    pub peak_output_torque_nm: f64,
+    pub rated_input_speed_rpm: f64,
+    pub max_input_speed_rpm: f64,
+    pub mass_kg: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torsional_stiffness_nm_per_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lost_motion_arcmin: Option<f64>,
 }

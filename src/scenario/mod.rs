@@ -36,6 +36,9 @@ pub const DEFAULT_SCENARIO_FILE: &str = "<embedded>/scenarios/nachi-major-axes.t
 pub const EMBEDDED_CATALOGS: &[(&str, &str)] =
     &[("paper-pmsm", include_str!("../../catalog/paper-pmsm.toml"))];
 
+/// Reducer catalogs a scenario can name in `scenario.reducer_catalog` instead of a path.
+pub const EMBEDDED_REDUCER_CATALOGS: &[(&str, &str)] = &[];
+
 /// A scenario together with the catalog it selects motors from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Loaded {
@@ -247,13 +250,84 @@ fn scenario_from_text(
 ) -> Result<(Scenario, Vec<Issue>), ScenarioError> {
     let parsed: file::ScenarioFile =
         toml::from_str(source.text).map_err(|e| parse_error(source, &e))?;
+    let (reducers, mut warnings) = match &parsed.scenario.reducer_catalog {
+        Some(reference) => {
+            let (r, w) = referenced_reducer_catalog(reference, path.as_deref(), source)?;
+            (Some(r), w)
+        }
+        None => (None, Vec::new()),
+    };
     let mut c = Checker::default();
     let origin = Provenance {
         source: path,
         hash: sha256_hex(source.text),
     };
-    let scenario = convert::scenario_from_file(&parsed, origin, &mut c);
-    finish(source, c, scenario)
+    let scenario = convert::scenario_from_file(&parsed, origin, reducers, &mut c);
+    let (scenario, more) = finish(source, c, scenario)?;
+    warnings.extend(more);
+    Ok((scenario, warnings))
+}
+
+/// The reducer catalog named by `scenario.reducer_catalog`, embedded or a file beside the
+/// scenario, validated; its errors name its own file.
+fn referenced_reducer_catalog(
+    reference: &str,
+    scenario_path: Option<&Path>,
+    scenario: Source<'_>,
+) -> Result<(ReducerCatalog, Vec<Issue>), ScenarioError> {
+    let (file, text) = match EMBEDDED_REDUCER_CATALOGS
+        .iter()
+        .find(|(n, _)| *n == reference)
+    {
+        Some((_, text)) => (
+            format!("<embedded>/catalog/reducers-{reference}.toml"),
+            text.to_string(),
+        ),
+        None => {
+            let dir = scenario_path
+                .and_then(Path::parent)
+                .unwrap_or(Path::new(""));
+            let path = dir.join(reference);
+            let bytes = read_regular(&path).map_err(|err| {
+                let names: Vec<&str> = EMBEDDED_REDUCER_CATALOGS.iter().map(|(n, _)| *n).collect();
+                let message = format!(
+                    "expected an embedded reducer catalog ({names:?}) or a reducer catalog file relative to the scenario, found \"{reference}\" ({}: {err})",
+                    path.display()
+                );
+                ScenarioError::Invalid(scenario.issues(vec![Pending {
+                    key: "scenario.reducer_catalog".into(),
+                    message,
+                }]))
+            })?;
+            (path.display().to_string(), utf8(&path, bytes)?)
+        }
+    };
+    let source = Source {
+        file: &file,
+        text: &text,
+    };
+    parse_reducer_catalog_source(source, reference)
+}
+
+fn parse_reducer_catalog_source(
+    source: Source<'_>,
+    reference: &str,
+) -> Result<(ReducerCatalog, Vec<Issue>), ScenarioError> {
+    let parsed: file::ReducerCatalogFile =
+        toml::from_str(source.text).map_err(|e| parse_error(source, &e))?;
+    let mut c = Checker::default();
+    let cat =
+        convert::reducer_catalog_from_file(&parsed, reference, sha256_hex(source.text), &mut c);
+    finish(source, c, cat)
+}
+
+/// Parse and validate reducer catalog text; `file` names it in errors. Returns the catalog
+/// and its warnings (the torque-density lint, unusual values).
+pub fn parse_reducer_catalog(
+    text: &str,
+    file: &str,
+) -> Result<(ReducerCatalog, Vec<Issue>), ScenarioError> {
+    parse_reducer_catalog_source(Source { file, text }, file)
 }
 
 /// The value and its located warnings, or every located error.

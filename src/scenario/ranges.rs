@@ -104,6 +104,9 @@ pub const REDUCER_SPEED: Plausible = range(
     "rpm",
     "a reducer's input speed limit",
 );
+/// A robot reducer's mass: strain-wave component sets of small axes weigh 0.1 kg, the
+/// largest cycloidal gears of heavy-payload robots some 100 kg.
+pub const REDUCER_MASS: Plausible = range(1e-3, 1e4, (0.05, 500.0), "kg", "a reducer's mass");
 
 // --- task, search, simulation ---
 
@@ -233,6 +236,7 @@ mod tests {
             VISCOUS_FRICTION,
             REDUCER_TORQUE,
             REDUCER_SPEED,
+            REDUCER_MASS,
             TASK_TIME,
             OUTPUT_INTERVAL,
             GAIN,

@@ -27,6 +27,11 @@ pub struct Scenario {
     pub optimizer: OptimizerSettings,
     pub simulation: SimulationSettings,
     pub plant: PlantMismatch,
+    /// `scenario.reducer_catalog`, loaded: the reducers actuators may choose from
+    /// (`Actuator::reducer_choices`). `None` when the scenario names none.
+    pub reducer_catalog: Option<ReducerCatalog>,
+    /// How the reducers lose power (`scenario.efficiency_model`).
+    pub efficiency_model: EfficiencyModel,
 }
 
 /// The mechanism as a kinematic tree plus the linear coupling Psi of eqs. (7)-(10).
@@ -120,6 +125,10 @@ pub struct Actuator {
     pub coordinate: usize,
     pub reducer: Reducer,
     pub mount: Mount,
+    /// Positions in `Scenario::reducer_catalog` the search chooses from, ascending; empty
+    /// for a fixed reducer (`reducer` then is the whole story). With choices, `reducer`
+    /// holds the scenario's friction coefficients and the first choice's ratings.
+    pub reducer_choices: Vec<usize>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -138,6 +147,60 @@ pub struct Reducer {
     pub max_output_torque: f64,
     /// omega_G,max, rad/s at the input (eq. 65).
     pub max_input_speed: f64,
+}
+
+/// How a reducer's efficiency enters the motor-side dynamics (eqs. 2, 6, 18-19).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EfficiencyModel {
+    /// The paper's: the load torque is divided by n_r eta in both power directions, so a
+    /// back-driven reducer returns more power than the load gives it.
+    Paper,
+    /// Losses in both directions: motoring T_in = tau / (eta n_r), back-driving
+    /// T_in = eta_b tau / n_r, switched smoothly (`crate::model::powertrain`).
+    #[default]
+    PowerFlow,
+}
+
+/// A reducer catalog (`catalog/reducers-<name>.toml`), in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducerCatalog {
+    /// `scenario.reducer_catalog` as written: an embedded name or a path.
+    pub reference: String,
+    pub name: String,
+    pub source: String,
+    /// Hex SHA-256 of the catalog file's bytes.
+    pub hash: String,
+    pub reducers: Vec<CatalogReducer>,
+}
+
+/// One catalog reducer, in SI. Torques at the output, speeds and inertia at the input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CatalogReducer {
+    pub id: String,
+    pub brand: String,
+    pub model: String,
+    /// n_r
+    pub ratio: f64,
+    /// eta, forward (motoring), in (0, 1].
+    pub efficiency: f64,
+    /// eta_b, back-driving, in (0, 1]; eta when the catalog gives none.
+    pub backdrive_efficiency: f64,
+    /// kg m^2 at the input (motor) side, eq. (3).
+    pub input_inertia: f64,
+    /// N m: the continuous (rated) output torque.
+    pub rated_output_torque: f64,
+    /// N m: the momentary (peak) output torque, eq. (64).
+    pub peak_output_torque: f64,
+    /// rad/s at the input: the rated (continuous) input speed.
+    pub rated_input_speed: f64,
+    /// rad/s at the input, eq. (65).
+    pub max_input_speed: f64,
+    /// kg
+    pub mass: f64,
+    /// N m/rad; stored only.
+    pub torsional_stiffness: Option<f64>,
+    /// rad; stored only.
+    pub lost_motion: Option<f64>,
 }
 
 /// Where a mounted motor's body rides (eqs. 69-72).

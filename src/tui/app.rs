@@ -677,7 +677,7 @@ impl App {
     fn selected_target(&self) -> Option<Target> {
         let s = self.selection.as_ref()?;
         Some(Target {
-            design: Design::from_vector(&s.entry.x, self.n_joints()),
+            design: Design::decode(&s.entry.x, &self.loaded.scenario),
             id: s.entry.id,
             generation: s.generation,
         })

@@ -116,13 +116,12 @@ impl App {
             });
             return Vec::new();
         }
-        let n = self.n_joints();
         let mut entries = Vec::with_capacity(picked.len());
         for (e, labels) in picked {
             entries.push(CompareEntry {
                 id: crate::design::front::id_label(e.id),
                 label: labels.join(" "),
-                design: Design::from_vector(&e.x, n),
+                design: Design::decode(&e.x, &self.loaded.scenario),
                 objectives: e.objectives,
                 margins: Vec::new(),
                 request: self.next_request,

@@ -44,7 +44,7 @@ pub struct Pin {
 impl Pin {
     pub fn new(entry: &Entry, generation: usize, loaded: &Loaded) -> Self {
         let n = loaded.scenario.actuators.len();
-        let design = Design::from_vector(&entry.x, n);
+        let design = Design::decode(&entry.x, &loaded.scenario);
         let motors = design
             .motors
             .iter()

@@ -18,5 +18,6 @@ pub fn tuned(k1: f64, k2: f64) -> Design {
     Design {
         motors: vec![21, 21, 21],
         gains: vec![g; 3],
+        reducers: Vec::new(),
     }
 }

@@ -19,6 +19,11 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             name: s.name.clone(),
             description: s.description.clone(),
             catalog: s.catalog.clone(),
+            reducer_catalog: s.reducer_catalog.as_ref().map(|c| c.reference.clone()),
+            efficiency_model: Some(match s.efficiency_model {
+                EfficiencyModel::Paper => EfficiencyModelFile::Paper,
+                EfficiencyModel::PowerFlow => EfficiencyModelFile::PowerFlow,
+            }),
         },
         robot: robot_to_file(&s.robot),
         motor_body: MotorBodyFile {
@@ -30,7 +35,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
         actuators: s
             .actuators
             .iter()
-            .map(|a| actuator_to_file(a, &s.robot.coupling, &link_name))
+            .map(|a| actuator_to_file(a, s, &link_name))
             .collect(),
         task: task_to_file(&s.task),
         electrical: ElectricalFile {
@@ -148,10 +153,22 @@ fn link_to_file(l: &Link, parent: String) -> LinkFile {
 
 fn actuator_to_file(
     a: &Actuator,
-    coupling: &Coupling,
+    s: &Scenario,
     link_name: &dyn Fn(usize) -> String,
 ) -> ActuatorFile {
+    let coupling = &s.robot.coupling;
     let r = &a.reducer;
+    // with choices the catalog supplies all but the friction coefficients
+    let fixed = a.reducer_choices.is_empty();
+    let own = |x: f64| fixed.then_some(x);
+    let reducers = match &s.reducer_catalog {
+        Some(cat) => a
+            .reducer_choices
+            .iter()
+            .filter_map(|&i| cat.reducers.get(i).map(|r| r.id.clone()))
+            .collect(),
+        None => Vec::new(),
+    };
     ActuatorFile {
         name: a.name.clone(),
         coordinate: coupling
@@ -160,19 +177,20 @@ fn actuator_to_file(
             .cloned()
             .unwrap_or_default(),
         reducer: ReducerFile {
-            ratio: r.ratio,
-            efficiency: r.efficiency,
-            inertia_kg_m2: r.inertia,
+            ratio: own(r.ratio),
+            efficiency: own(r.efficiency),
+            inertia_kg_m2: own(r.inertia),
             viscous_friction_nm_s_per_rad: r.viscous_friction,
             motor_viscous_friction_nm_s_per_rad: r.motor_viscous_friction,
-            max_output_torque_nm: r.max_output_torque,
-            max_input_speed_rpm: r.max_input_speed / RAD_S_PER_RPM,
+            max_output_torque_nm: own(r.max_output_torque),
+            max_input_speed_rpm: own(r.max_input_speed / RAD_S_PER_RPM),
         },
         mount: MountFile {
             link: link_name(a.mount.link),
             position_m: a.mount.position,
             axis: a.mount.axis,
         },
+        reducers,
     }
 }
 

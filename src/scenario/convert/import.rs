@@ -2,7 +2,7 @@
 
 use std::f64::consts::SQRT_2;
 
-use super::{RAD_S_PER_RPM, WORLD};
+use super::WORLD;
 use crate::scenario::checker::Checker;
 use crate::scenario::file::*;
 use crate::scenario::ranges::{self as r, Plausible};
@@ -20,6 +20,7 @@ pub(crate) struct Provenance {
 pub(crate) fn scenario_from_file(
     f: &ScenarioFile,
     origin: Provenance,
+    reducer_catalog: Option<ReducerCatalog>,
     c: &mut Checker,
 ) -> Scenario {
     c.non_empty("scenario.name", &f.scenario.name);
@@ -33,7 +34,7 @@ pub(crate) fn scenario_from_file(
         source: origin.source,
         hash: origin.hash,
         catalog: f.scenario.catalog.clone(),
-        actuators: actuators(&f.actuators, &robot, c),
+        actuators: actuators(&f.actuators, &robot, reducer_catalog.as_ref(), c),
         motor_body: match f.motor_body.model {
             MotorBodyModel::Box => MotorBody::Box,
             MotorBodyModel::Cylinder => MotorBody::Cylinder,
@@ -45,6 +46,11 @@ pub(crate) fn scenario_from_file(
         simulation,
         plant: plant(&f.plant, &robot, c),
         robot,
+        reducer_catalog,
+        efficiency_model: match f.scenario.efficiency_model {
+            Some(EfficiencyModelFile::Paper) => EfficiencyModel::Paper,
+            None | Some(EfficiencyModelFile::PowerFlow) => EfficiencyModel::PowerFlow,
+        },
     }
 }
 
@@ -302,7 +308,12 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
 }
 
 /// One actuator per actuated coordinate, returned in the coordinates' order.
-fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actuator> {
+fn actuators(
+    files: &[ActuatorFile],
+    robot: &Robot,
+    reducer_catalog: Option<&ReducerCatalog>,
+    c: &mut Checker,
+) -> Vec<Actuator> {
     let actuated = &robot.coupling.actuated;
     let mut out: Vec<Actuator> = Vec::with_capacity(files.len());
     for (i, f) in files.iter().enumerate() {
@@ -316,15 +327,24 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
             expected,
             format!("\"{}\"", f.coordinate),
         );
+        let choices =
+            super::reducers::choices(&f.reducers, reducer_catalog, &format!("{key}.reducers"), c);
         out.push(Actuator {
             name: f.name.clone(),
             coordinate: coordinate.unwrap_or(0),
-            reducer: reducer(&f.reducer, &format!("{key}.reducer"), c),
+            reducer: super::reducers::actuator_reducer(
+                &f.reducer,
+                &format!("{key}.reducer"),
+                &choices,
+                reducer_catalog,
+                c,
+            ),
             mount: Mount {
                 link: link_ref(&robot.links, &format!("{key}.mount.link"), &f.mount.link, c),
                 position: length3(c, &format!("{key}.mount.position_m"), f.mount.position_m),
                 axis: c.unit_axis(&format!("{key}.mount.axis"), f.mount.axis),
             },
+            reducer_choices: choices,
         });
     }
     c.unique(
@@ -351,37 +371,6 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
     }
     out.sort_by_key(|a| a.coordinate);
     out
-}
-
-fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
-    let k = |name: &str| format!("{key}.{name}");
-    let ratio = c.positive(&k("ratio"), f.ratio, "(motor turns per output turn)");
-    let efficiency = c.between(&k("efficiency"), f.efficiency, 0.0, 1.0, true);
-    let inertia = c.non_negative(&k("inertia_kg_m2"), f.inertia_kg_m2, "kg m^2");
-    let friction = |name: &str, x: f64, c: &mut Checker| {
-        let x = c.non_negative(&k(name), x, "N m s/rad");
-        checked(c, &k(name), x, &r::VISCOUS_FRICTION)
-    };
-    let torque = c.positive(&k("max_output_torque_nm"), f.max_output_torque_nm, "N m");
-    let speed = c.positive(&k("max_input_speed_rpm"), f.max_input_speed_rpm, "rpm");
-    Reducer {
-        ratio: checked(c, &k("ratio"), ratio, &r::RATIO),
-        efficiency: checked(c, &k("efficiency"), efficiency, &r::EFFICIENCY),
-        inertia: checked(c, &k("inertia_kg_m2"), inertia, &r::REDUCER_INERTIA),
-        viscous_friction: friction(
-            "viscous_friction_nm_s_per_rad",
-            f.viscous_friction_nm_s_per_rad,
-            c,
-        ),
-        motor_viscous_friction: friction(
-            "motor_viscous_friction_nm_s_per_rad",
-            f.motor_viscous_friction_nm_s_per_rad,
-            c,
-        ),
-        max_output_torque: checked(c, &k("max_output_torque_nm"), torque, &r::REDUCER_TORQUE),
-        max_input_speed: checked(c, &k("max_input_speed_rpm"), speed, &r::REDUCER_SPEED)
-            * RAD_S_PER_RPM,
-    }
 }
 
 fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {

@@ -321,13 +321,17 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
 /// the catalog shares: `4150` for `abb-bsm100n-4150` when no other id ends so.
 fn short_motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    Design::from_vector(x, app.n_joints())
+    let design = Design::decode(x, &app.loaded.scenario);
+    let reducers = app.loaded.scenario.reducer_catalog.as_ref();
+    design
         .motors
         .iter()
-        .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
-        .map(|id| {
+        .enumerate()
+        .filter_map(|(k, &m)| motors.get(m).map(|m| (k, m.id.as_str())))
+        .map(|(k, id)| {
             let cuts = id.match_indices('-').map(|(i, _)| i + 1).rev();
-            cuts.map(|i| &id[i..])
+            let short = cuts
+                .map(|i| &id[i..])
                 .find(|tail| {
                     motors
                         .iter()
@@ -338,7 +342,15 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
                         .count()
                         == 1
                 })
-                .unwrap_or(id)
+                .unwrap_or(id);
+            // a chosen reducer shows as its ratio: `4150/121`
+            let chosen = design
+                .reducer(k)
+                .and_then(|i| reducers.and_then(|c| c.reducers.get(i)));
+            match chosen {
+                Some(r) => format!("{short}/{:.0}", r.ratio),
+                None => short.to_string(),
+            }
         })
         .collect::<Vec<_>>()
         .join(" ")
@@ -346,7 +358,7 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
 
 fn motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    Design::from_vector(x, app.n_joints())
+    Design::decode(x, &app.loaded.scenario)
         .motors
         .iter()
         .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
