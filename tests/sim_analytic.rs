@@ -39,6 +39,7 @@ fn drive(gains: JointGains) -> Drive {
         efficiency: 1.0,
         inertia: 5e-3,
         friction: 0.0,
+        power_flow: None,
     };
     Drive {
         motor: motor(),

@@ -60,6 +60,7 @@ fn drive(k: usize) -> Drive {
         efficiency: 1.0,
         inertia: 4e-4 * (1.0 + kf),
         friction: 1e-3 * (1.0 + kf),
+        power_flow: None,
     };
     Drive {
         // a salient motor, so the reluctance terms are exercised

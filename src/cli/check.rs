@@ -163,6 +163,23 @@ fn actuators(s: &Scenario) -> String {
             .get(a.mount.link)
             .map_or("?", |l| l.name.as_str());
         let r = &a.reducer;
+        if !a.reducer_choices.is_empty() {
+            let ratios: Vec<String> = s
+                .reducer_catalog
+                .iter()
+                .flat_map(|c| a.reducer_choices.iter().map(|&i| &c.reducers[i]))
+                .map(|r| format!("{}", Num(r.ratio)))
+                .collect();
+            let _ = writeln!(
+                out,
+                "  {:<4} {:<8} reducer chosen from {} (ratios {}) motor on {mount}",
+                a.name,
+                coordinate,
+                a.reducer_choices.len(),
+                ratios.join(" ")
+            );
+            continue;
+        }
         let _ = writeln!(
             out,
             "  {:<4} {:<8} ratio {:<6} efficiency {:<5} motor on {mount}",

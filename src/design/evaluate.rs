@@ -4,9 +4,9 @@
 use crate::design::constraints::{margins, total_violation, Margin};
 use crate::design::decision::Design;
 use crate::model::pmsm::Pmsm;
-use crate::model::powertrain::Powertrain;
+use crate::model::powertrain::{PowerFlow, Powertrain};
 use crate::model::{motor_inertial, solve_ik, ActuatedModel, ModelError};
-use crate::scenario::{Catalog, Inertial, Motor, Reducer, Robot, Scenario};
+use crate::scenario::{Catalog, EfficiencyModel, Inertial, Motor, Reducer, Robot, Scenario};
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::Metrics;
 use crate::sim::motion::Motion;
@@ -18,6 +18,13 @@ use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 /// (idle to busy machine) this bounds one run to some 5-20 s of wall time; a run that needs
 /// more ends as [`RunEnd::StepLimit`], "did not finish", with its objectives not available.
 const UNBUDGETED_STEPS: usize = 1_000_000;
+
+/// The power-flow reducer switches direction over this fraction of the motor's rated power
+/// (`PowerFlow::band`): 1 % is some 10-40 W on the paper's motors, against joint powers of
+/// hundreds of W, and a reversal of a joint at 1 rad/s^2 under 2 kN m crosses it in a few ms,
+/// some 10 current-loop time constants (tests/gear_powerflow.rs compares it with a band 100
+/// times smaller).
+pub const FLOW_BAND: f64 = 0.01;
 
 /// Inverse kinematics must land this close to P1 and P2, m.
 const IK_TOLERANCE: f64 = 1e-9;
@@ -117,6 +124,8 @@ pub struct Evaluator<'a> {
     pub budgeted: bool,
     /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
     plant: Option<Robot>,
+    /// The power-flow switching band as a fraction of the motor's rated power ([`FLOW_BAND`]).
+    pub flow_band: f64,
 }
 
 impl<'a> Evaluator<'a> {
@@ -140,6 +149,7 @@ impl<'a> Evaluator<'a> {
             goal: p2.qa,
             budgeted: false,
             plant,
+            flow_band: FLOW_BAND,
         })
     }
 
@@ -294,7 +304,10 @@ impl<'a> Evaluator<'a> {
                 Drive {
                     motor: Pmsm::from_motor(m),
                     gains: design.gains[k],
-                    plant: Powertrain::new(r, m, s.plant.friction_scale),
+                    plant: Powertrain {
+                        power_flow: self.power_flow(design, k, r, m),
+                        ..Powertrain::new(r, m, s.plant.friction_scale)
+                    },
                     nominal: Powertrain::new(r, m, 1.0),
                 }
             })
@@ -316,6 +329,25 @@ impl<'a> Evaluator<'a> {
             })
             .collect();
         Ok(ClosedLoop::new(plant, nominal, drives, motion, &scales))
+    }
+
+    /// The plant reducer's power-flow model when the scenario asks for it: the catalog's
+    /// back-driving efficiency (the forward one when it gives none, or for a fixed reducer).
+    fn power_flow(&self, design: &Design, k: usize, r: &Reducer, m: &Motor) -> Option<PowerFlow> {
+        let s = self.scenario;
+        if s.efficiency_model != EfficiencyModel::PowerFlow {
+            return None;
+        }
+        let backdrive = design
+            .reducer(k)
+            .and_then(|i| s.reducer_catalog.as_ref()?.reducers.get(i))
+            .map_or(r.efficiency, |c| c.backdrive_efficiency);
+        Some(PowerFlow {
+            ratio: r.ratio,
+            efficiency: r.efficiency,
+            backdrive_efficiency: backdrive,
+            band: self.flow_band * m.rated_power,
+        })
     }
 
     fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {

@@ -17,7 +17,7 @@ pub struct Figure {
 const F: [&str; 3] = [
     "f1 energy (W^2 s, log scale)",
     "f2 tracking error (rad^2 s)",
-    "f3 motor weight (kg)",
+    "f3 drive-train weight: motors + catalog reducers (kg)",
 ];
 
 /// Pairwise projections and a 3-D view of the front, S1, S2 and the knee marked, then the

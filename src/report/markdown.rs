@@ -67,7 +67,7 @@ fn front_section(p: &Parts) -> String {
               and S1, S2 and the knee are picked among all of them.\n\n";
     }
     s += &format!("{}\n", range_table(p.run));
-    s += "| design | member | motors | f1 energy (W^2 s) | f2 tracking (rad^2 s) | f3 weight (kg) | smallest margin |\n|---|---|---|---|---|---|---|\n";
+    s += "| design | member | motors | f1 energy (W^2 s) | f2 tracking (rad^2 s) | f3 drive-train weight (kg) | smallest margin |\n|---|---|---|---|---|---|---|\n";
     for (name, k) in [
         ("S1", p.picks.s1),
         ("S2", p.picks.s2),
@@ -93,7 +93,7 @@ fn range_table(run: &Run) -> String {
     for (k, name) in [
         "f1 energy (W^2 s)",
         "f2 tracking (rad^2 s)",
-        "f3 weight (kg)",
+        "f3 drive-train weight (kg)",
     ]
     .iter()
     .enumerate()

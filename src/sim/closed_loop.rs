@@ -203,9 +203,20 @@ struct Workspace {
     qref: Vec<f64>,
     dqref: Vec<f64>,
     ddqref: Vec<f64>,
-    /// The plant's H^{-1} at the last evaluation.
+    /// The plant's H^{-1} at the last evaluation (with the power-flow reducer: the inverse of
+    /// the linearized [`flow_solve`] matrix, which is what dqdd/dT_m is).
     h_inv: Vec<f64>,
     slopes: Slopes,
+    /// Power-flow reducer only ([`flow_solve`]): the plant's M_A and h_A, the Newton matrix,
+    /// dT_in/dtau and dT_in/dqdot per joint, tau_a, the residual, and H^-1 scaled for the slopes.
+    m_a_plant: Vec<f64>,
+    h_a_plant: Vec<f64>,
+    flow_a: Vec<f64>,
+    flow_dt: Vec<f64>,
+    flow_dw: Vec<f64>,
+    flow_tau: Vec<f64>,
+    flow_r: Vec<f64>,
+    scaled_inv: Vec<f64>,
 }
 
 impl Workspace {
@@ -222,6 +233,68 @@ impl Workspace {
             &mut self.bias_nom,
         ]
     }
+}
+
+/// Newton iterations of [`flow_solve`] before a step is refused; from the paper's qdd it
+/// takes 2-4.
+const FLOW_ITERATIONS: usize = 30;
+/// [`flow_solve`]'s residual, relative to the torques it balances (rounding leaves ~1e-15).
+const FLOW_TOLERANCE: f64 = 1e-12;
+
+/// The plant's qdd with the power-flow reducer: per joint
+/// T_m = J_eq n_r qdd + b_eq n_r qdot + T_in(tau_a, qdot) (eq. 2 with the reducer of
+/// [`crate::model::powertrain::PowerFlow`]) with tau_a = M_A qdd + h_A (eq. 12). T_in
+/// depends on the direction of the power, so on qdd itself: solved by Newton's method from
+/// `qdd` (the paper's solution). Leaves tau_a and T_in's derivatives in `ws`, and in
+/// `ws.h_inv` the inverse of the Newton matrix A = J_eq n_r + diag(dT_in/dtau) M_A at the
+/// solution, which is dqdd/dT_m. False when A is singular or Newton does not converge.
+fn flow_solve(
+    pt: &[Powertrain],
+    ws: &mut Workspace,
+    tm: &[f64],
+    w: &[f64],
+    qdd: &mut [f64],
+) -> bool {
+    let n = pt.len();
+    for _ in 0..FLOW_ITERATIONS {
+        // the largest residual relative to the torques it balances
+        let mut worst = 0.0_f64;
+        for i in 0..n {
+            let row = &ws.m_a_plant[i * n..(i + 1) * n];
+            let tau = row.iter().zip(&*qdd).map(|(m, a)| m * a).sum::<f64>() + ws.h_a_plant[i];
+            let p = &pt[i];
+            let (t_in, dt, dw) = match p.power_flow {
+                Some(f) => f.input_torque(tau, w[i]),
+                None => (p.load_factor() * tau, p.load_factor(), 0.0),
+            };
+            let (accel, viscous) = (p.inertia * p.ratio * qdd[i], p.viscous() * w[i]);
+            let r = tm[i] - accel - viscous - t_in;
+            let size = tm[i].abs() + accel.abs() + viscous.abs() + t_in.abs() + f64::MIN_POSITIVE;
+            ws.flow_tau[i] = tau;
+            ws.flow_dt[i] = dt;
+            ws.flow_dw[i] = dw;
+            ws.flow_r[i] = r;
+            worst = worst.max(r.abs() / size);
+            for k in 0..n {
+                ws.flow_a[i * n + k] = dt * row[k];
+            }
+            ws.flow_a[i * n + i] += p.inertia * p.ratio;
+        }
+        if !crate::sim::linalg::invert(&ws.flow_a, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
+            return false;
+        }
+        if worst <= FLOW_TOLERANCE {
+            return true;
+        }
+        if !worst.is_finite() {
+            return false;
+        }
+        for (i, a) in qdd.iter_mut().enumerate() {
+            let row = &ws.h_inv[i * n..(i + 1) * n];
+            *a += row.iter().zip(&ws.flow_r).map(|(h, r)| h * r).sum::<f64>();
+        }
+    }
+    false
 }
 
 /// How a model's motor-side H and bias are made, for the Jacobian's speed columns.
@@ -252,6 +325,8 @@ pub struct ClosedLoop<M: Mechanics> {
     scratch: Vec<f64>,
     /// Error-control magnitudes of the core states (see [`OdeSystem::scale`]).
     scales: Vec<f64>,
+    /// Whether any plant reducer follows the power-flow model ([`flow_solve`]).
+    power_flow: bool,
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
@@ -276,7 +351,15 @@ impl<M: Mechanics> ClosedLoop<M> {
             motor_side_form(&drives, |d| d.plant),
             motor_side_form(&drives, |d| d.nominal),
         ];
-        let shared = nominal.is_none() && drives.iter().all(|d| d.plant == d.nominal);
+        // the power-flow reducer is solved after H and bias (`flow_solve`): its forms match
+        let shared = nominal.is_none()
+            && drives.iter().all(|d| {
+                Powertrain {
+                    power_flow: None,
+                    ..d.plant
+                } == d.nominal
+            });
+        let power_flow = drives.iter().any(|d| d.plant.power_flow.is_some());
         let slopes = Slopes::new(forms, cyclic, shared);
         ClosedLoop {
             layout,
@@ -302,11 +385,20 @@ impl<M: Mechanics> ClosedLoop<M> {
                 ddqref: z(n),
                 h_inv: z(n * n),
                 slopes,
+                m_a_plant: z(n * n),
+                h_a_plant: z(n),
+                flow_a: z(n * n),
+                flow_dt: z(n),
+                flow_dw: z(n),
+                flow_tau: z(n),
+                flow_r: z(n),
+                scaled_inv: z(n * n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
             scratch: z(layout.dim()),
             sig: Signals::new(n),
+            power_flow,
         }
     }
 
@@ -371,7 +463,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         let mut x = vec![0.0; l.dim()];
         x[..l.n].copy_from_slice(&q);
         for (k, d) in self.drives.iter().enumerate() {
-            let iq = self.ws.bias_plant[k] / d.motor.torque_per_iq(0.0);
+            let iq = self.rest_load(k) / d.motor.torque_per_iq(0.0);
             x[l.iq(k)] = iq;
             // without integral action no current is steady; the integrator then starts empty
             if d.gains.ki_q != 0.0 {
@@ -451,15 +543,29 @@ impl<M: Mechanics> ClosedLoop<M> {
         );
         tm_ref
             .iter()
-            .zip(&self.ws.bias_plant)
-            .map(|(t, b)| t - b)
+            .enumerate()
+            .map(|(k, t)| t - self.rest_load(k))
             .collect()
+    }
+
+    /// The plant's motor-side load of joint k at rest (qdot = qdd = 0), right after
+    /// [`ClosedLoop::mechanics`] at rest: the bias, or with the power-flow reducer its input
+    /// torque at zero power.
+    fn rest_load(&self, k: usize) -> f64 {
+        match self.plant_pt[k].power_flow {
+            Some(f) => f.input_torque(self.ws.h_a_plant[k], 0.0).0,
+            None => self.ws.bias_plant[k],
+        }
     }
 
     /// Evaluates the mechanism for plant and controller, filling H and bias for both.
     fn mechanics(&mut self, q: &[f64], w: &[f64]) {
         let ws = &mut self.ws;
         self.plant.mass_and_bias(q, w, &mut ws.m_a, &mut ws.h_a);
+        if self.power_flow {
+            ws.m_a_plant.copy_from_slice(&ws.m_a);
+            ws.h_a_plant.copy_from_slice(&ws.h_a);
+        }
         motor_side(
             &self.plant_pt,
             &ws.m_a,
@@ -552,10 +658,19 @@ impl<M: Mechanics> ClosedLoop<M> {
                 .map(|((a, tm), b)| a * (tm - b))
                 .sum();
         }
+        // the paper's qdd is the power-flow solve's first guess
+        if self.power_flow && !flow_solve(&self.plant_pt, ws, &sig.tm, w, &mut sig.qdd) {
+            dx.fill(f64::NAN);
+            return false;
+        }
         for (k, d) in self.drives.iter().enumerate() {
             dx[l.q(k)] = w[k];
             dx[l.w(k)] = sig.qdd[k];
-            sig.tau[k] = d.plant.load_torque(sig.tm[k], w[k], sig.qdd[k]);
+            sig.tau[k] = if self.power_flow {
+                ws.flow_tau[k]
+            } else {
+                d.plant.load_torque(sig.tm[k], w[k], sig.qdd[k])
+            };
             let i_sq = x[l.iq(k)].powi(2) + x[l.id(k)].powi(2);
             dx[l.torque_sq(k)] = sig.tm[k] * sig.tm[k];
             dx[l.current_sq(k)] = i_sq;
@@ -665,14 +780,45 @@ impl<M: Mechanics> ClosedLoop<M> {
             let g = self.gains[k];
             *a = self.ws.ddqref[k] + g.k1 * self.sig.e[k] + g.k2 * self.sig.de[k];
         }
-        sl.combine(
-            w,
-            &self.ws.h_nom,
-            &self.ws.h_inv,
-            &self.sig.qdd,
-            &self.gains,
-        );
+        if self.power_flow {
+            self.flow_slopes(&mut sl, w);
+        } else {
+            sl.combine(
+                w,
+                &self.ws.h_nom,
+                &self.ws.h_inv,
+                &self.sig.qdd,
+                &self.gains,
+            );
+        }
         self.ws.slopes = sl;
+    }
+
+    /// The slopes with the power-flow reducer. The mechanism's slopes are of the paper's form
+    /// H = f M_A + .., b = f h_A + c qdot (f = 1/(n_r eta), as `mechanics` forms them), while
+    /// the plant solves T_m = J n_r qdd + c qdot + T_in(tau, qdot), tau = M_A qdd + h_A
+    /// ([`flow_solve`]). Differentiating that: dqdd/dx = -A^-1 (T_in,tau (dM_A/dx qdd +
+    /// dh_A/dx) + ..), so scaling H^-1 = A^-1 by T_in,tau / f per column turns the paper's
+    /// slopes into these; the speed columns then differ by the viscous term (not scaled) and
+    /// the smoothing's own dT_in/dqdot, added here.
+    fn flow_slopes(&mut self, sl: &mut Slopes, w: &[f64]) {
+        let n = self.layout.n;
+        let ws = &mut self.ws;
+        for i in 0..n {
+            for k in 0..n {
+                let f = self.plant_pt[k].load_factor();
+                ws.scaled_inv[i * n + k] = ws.h_inv[i * n + k] * ws.flow_dt[k] / f;
+            }
+        }
+        sl.combine(w, &ws.h_nom, &ws.scaled_inv, &self.sig.qdd, &self.gains);
+        for j in 0..n {
+            let p = &self.plant_pt[j];
+            let c = p.viscous();
+            let extra = ws.flow_dw[j] + c - ws.flow_dt[j] * c / p.load_factor();
+            for i in 0..n {
+                sl.accel_dw[i * n + j] -= ws.h_inv[i * n + j] * extra;
+            }
+        }
     }
 
     /// The Jacobian's entries as (row, col, value), each once. Reads H^-1 and
