@@ -20,11 +20,12 @@ use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 const UNBUDGETED_STEPS: usize = 1_000_000;
 
 /// The power-flow reducer switches direction over this fraction of the motor's rated power
-/// (`PowerFlow::band`): 1 % is some 10-40 W on the paper's motors, against joint powers of
-/// hundreds of W, and a reversal of a joint at 1 rad/s^2 under 2 kN m crosses it in a few ms,
-/// some 10 current-loop time constants (tests/gear_powerflow.rs compares it with a band 100
-/// times smaller).
-pub const FLOW_BAND: f64 = 0.01;
+/// (`PowerFlow::band`): 0.1-0.4 W on the paper's motors, against joint powers of hundreds of W.
+/// Measured on a moderate design of the paper's case (tests/gear_powerflow.rs): f1 moves by
+/// 2 % from a band of 1e-2 to one of 1e-6 (the reference integrator), by 0.03 % from 1e-4,
+/// and the fast integrator takes 69 steps at 1e-2 and 70 at 1e-4: the narrow band costs it
+/// nothing, as the Jacobian carries the switch's derivatives.
+pub const FLOW_BAND: f64 = 1e-4;
 
 /// Inverse kinematics must land this close to P1 and P2, m.
 const IK_TOLERANCE: f64 = 1e-9;
