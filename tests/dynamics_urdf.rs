@@ -593,6 +593,7 @@ fn nachi_actuators() -> Vec<Actuator> {
         coordinate: k,
         reducer,
         mount,
+        reducer_choices: Vec::new(),
     })
     .collect()
 }

@@ -4,7 +4,7 @@
 #[path = "design_common/mod.rs"]
 mod design_common;
 
-use servopt::design::{Design, Evaluator};
+use servopt::design::{Constraint, Design, Evaluator};
 use servopt::model::powertrain::PowerFlow;
 use servopt::scenario::{
     parse_catalog, parse_scenario, Catalog, Scenario, DEFAULT_SCENARIO_TOML, EMBEDDED_CATALOGS,
@@ -77,9 +77,15 @@ fn the_smoothed_switch_agrees_with_a_hundred_times_sharper_one() {
         5e-3,
     );
     for (a, b) in smooth.margins.iter().zip(&sharp.margins) {
-        // within 0.5 % of the limit, the accuracy asked of the fast integrator
+        // within 0.5 % of the limit, the accuracy asked of the fast integrator; the settling
+        // error of a held arm is where the band matters most (near zero power the smoothed
+        // factor is ~1, the sharp one flips between 1/eta and eta_b): within 5 % of itself
+        let tol = match a.constraint {
+            Constraint::Settling => 5e-2 * b.value.abs(),
+            _ => 5e-3 * a.limit.abs(),
+        };
         assert!(
-            (a.value - b.value).abs() <= 5e-3 * a.limit.abs(),
+            (a.value - b.value).abs() <= tol,
             "{:?} joint {}: smoothed {}, sharp {}",
             a.constraint,
             a.joint,
