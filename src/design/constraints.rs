@@ -1,7 +1,7 @@
 //! Feasibility as margins: (limit - value) / limit per constraint and joint, positive when
 //! met. Constraints (57)-(65) of the paper plus the settling band of Section V.
 
-use crate::scenario::{Motor, Scenario};
+use crate::scenario::{Motor, Reducer, Scenario};
 use crate::sim::metrics::JointMetrics;
 use serde::{Deserialize, Serialize};
 
@@ -107,13 +107,20 @@ pub struct Margin {
 pub const MARGIN_FLOOR: f64 = -1e6;
 
 /// Builds all margins of one run. The settling band is the run's (its worst window's,
-/// `crate::sim::metrics::Peaks`): fraction x that move's travel per joint.
-pub fn margins(joints: &[JointMetrics], motors: &[&Motor], scenario: &Scenario) -> Vec<Margin> {
+/// `crate::sim::metrics::Peaks`): fraction x that move's travel per joint. `reducers` are the
+/// design's reducers, one per joint (the fixed one or the chosen catalog reducer, whose peak
+/// output torque (64) and maximum input speed (65) they carry).
+pub fn margins(
+    joints: &[JointMetrics],
+    motors: &[&Motor],
+    reducers: &[Reducer],
+    scenario: &Scenario,
+) -> Vec<Margin> {
     let el = &scenario.electrical;
     let rpm = 60.0 / (2.0 * std::f64::consts::PI);
     let mut out = Vec::with_capacity(joints.len() * Constraint::ALL.len());
     for (k, (m, motor)) in joints.iter().zip(motors).enumerate() {
-        let red = &scenario.actuators[k].reducer;
+        let red = &reducers[k];
         for c in Constraint::ALL {
             let (value, limit) = match c {
                 Constraint::ContinuousTorque => (m.rms_torque, motor.rated_torque),

@@ -4,11 +4,13 @@
 use crate::design::constraints::{margins, total_violation, Margin};
 use crate::design::decision::Design;
 use crate::model::pmsm::Pmsm;
-use crate::model::powertrain::Powertrain;
+use crate::model::powertrain::{PowerFlow, Powertrain};
 use crate::model::{
     motor_inertial, solve_pose_ik, spatial::rpy_matrix, spatial::to_rows, ActuatedModel, ModelError,
 };
-use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario, Waypoint};
+use crate::scenario::{
+    Catalog, EfficiencyModel, Inertial, Motor, Reducer, Robot, Scenario, Waypoint,
+};
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::Metrics;
 use crate::sim::motion::{Cycle, CycleError};
@@ -20,6 +22,14 @@ use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 /// (idle to busy machine) this bounds one run to some 5-20 s of wall time; a run that needs
 /// more ends as [`RunEnd::StepLimit`], "did not finish", with its objectives not available.
 const UNBUDGETED_STEPS: usize = 1_000_000;
+
+/// The power-flow reducer switches direction over this fraction of the motor's rated power
+/// (`PowerFlow::band`): 0.1-0.4 W on the paper's motors, against joint powers of hundreds of W.
+/// Measured on a moderate design of the paper's case (tests/gear_powerflow.rs): f1 moves by
+/// 2 % from a band of 1e-2 to one of 1e-6 (the reference integrator), by 0.03 % from 1e-4,
+/// and the fast integrator takes 69 steps at 1e-2 and 70 at 1e-4: the narrow band costs it
+/// nothing, as the Jacobian carries the switch's derivatives.
+pub const FLOW_BAND: f64 = 1e-4;
 
 /// Inverse kinematics must land this close to every waypoint, m (and rad for an orientation).
 const IK_TOLERANCE: f64 = 1e-9;
@@ -43,6 +53,9 @@ pub enum DesignError {
     Arity { expected: usize, got: usize },
     #[error("design names catalog position {index}, but the catalog has {len} motors")]
     UnknownMotor { index: usize, len: usize },
+    /// A reducer that is not among the joint's `reducers` choices (or any on a fixed joint).
+    #[error("joint {joint}: design names reducer-catalog position {index}, which is not one of the joint's reducer choices")]
+    UnknownReducer { joint: usize, index: usize },
 }
 
 /// The three objectives of (80).
@@ -113,6 +126,8 @@ pub struct Evaluator<'a> {
     pub budgeted: bool,
     /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
     plant: Option<Robot>,
+    /// The power-flow switching band as a fraction of the motor's rated power ([`FLOW_BAND`]).
+    pub flow_band: f64,
 }
 
 impl<'a> Evaluator<'a> {
@@ -129,6 +144,7 @@ impl<'a> Evaluator<'a> {
             cycle,
             budgeted: false,
             plant,
+            flow_band: FLOW_BAND,
         })
     }
 
@@ -144,9 +160,10 @@ impl<'a> Evaluator<'a> {
         trace: Option<&mut Trace>,
     ) -> Result<Outcome, DesignError> {
         let motors = self.motors(design)?;
-        let mut cl = self.closed_loop(design, &motors)?;
+        let reducers = self.reducers(design)?;
+        let mut cl = self.closed_loop(design, &motors, &reducers)?;
         let settings = self.run_settings(mode, &motors);
-        let margins_of = |m: &Metrics| margins(&m.joints, &motors, self.scenario);
+        let margins_of = |m: &Metrics| margins(&m.joints, &motors, &reducers, self.scenario);
         let infeasible = |m: &Metrics| margins_of(m).iter().any(|m| m.margin < 0.0);
         let early = (self.budgeted && mode == Mode::Fast).then_some(EarlyStop {
             after: self.scenario.simulation.max_steps_infeasible,
@@ -158,7 +175,7 @@ impl<'a> Evaluator<'a> {
         let objectives = Objectives {
             energy: over_the_task(&r.end, r.metrics.energy),
             tracking: over_the_task(&r.end, r.metrics.tracking),
-            weight: design.weight(self.catalog),
+            weight: design.weight(self.catalog, self.scenario.reducer_catalog.as_ref()),
         };
         Ok(Outcome {
             objectives,
@@ -171,7 +188,11 @@ impl<'a> Evaluator<'a> {
     }
 
     fn motors(&self, design: &Design) -> Result<Vec<&'a Motor>, DesignError> {
-        if design.motors.len() != self.n_joints() || design.gains.len() != self.n_joints() {
+        let reducers_ok = design.reducers.is_empty() || design.reducers.len() == self.n_joints();
+        if design.motors.len() != self.n_joints()
+            || design.gains.len() != self.n_joints()
+            || !reducers_ok
+        {
             return Err(DesignError::Arity {
                 expected: self.n_joints(),
                 got: design.motors.len(),
@@ -190,10 +211,43 @@ impl<'a> Evaluator<'a> {
             .collect()
     }
 
-    /// The mounted-motor bodies of (69)-(72), one per actuator.
-    fn motor_bodies(&self, motors: &[&Motor]) -> Result<Vec<(usize, Inertial)>, DesignError> {
+    /// Each joint's reducer: the scenario's fixed one, or the chosen catalog reducer with the
+    /// scenario's friction coefficients.
+    pub fn reducers(&self, design: &Design) -> Result<Vec<Reducer>, DesignError> {
         let s = self.scenario;
         s.actuators
+            .iter()
+            .enumerate()
+            .map(|(k, a)| match design.reducer(k) {
+                None => Ok(a.reducer),
+                Some(i) => {
+                    let cat = s.reducer_catalog.as_ref();
+                    let entry = cat
+                        .filter(|_| a.reducer_choices.contains(&i))
+                        .and_then(|c| c.reducers.get(i))
+                        .ok_or(DesignError::UnknownReducer { joint: k, index: i })?;
+                    Ok(crate::scenario::convert::chosen_reducer(
+                        entry,
+                        a.reducer.viscous_friction,
+                        a.reducer.motor_viscous_friction,
+                    ))
+                }
+            })
+            .collect()
+    }
+
+    /// The mounted-motor bodies of (69)-(72), one per actuator, then the chosen catalog
+    /// reducers' masses. A reducer's housing is flanged to its motor on the link that carries
+    /// the motor (its output drives the joint): it rides on `mount.link` at the motor's mount
+    /// point, as a point mass, since reducer catalogs give no dimensions to spread it over.
+    fn motor_bodies(
+        &self,
+        motors: &[&Motor],
+        design: &Design,
+    ) -> Result<Vec<(usize, Inertial)>, DesignError> {
+        let s = self.scenario;
+        let mut bodies = s
+            .actuators
             .iter()
             .zip(motors)
             .enumerate()
@@ -201,16 +255,30 @@ impl<'a> Evaluator<'a> {
                 motor_inertial(m, &a.mount, s.motor_body)
                     .map_err(|error| DesignError::Model { joint: k, error })
             })
-            .collect()
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(cat) = &s.reducer_catalog {
+            for (k, a) in s.actuators.iter().enumerate() {
+                if let Some(r) = design.reducer(k).and_then(|i| cat.reducers.get(i)) {
+                    let body = Inertial {
+                        mass: r.mass,
+                        com: a.mount.position,
+                        inertia: [[0.0; 3]; 3],
+                    };
+                    bodies.push((a.mount.link, body));
+                }
+            }
+        }
+        Ok(bodies)
     }
 
     fn closed_loop(
         &self,
         design: &Design,
         motors: &[&Motor],
+        reducers: &[Reducer],
     ) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
         let s = self.scenario;
-        let bodies = self.motor_bodies(motors)?;
+        let bodies = self.motor_bodies(motors, design)?;
         let model =
             |robot: &Robot| ActuatedModel::new(robot, &bodies).map_err(DesignError::Mechanism);
         // The controller's model is the scenario's robot; the plant differs only by mismatch.
@@ -220,21 +288,24 @@ impl<'a> Evaluator<'a> {
         };
         let drives: Vec<Drive> = (0..self.n_joints())
             .map(|k| {
-                let (a, m) = (&s.actuators[k], motors[k]);
+                let (r, m) = (&reducers[k], motors[k]);
                 Drive {
                     motor: Pmsm::from_motor(m),
                     gains: design.gains[k],
-                    plant: Powertrain::new(a, m, s.plant.friction_scale),
-                    nominal: Powertrain::new(a, m, 1.0),
+                    plant: Powertrain {
+                        power_flow: self.power_flow(design, k, r, m),
+                        ..Powertrain::new(r, m, s.plant.friction_scale)
+                    },
+                    nominal: Powertrain::new(r, m, 1.0),
                 }
             })
             .collect();
         let scales: Vec<Scale> = motors
             .iter()
-            .zip(&s.actuators)
-            .map(|(m, a)| Scale {
+            .zip(reducers)
+            .map(|(m, r)| Scale {
                 current: s.electrical.current_to_amplitude * m.max_current,
-                speed: m.max_speed / a.reducer.ratio,
+                speed: m.max_speed / r.ratio,
                 voltage: s.electrical.max_voltage_per_bus * m.bus_voltage,
                 torque: m.max_torque,
                 duration: self.cycle.duration,
@@ -269,6 +340,25 @@ impl<'a> Evaluator<'a> {
             }));
         }
         Ok(out)
+    }
+
+    /// The plant reducer's power-flow model when the scenario asks for it: the catalog's
+    /// back-driving efficiency (the forward one when it gives none, or for a fixed reducer).
+    fn power_flow(&self, design: &Design, k: usize, r: &Reducer, m: &Motor) -> Option<PowerFlow> {
+        let s = self.scenario;
+        if s.efficiency_model != EfficiencyModel::PowerFlow {
+            return None;
+        }
+        let backdrive = design
+            .reducer(k)
+            .and_then(|i| s.reducer_catalog.as_ref()?.reducers.get(i))
+            .map_or(r.efficiency, |c| c.backdrive_efficiency);
+        Some(PowerFlow {
+            ratio: r.ratio,
+            efficiency: r.efficiency,
+            backdrive_efficiency: backdrive,
+            band: self.flow_band * m.rated_power,
+        })
     }
 
     fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {
