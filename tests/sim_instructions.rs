@@ -72,7 +72,11 @@ fn evaluate_a_front_budgeted() {
                     k2: num(format!("k2_{k}")),
                 })
                 .collect();
-            let d = Design { motors, gains };
+            let d = Design {
+                motors,
+                gains,
+                reducers: Vec::new(),
+            };
             ev.evaluate(&d, Mode::Fast, None).map_or(0, |o| o.steps)
         })
         .collect();
