@@ -509,7 +509,8 @@ fn the_engine_refuses_a_population_it_cannot_allocate() {
         threads: 1,
         ..Config::default()
     };
-    match Nsga2::new(&problem, config) {
+    let result = Nsga2::new(&problem, config);
+    match result {
         Err(MooError::Config(message)) => assert!(message.contains("too large"), "{message}"),
         Err(other) => panic!("unexpected error {other}"),
         Ok(_) => panic!("a population of usize::MAX was allocated"),
