@@ -91,7 +91,7 @@ fn search<'a>(
     args: &Args,
     loaded: &'a crate::scenario::Loaded,
     problem: &'a DesignProblem<'a>,
-    executor: Box<dyn Executor + 'a>,
+    executor: Box<dyn Executor + Send + 'a>,
     announce: bool,
 ) -> anyhow::Result<bool> {
     let scenario = &loaded.scenario;
@@ -281,7 +281,7 @@ mod on_cluster {
         let threads = engine_config(&loaded.scenario, overrides(args)).threads;
         let leader =
             Leader::start(cluster, &problem, threads, timeout).map_err(anyhow::Error::msg)?;
-        let result = search(args, &loaded, &problem, Box::new(&leader), true);
+        let result = search(args, &loaded, &problem, Box::new(leader.executor()), true);
         match result {
             // MPI cannot end cleanly without every rank: say why, then end the job
             Err(e) if leader.lost_a_rank() => {

@@ -152,7 +152,7 @@ pub struct Nsga2<'a, P: Problem + ?Sized> {
     config: Config,
     codec: Codec,
     /// Runs each generation's evaluations: [`Local`] threads unless the caller gave another.
-    executor: Box<dyn Executor + 'a>,
+    executor: Box<dyn Executor + Send + 'a>,
     rng: ChaCha8Rng,
     population: Vec<Individual>,
     /// Ranks and crowding of `population`, for the tournament and the report.
@@ -194,7 +194,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         problem: &'a P,
         config: Config,
         cancel: &AtomicBool,
-        executor: Box<dyn Executor + 'a>,
+        executor: Box<dyn Executor + Send + 'a>,
     ) -> Result<Option<Self>, MooError> {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut engine = Self::empty(problem, config, rng, executor)?;
@@ -249,7 +249,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         problem: &'a P,
         config: Config,
         checkpoint: Checkpoint,
-        executor: Box<dyn Executor + 'a>,
+        executor: Box<dyn Executor + Send + 'a>,
     ) -> Result<Self, MooError> {
         let rng = checkpoint.rng.restore()?;
         let mut engine = Self::empty(problem, config, rng, executor)?;
@@ -277,7 +277,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         problem: &'a P,
         config: Config,
         rng: ChaCha8Rng,
-        executor: Box<dyn Executor + 'a>,
+        executor: Box<dyn Executor + Send + 'a>,
     ) -> Result<Self, MooError> {
         if problem.n_objectives() == 0 {
             return Err(MooError::Problem("no objectives".into()));
