@@ -1,14 +1,15 @@
 //! Evaluating one design: mount its motors (69)-(72), build the closed loop (46)-(49),
 //! simulate the task and turn the run into objectives (76)-(78) and margins (57)-(65).
 
+use crate::design::cases::{self, CaseOutcome, CaseView};
 use crate::design::constraints::{margins, total_violation, Margin};
 use crate::design::decision::Design;
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::Powertrain;
 use crate::model::{motor_inertial, solve_ik, ActuatedModel, ModelError};
-use crate::scenario::{Catalog, Inertial, Motor, Robot, Scenario};
+use crate::scenario::{Catalog, EnergyObjective, Inertial, Motor, Robot, Scenario};
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
-use crate::sim::metrics::Metrics;
+use crate::sim::metrics::{Energy, Metrics};
 use crate::sim::motion::Motion;
 use crate::sim::trace::Trace;
 use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
@@ -74,6 +75,16 @@ pub struct Outcome {
     pub end: RunEnd,
     pub metrics: Metrics,
     pub steps: usize,
+    /// Per load case, in the scenario's order (`crate::design::cases`); empty in the outcome
+    /// of one case itself. `objectives` are their weighted sums, each margin the worst of
+    /// that margin over them, and `metrics` and `end` those of the governing case.
+    pub cases: Vec<CaseOutcome>,
+    /// Per margin, the case (index into `cases`) it is the worst in.
+    pub margin_cases: Vec<usize>,
+    /// The case with the smallest worst margin, whose `metrics` these are.
+    pub governing: usize,
+    /// Duty-weighted energy flows per cycle, J.
+    pub energy_j: Energy,
 }
 
 impl Outcome {
@@ -112,75 +123,160 @@ pub struct Evaluator<'a> {
     /// thousandth (`simulation.max_steps_infeasible`), while a user re-simulating one design
     /// wants its real margins.
     pub budgeted: bool,
+    /// The load cases, each with its motion and plant.
+    cases: Vec<PreparedCase>,
+}
+
+/// One load case ready to run: its scenario view, the IK of its task, its plant robot.
+struct PreparedCase {
+    view: CaseView,
+    start: Vec<f64>,
+    goal: Vec<f64>,
+    ik_residuals: [f64; 2],
     /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
     plant: Option<Robot>,
 }
 
-impl<'a> Evaluator<'a> {
-    pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
-        let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
+impl PreparedCase {
+    fn new(view: CaseView, bare: &mut ActuatedModel) -> Result<Self, DesignError> {
+        let scenario = &view.scenario;
         let t = &scenario.task;
-        let p1 = solve_ik(&mut bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE)
+        let p1 = solve_ik(bare, t.p1, &t.ik_seed_p1, IK_TOLERANCE)
             .map_err(|error| DesignError::Ik { point: "P1", error })?;
-        let p2 = solve_ik(&mut bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE)
+        let p2 = solve_ik(bare, t.p2, &t.ik_seed_p2, IK_TOLERANCE)
             .map_err(|error| DesignError::Ik { point: "P2", error })?;
         let plant = plant_robot(scenario);
         if let Some(robot) = &plant {
             // a scale the model cannot take must fail here, not in every evaluation
             ActuatedModel::new(robot, &[]).map_err(DesignError::Plant)?;
         }
-        Ok(Evaluator {
-            scenario,
-            catalog,
+        Ok(PreparedCase {
             ik_residuals: [p1.residual, p2.residual],
             start: p1.qa,
             goal: p2.qa,
-            budgeted: false,
             plant,
+            view,
         })
+    }
+}
+
+impl<'a> Evaluator<'a> {
+    pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
+        let mut bare = ActuatedModel::new(&scenario.robot, &[]).map_err(DesignError::Mechanism)?;
+        let cases = cases::views(scenario)
+            .into_iter()
+            .map(|view| PreparedCase::new(view, &mut bare))
+            .collect::<Result<Vec<_>, _>>()?;
+        let first = &cases[0];
+        Ok(Evaluator {
+            scenario,
+            catalog,
+            ik_residuals: first.ik_residuals,
+            start: first.start.clone(),
+            goal: first.goal.clone(),
+            budgeted: false,
+            cases,
+        })
+    }
+
+    /// The load cases' names and normalised weights, in order.
+    pub fn cases(&self) -> impl Iterator<Item = (&str, f64)> {
+        self.cases
+            .iter()
+            .map(|c| (c.view.name.as_str(), c.view.weight))
     }
 
     pub fn n_joints(&self) -> usize {
         self.scenario.actuators.len()
     }
 
-    /// Evaluates a design with the given integrator; `trace` records time series if given.
+    /// Evaluates a design with the given integrator over every load case; `trace` records
+    /// the first case's time series if given.
     pub fn evaluate(
         &self,
         design: &Design,
         mode: Mode,
         trace: Option<&mut Trace>,
     ) -> Result<Outcome, DesignError> {
+        match trace {
+            Some(tr) => self.evaluate_traced(design, mode, std::slice::from_mut(tr)),
+            None => self.evaluate_traced(design, mode, &mut []),
+        }
+    }
+
+    /// [`Evaluator::evaluate`] with time series of the first `traces.len()` cases.
+    /// In search mode (budgeted, fast) the cases stop at the first infeasible one.
+    pub fn evaluate_traced(
+        &self,
+        design: &Design,
+        mode: Mode,
+        traces: &mut [Trace],
+    ) -> Result<Outcome, DesignError> {
         let motors = self.motors(design)?;
-        let mut cl = self.closed_loop(design, &motors)?;
-        let settings = self.run_settings(mode, &motors);
-        let travel: Vec<f64> = self
+        let mut outcomes = Vec::with_capacity(self.cases.len());
+        for (i, case) in self.cases.iter().enumerate() {
+            let o = self.evaluate_case(case, design, &motors, mode, traces.get_mut(i))?;
+            let stop = self.budgeted && mode == Mode::Fast && !o.feasible();
+            outcomes.push(o);
+            if stop {
+                break;
+            }
+        }
+        let views: Vec<CaseView> = self.cases.iter().map(|c| c.view.clone()).collect();
+        Ok(cases::aggregate(
+            &views,
+            outcomes,
+            design.weight(self.catalog),
+        ))
+    }
+
+    /// One load case: the closed loop of its plant and motion, and its margins.
+    fn evaluate_case(
+        &self,
+        case: &PreparedCase,
+        design: &Design,
+        motors: &[&'a Motor],
+        mode: Mode,
+        trace: Option<&mut Trace>,
+    ) -> Result<Outcome, DesignError> {
+        let s = &case.view.scenario;
+        let mut cl = self.closed_loop(case, design, motors)?;
+        let settings = self.run_settings(s, mode, motors);
+        let travel: Vec<f64> = case
             .start
             .iter()
-            .zip(&self.goal)
+            .zip(&case.goal)
             .map(|(a, b)| (b - a).abs())
             .collect();
-        let margins_of = |m: &Metrics| margins(&m.joints, &motors, self.scenario, &travel);
+        let margins_of = |m: &Metrics| margins(&m.joints, motors, s, &travel);
         let infeasible = |m: &Metrics| margins_of(m).iter().any(|m| m.margin < 0.0);
         let early = (self.budgeted && mode == Mode::Fast).then_some(EarlyStop {
-            after: self.scenario.simulation.max_steps_infeasible,
+            after: s.simulation.max_steps_infeasible,
             infeasible: &infeasible,
         });
         let r = run(&mut cl, &settings, trace, early);
         let margins = margins_of(&r.metrics);
-        let completion = completion_margin(&r.end, self.scenario.task.final_time);
+        let completion = completion_margin(&r.end, s.task.final_time);
+        let energy = match s.optimizer.energy_objective {
+            EnergyObjective::Paper => r.metrics.energy,
+            EnergyObjective::Joules => r.metrics.energy_j.drawn,
+        };
         let objectives = Objectives {
-            energy: over_the_task(&r.end, r.metrics.energy),
+            energy: over_the_task(&r.end, energy),
             tracking: over_the_task(&r.end, r.metrics.tracking),
             weight: design.weight(self.catalog),
         };
         Ok(Outcome {
             objectives,
+            margin_cases: vec![0; margins.len()],
             margins,
             completion,
             end: r.end,
+            energy_j: r.metrics.energy_j,
             metrics: r.metrics,
             steps: r.steps,
+            cases: Vec::new(),
+            governing: 0,
         })
     }
 
@@ -220,15 +316,16 @@ impl<'a> Evaluator<'a> {
 
     fn closed_loop(
         &self,
+        case: &PreparedCase,
         design: &Design,
         motors: &[&Motor],
     ) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
-        let s = self.scenario;
+        let s = &case.view.scenario;
         let bodies = self.motor_bodies(motors)?;
         let model =
             |robot: &Robot| ActuatedModel::new(robot, &bodies).map_err(DesignError::Mechanism);
         // The controller's model is the scenario's robot; the plant differs only by mismatch.
-        let (plant, nominal) = match &self.plant {
+        let (plant, nominal) = match &case.plant {
             Some(robot) => (model(robot)?, Some(model(&s.robot)?)),
             None => (model(&s.robot)?, None),
         };
@@ -244,8 +341,8 @@ impl<'a> Evaluator<'a> {
             })
             .collect();
         let motion = Motion {
-            start: self.start.clone(),
-            goal: self.goal.clone(),
+            start: case.start.clone(),
+            goal: case.goal.clone(),
             kind: s.task.reference,
         };
         let scales: Vec<Scale> = motors
@@ -262,8 +359,7 @@ impl<'a> Evaluator<'a> {
         Ok(ClosedLoop::new(plant, nominal, drives, motion, &scales))
     }
 
-    fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {
-        let s = self.scenario;
+    fn run_settings(&self, s: &Scenario, mode: Mode, motors: &[&Motor]) -> RunSettings {
         let f = s.simulation.divergence_factor;
         RunSettings {
             mode,

@@ -1,5 +1,6 @@
 //! The design layer: decision vector, objectives, constraints and margins.
 
+pub mod cases;
 pub mod constraints;
 pub mod decision;
 pub mod evaluate;

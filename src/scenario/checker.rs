@@ -184,6 +184,19 @@ impl Checker {
         }
     }
 
+    /// Takes over the errors and warnings of `other`, a checker run on a table of the same
+    /// form found at another key path: `rekey` turns its keys into this file's.
+    pub fn absorb(&mut self, other: Checker, rekey: impl Fn(&str) -> String) {
+        let moved = |v: Vec<Pending>| {
+            v.into_iter().map(|p| Pending {
+                key: rekey(&p.key),
+                message: p.message,
+            })
+        };
+        self.pending.extend(moved(other.pending));
+        self.warnings.extend(moved(other.warnings));
+    }
+
     /// An inertia tensor about the centre of mass: finite, symmetric, positive semi-definite,
     /// and with principal moments obeying the triangle inequality (I_a + I_b >= I_c), which
     /// every physical mass distribution does.

@@ -5,6 +5,8 @@
 //! silently fall back to a default. These structs are only a transport: `scenario::convert`
 //! turns them into the SI types of `scenario::types` once, at load, and back for export.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file (`scenarios/*.toml`).
@@ -21,6 +23,12 @@ pub struct ScenarioFile {
     pub optimizer: OptimizerFile,
     pub simulation: SimulationFile,
     pub plant: PlantFile,
+    /// Named tasks for load cases (`[tasks.<name>]`, each of the form of `[task]`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub tasks: BTreeMap<String, TaskFile>,
+    /// Load cases (`[[cases]]`); absent: one case, "nominal", from `[task]` and `[plant]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cases: Vec<CaseFile>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -231,6 +239,9 @@ pub struct OptimizerFile {
     /// Absent: the first feasible front's ideal and nadir, frozen.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hypervolume_bounds: Option<HypervolumeBoundsFile>,
+    /// What the search minimises as f1; absent: "paper".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_objective: Option<EnergyObjectiveFile>,
 }
 
 /// `[lower, upper]` of each objective for the run's hypervolume; the reference point lies
@@ -324,4 +335,33 @@ pub struct MotorFile {
     pub resistance_ohm: f64,
     pub poles: u32,
     pub back_emf_v_per_krpm: f64,
+}
+
+/// `optimizer.energy_objective`: the paper's int P^2 dt, or the electrical energy drawn, J.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EnergyObjectiveFile {
+    Paper,
+    Joules,
+}
+
+/// One `[[cases]]` entry: a duty-weighted load case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    pub name: String,
+    /// Duty weight, > 0; the weights are normalised to sum 1.
+    pub weight: f64,
+    /// A `[tasks.<name>]` table; absent: `[task]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<String>,
+    /// Absent: `plant.payload_scale`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload_scale: Option<f64>,
+    /// Absent: `plant.friction_scale`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_scale: Option<f64>,
+    /// The DC bus as a fraction of each motor's rated bus voltage; absent: 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bus_voltage_scale: Option<f64>,
 }

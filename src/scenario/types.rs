@@ -27,6 +27,11 @@ pub struct Scenario {
     pub optimizer: OptimizerSettings,
     pub simulation: SimulationSettings,
     pub plant: PlantMismatch,
+    /// The named tasks of `[tasks.<name>]`, in name order (cases refer to them).
+    pub tasks: Vec<(String, Task)>,
+    /// The load cases as the file gives them; empty: the one case "nominal" from `task` and
+    /// `plant` (`crate::design::cases`).
+    pub cases: Vec<Case>,
 }
 
 /// The mechanism as a kinematic tree plus the linear coupling Psi of eqs. (7)-(10).
@@ -231,6 +236,8 @@ pub struct OptimizerSettings {
     pub seed: u64,
     /// `[lower, upper]` of f1 (W^2 s), f2 (rad^2 s) and f3 (kg) for the hypervolume, when set.
     pub hypervolume_bounds: Option<[[f64; 2]; 3]>,
+    /// What the search minimises as f1.
+    pub energy_objective: EnergyObjective,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -349,4 +356,30 @@ impl Robot {
     pub fn actuated_dof(&self) -> usize {
         self.coupling.actuated.len()
     }
+}
+
+/// `optimizer.energy_objective`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnergyObjective {
+    /// f1 = int P_M^T P_M dt, W^2 s, eq. (76).
+    #[default]
+    Paper,
+    /// f1 = the electrical energy drawn from the DC bus per cycle, J (regeneration not
+    /// credited: see docs/load-cases.md).
+    Joules,
+}
+
+/// One load case (`[[cases]]`): a task, plant changes, and its share of the duty.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    pub name: String,
+    /// Duty weight as written (> 0); `crate::design::cases` normalises the weights to sum 1.
+    pub weight: f64,
+    /// The `[tasks.<name>]` it runs; `None` for `[task]`.
+    pub task_name: Option<String>,
+    pub task: Task,
+    /// `[plant]` with this case's payload and friction scales.
+    pub plant: PlantMismatch,
+    /// Multiplies every motor's bus voltage (a sagging bus): V_N and V_max of (62)-(63).
+    pub bus_voltage_scale: f64,
 }

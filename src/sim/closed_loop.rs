@@ -139,9 +139,23 @@ impl Layout {
         9 * self.n + 1
     }
     pub fn dim(self) -> usize {
+        self.energy_quadratures() + ENERGY_QUADRATURES
+    }
+    /// States under step-size control: all but the energy quadratures, which ride along
+    /// without a say in the step (so that adding them left every trajectory as it was).
+    pub fn controlled(self) -> usize {
         9 * self.n + 2
     }
+    /// The first of the [`ENERGY_QUADRATURES`] per-run energy integrals, J: electrical
+    /// energy drawn from the DC bus, returned to it, copper loss, viscous friction loss,
+    /// reducer loss (in that order; see [`crate::sim::metrics::Energy`]).
+    pub fn energy_quadratures(self) -> usize {
+        self.controlled()
+    }
 }
+
+/// How many energy integrals ride at the end of the state (see [`Layout::energy_quadratures`]).
+pub const ENERGY_QUADRATURES: usize = 5;
 
 /// Algebraic signals at one evaluation point, per joint.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -563,6 +577,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         }
         dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
         dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
+        self.energy_rates(x, dx);
         let ok = dx.iter().all(|v| v.is_finite());
         if ok {
             self.last_t = t;
@@ -574,9 +589,41 @@ impl<M: Mechanics> ClosedLoop<M> {
     }
 }
 
+impl<M: Mechanics> ClosedLoop<M> {
+    /// The integrands of the energy quadratures, from the signals just computed. The drives
+    /// share one DC bus, as a robot cabinet's do: what one axis regenerates another may draw,
+    /// so "drawn" and "returned" split the sum of the drives' electrical powers
+    /// 1.5 (v_q i_q + v_d i_d) (amplitude-invariant dq, like (75)'s copper term).
+    /// Reducer loss is tau_a qdot_a (1/eta - 1): what the efficiency of (2) takes between the
+    /// motor side and the load. It is negative when the load drives the motor (tau_a qdot_a
+    /// < 0), where that model returns more than the load gives (docs/load-cases.md).
+    fn energy_rates(&self, x: &[f64], dx: &mut [f64]) {
+        let l = self.layout;
+        let sig = &self.sig;
+        let (mut bus, mut copper, mut friction, mut reducer) = (0.0, 0.0, 0.0, 0.0);
+        for (k, d) in self.drives.iter().enumerate() {
+            let (iq, id) = (x[l.iq(k)], x[l.id(k)]);
+            bus += 1.5 * (sig.vq[k] * iq + sig.vd[k] * id);
+            copper += 1.5 * d.motor.resistance * (iq * iq + id * id);
+            friction += d.plant.friction * sig.motor_speed[k] * sig.motor_speed[k];
+            reducer += sig.tau[k] * x[l.w(k)] * (1.0 / d.plant.efficiency - 1.0);
+        }
+        let e = l.energy_quadratures();
+        dx[e] = bus.max(0.0);
+        dx[e + 1] = (-bus).max(0.0);
+        dx[e + 2] = copper;
+        dx[e + 3] = friction;
+        dx[e + 4] = reducer;
+    }
+}
+
 impl<M: Mechanics> OdeSystem for ClosedLoop<M> {
     fn dim(&self) -> usize {
         self.layout.dim()
+    }
+
+    fn controlled_dim(&self) -> usize {
+        self.layout.controlled()
     }
 
     fn core_dim(&self) -> usize {
@@ -761,5 +808,15 @@ impl<M: Mechanics> ClosedLoop<M> {
         );
         emit(l.energy(), l.w(i), p2 * sig.tm[i] * d.plant.ratio);
         emit(l.tracking(), l.q(i), -2.0 * sig.e[i]);
+        // copper and friction losses; the bus and reducer integrands have kinks and are left
+        // to the stages (their quadratures are not error-controlled either)
+        let e = l.energy_quadratures();
+        emit(e + 2, l.iq(i), 3.0 * m.resistance * iq);
+        emit(e + 2, l.id(i), 3.0 * m.resistance * id);
+        emit(
+            e + 3,
+            l.w(i),
+            2.0 * d.plant.friction * d.plant.ratio * speed,
+        );
     }
 }

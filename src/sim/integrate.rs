@@ -15,6 +15,11 @@ pub trait OdeSystem {
     /// The magnitude that state `i` is measured against: the step's error on it must stay
     /// under rtol * (scale + |x_i|).
     fn scale(&self, i: usize) -> f64;
+    /// The states that step-size control measures: the first this many (the rest are
+    /// quadratures that only report).
+    fn controlled_dim(&self) -> usize {
+        self.dim()
+    }
 }
 
 /// A system that can also give (an approximation of) its Jacobian over the core states.
@@ -242,9 +247,9 @@ impl Integration {
     }
 }
 
-/// RMS over all states of err_i / (rtol (scale_i + max|x_i|)), Hairer-Norsett-Wanner I, II.4.
+/// RMS over the controlled states of err_i / (rtol (scale_i + max|x_i|)), Hairer-Norsett-Wanner I, II.4.
 fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol: f64) -> f64 {
-    let nc = sys.dim();
+    let nc = sys.controlled_dim();
     let mut sum = 0.0;
     for i in 0..nc {
         let sc = rtol * (sys.scale(i) + x[i].abs().max(x_new[i].abs()));

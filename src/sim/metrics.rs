@@ -101,6 +101,49 @@ pub struct Metrics {
     pub tracking: f64,
     /// Where the run ended (t_f unless it diverged).
     pub t_end: f64,
+    /// The run's energy flows, J.
+    pub energy_j: Energy,
+}
+
+/// Energy of one run, J, integrated over the run (all drives together).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energy {
+    /// Electrical energy the drives drew from the common DC bus: int max(sum P_el, 0) dt.
+    pub drawn: f64,
+    /// Electrical energy they returned to it (regeneration): int max(-sum P_el, 0) dt.
+    pub regenerated: f64,
+    /// int 1.5 R (i_q^2 + i_d^2) dt.
+    pub copper_loss: f64,
+    /// int b_eq omega_m^2 dt, the viscous terms of (4).
+    pub friction_loss: f64,
+    /// int tau_a qdot_a (1/eta - 1) dt; negative where the load back-drives a reducer of
+    /// efficiency < 1, which the efficiency of (2) does not model as a loss.
+    pub reducer_loss: f64,
+}
+
+impl Energy {
+    /// The five integrals at the end of a state vector.
+    pub fn from_state(x: &[f64], layout: Layout) -> Self {
+        let e = layout.energy_quadratures();
+        Energy {
+            drawn: x[e],
+            regenerated: x[e + 1],
+            copper_loss: x[e + 2],
+            friction_loss: x[e + 3],
+            reducer_loss: x[e + 4],
+        }
+    }
+
+    /// `self + w * other`, field by field (the duty-weighted sum over load cases).
+    pub fn add_scaled(&self, w: f64, other: &Energy) -> Energy {
+        Energy {
+            drawn: self.drawn + w * other.drawn,
+            regenerated: self.regenerated + w * other.regenerated,
+            copper_loss: self.copper_loss + w * other.copper_loss,
+            friction_loss: self.friction_loss + w * other.friction_loss,
+            reducer_loss: self.reducer_loss + w * other.reducer_loss,
+        }
+    }
 }
 
 impl Metrics {
@@ -133,6 +176,7 @@ impl Metrics {
             energy: x[layout.energy()],
             tracking: x[layout.tracking()],
             t_end,
+            energy_j: Energy::from_state(x, layout),
         }
     }
 }

@@ -54,6 +54,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
                     weight_kg: f3,
                 }
             }),
+            energy_objective: super::cases::energy_objective_to_file(s.optimizer.energy_objective),
         },
         simulation: SimulationFile {
             rtol: s.simulation.rtol,
@@ -72,6 +73,8 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             payload_scale: s.plant.payload_scale,
             friction_scale: s.plant.friction_scale,
         },
+        tasks: super::cases::tasks_to_file(s, task_to_file),
+        cases: super::cases::cases_to_file(s),
     }
 }
 

@@ -27,7 +27,7 @@ pub(crate) fn scenario_from_file(
     let robot = robot(&f.robot, c);
     let task = task(&f.task, robot.actuated_dof(), c);
     let simulation = simulation(&f.simulation, task.final_time, c);
-    Scenario {
+    let mut s = Scenario {
         name: f.scenario.name.clone(),
         description: f.scenario.description.clone(),
         source: origin.source,
@@ -45,7 +45,12 @@ pub(crate) fn scenario_from_file(
         simulation,
         plant: plant(&f.plant, &robot, c),
         robot,
-    }
+        tasks: Vec::new(),
+        cases: Vec::new(),
+    };
+    s.tasks = super::cases::tasks_from_file(&f.tasks, s.robot.actuated_dof(), c);
+    s.cases = super::cases::cases_from_file(&f.cases, &s, c);
+    s
 }
 
 fn link_names(links: &[Link]) -> Vec<&str> {
@@ -384,7 +389,7 @@ fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
     }
 }
 
-fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
+pub(super) fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
     let final_time = c.positive("task.final_time_s", f.final_time_s, "s");
     checked(c, "task.final_time_s", final_time, &r::TASK_TIME);
     let settling_time = c.positive("task.settling_time_s", f.settling_time_s, "s");
@@ -552,6 +557,7 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
         mutation_eta: index(c, "optimizer.mutation_eta", f.mutation_eta),
         seed: f.seed,
         hypervolume_bounds: f.hypervolume_bounds.map(|b| hypervolume_bounds(&b, c)),
+        energy_objective: super::cases::energy_objective(f.energy_objective),
     }
 }
 
@@ -655,7 +661,7 @@ fn index(c: &mut Checker, key: &str, x: f64) -> f64 {
     checked(c, key, x, &r::DISTRIBUTION_INDEX)
 }
 
-fn scale(c: &mut Checker, key: &str, x: f64) -> f64 {
+pub(super) fn scale(c: &mut Checker, key: &str, x: f64) -> f64 {
     let x = c.non_negative(key, x, "");
     checked(c, key, x, &r::PLANT_SCALE)
 }

@@ -5,6 +5,7 @@
 //! factor that turns I_N and I_max into dq amplitudes (eqs. 23, 60-61).
 //! Import validates as it converts; export is its inverse up to rounding.
 
+mod cases;
 mod catalog;
 mod export;
 mod import;

@@ -1,0 +1,201 @@
+//! Load cases: the scenario as each case sees it, prepared once, and how the outcomes of a
+//! design's cases combine into the one outcome the search ranks.
+//!
+//! Rules (docs/load-cases.md):
+//! - weights are normalised to sum 1, so f1 and f2 are duty-weighted means over the cases
+//!   (per cycle of the duty), and a one-case scenario keeps its objectives exactly;
+//! - f3 is the design's weight, the same in every case;
+//! - a design is feasible only if it is feasible in every case: each margin of the combined
+//!   outcome is the smallest of that margin over the cases, so the engine's constraint vector
+//!   has the length of one case's;
+//! - in search mode the cases run in file order and stop at the first infeasible one; the
+//!   cases not run leave f1 and f2 infinite (such a design ranks by its violation alone).
+
+use crate::design::evaluate::{Objectives, Outcome};
+use crate::scenario::{Case, Scenario};
+use crate::sim::metrics::Energy;
+use crate::sim::RunEnd;
+
+/// Name of the one case of a scenario without `[[cases]]`.
+pub const NOMINAL: &str = "nominal";
+
+/// One load case as the evaluator runs it.
+#[derive(Debug, Clone)]
+pub struct CaseView {
+    pub name: String,
+    /// Normalised: the weights of a scenario's cases sum to 1.
+    pub weight: f64,
+    /// The scenario with this case's task, plant scales and bus voltage in place of the
+    /// file's `[task]`, `[plant]` and electrical limits; its `cases` and `tasks` are empty.
+    pub scenario: Scenario,
+}
+
+/// The cases of `s`, in file order; one "nominal" case of weight 1 when it has none.
+pub fn views(s: &Scenario) -> Vec<CaseView> {
+    if s.cases.is_empty() {
+        return vec![CaseView {
+            name: NOMINAL.to_string(),
+            weight: 1.0,
+            scenario: bare(s),
+        }];
+    }
+    let total: f64 = s.cases.iter().map(|c| c.weight).sum();
+    s.cases
+        .iter()
+        .map(|c| CaseView {
+            name: c.name.clone(),
+            weight: c.weight / total,
+            scenario: view(s, c),
+        })
+        .collect()
+}
+
+fn bare(s: &Scenario) -> Scenario {
+    let mut v = s.clone();
+    v.cases.clear();
+    v.tasks.clear();
+    v
+}
+
+fn view(s: &Scenario, c: &Case) -> Scenario {
+    let mut v = bare(s);
+    v.task = c.task.clone();
+    v.plant = c.plant;
+    // V_N and V_max of (62)-(63) are fractions of the bus, and so is what the drive can apply
+    v.electrical.max_voltage_per_bus *= c.bus_voltage_scale;
+    v.electrical.continuous_voltage_per_bus *= c.bus_voltage_scale;
+    v
+}
+
+/// One case's outcome within a design's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseOutcome {
+    pub name: String,
+    /// Normalised weight.
+    pub weight: f64,
+    /// As one case alone would give it (its own `cases` empty).
+    pub outcome: Outcome,
+}
+
+/// Combines the outcomes of the cases run, in the order of `views` (fewer than `views` when
+/// the search stopped at an infeasible case). `weight` is f3.
+pub fn aggregate(views: &[CaseView], outcomes: Vec<Outcome>, weight: f64) -> Outcome {
+    let all_ran = outcomes.len() == views.len();
+    let weighted = |f: fn(&Objectives) -> f64| {
+        if !all_ran {
+            return f64::INFINITY;
+        }
+        views
+            .iter()
+            .zip(&outcomes)
+            .fold(0.0, |sum, (v, o)| sum + v.weight * f(&o.objectives))
+    };
+    let objectives = Objectives {
+        energy: weighted(|o| o.energy),
+        tracking: weighted(|o| o.tracking),
+        weight,
+    };
+    let energy_j = views
+        .iter()
+        .zip(&outcomes)
+        .fold(Energy::default(), |sum, (v, o)| {
+            sum.add_scaled(v.weight, &o.metrics.energy_j)
+        });
+    let (margins, margin_cases) = worst_margins(&outcomes);
+    let completion = outcomes
+        .iter()
+        .map(|o| o.completion)
+        .fold(0.0_f64, f64::min);
+    let end = outcomes
+        .iter()
+        .map(|o| o.end)
+        .find(|e| *e != RunEnd::Completed)
+        .unwrap_or(RunEnd::Completed);
+    let governing = governing_case(&outcomes);
+    let steps = outcomes.iter().map(|o| o.steps).sum();
+    let metrics = outcomes[governing].metrics.clone();
+    let cases = views
+        .iter()
+        .zip(outcomes)
+        .map(|(v, outcome)| CaseOutcome {
+            name: v.name.clone(),
+            weight: v.weight,
+            outcome,
+        })
+        .collect();
+    Outcome {
+        objectives,
+        margins,
+        completion,
+        end,
+        metrics,
+        steps,
+        cases,
+        margin_cases,
+        governing,
+        energy_j,
+    }
+}
+
+/// Per margin, the smallest over the cases (value and limit of that case), and which case it
+/// was (the first on a tie).
+fn worst_margins(outcomes: &[Outcome]) -> (Vec<crate::design::Margin>, Vec<usize>) {
+    let mut margins = outcomes[0].margins.clone();
+    let mut which = vec![0; margins.len()];
+    for (c, o) in outcomes.iter().enumerate().skip(1) {
+        for (i, m) in o.margins.iter().enumerate() {
+            if m.margin < margins[i].margin {
+                margins[i] = *m;
+                which[i] = c;
+            }
+        }
+    }
+    (margins, which)
+}
+
+/// The case with the smallest worst margin (the first on a tie): the one whose metrics the
+/// combined outcome shows.
+fn governing_case(outcomes: &[Outcome]) -> usize {
+    let mut best = 0;
+    for (c, o) in outcomes.iter().enumerate().skip(1) {
+        if o.worst_margin() < outcomes[best].worst_margin() {
+            best = c;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_are_normalised_and_absent_cases_are_one_nominal() {
+        let loaded = crate::scenario::load_default().unwrap();
+        let mut s = loaded.scenario;
+        let v = views(&s);
+        assert_eq!(v.len(), 1);
+        assert_eq!((v[0].name.as_str(), v[0].weight), (NOMINAL, 1.0));
+        assert_eq!(v[0].scenario.task, s.task);
+        let case = |name: &str, weight: f64, bus: f64| Case {
+            name: name.into(),
+            weight,
+            task_name: None,
+            task: s.task.clone(),
+            plant: s.plant,
+            bus_voltage_scale: bus,
+        };
+        s.cases = vec![case("a", 3.0, 1.0), case("b", 1.0, 0.5)];
+        let v = views(&s);
+        assert_eq!(
+            v.iter().map(|c| c.weight).collect::<Vec<_>>(),
+            vec![0.75, 0.25]
+        );
+        let el = |i: usize| v[i].scenario.electrical;
+        assert_eq!(el(1).max_voltage_per_bus, 0.5 * el(0).max_voltage_per_bus);
+        assert_eq!(
+            el(1).continuous_voltage_per_bus,
+            0.5 * el(0).continuous_voltage_per_bus
+        );
+    }
+}
