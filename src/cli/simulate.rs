@@ -11,7 +11,8 @@ use serde_json::json;
 use super::ScenarioArgs;
 use crate::design::file::load_member;
 use crate::design::{Design, Evaluator, Outcome};
-use crate::scenario::Catalog;
+use crate::scenario::{Catalog, EnergyObjective};
+use crate::sim::metrics::Energy;
 use crate::sim::trace::Trace;
 use crate::sim::{Mode, RunEnd};
 use crate::util::{check_new_output, same_file, write_atomic, Num};
@@ -34,7 +35,8 @@ pub struct Args {
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Write the time series to this CSV file.
+    /// Write the time series to this CSV file; with several load cases, one file per case,
+    /// FILE's stem followed by the case's name (out.csv: out.nominal.csv, out.max-payload.csv).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Replace the --csv file if it exists.
@@ -56,40 +58,45 @@ pub enum Integrator {
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let loaded = args.scenario.preflight(&Default::default())?;
     let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
-    if let Some(csv) = &args.csv {
-        refuse_input_as_output(csv, args)?;
-        check_new_output(csv, args.force)?;
-    }
     let loaded_design = load_member(&args.design, args.member.as_deref(), scenario, catalog)?;
     for warning in loaded_design.vet(args.strict)? {
         eprintln!("{warning}");
     }
     let design = loaded_design.design;
     let evaluator = Evaluator::new(scenario, catalog)?;
+    let case_names: Vec<&str> = evaluator.cases().map(|(name, _)| name).collect();
+    let csv_paths = args
+        .csv
+        .as_ref()
+        .map_or_else(Vec::new, |csv| case_csv_paths(csv, &case_names));
+    for csv in &csv_paths {
+        refuse_input_as_output(csv, args)?;
+        check_new_output(csv, args.force)?;
+    }
     let mode = match args.integrator {
         Integrator::Fast => Mode::Fast,
         Integrator::Reference => Mode::Reference,
     };
-    let mut trace = args
-        .csv
-        .as_ref()
-        .map(|_| Trace::new(evaluator.n_joints(), scenario.simulation.output_interval));
+    let mut traces: Vec<Trace> = csv_paths
+        .iter()
+        .map(|_| Trace::new(evaluator.n_joints(), scenario.simulation.output_interval))
+        .collect();
     // A ringing design under the reference integrator can take seconds: show that it works.
     let spinner = indicatif::ProgressBar::new_spinner().with_message("simulating");
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));
-    let outcome = evaluator.evaluate(&design, mode, trace.as_mut());
+    let outcome = evaluator.evaluate_traced(&design, mode, &mut traces);
     spinner.finish_and_clear();
     let outcome = outcome?;
-    if let (Some(path), Some(trace)) = (&args.csv, &trace) {
+    for (path, trace) in csv_paths.iter().zip(&traces) {
         write_atomic(path, trace_csv(trace)?.as_bytes())?;
     }
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&json_report(&design, catalog, &outcome))?
+            serde_json::to_string_pretty(&json_report(&design, catalog, &outcome, scenario.optimizer.energy_objective))?
         );
     } else {
-        print!("{}", text_report(&design, catalog, &outcome));
+        print!("{}", text_report(&design, catalog, &outcome, scenario.optimizer.energy_objective));
     }
     Ok(if outcome.feasible() {
         ExitCode::SUCCESS
@@ -115,10 +122,42 @@ fn refuse_input_as_output(csv: &Path, args: &Args) -> anyhow::Result<()> {
     }
 }
 
+/// Where `--csv FILE` writes each case's time series: FILE itself for one case; otherwise
+/// FILE's stem, the case's name (characters other than letters, digits, `-` and `_` as `_`)
+/// and FILE's extension.
+fn case_csv_paths(csv: &Path, cases: &[&str]) -> Vec<PathBuf> {
+    if cases.len() == 1 {
+        return vec![csv.to_path_buf()];
+    }
+    let stem = csv.file_stem().map_or_else(Default::default, |s| s.to_os_string());
+    let ext = csv.extension().map(|e| e.to_string_lossy().into_owned());
+    cases
+        .iter()
+        .map(|name| {
+            let safe: String = name
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect();
+            let mut file = stem.clone();
+            file.push(format!(".{safe}"));
+            if let Some(ext) = &ext {
+                file.push(format!(".{ext}"));
+            }
+            csv.with_file_name(file)
+        })
+        .collect()
+}
+
 /// Exit status of a run that completed but found the design infeasible.
 const INFEASIBLE: u8 = 3;
 
-fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
+fn text_report(design: &Design, catalog: &Catalog, o: &Outcome, f1: EnergyObjective) -> String {
     let mut s = String::new();
     for (k, &m) in design.motors.iter().enumerate() {
         let motor = &catalog.motors[m];
@@ -133,12 +172,20 @@ fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
         );
     }
     let ob = &o.objectives;
+    let f1_unit = match f1 {
+        EnergyObjective::Paper => "W^2 s",
+        EnergyObjective::Joules => "J (drawn)",
+    };
     s += &format!(
-        "f1 energy   {:.6e} W^2 s\nf2 tracking {:.6e} rad^2 s\nf3 weight   {:.3} kg\n",
+        "f1 energy   {:.6e} {f1_unit}\nf2 tracking {:.6e} rad^2 s\nf3 weight   {:.3} kg\n",
         ob.energy,
         ob.tracking,
         Num(ob.weight)
     );
+    s += &energy_text(&o.energy_j);
+    if o.cases.len() > 1 {
+        s += &cases_text(o);
+    }
     s += &format!(
         "run: {} ({} steps); {}\n\n",
         end_text(&o.end),
@@ -153,16 +200,54 @@ fn text_report(design: &Design, catalog: &Catalog, o: &Outcome) -> String {
         "{:<20} {:>5} {:>5} {:>14} {:>14} {:>10}\n",
         "constraint", "eq.", "joint", "value", "limit", "margin"
     );
-    for m in &o.margins {
+    for (i, m) in o.margins.iter().enumerate() {
         let flag = if m.margin < 0.0 { "  <- violated" } else { "" };
+        // with several cases, each margin is its worst case's, named after it
+        let case = match o.cases.get(o.margin_cases[i]) {
+            Some(c) if o.cases.len() > 1 => format!("  [{}]", c.name),
+            _ => String::new(),
+        };
         s += &format!(
-            "{:<20} {:>5} {:>5} {:>14} {:>14} {:>10.4}{flag}\n",
+            "{:<20} {:>5} {:>5} {:>14} {:>14} {:>10.4}{flag}{case}\n",
             m.constraint.key(),
             m.constraint.equation(),
             m.joint + 1,
             format!("{:.4} {}", Num(m.value), m.constraint.unit()),
             format!("{:.4}", Num(m.limit)),
             Num(m.margin)
+        );
+    }
+    s
+}
+
+fn energy_text(e: &Energy) -> String {
+    format!(
+        "energy      drawn {:.4} J, regenerated {:.4} J; losses: copper {:.4} J, friction {:.4} J, reducer {:.4} J\n",
+        Num(e.drawn),
+        Num(e.regenerated),
+        Num(e.copper_loss),
+        Num(e.friction_loss),
+        Num(e.reducer_loss)
+    )
+}
+
+/// One line per load case: its weight, objectives and verdict.
+fn cases_text(o: &Outcome) -> String {
+    let mut s = format!(
+        "\n{:<20} {:>7} {:>13} {:>13} {:>12} {:>10}\n",
+        "case", "weight", "f1", "f2", "drawn J", "worst"
+    );
+    for c in &o.cases {
+        let x = &c.outcome;
+        s += &format!(
+            "{:<20} {:>7.4} {:>13.6e} {:>13.6e} {:>12.4} {:>10.4}{}\n",
+            c.name,
+            Num(c.weight),
+            x.objectives.energy,
+            x.objectives.tracking,
+            Num(x.energy_j.drawn),
+            Num(x.worst_margin()),
+            if x.feasible() { "" } else { "  INFEASIBLE" }
         );
     }
     s
@@ -176,11 +261,48 @@ fn end_text(end: &RunEnd) -> String {
     }
 }
 
-fn json_report(design: &Design, catalog: &Catalog, o: &Outcome) -> serde_json::Value {
-    let margins: Vec<serde_json::Value> = o
-        .margins
+fn margins_json(o: &Outcome, name_cases: bool) -> Vec<serde_json::Value> {
+    o.margins
         .iter()
-        .map(|m| json!({"constraint": m.constraint.key(), "equation": m.constraint.equation(), "joint": m.joint + 1, "value": m.value, "limit": m.limit, "unit": m.constraint.unit(), "margin": m.margin}))
+        .zip(&o.margin_cases)
+        .map(|(m, &c)| {
+            let mut v = json!({"constraint": m.constraint.key(), "equation": m.constraint.equation(), "joint": m.joint + 1, "value": m.value, "limit": m.limit, "unit": m.constraint.unit(), "margin": m.margin});
+            if name_cases {
+                v["case"] = json!(o.cases[c].name);
+            }
+            v
+        })
+        .collect()
+}
+
+/// f1's key names its unit: `energy_w2_s` (the paper's), or `energy_j` under
+/// `optimizer.energy_objective = "joules"`.
+fn objectives_json(o: &Outcome, f1: EnergyObjective) -> serde_json::Value {
+    let key = match f1 {
+        EnergyObjective::Paper => "energy_w2_s",
+        EnergyObjective::Joules => "energy_j",
+    };
+    json!({key: o.objectives.energy, "tracking_rad2_s": o.objectives.tracking, "weight_kg": o.objectives.weight})
+}
+
+fn energy_json(e: &Energy) -> serde_json::Value {
+    json!({"drawn": e.drawn, "regenerated": e.regenerated, "copper_loss": e.copper_loss, "friction_loss": e.friction_loss, "reducer_loss": e.reducer_loss})
+}
+
+fn json_report(
+    design: &Design,
+    catalog: &Catalog,
+    o: &Outcome,
+    f1: EnergyObjective,
+) -> serde_json::Value {
+    let margins = margins_json(o, true);
+    let cases: Vec<serde_json::Value> = o
+        .cases
+        .iter()
+        .map(|c| {
+            let x = &c.outcome;
+            json!({"name": c.name, "weight": c.weight, "objectives": objectives_json(x, f1), "feasible": x.feasible(), "run": {"end": end_text(&x.end), "steps": x.steps}, "margins": margins_json(x, false), "energy_j": energy_json(&x.energy_j)})
+        })
         .collect();
     let ids: Vec<&str> = design
         .motors
@@ -189,11 +311,13 @@ fn json_report(design: &Design, catalog: &Catalog, o: &Outcome) -> serde_json::V
         .collect();
     json!({
         "motors": ids,
-        "objectives": {"energy_w2_s": o.objectives.energy, "tracking_rad2_s": o.objectives.tracking, "weight_kg": o.objectives.weight},
+        "objectives": objectives_json(o, f1),
         "feasible": o.feasible(),
         "violation": o.violation(),
         "run": {"end": end_text(&o.end), "steps": o.steps},
         "margins": margins,
+        "energy_j": energy_json(&o.energy_j),
+        "cases": cases,
     })
 }
 
