@@ -93,10 +93,23 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&json_report(&design, catalog, &outcome, scenario.optimizer.energy_objective))?
+            serde_json::to_string_pretty(&json_report(
+                &design,
+                catalog,
+                &outcome,
+                scenario.optimizer.energy_objective
+            ))?
         );
     } else {
-        print!("{}", text_report(&design, catalog, &outcome, scenario.optimizer.energy_objective));
+        print!(
+            "{}",
+            text_report(
+                &design,
+                catalog,
+                &outcome,
+                scenario.optimizer.energy_objective
+            )
+        );
     }
     Ok(if outcome.feasible() {
         ExitCode::SUCCESS
@@ -129,7 +142,9 @@ fn case_csv_paths(csv: &Path, cases: &[&str]) -> Vec<PathBuf> {
     if cases.len() == 1 {
         return vec![csv.to_path_buf()];
     }
-    let stem = csv.file_stem().map_or_else(Default::default, |s| s.to_os_string());
+    let stem = csv
+        .file_stem()
+        .map_or_else(Default::default, |s| s.to_os_string());
     let ext = csv.extension().map(|e| e.to_string_lossy().into_owned());
     cases
         .iter()
