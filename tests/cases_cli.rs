@@ -16,7 +16,6 @@ weight = 1.0
 bus_voltage_scale = 0.5
 "#;
 
-
 fn servopt(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_servopt"))
         .args(args)
@@ -28,8 +27,17 @@ fn simulate_json(scenario_text: &str, extra: &[&str]) -> (tempfile::TempDir, ser
     let dir = tempfile::tempdir().expect("temp dir");
     let scenario = dir.path().join("s.toml");
     std::fs::write(&scenario, scenario_text).expect("writes");
-    let design = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-xstar.design.toml");
-    let mut args = vec!["simulate", scenario.to_str().unwrap(), "--design", design, "--json"];
+    let design = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/paper-xstar.design.toml"
+    );
+    let mut args = vec![
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--design",
+        design,
+        "--json",
+    ];
     args.extend_from_slice(extra);
     let o = servopt(&args);
     let json = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
@@ -54,7 +62,13 @@ fn json_has_one_entry_per_case_with_its_margins() {
     let n = one["margins"].as_array().unwrap().len();
     for c in cases {
         assert_eq!(c["margins"].as_array().unwrap().len(), n);
-        for key in ["drawn", "regenerated", "copper_loss", "friction_loss", "reducer_loss"] {
+        for key in [
+            "drawn",
+            "regenerated",
+            "copper_loss",
+            "friction_loss",
+            "reducer_loss",
+        ] {
             assert!(c["energy_j"][key].is_f64(), "{key}");
         }
     }

@@ -79,7 +79,7 @@ pub struct CaseOutcome {
 
 /// Combines the outcomes of the cases run, in the order of `views` (fewer than `views` when
 /// the search stopped at an infeasible case). `weight` is f3.
-pub fn aggregate(views: &[CaseView], outcomes: Vec<Outcome>, weight: f64) -> Outcome {
+pub fn aggregate(views: &[&CaseView], outcomes: Vec<Outcome>, weight: f64) -> Outcome {
     let all_ran = outcomes.len() == views.len();
     let weighted = |f: fn(&Objectives) -> f64| {
         if !all_ran {

@@ -222,7 +222,7 @@ impl<'a> Evaluator<'a> {
                 break;
             }
         }
-        let views: Vec<CaseView> = self.cases.iter().map(|c| c.view.clone()).collect();
+        let views: Vec<&CaseView> = self.cases.iter().map(|c| &c.view).collect();
         Ok(cases::aggregate(
             &views,
             outcomes,
