@@ -16,6 +16,8 @@ pub struct Parts<'a> {
     pub detail: &'a Detail,
     pub front_figures: &'a [Figure],
     pub detail_figures: &'a [Figure],
+    /// The second load case on: its name and figures.
+    pub case_figures: &'a [(String, &'a [Figure])],
 }
 
 pub fn report(p: &Parts) -> String {
@@ -135,6 +137,43 @@ fn detail_section(p: &Parts) -> String {
     s += &figure_list(p.detail_figures);
     s += "### Margins\n\nA margin is (limit - value) / limit; negative means violated.\n\n";
     s += &margins_table(&d.outcome);
+    if d.outcome.cases.len() > 1 {
+        s += &cases_section(p);
+    }
+    s
+}
+
+/// Several load cases: one row each, and the time series of the second case on (the figures
+/// above are the first case's).
+fn cases_section(p: &Parts) -> String {
+    let o = &p.detail.outcome;
+    let mut s = format!(
+        "### Load cases\n\nf1 and f2 above are the duty-weighted sums over the cases, each \
+         margin the worst over them (case named in the last column). The time series above \
+         are those of case `{}`.\n\n",
+        o.cases[0].name
+    );
+    s += "| case | weight | f1 | f2 | drawn (J) | regenerated (J) | copper (J) | friction (J) | worst margin |\n|---|---|---|---|---|---|---|---|---|\n";
+    for c in &o.cases {
+        let (x, e) = (&c.outcome, &c.outcome.energy_j);
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            c.name,
+            num(c.weight),
+            num(x.objectives.energy),
+            num(x.objectives.tracking),
+            num(e.drawn),
+            num(e.regenerated),
+            num(e.copper_loss),
+            num(e.friction_loss),
+            worst(x.margins.iter().map(|m| m.margin))
+        );
+    }
+    s += "\n";
+    for (name, figs) in p.case_figures {
+        s += &format!("#### Case {name}\n\n");
+        s += &figure_list(figs);
+    }
     s
 }
 
@@ -194,6 +233,14 @@ fn outcome_text(o: &Outcome) -> String {
             "infeasible"
         },
         worst(o.margins.iter().map(|m| m.margin))
+    ) + &format!(
+        "Energy per cycle: {} J drawn from the DC bus, {} J returned to it; losses: copper {} J, \
+         friction {} J, reducer {} J (docs/load-cases.md).\n\n",
+        num(o.energy_j.drawn),
+        num(o.energy_j.regenerated),
+        num(o.energy_j.copper_loss),
+        num(o.energy_j.friction_loss),
+        num(o.energy_j.reducer_loss)
     )
 }
 
@@ -208,13 +255,20 @@ fn worst(margins: impl Iterator<Item = f64>) -> String {
 }
 
 pub fn margins_table(o: &Outcome) -> String {
-    let mut s = String::from(
-        "| constraint | eq. | joint | value | limit | margin |\n|---|---|---|---|---|---|\n",
-    );
-    for m in &o.margins {
+    let several = o.cases.len() > 1;
+    let mut s = String::from(if several {
+        "| constraint | eq. | joint | value | limit | margin | case |\n|---|---|---|---|---|---|---|\n"
+    } else {
+        "| constraint | eq. | joint | value | limit | margin |\n|---|---|---|---|---|---|\n"
+    });
+    for (i, m) in o.margins.iter().enumerate() {
         let flag = if m.margin < 0.0 { " (violated)" } else { "" };
+        let case = match o.cases.get(o.margin_cases[i]) {
+            Some(c) if several => format!(" {} |", c.name),
+            _ => String::new(),
+        };
         s += &format!(
-            "| {} | {} | {} | {} {} | {} {} | {:.4}{flag} |\n",
+            "| {} | {} | {} | {} {} | {} {} | {:.4}{flag} |{case}\n",
             m.constraint.key(),
             m.constraint.equation(),
             m.joint + 1,

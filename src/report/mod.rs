@@ -42,6 +42,16 @@ pub struct Detail {
     pub outcome: Outcome,
     pub trace: Trace,
     pub tcp: Vec<[f64; 3]>,
+    /// With several load cases, the time series of the second case on (`trace` and `tcp`
+    /// are the first case's).
+    pub other_cases: Vec<CaseDetail>,
+}
+
+/// One further load case's time series.
+pub struct CaseDetail {
+    pub name: String,
+    pub trace: Trace,
+    pub tcp: Vec<[f64; 3]>,
 }
 
 /// What `servopt report` was asked for.
@@ -71,6 +81,17 @@ pub fn write_report(scenario: &Scenario, catalog: &Catalog, req: &Request) -> Re
     let mut figs = figures::front_figures(&run, &picks)?;
     let front_count = figs.len();
     figs.extend(figures::trace_figures(&detail.trace, &detail.tcp)?);
+    let detail_count = figs.len() - front_count;
+    let mut case_figures = Vec::new();
+    for c in &detail.other_cases {
+        let own = figures::case_figures(&c.name, figures::trace_figures(&c.trace, &c.tcp)?);
+        case_figures.push((c.name.clone(), figs.len()..figs.len() + own.len()));
+        figs.extend(own);
+    }
+    let case_figures: Vec<(String, &[figures::Figure])> = case_figures
+        .into_iter()
+        .map(|(name, range)| (name, &figs[range]))
+        .collect();
     let text = markdown::report(&markdown::Parts {
         scenario,
         catalog,
@@ -78,7 +99,8 @@ pub fn write_report(scenario: &Scenario, catalog: &Catalog, req: &Request) -> Re
         picks: &picks,
         detail: &detail,
         front_figures: &figs[..front_count],
-        detail_figures: &figs[front_count..],
+        detail_figures: &figs[front_count..front_count + detail_count],
+        case_figures: &case_figures,
     });
     let mut files: Vec<(PathBuf, &str)> = figs
         .iter()
@@ -134,9 +156,24 @@ fn simulate(
         _ => Chosen::Knee(picks.knee),
     };
     let ev = Evaluator::new(scenario, catalog)?;
-    let mut trace = Trace::new(ev.n_joints(), scenario.simulation.output_interval);
-    let outcome = ev.evaluate(&loaded.design, Mode::Fast, Some(&mut trace))?;
+    let names: Vec<String> = ev.cases().map(|(name, _)| name.to_string()).collect();
+    let mut traces: Vec<Trace> = names
+        .iter()
+        .map(|_| Trace::new(ev.n_joints(), scenario.simulation.output_interval))
+        .collect();
+    let outcome = ev.evaluate_traced(&loaded.design, Mode::Fast, &mut traces)?;
+    let mut traces = traces.into_iter();
+    let trace = traces.next().unwrap_or_default();
     let tcp = tcp_path(scenario, &trace)?;
+    let other_cases = names
+        .into_iter()
+        .skip(1)
+        .zip(traces)
+        .map(|(name, trace)| {
+            let tcp = tcp_path(scenario, &trace)?;
+            Ok(CaseDetail { name, trace, tcp })
+        })
+        .collect::<Result<Vec<_>>>()?;
     Ok(Detail {
         chosen,
         file: loaded.file,
@@ -144,6 +181,7 @@ fn simulate(
         outcome,
         trace,
         tcp,
+        other_cases,
     })
 }
 

@@ -208,6 +208,9 @@ pub struct App {
     /// Where `~` in the export prompt points.
     pub home: Option<PathBuf>,
     pub(crate) next_request: u64,
+    /// Load case whose margins and signals the design view shows (index into the scenario's
+    /// cases; `c` cycles).
+    pub case: usize,
 }
 
 impl App {
@@ -250,6 +253,7 @@ impl App {
             browse: None,
             home: std::env::var_os("HOME").map(PathBuf::from),
             next_request: 0,
+            case: 0,
         }
     }
 
@@ -574,6 +578,9 @@ impl App {
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,
             KeyCode::Right | KeyCode::Char('l') => self.joint = (self.joint + 1) % n,
             KeyCode::Left | KeyCode::Char('h') => self.joint = (self.joint + n - 1) % n,
+            KeyCode::Char('c') => {
+                self.case = (self.case + 1) % self.loaded.scenario.cases.len().max(1)
+            }
             _ => {
                 // A signal key brings the signals pane into view (index 1 of DESIGN_PANES).
                 if self.signals.on_key(code) {

@@ -59,8 +59,11 @@ pub enum Event {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
     pub outcome: Outcome,
-    /// The run's signals, thinned for drawing.
+    /// The run's signals, thinned for drawing (of the first load case).
     pub trace: Trace,
+    /// With several load cases, each case on its own (its outcome and signals), in order;
+    /// empty with one.
+    pub cases: Vec<Simulation>,
 }
 
 /// What an export writes: a design, its id and the generation that found it.

@@ -242,16 +242,36 @@ fn wait_while_paused(paused: &AtomicBool, cancel: &AtomicBool) -> bool {
 /// Re-simulates a design with the optimizer's integrator, recording its signals.
 pub fn simulate(loaded: &Loaded, design: &Design) -> Result<Simulation, String> {
     let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog).map_err(|e| e.to_string())?;
-    let mut trace = Trace::new(
-        evaluator.n_joints(),
-        loaded.scenario.simulation.output_interval,
-    );
+    let mut traces: Vec<Trace> = evaluator
+        .cases()
+        .map(|_| {
+            Trace::new(
+                evaluator.n_joints(),
+                loaded.scenario.simulation.output_interval,
+            )
+        })
+        .collect();
     let outcome = evaluator
-        .evaluate(design, Mode::Fast, Some(&mut trace))
+        .evaluate_traced(design, Mode::Fast, &mut traces)
         .map_err(|e| e.to_string())?;
+    let cases = if traces.len() > 1 {
+        outcome
+            .cases
+            .iter()
+            .zip(&traces)
+            .map(|(c, t)| Simulation {
+                outcome: c.outcome.clone(),
+                trace: thin(t, PLOT_SAMPLES),
+                cases: Vec::new(),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(Simulation {
         outcome,
-        trace: thin(&trace, PLOT_SAMPLES),
+        trace: thin(&traces[0], PLOT_SAMPLES),
+        cases,
     })
 }
 

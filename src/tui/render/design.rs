@@ -221,6 +221,26 @@ fn progress(inspect: &Inspect) -> String {
     }
 }
 
+/// The simulation of the load case the view shows: with several cases, the selected one's
+/// (`c`); with one, the design's.
+fn shown<'a>(app: &App, sim: &'a Simulation) -> &'a Simulation {
+    match sim.cases.len() {
+        0 => sim,
+        n => &sim.cases[app.case.min(n - 1)],
+    }
+}
+
+/// " · case <name> (c: 2/3)" with several load cases, else nothing.
+fn case_label(app: &App, sim: &Simulation) -> String {
+    match sim.outcome.cases.len() {
+        0 | 1 => String::new(),
+        n => {
+            let k = app.case.min(n - 1);
+            format!("· case {} (c: {}/{n}) ", sim.outcome.cases[k].name, k + 1)
+        }
+    }
+}
+
 fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let block = pane(app, signals_title(app, area.width), focused(app, 1));
     let inner = block.inner(area);
@@ -232,6 +252,7 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         );
         return;
     };
+    let sim = shown(app, sim);
     match app.signals.content {
         Content::TorqueSpeed => {
             let motor = inspect
@@ -394,8 +415,11 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         );
         return;
     };
-    let o = &sim.outcome;
-    let mut title = vec![Span::raw(" Margins (limit - value) / limit · ")];
+    let cases = case_label(app, sim);
+    let o = &shown(app, sim).outcome;
+    let mut title = vec![Span::raw(format!(
+        " Margins (limit - value) / limit {cases}· "
+    ))];
     title.push(match o.end {
         RunEnd::Completed => Span::styled("completed ", style(app, Role::Good)),
         _ => Span::styled(format!("{} ", run_end(&o.end)), style(app, Role::Bad)),

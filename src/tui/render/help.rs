@@ -58,6 +58,7 @@ pub const KEYS: &[(&str, &str)] = &[
     ("click", "select the nearest design or the clicked row"),
     ("", "Design and compare views"),
     ("←→  h l", "previous / next joint's signals"),
+    ("c", "next load case (margins and signals), with several"),
     (
         "↑↓ j k  z",
         "select a plot, z: it full height (compare sheet: scroll)",
