@@ -772,6 +772,69 @@ impl<M: Mechanics> ClosedLoop<M> {
             emit(l.zq(i), l.iq(i), -1.0);
             emit(l.zd(i), l.id(i), -1.0);
         }
+        self.energy_entries(x, &mut emit);
+    }
+
+    /// The rows of the bus-energy and reducer-loss quadratures (`energy_rates`), over every
+    /// core state of every joint (emitted whatever their value, so the pattern is fixed).
+    /// Drawn and returned take the bus power's slope on their side of its kink.
+    fn energy_entries(&self, x: &[f64], emit: &mut impl FnMut(usize, usize, f64)) {
+        let l = self.layout;
+        let n = l.n;
+        let (sig, sl, h_inv) = (&self.sig, &self.ws.slopes, &self.ws.h_inv);
+        let e = l.energy_quadratures();
+        let bus: f64 = (0..n)
+            .map(|k| 1.5 * (sig.vq[k] * x[l.iq(k)] + sig.vd[k] * x[l.id(k)]))
+            .sum();
+        let (drawn, returned) = (f64::from(u8::from(bus > 0.0)), f64::from(u8::from(bus < 0.0)));
+        let mut both = |col: usize, d_bus: f64, d_reducer: f64| {
+            emit(e, col, drawn * d_bus);
+            emit(e + 1, col, -returned * d_bus);
+            emit(e + 4, col, d_reducer);
+        };
+        // per joint k: the reducer term c_k qdot_k tau_k, with d tau_k = n eta (dT_m - J n
+        // d qdd_k - b n d qdot_k) from `Powertrain::load_torque`
+        let coef = |k: usize| {
+            let p = self.drives[k].plant;
+            (1.0 / p.efficiency - 1.0) * x[l.w(k)] * p.ratio * p.efficiency
+        };
+        let torque_per_i = |j: usize| {
+            let m = self.drives[j].motor;
+            let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
+            (m.torque_per_iq(id), 1.5 * m.pole_pairs * (m.ld - m.lq) * iq)
+        };
+        for j in 0..n {
+            let d = &self.drives[j];
+            let g = d.gains;
+            let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
+            let c = |k: usize| 1.0 / self.drives[k].motor.torque_per_iq(0.0);
+            let (mut bus_q, mut bus_w, mut red_q, mut red_w) = (0.0, 0.0, 0.0, 0.0);
+            let (mut red_iq, mut red_id) = (0.0, 0.0);
+            let (tq_j, td_j) = torque_per_i(j);
+            for k in 0..n {
+                let dk = &self.drives[k];
+                let kp = dk.gains.kp_q;
+                let iqk = x[l.iq(k)];
+                bus_q += 1.5 * iqk * kp * c(k) * sl.torque_ref_dq[k * n + j];
+                bus_w += 1.5 * iqk * kp * c(k) * sl.torque_ref_dw[k * n + j];
+                let jn = dk.plant.inertia * dk.plant.ratio;
+                red_q -= coef(k) * jn * sl.accel_dq[k * n + j];
+                red_w -= coef(k) * jn * sl.accel_dw[k * n + j];
+                red_iq -= coef(k) * jn * h_inv[k * n + j] * tq_j;
+                red_id -= coef(k) * jn * h_inv[k * n + j] * td_j;
+            }
+            let p = d.plant;
+            let tau_j = sig.tau[j];
+            red_w += (1.0 / p.efficiency - 1.0) * tau_j - coef(j) * p.friction * p.ratio;
+            red_iq += coef(j) * tq_j;
+            red_id += coef(j) * td_j;
+            both(l.q(j), bus_q, red_q);
+            both(l.w(j), bus_w, red_w);
+            both(l.iq(j), 1.5 * (sig.vq[j] - g.kp_q * iq), red_iq);
+            both(l.id(j), 1.5 * (sig.vd[j] - g.kp_d * id), red_id);
+            both(l.zq(j), 1.5 * g.ki_q * iq, 0.0);
+            both(l.zd(j), 1.5 * g.ki_d * id, 0.0);
+        }
     }
 
     /// How the integrands of joint i's quadratures move with its own states (the rows the
@@ -808,8 +871,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         );
         emit(l.energy(), l.w(i), p2 * sig.tm[i] * d.plant.ratio);
         emit(l.tracking(), l.q(i), -2.0 * sig.e[i]);
-        // copper and friction losses; the bus and reducer integrands have kinks and are left
-        // to the stages (their quadratures are not error-controlled either)
+        // copper and friction losses (the bus and reducer rows: `energy_entries`)
         let e = l.energy_quadratures();
         emit(e + 2, l.iq(i), 3.0 * m.resistance * iq);
         emit(e + 2, l.id(i), 3.0 * m.resistance * id);
