@@ -786,7 +786,10 @@ impl<M: Mechanics> ClosedLoop<M> {
         let bus: f64 = (0..n)
             .map(|k| 1.5 * (sig.vq[k] * x[l.iq(k)] + sig.vd[k] * x[l.id(k)]))
             .sum();
-        let (drawn, returned) = (f64::from(u8::from(bus > 0.0)), f64::from(u8::from(bus < 0.0)));
+        let (drawn, returned) = (
+            f64::from(u8::from(bus > 0.0)),
+            f64::from(u8::from(bus < 0.0)),
+        );
         let mut both = |col: usize, d_bus: f64, d_reducer: f64| {
             emit(e, col, drawn * d_bus);
             emit(e + 1, col, -returned * d_bus);
