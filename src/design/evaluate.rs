@@ -1,6 +1,7 @@
 //! Evaluating one design: mount its motors (69)-(72), build the closed loop (46)-(49),
 //! simulate the task and turn the run into objectives (76)-(78) and margins (57)-(65).
 
+use crate::design::cases::{self, CaseOutcome, CaseView};
 use crate::design::constraints::{margins, total_violation, Margin};
 use crate::design::decision::Design;
 use crate::model::pmsm::Pmsm;
@@ -9,10 +10,11 @@ use crate::model::{
     motor_inertial, solve_pose_ik, spatial::rpy_matrix, spatial::to_rows, ActuatedModel, ModelError,
 };
 use crate::scenario::{
-    Catalog, EfficiencyModel, Inertial, Motor, Reducer, Robot, Scenario, Waypoint,
+    Catalog, EfficiencyModel, EnergyObjective, Inertial, Motor, Reducer, Robot, Scenario,
+    Waypoint,
 };
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
-use crate::sim::metrics::Metrics;
+use crate::sim::metrics::{Energy, Metrics};
 use crate::sim::motion::{Cycle, CycleError};
 use crate::sim::trace::Trace;
 use crate::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
@@ -87,6 +89,16 @@ pub struct Outcome {
     pub end: RunEnd,
     pub metrics: Metrics,
     pub steps: usize,
+    /// Per load case, in the scenario's order (`crate::design::cases`); empty in the outcome
+    /// of one case itself. `objectives` are their weighted sums, each margin the worst of
+    /// that margin over them, and `metrics` and `end` those of the governing case.
+    pub cases: Vec<CaseOutcome>,
+    /// Per margin, the case (index into `cases`) it is the worst in.
+    pub margin_cases: Vec<usize>,
+    /// The case with the smallest worst margin, whose `metrics` these are.
+    pub governing: usize,
+    /// Duty-weighted energy flows per cycle, J.
+    pub energy_j: Energy,
 }
 
 impl Outcome {
@@ -111,79 +123,162 @@ impl Outcome {
     }
 }
 
-/// A scenario and catalog prepared for many evaluations: the task's cycle resolved (inverse
-/// kinematics of every waypoint, every time) once.
+/// A scenario and catalog prepared for many evaluations: every load case's cycle resolved
+/// (inverse kinematics of every waypoint, every time) once.
 pub struct Evaluator<'a> {
     pub scenario: &'a Scenario,
     pub catalog: &'a Catalog,
-    /// The task in joint space.
-    pub cycle: Cycle,
     /// Whether fast-mode runs keep the search's step budgets; otherwise every design runs to
     /// the end. The search sets it: there a design that rings for the whole task is not worth
     /// its 10^4 steps (`simulation.max_steps`), nor one already known to be infeasible its
     /// thousandth (`simulation.max_steps_infeasible`), while a user re-simulating one design
     /// wants its real margins.
     pub budgeted: bool,
-    /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
-    plant: Option<Robot>,
     /// The power-flow switching band as a fraction of the motor's rated power ([`FLOW_BAND`]).
     pub flow_band: f64,
+    /// The load cases, each with its cycle and plant.
+    cases: Vec<PreparedCase>,
 }
 
-impl<'a> Evaluator<'a> {
-    pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
+/// One load case ready to run: its scenario view, its task in joint space, its plant robot.
+struct PreparedCase {
+    view: CaseView,
+    cycle: Cycle,
+    /// The robot as the plant has it, when it differs from the controller's (payload mismatch).
+    plant: Option<Robot>,
+}
+
+impl PreparedCase {
+    fn new(view: CaseView) -> Result<Self, DesignError> {
+        let scenario = &view.scenario;
         let cycle = resolve_cycle(scenario)?;
         let plant = plant_robot(scenario);
         if let Some(robot) = &plant {
             // a scale the model cannot take must fail here, not in every evaluation
             ActuatedModel::new(robot, &[]).map_err(DesignError::Plant)?;
         }
+        Ok(PreparedCase { view, cycle, plant })
+    }
+}
+
+impl<'a> Evaluator<'a> {
+    pub fn new(scenario: &'a Scenario, catalog: &'a Catalog) -> Result<Self, DesignError> {
+        let cases = cases::views(scenario)
+            .into_iter()
+            .map(PreparedCase::new)
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Evaluator {
             scenario,
             catalog,
-            cycle,
             budgeted: false,
-            plant,
             flow_band: FLOW_BAND,
+            cases,
         })
+    }
+
+    /// The load cases' names and normalised weights, in order.
+    pub fn cases(&self) -> impl Iterator<Item = (&str, f64)> {
+        self.cases
+            .iter()
+            .map(|c| (c.view.name.as_str(), c.view.weight))
+    }
+
+    /// The first load case's task in joint space (the scenario's `[task]` when it has no
+    /// `[[cases]]`).
+    pub fn cycle(&self) -> &Cycle {
+        &self.cases[0].cycle
+    }
+
+    /// The longest simulated time of any load case, s.
+    pub fn longest_duration(&self) -> f64 {
+        self.cases.iter().map(|c| c.cycle.duration).fold(0.0, f64::max)
     }
 
     pub fn n_joints(&self) -> usize {
         self.scenario.actuators.len()
     }
 
-    /// Evaluates a design with the given integrator; `trace` records time series if given.
+    /// Evaluates a design with the given integrator over every load case; `trace` records
+    /// the first case's time series if given.
     pub fn evaluate(
         &self,
         design: &Design,
         mode: Mode,
         trace: Option<&mut Trace>,
     ) -> Result<Outcome, DesignError> {
+        match trace {
+            Some(tr) => self.evaluate_traced(design, mode, std::slice::from_mut(tr)),
+            None => self.evaluate_traced(design, mode, &mut []),
+        }
+    }
+
+    /// [`Evaluator::evaluate`] with time series of the first `traces.len()` cases.
+    /// In search mode (budgeted, fast) the cases stop at the first infeasible one.
+    pub fn evaluate_traced(
+        &self,
+        design: &Design,
+        mode: Mode,
+        traces: &mut [Trace],
+    ) -> Result<Outcome, DesignError> {
         let motors = self.motors(design)?;
         let reducers = self.reducers(design)?;
-        let mut cl = self.closed_loop(design, &motors, &reducers)?;
-        let settings = self.run_settings(mode, &motors);
-        let margins_of = |m: &Metrics| margins(&m.joints, &motors, &reducers, self.scenario);
+        let mut outcomes = Vec::with_capacity(self.cases.len());
+        for (i, case) in self.cases.iter().enumerate() {
+            let o =
+                self.evaluate_case(case, design, &motors, &reducers, mode, traces.get_mut(i))?;
+            let stop = self.budgeted && mode == Mode::Fast && !o.feasible();
+            outcomes.push(o);
+            if stop {
+                break;
+            }
+        }
+        let views: Vec<&CaseView> = self.cases.iter().map(|c| &c.view).collect();
+        let weight = design.weight(self.catalog, self.scenario.reducer_catalog.as_ref());
+        Ok(cases::aggregate(&views, outcomes, weight))
+    }
+
+    /// One load case: the closed loop of its plant and motion, and its margins.
+    fn evaluate_case(
+        &self,
+        case: &PreparedCase,
+        design: &Design,
+        motors: &[&'a Motor],
+        reducers: &[Reducer],
+        mode: Mode,
+        trace: Option<&mut Trace>,
+    ) -> Result<Outcome, DesignError> {
+        let s = &case.view.scenario;
+        let mut cl = self.closed_loop(case, design, motors, reducers)?;
+        let settings = self.run_settings(s, &case.cycle, mode, motors);
+        let margins_of = |m: &Metrics| margins(&m.joints, motors, reducers, s);
         let infeasible = |m: &Metrics| margins_of(m).iter().any(|m| m.margin < 0.0);
         let early = (self.budgeted && mode == Mode::Fast).then_some(EarlyStop {
-            after: self.scenario.simulation.max_steps_infeasible,
+            after: s.simulation.max_steps_infeasible,
             infeasible: &infeasible,
         });
         let r = run(&mut cl, &settings, trace, early);
         let margins = margins_of(&r.metrics);
-        let completion = completion_margin(&r.end, self.cycle.duration);
+        let completion = completion_margin(&r.end, case.cycle.duration);
+        let energy = match s.optimizer.energy_objective {
+            EnergyObjective::Paper => r.metrics.energy,
+            EnergyObjective::Joules => r.metrics.energy_j.drawn,
+        };
         let objectives = Objectives {
-            energy: over_the_task(&r.end, r.metrics.energy),
+            energy: over_the_task(&r.end, energy),
             tracking: over_the_task(&r.end, r.metrics.tracking),
             weight: design.weight(self.catalog, self.scenario.reducer_catalog.as_ref()),
         };
         Ok(Outcome {
             objectives,
+            margin_cases: vec![0; margins.len()],
             margins,
             completion,
             end: r.end,
+            energy_j: r.metrics.energy_j,
             metrics: r.metrics,
             steps: r.steps,
+            cases: Vec::new(),
+            governing: 0,
         })
     }
 
@@ -273,16 +368,17 @@ impl<'a> Evaluator<'a> {
 
     fn closed_loop(
         &self,
+        case: &PreparedCase,
         design: &Design,
         motors: &[&Motor],
         reducers: &[Reducer],
     ) -> Result<ClosedLoop<ActuatedModel>, DesignError> {
-        let s = self.scenario;
+        let s = &case.view.scenario;
         let bodies = self.motor_bodies(motors, design)?;
         let model =
             |robot: &Robot| ActuatedModel::new(robot, &bodies).map_err(DesignError::Mechanism);
         // The controller's model is the scenario's robot; the plant differs only by mismatch.
-        let (plant, nominal) = match &self.plant {
+        let (plant, nominal) = match &case.plant {
             Some(robot) => (model(robot)?, Some(model(&s.robot)?)),
             None => (model(&s.robot)?, None),
         };
@@ -308,38 +404,14 @@ impl<'a> Evaluator<'a> {
                 speed: m.max_speed / r.ratio,
                 voltage: s.electrical.max_voltage_per_bus * m.bus_voltage,
                 torque: m.max_torque,
-                duration: self.cycle.duration,
+                duration: case.cycle.duration,
             })
             .collect();
-        let payloads = self.payload_models(&bodies)?;
+        let payloads = payload_models(s, &case.cycle, &bodies)?;
         Ok(
-            ClosedLoop::new(plant, nominal, drives, self.cycle.clone(), &scales)
+            ClosedLoop::new(plant, nominal, drives, case.cycle.clone(), &scales)
                 .with_payload_models(payloads),
         )
-    }
-
-    /// Plant and controller models for each payload state of the cycle after the first.
-    #[allow(clippy::type_complexity)]
-    fn payload_models(
-        &self,
-        bodies: &[(usize, Inertial)],
-    ) -> Result<Vec<Option<(ActuatedModel, Option<ActuatedModel>)>>, DesignError> {
-        let s = self.scenario;
-        let model =
-            |robot: &Robot| ActuatedModel::new(robot, bodies).map_err(DesignError::Mechanism);
-        let mut out = vec![None];
-        for state in self.cycle.payloads.iter().skip(1) {
-            let mut nominal = s.robot.clone();
-            for (link, inertial) in state {
-                nominal.links[*link].inertial = *inertial;
-            }
-            let plant = scaled_payload(s, &nominal);
-            out.push(Some(match plant {
-                Some(robot) => (model(&robot)?, Some(model(&nominal)?)),
-                None => (model(&nominal)?, None),
-            }));
-        }
-        Ok(out)
     }
 
     /// The plant reducer's power-flow model when the scenario asks for it: the catalog's
@@ -361,8 +433,13 @@ impl<'a> Evaluator<'a> {
         })
     }
 
-    fn run_settings(&self, mode: Mode, motors: &[&Motor]) -> RunSettings {
-        let s = self.scenario;
+    fn run_settings(
+        &self,
+        s: &Scenario,
+        cycle: &Cycle,
+        mode: Mode,
+        motors: &[&Motor],
+    ) -> RunSettings {
         let f = s.simulation.divergence_factor;
         RunSettings {
             mode,
@@ -370,9 +447,9 @@ impl<'a> Evaluator<'a> {
                 Mode::Fast => s.simulation.rtol,
                 Mode::Reference => s.simulation.reference_rtol,
             },
-            final_time: self.cycle.duration,
+            final_time: cycle.duration,
             // the cycle's own settling windows apply; this is their first start
-            settling_time: self.cycle.windows.first().map_or(0.0, |w| w.start),
+            settling_time: cycle.windows.first().map_or(0.0, |w| w.start),
             current_limit: motors
                 .iter()
                 .map(|m| f * s.electrical.current_to_amplitude * m.max_current)
@@ -396,6 +473,30 @@ impl Mechanics for ActuatedModel {
     fn cyclic_coordinates(&self) -> Vec<usize> {
         ActuatedModel::cyclic_coordinates(self)
     }
+}
+
+/// Plant and controller models for each payload state of the cycle after the first.
+#[allow(clippy::type_complexity)]
+fn payload_models(
+    s: &Scenario,
+    cycle: &Cycle,
+    bodies: &[(usize, Inertial)],
+) -> Result<Vec<Option<(ActuatedModel, Option<ActuatedModel>)>>, DesignError> {
+    let model =
+        |robot: &Robot| ActuatedModel::new(robot, bodies).map_err(DesignError::Mechanism);
+    let mut out = vec![None];
+    for state in cycle.payloads.iter().skip(1) {
+        let mut nominal = s.robot.clone();
+        for (link, inertial) in state {
+            nominal.links[*link].inertial = *inertial;
+        }
+        let plant = scaled_payload(s, &nominal);
+        out.push(Some(match plant {
+            Some(robot) => (model(&robot)?, Some(model(&nominal)?)),
+            None => (model(&nominal)?, None),
+        }));
+    }
+    Ok(out)
 }
 
 /// The robot as the plant has it, when the scenario's payload mismatch makes it differ.

@@ -93,7 +93,7 @@ pub fn preflight(checked: &Checked, request: &Request) -> Result<Cleared, Prefli
     let mut issues = Vec::new();
     // the run's length: the resolved cycle's (moves timed by their limits included)
     let duration = match Evaluator::new(&checked.loaded.scenario, &checked.loaded.catalog) {
-        Ok(evaluator) => evaluator.cycle.duration,
+        Ok(evaluator) => evaluator.longest_duration(),
         Err(e) => {
             issues.push(evaluator_issue(checked, &e));
             checked.loaded.scenario.task.duration()

@@ -28,7 +28,7 @@ pub(crate) fn scenario_from_file(
     let robot = robot(&f.robot, c);
     let task = super::task_from_file(&f.task, "task", &robot, c);
     let simulation = simulation(&f.simulation, task.duration(), c);
-    Scenario {
+    let mut s = Scenario {
         name: f.scenario.name.clone(),
         description: f.scenario.description.clone(),
         source: origin.source,
@@ -51,7 +51,12 @@ pub(crate) fn scenario_from_file(
             Some(EfficiencyModelFile::Paper) => EfficiencyModel::Paper,
             None | Some(EfficiencyModelFile::PowerFlow) => EfficiencyModel::PowerFlow,
         },
-    }
+        tasks: Vec::new(),
+        cases: Vec::new(),
+    };
+    s.tasks = super::cases::tasks_from_file(&f.tasks, &s.robot, c);
+    s.cases = super::cases::cases_from_file(&f.cases, &s, c);
+    s
 }
 
 fn link_names(links: &[Link]) -> Vec<&str> {
@@ -473,6 +478,7 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
         mutation_eta: index(c, "optimizer.mutation_eta", f.mutation_eta),
         seed: f.seed,
         hypervolume_bounds: f.hypervolume_bounds.map(|b| hypervolume_bounds(&b, c)),
+        energy_objective: super::cases::energy_objective(f.energy_objective),
     }
 }
 
@@ -576,7 +582,7 @@ fn index(c: &mut Checker, key: &str, x: f64) -> f64 {
     checked(c, key, x, &r::DISTRIBUTION_INDEX)
 }
 
-fn scale(c: &mut Checker, key: &str, x: f64) -> f64 {
+pub(super) fn scale(c: &mut Checker, key: &str, x: f64) -> f64 {
     let x = c.non_negative(key, x, "");
     checked(c, key, x, &r::PLANT_SCALE)
 }
