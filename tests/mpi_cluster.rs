@@ -234,6 +234,11 @@ mod cluster {
         assert!(!status.success(), "{text}");
         // the launcher's own fault handling names the rank
         assert!(text.contains("rank 1"), "{text}");
+        // rank 0 may outlive mpirun by a moment, holding the run's lock
+        let gone = Instant::now() + Duration::from_secs(30);
+        while Path::new(&format!("/proc/{}", pids[0])).exists() && Instant::now() < gone {
+            std::thread::sleep(Duration::from_millis(50));
+        }
         let g = saved_generation(&run);
         resumes_to_the_straight_front(dir.path(), &run, g + 3, Some(2));
     }
