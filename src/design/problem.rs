@@ -5,6 +5,8 @@ use crate::design::constraints::{Constraint, MARGIN_FLOOR};
 use crate::design::decision::{gain_bounds, Design, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::moo::{Evaluation, Problem, Variable};
+use crate::scenario::types::{Motor, MotorEncoding};
+use crate::scenario::Scenario;
 use crate::sim::Mode;
 
 /// Objective names and units, in the order of (80): f_1, f_2, f_3.
@@ -26,9 +28,9 @@ impl<'a> DesignProblem<'a> {
         let s = evaluator.scenario;
         evaluator.budgeted = true;
         let n = evaluator.n_joints();
-        let last = (evaluator.catalog.motors.len() - 1) as f64;
+        let motors = &evaluator.catalog.motors;
         let mut variables: Vec<Variable> = (0..n)
-            .map(|k| Variable::integer(&format!("motor_{}", k + 1), 0.0, last))
+            .map(|k| motor_gene(&format!("motor_{}", k + 1), motors, s))
             .collect();
         for (family, name) in GAIN_FAMILIES.iter().enumerate() {
             let b = gain_bounds(s, family);
@@ -53,6 +55,26 @@ impl<'a> DesignProblem<'a> {
     fn constraint_count(&self) -> usize {
         self.evaluator.n_joints() * Constraint::ALL.len() + 1
     }
+}
+
+/// The decision variable of one joint's motor, in the scenario's `optimizer.motor_encoding`.
+fn motor_gene(name: &str, motors: &[Motor], s: &Scenario) -> Variable {
+    let count = motors.len();
+    match s.optimizer.motor_encoding {
+        MotorEncoding::Integer => Variable::integer(name, 0.0, (count - 1) as f64),
+        MotorEncoding::Categorical => Variable::categorical(name, count),
+        MotorEncoding::CategoricalByTorque => {
+            Variable::categorical(name, count).ordered_by(by_rated_torque(motors))
+        }
+    }
+}
+
+/// Catalog positions from the lowest rated torque to the highest (ties by position, so the
+/// order is fixed by the catalog alone).
+fn by_rated_torque(motors: &[Motor]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..motors.len()).collect();
+    order.sort_by(|&a, &b| motors[a].rated_torque.total_cmp(&motors[b].rated_torque));
+    order
 }
 
 /// The engine's constraint vector of an outcome: its margins, then the completion margin.

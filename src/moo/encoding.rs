@@ -7,6 +7,10 @@
 //! to it, so a uniform initial draw and the operators treat all of them alike. (A log-scale
 //! integer is relaxed the same way before taking log10, so small values own wider intervals,
 //! as a log scale intends.)
+//!
+//! A categorical gene is not relaxed: it holds its index `0..count` exactly, as a whole f64,
+//! and the operators treat it apart (see [`GeneKind`]), so a child's choice is always one
+//! that a parent made or that mutation picked.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -17,20 +21,50 @@ use super::problem::{VarKind, Variable};
 /// Keeps the relaxed bounds of an integer off the rounding boundary `k +- 0.5`.
 const EPS: f64 = 1e-6;
 
-/// Bounds of one gene in the encoded space.
+/// Bounds of one gene in the encoded space, and which operators apply to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Interval {
     pub lo: f64,
     pub hi: f64,
+    pub kind: GeneKind,
+}
+
+/// How the operators treat a gene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum GeneKind {
+    /// A bounded real (a real variable, or a relaxed integer): SBX and polynomial mutation.
+    Continuous,
+    /// A categorical index with no meaningful order: uniform crossover, uniform resampling.
+    Unordered,
+    /// A categorical index whose order is physical: uniform crossover, a step to a neighbour.
+    Ordered,
+}
+
+impl Interval {
+    /// A continuous gene on `[lo, hi]`.
+    pub fn continuous(lo: f64, hi: f64) -> Self {
+        Self {
+            lo,
+            hi,
+            kind: GeneKind::Continuous,
+        }
+    }
+
+    /// The number of choices of a categorical gene (`hi` is the last index).
+    pub fn choices(&self) -> usize {
+        self.hi as usize + 1
+    }
 }
 
 /// How to turn one gene back into a variable's value.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Decoder {
     kind: VarKind,
     log_scale: bool,
     lo: f64,
     hi: f64,
+    /// A categorical's value per index, when not the index itself.
+    order: Vec<usize>,
 }
 
 /// Maps genomes (encoded space) to decision vectors (problem units).
@@ -53,6 +87,7 @@ impl Codec {
                 log_scale: v.log_scale,
                 lo: v.lo,
                 hi: v.hi,
+                order: v.order.clone(),
             })
             .collect();
         Ok(Self {
@@ -72,10 +107,9 @@ impl Codec {
     /// Whether every gene of `genome` lies inside its encoded interval.
     pub fn contains(&self, genome: &[f64]) -> bool {
         genome.len() == self.len()
-            && genome
-                .iter()
-                .zip(&self.intervals)
-                .all(|(y, b)| (b.lo..=b.hi).contains(y))
+            && genome.iter().zip(&self.intervals).all(|(y, b)| {
+                (b.lo..=b.hi).contains(y) && (b.kind == GeneKind::Continuous || y.fract() == 0.0)
+            })
     }
 
     pub fn decode(&self, genome: &[f64]) -> Vec<f64> {
@@ -90,20 +124,27 @@ impl Codec {
     pub fn random_genome(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
         self.intervals
             .iter()
-            .map(|b| b.lo + rng.random::<f64>() * (b.hi - b.lo))
+            .map(|b| match b.kind {
+                GeneKind::Continuous => b.lo + rng.random::<f64>() * (b.hi - b.lo),
+                _ => rng.random_range(0..b.choices()) as f64,
+            })
             .collect()
     }
 }
 
 impl Decoder {
-    fn decode(self, y: f64) -> f64 {
+    fn decode(&self, y: f64) -> f64 {
         let x = if self.log_scale { 10f64.powf(y) } else { y };
         let x = match self.kind {
             VarKind::Real => x,
             // + 0.0 turns a rounded -0 into 0.
-            VarKind::Integer => x.round() + 0.0,
+            VarKind::Integer | VarKind::Categorical => x.round() + 0.0,
         };
-        x.clamp(self.lo, self.hi)
+        let x = x.clamp(self.lo, self.hi);
+        match self.order.get(x as usize) {
+            Some(&value) => value as f64,
+            None => x,
+        }
     }
 }
 
@@ -121,7 +162,11 @@ fn encoded_interval(v: &Variable) -> Result<Interval, MooError> {
     if v.log_scale && v.lo <= 0.0 {
         return Err(fail("a log-scale variable needs lo > 0"));
     }
+    if v.ordered && v.kind != VarKind::Categorical {
+        return Err(fail("only a categorical variable can be ordered"));
+    }
     let (lo, hi) = match v.kind {
+        VarKind::Categorical => return categorical_interval(v).map_err(fail),
         VarKind::Real => (v.lo, v.hi),
         VarKind::Integer if v.lo.fract() != 0.0 || v.hi.fract() != 0.0 => {
             return Err(fail("an integer variable needs whole-valued bounds"))
@@ -129,13 +174,39 @@ fn encoded_interval(v: &Variable) -> Result<Interval, MooError> {
         VarKind::Integer => (v.lo - 0.5 + EPS, v.hi + 0.5 - EPS),
     };
     if v.log_scale {
-        Ok(Interval {
-            lo: lo.log10(),
-            hi: hi.log10(),
-        })
+        Ok(Interval::continuous(lo.log10(), hi.log10()))
     } else {
-        Ok(Interval { lo, hi })
+        Ok(Interval::continuous(lo, hi))
     }
+}
+
+fn is_permutation(order: &[usize], count: usize) -> bool {
+    let mut sorted = order.to_vec();
+    sorted.sort_unstable();
+    sorted.iter().copied().eq(0..count)
+}
+
+/// A categorical gene is its index, on `[0, count - 1]`.
+fn categorical_interval(v: &Variable) -> Result<Interval, &'static str> {
+    if v.log_scale {
+        return Err("a categorical variable has no scale to take the log of");
+    }
+    if v.lo != 0.0 || v.hi < 0.0 || v.hi.fract() != 0.0 {
+        return Err("a categorical variable needs at least one choice, indexed from 0");
+    }
+    if !v.order.is_empty() && !is_permutation(&v.order, v.hi as usize + 1) {
+        return Err("the order must list every choice 0..count once");
+    }
+    let kind = if v.ordered {
+        GeneKind::Ordered
+    } else {
+        GeneKind::Unordered
+    };
+    Ok(Interval {
+        lo: 0.0,
+        hi: v.hi,
+        kind,
+    })
 }
 
 #[cfg(test)]
@@ -160,12 +231,39 @@ mod tests {
     }
 
     #[test]
+    fn categorical_genes_are_their_index() {
+        let vars = [
+            Variable::categorical("m", 4),
+            Variable::categorical("o", 1).ordered(),
+        ];
+        let codec = Codec::new(&vars).expect("valid variables");
+        let b = codec.intervals();
+        assert_eq!(
+            (b[0].lo, b[0].hi, b[0].kind),
+            (0.0, 3.0, GeneKind::Unordered)
+        );
+        assert_eq!((b[1].choices(), b[1].kind), (1, GeneKind::Ordered));
+        assert_eq!(codec.decode(&[3.0, 0.0]), vec![3.0, 0.0]);
+        assert!(!codec.contains(&[1.5, 0.0]), "a categorical gene is whole");
+        assert!(!codec.contains(&[4.0, 0.0]));
+        let by_key = Variable::categorical("k", 3).ordered_by(vec![2, 0, 1]);
+        let codec = Codec::new(&[by_key]).expect("a permutation");
+        assert_eq!(codec.decode(&[0.0]), vec![2.0]);
+        assert_eq!(codec.decode(&[2.0]), vec![1.0]);
+    }
+
+    #[test]
     fn rejects_bad_variables() {
         let bad = [
             Variable::real("a", 1.0, 0.0),
             Variable::real("b", 0.0, f64::INFINITY),
             Variable::real("c", 0.0, 1.0).log(),
             Variable::integer("d", 0.5, 3.0),
+            Variable::categorical("e", 0),
+            Variable::integer("f", 0.0, 3.0).ordered(),
+            Variable::categorical("g", 3).log(),
+            Variable::categorical("h", 3).ordered_by(vec![0, 2, 2]),
+            Variable::categorical("i", 2).ordered_by(vec![0]),
         ];
         for v in bad {
             assert!(Codec::new(std::slice::from_ref(&v)).is_err(), "{}", v.name);

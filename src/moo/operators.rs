@@ -1,10 +1,12 @@
 //! Variation operators on the encoded space, following Deb's reference NSGA-II code
 //! (nsga2-v1.1, `crossover.c` and `mutation.c`), which Deb et al. (2002) used for their results.
+//! Categorical genes have operators of their own (uniform crossover; resampling or a step
+//! to a neighbour), since SBX between two choices would make up a third.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::encoding::Interval;
+use super::encoding::{GeneKind, Interval};
 
 /// Parents closer than this in one gene are copied rather than crossed: SBX's spread
 /// factor divides by their distance.
@@ -13,6 +15,8 @@ const SBX_MIN_GAP: f64 = 1e-14;
 /// Bounded simulated binary crossover (Deb and Agrawal 1995) applied gene by gene. As in
 /// Deb's code, each gene is crossed with probability 0.5 and the two children then swap it
 /// with probability 0.5, so that a child is not biased towards the smaller parent value.
+/// A categorical gene gets uniform crossover instead: the children swap it with
+/// probability 0.5, so each takes one parent's choice.
 pub(crate) fn sbx(
     p1: &[f64],
     p2: &[f64],
@@ -23,6 +27,12 @@ pub(crate) fn sbx(
     let mut c1 = p1.to_vec();
     let mut c2 = p2.to_vec();
     for (i, b) in bounds.iter().enumerate() {
+        if b.kind != GeneKind::Continuous {
+            if rng.random::<f64>() < 0.5 {
+                (c1[i], c2[i]) = (p2[i], p1[i]);
+            }
+            continue;
+        }
         if rng.random::<f64>() > 0.5 || (p1[i] - p2[i]).abs() <= SBX_MIN_GAP {
             continue;
         }
@@ -56,7 +66,7 @@ fn sbx_gene(y1: f64, y2: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> (f
     (clamp(c1, b), clamp(c2, b))
 }
 
-/// Polynomial mutation of each gene with probability `probability`.
+/// Mutation of each gene with probability `probability` (see [`mutate_gene`]).
 pub(crate) fn mutate(
     genome: &mut [f64],
     bounds: &[Interval],
@@ -77,9 +87,31 @@ pub(crate) fn mutate_one(genome: &mut [f64], bounds: &[Interval], eta: f64, rng:
     genome[i] = mutate_gene(genome[i], bounds[i], eta, rng);
 }
 
+/// A mutated value of one gene, always another value when the gene has one: polynomial
+/// mutation for a continuous gene, a different choice drawn uniformly for an unordered
+/// categorical one, an adjacent index (up or down by a coin, the only one at an end) for an
+/// ordered one.
+fn mutate_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
+    if b.kind == GeneKind::Continuous {
+        return polynomial_gene(y, b, eta, rng);
+    }
+    let last = b.choices() - 1;
+    if last == 0 {
+        return y;
+    }
+    let i = y as usize;
+    if b.kind == GeneKind::Ordered {
+        let up = i == 0 || (i < last && rng.random::<bool>());
+        return (if up { i + 1 } else { i - 1 }) as f64;
+    }
+    // Draw among the other choices: a mutation that keeps the value is wasted.
+    let k = rng.random_range(0..last);
+    (if k >= i { k + 1 } else { k }) as f64
+}
+
 /// Bounded polynomial mutation (Deb's code): the perturbation's distribution is scaled to
 /// each side's distance to the bound, so the result never needs clipping in exact arithmetic.
-fn mutate_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
+fn polynomial_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
     let width = b.hi - b.lo;
     if width <= 0.0 {
         return y;
@@ -118,7 +150,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn unit(n: usize) -> Vec<Interval> {
-        vec![Interval { lo: 0.0, hi: 1.0 }; n]
+        vec![Interval::continuous(0.0, 1.0); n]
     }
 
     #[test]
@@ -136,10 +168,7 @@ mod tests {
     fn sbx_children_centre_on_parents() {
         // SBX preserves the parents' mean in expectation when bounds are far.
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let b = vec![Interval {
-            lo: -100.0,
-            hi: 100.0,
-        }];
+        let b = vec![Interval::continuous(-100.0, 100.0)];
         let mut sum = 0.0;
         let trials = 20_000;
         for _ in 0..trials {

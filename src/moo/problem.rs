@@ -3,11 +3,18 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Whether a decision variable is continuous or takes whole values only.
+/// Whether a decision variable is continuous, takes whole values only, or names one of a
+/// list of choices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum VarKind {
     Real,
+    /// A whole number searched as a relaxed real: SBX between 5 and 20 may give 12, so use
+    /// it where 12 lies between 5 and 20 in meaning.
     Integer,
+    /// One of `hi + 1` choices `0..=hi` (`lo` is 0), with operators of its own: crossover
+    /// gives each child one parent's value, mutation picks another choice. Never rounded
+    /// from a relaxed real, so a child is never a choice that neither parent made.
+    Categorical,
 }
 
 /// One decision variable with its bounds in the problem's own units.
@@ -20,6 +27,20 @@ pub struct Variable {
     /// Search in log10 space: for quantities spanning decades (gains, inertias), so that
     /// the operators' step sizes are relative rather than absolute. Needs `lo > 0`.
     pub log_scale: bool,
+    /// For a categorical variable: the index order is a physical order (neighbours are
+    /// similar choices), so mutation steps to a neighbour instead of resampling. Left out of
+    /// the serialization when false, so that setup hashes of earlier runs do not change.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub ordered: bool,
+    /// For an ordered categorical variable: the value each index decodes to, when the
+    /// physical order is not the order of the values (choice `order[i]` sits at index `i`).
+    /// Empty: index `i` is value `i`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub order: Vec<usize>,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Variable {
@@ -31,6 +52,29 @@ impl Variable {
     /// A whole-valued variable searched on a linear scale.
     pub fn integer(name: &str, lo: f64, hi: f64) -> Self {
         Self::new(name, VarKind::Integer, lo, hi)
+    }
+
+    /// A choice among `count` options, named by the indexes `0..count`. Unordered: mutation
+    /// resamples uniformly; see [`Variable::ordered`].
+    pub fn categorical(name: &str, count: usize) -> Self {
+        Self::new(name, VarKind::Categorical, 0.0, count as f64 - 1.0)
+    }
+
+    /// The same categorical variable, its index order declared physical (say, motors sorted
+    /// by rated torque): mutation then moves to an adjacent index.
+    pub fn ordered(mut self) -> Self {
+        self.ordered = true;
+        self
+    }
+
+    /// The same categorical variable, ordered by a physical key the problem knows: `order`
+    /// lists the choices `0..count` from one end of that order to the other (say, motor
+    /// catalog positions by rated torque). The operators walk the order; the problem still
+    /// receives the choice itself.
+    pub fn ordered_by(mut self, order: Vec<usize>) -> Self {
+        self.ordered = true;
+        self.order = order;
+        self
     }
 
     /// The same variable, searched in log10 space.
@@ -46,6 +90,8 @@ impl Variable {
             lo,
             hi,
             log_scale: false,
+            ordered: false,
+            order: Vec::new(),
         }
     }
 }

@@ -231,6 +231,9 @@ pub struct OptimizerFile {
     /// Absent: the first feasible front's ideal and nadir, frozen.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hypervolume_bounds: Option<HypervolumeBoundsFile>,
+    /// "integer" | "categorical" | "categorical-by-torque"; absent: see `MotorEncoding`'s default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_encoding: Option<crate::scenario::types::MotorEncoding>,
 }
 
 /// `[lower, upper]` of each objective for the run's hypervolume; the reference point lies

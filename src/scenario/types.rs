@@ -231,6 +231,8 @@ pub struct OptimizerSettings {
     pub seed: u64,
     /// `[lower, upper]` of f1 (W^2 s), f2 (rad^2 s) and f3 (kg) for the hypervolume, when set.
     pub hypervolume_bounds: Option<[[f64; 2]; 3]>,
+    /// How the search represents a motor choice (`optimizer.motor_encoding`).
+    pub motor_encoding: MotorEncoding,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -349,4 +351,18 @@ impl Robot {
     pub fn actuated_dof(&self) -> usize {
         self.coupling.actuated.len()
     }
+}
+
+/// How the search represents each joint's motor choice; docs/encoding.md compares them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotorEncoding {
+    /// A whole number crossed and mutated as a relaxed real (the paper's encoding).
+    #[default]
+    Integer,
+    /// A categorical choice: uniform crossover, uniform resampling.
+    Categorical,
+    /// A categorical choice ordered by rated torque: uniform crossover, a step to the motor
+    /// of next lower or higher torque.
+    CategoricalByTorque,
 }

@@ -54,6 +54,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
                     weight_kg: f3,
                 }
             }),
+            motor_encoding: Some(s.optimizer.motor_encoding),
         },
         simulation: SimulationFile {
             rtol: s.simulation.rtol,

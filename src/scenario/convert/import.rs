@@ -552,6 +552,7 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
         mutation_eta: index(c, "optimizer.mutation_eta", f.mutation_eta),
         seed: f.seed,
         hypervolume_bounds: f.hypervolume_bounds.map(|b| hypervolume_bounds(&b, c)),
+        motor_encoding: f.motor_encoding.unwrap_or_default(),
     }
 }
 
