@@ -177,4 +177,60 @@ mod tests {
         }
         assert!((sum / trials as f64 - 3.0).abs() < 0.01);
     }
+
+    fn categorical(count: usize, kind: GeneKind) -> Interval {
+        Interval {
+            lo: 0.0,
+            hi: (count - 1) as f64,
+            kind,
+        }
+    }
+
+    proptest::proptest! {
+        /// Uniform crossover gives each child one parent's choice, the pair between them;
+        /// mutation keeps a whole index in range and, when there is another choice, moves:
+        /// to a neighbour when ordered.
+        #[test]
+        fn categorical_operators_keep_valid_choices(
+            count in 1usize..40,
+            a in 0usize..40,
+            b in 0usize..40,
+            ordered: bool,
+            seed: u64,
+        ) {
+            let kind = if ordered { GeneKind::Ordered } else { GeneKind::Unordered };
+            let bounds = [categorical(count, kind), Interval::continuous(0.0, 1.0)];
+            let (a, b) = ((a % count) as f64, (b % count) as f64);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let (c1, c2) = sbx(&[a, 0.2], &[b, 0.9], &bounds, 20.0, &mut rng);
+            proptest::prop_assert!((c1[0], c2[0]) == (a, b) || (c1[0], c2[0]) == (b, a));
+            let mut m = c1.clone();
+            mutate(&mut m, &bounds, 1.0, 20.0, &mut rng);
+            proptest::prop_assert!(m[0].fract() == 0.0 && (m[0] as usize) < count);
+            let step = (m[0] - c1[0]).abs();
+            match (count, ordered) {
+                (1, _) => proptest::prop_assert_eq!(step, 0.0),
+                (_, true) => proptest::prop_assert_eq!(step, 1.0),
+                (_, false) => proptest::prop_assert!(step >= 1.0),
+            }
+            mutate_one(&mut m, &bounds, 20.0, &mut rng);
+            proptest::prop_assert!(m[0].fract() == 0.0 && (m[0] as usize) < count);
+        }
+    }
+
+    #[test]
+    fn unordered_mutation_draws_every_other_choice_alike() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let b = [categorical(5, GeneKind::Unordered)];
+        let mut counts = [0usize; 5];
+        for _ in 0..40_000 {
+            let mut g = [2.0];
+            mutate(&mut g, &b, 1.0, 20.0, &mut rng);
+            counts[g[0] as usize] += 1;
+        }
+        assert_eq!(counts[2], 0);
+        for c in [counts[0], counts[1], counts[3], counts[4]] {
+            assert!((c as f64 / 10_000.0 - 1.0).abs() < 0.05, "{counts:?}");
+        }
+    }
 }

@@ -1,12 +1,15 @@
 //! The design view: motors, gains and objectives, the re-simulated signals of one joint, and
 //! the constraint margins.
 
+use std::ops::Range;
+
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span, Text};
 use ratatui::widgets::{Block, Cell, Paragraph, Row, Table, Tabs};
 use ratatui::Frame;
 
 use super::front::AXES;
+use super::joint_page;
 use super::plot::{time_plot, Curve, Limit as PlotLimit, TimePlot};
 use super::{num, pane, signed, status, style, tick, torque_speed};
 use crate::design::decision::gain;
@@ -38,6 +41,10 @@ const DETAILED_TEXT_WIDTH: u16 = 24;
 /// Margins below this are shown as a warning.
 pub const THIN_MARGIN: f64 = 0.1;
 const SPINNER: [&str; 4] = ["-", "\\", "|", "/"];
+/// The motors column keeps at least this width when the gains table pages (wide layout).
+const MOTORS_MIN_WIDTH: u16 = 30;
+/// A margin cell keeps at least this width (bar and signed margin) when the table pages.
+const MARGIN_MIN_CELL_WIDTH: u16 = 12;
 
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
     let l = layout::design(area, app.n_joints(), app.design_focus, app.signals.full);
@@ -75,8 +82,11 @@ fn focused(app: &App, pane: usize) -> bool {
 }
 
 fn draw_summary(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect, wide: bool) {
-    let n = app.n_joints() as u16;
-    let gains_width = 13 + 11 * n;
+    let n = app.n_joints();
+    let beside = if wide { MOTORS_MIN_WIDTH } else { 0 };
+    let gains_room = joint_page::room(area.width.saturating_sub(OBJECTIVES_WIDTH + beside), 13, 11);
+    let shown = joint_page::window(n, app.joint, gains_room);
+    let gains_width = 13 + 11 * shown.len() as u16;
     let (motors, gains, objectives) = if wide {
         let [m, g, o] = Layout::horizontal([
             Constraint::Fill(1),
@@ -86,20 +96,30 @@ fn draw_summary(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect, wid
         .areas(area);
         (m, g, o)
     } else {
+        let motor_rows = 2 * shown.len() as u16 + 2;
         let [m, rest] =
-            Layout::vertical([Constraint::Length(2 * n + 2), Constraint::Fill(1)]).areas(area);
+            Layout::vertical([Constraint::Length(motor_rows), Constraint::Fill(1)]).areas(area);
         let [g, o] =
             Layout::horizontal([Constraint::Length(gains_width), Constraint::Fill(1)]).areas(rest);
         (m, g, o)
     };
+    // Two lines per motor when they fit, else one; a page of joints when even that does not.
+    let motor_rows = usize::from(motors.height.saturating_sub(2));
+    let two_lines = 2 * n <= motor_rows || motor_rows < 2;
+    let per_row = if two_lines { 2 } else { 1 };
+    let motors_shown = joint_page::window(n, app.joint, motor_rows / per_row);
     let title = format!(
-        " Design {} · gen {} ",
+        " Design {} · gen {}{} ",
         crate::design::front::id_label(inspect.id),
-        inspect.generation
+        inspect.generation,
+        joint_page::note(&motors_shown, n)
     );
     let block = pane(app, title, focused(app, 0));
-    frame.render_widget(motor_table(app, inspect).block(block), motors);
-    frame.render_widget(gain_table(app, inspect).block(plain(app, " Gains ")), gains);
+    let table = motor_table(app, inspect, motors_shown, two_lines);
+    frame.render_widget(table.block(block), motors);
+    let gains_title = format!(" Gains{} ", joint_page::note(&shown, n));
+    let table = gain_table(app, inspect, shown);
+    frame.render_widget(table.block(plain(app, &gains_title)), gains);
     let obj = Paragraph::new(objective_lines(app, inspect)).block(plain(app, " Objectives "));
     frame.render_widget(obj, objectives);
 }
@@ -108,10 +128,17 @@ fn plain<'a>(app: &App, title: &'a str) -> Block<'a> {
     pane(app, title, false)
 }
 
-/// Two lines per joint: the catalog id with the mass, then brand and model.
-fn motor_table(app: &App, inspect: &Inspect) -> Table<'static> {
+/// One row per joint of `shown`: the catalog id with the mass, then (on a second line when
+/// `two_lines`) brand and model.
+fn motor_table(
+    app: &App,
+    inspect: &Inspect,
+    shown: Range<usize>,
+    two_lines: bool,
+) -> Table<'static> {
     let catalog = &app.loaded.catalog.motors;
-    let rows = inspect.design.motors.iter().enumerate().map(|(k, &m)| {
+    let motors = inspect.design.motors.iter().enumerate();
+    let rows = motors.skip(shown.start).take(shown.len()).map(|(k, &m)| {
         let joint = Cell::from(format!("J{}", k + 1)).style(style(app, Role::Title));
         let cells = match catalog.get(m) {
             Some(m) => vec![
@@ -124,7 +151,7 @@ fn motor_table(app: &App, inspect: &Inspect) -> Table<'static> {
             ],
             None => vec![joint, Cell::from(format!("catalog #{m}?"))],
         };
-        Row::new(cells).height(2)
+        Row::new(cells).height(if two_lines { 2 } else { 1 })
     });
     let widths = [
         Constraint::Length(2),
@@ -134,8 +161,9 @@ fn motor_table(app: &App, inspect: &Inspect) -> Table<'static> {
     Table::new(rows, widths)
 }
 
-fn gain_table(app: &App, inspect: &Inspect) -> Table<'static> {
-    let g = &inspect.design.gains;
+fn gain_table(app: &App, inspect: &Inspect, shown: Range<usize>) -> Table<'static> {
+    let all = &inspect.design.gains;
+    let g = &all[shown.start.min(all.len())..shown.end.min(all.len())];
     let rows = GAINS.iter().enumerate().map(|(f, (name, unit))| {
         let mut cells = vec![name.to_string(), unit.to_string()];
         cells.extend(g.iter().map(|j| num(gain(j, f))));
@@ -144,7 +172,7 @@ fn gain_table(app: &App, inspect: &Inspect) -> Table<'static> {
     let mut widths = vec![Constraint::Length(4), Constraint::Length(7)];
     widths.extend(g.iter().map(|_| Constraint::Length(10)));
     let mut header = vec![String::new(), String::new()];
-    header.extend((1..=g.len()).map(|k| format!("J{k}")));
+    header.extend((1..=g.len()).map(|k| format!("J{}", shown.start + k)));
     Table::new(rows, widths).header(Row::new(header).style(style(app, Role::Title)))
 }
 
@@ -395,7 +423,14 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         return;
     };
     let o = &sim.outcome;
-    let mut title = vec![Span::raw(" Margins (limit - value) / limit · ")];
+    let n = app.n_joints();
+    let inner_width = area.width.saturating_sub(2);
+    let room = joint_page::room(inner_width, LIMIT_NAME_WIDTH, MARGIN_MIN_CELL_WIDTH + 1);
+    let shown = joint_page::window(n, app.joint, room);
+    let mut title = vec![Span::raw(format!(
+        " Margins (limit - value) / limit{} · ",
+        joint_page::note(&shown, n)
+    ))];
     title.push(match o.end {
         RunEnd::Completed => Span::styled("completed ", style(app, Role::Good)),
         _ => Span::styled(format!("{} ", run_end(&o.end)), style(app, Role::Bad)),
@@ -403,9 +438,9 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     let block = pane(app, Line::from(title), focused(app, 2));
     let inner = block.inner(area);
     frame.render_widget(block, area);
-    let n = app.n_joints();
+    let cols = shown.len();
     let mut columns = vec![Constraint::Length(LIMIT_NAME_WIDTH)];
-    columns.extend((0..n).map(|_| Constraint::Ratio(1, n as u32)));
+    columns.extend((0..cols).map(|_| Constraint::Ratio(1, cols as u32)));
     // One row per line, all with the header's columns: solved once, not per row (the layout
     // solver is most of a frame's time).
     let rows: Vec<Rect> = (0..=Limit::ALL.len() as u16)
@@ -420,12 +455,12 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         Paragraph::new("constraint (eq.)").style(style(app, Role::Title)),
         header[0],
     );
-    for k in 0..n {
+    for (col, k) in shown.clone().enumerate() {
         frame.render_widget(
             Paragraph::new(format!("J{}", k + 1))
                 .centered()
                 .style(style(app, Role::Title)),
-            header[k + 1],
+            header[col + 1],
         );
     }
     for (c, row) in Limit::ALL.iter().zip(rows.iter().skip(1)) {
@@ -434,13 +469,13 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
             Paragraph::new(format!("{} {}", c.key(), c.equation())),
             cells[0],
         );
-        for k in 0..n {
+        for (col, k) in shown.clone().enumerate() {
             if let Some(m) = o
                 .margins
                 .iter()
                 .find(|m| m.constraint == *c && m.joint == k)
             {
-                margin_cell(frame, app, m, cells[k + 1]);
+                margin_cell(frame, app, m, cells[col + 1]);
             }
         }
     }
