@@ -354,13 +354,15 @@ impl Robot {
 }
 
 /// How the search represents each joint's motor choice; docs/encoding.md compares them.
+/// The default is the one that measured best there (a higher median hypervolume on the
+/// paper's case); "integer" reproduces fronts published before it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MotorEncoding {
     /// A whole number crossed and mutated as a relaxed real (the paper's encoding).
-    #[default]
     Integer,
     /// A categorical choice: uniform crossover, uniform resampling.
+    #[default]
     Categorical,
     /// A categorical choice ordered by rated torque: uniform crossover, a step to the motor
     /// of next lower or higher torque.
