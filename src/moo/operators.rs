@@ -1,10 +1,12 @@
 //! Variation operators on the encoded space, following Deb's reference NSGA-II code
 //! (nsga2-v1.1, `crossover.c` and `mutation.c`), which Deb et al. (2002) used for their results.
+//! Categorical genes have operators of their own (uniform crossover; resampling or a step
+//! to a neighbour), since SBX between two choices would make up a third.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::encoding::Interval;
+use super::encoding::{GeneKind, Interval};
 
 /// Parents closer than this in one gene are copied rather than crossed: SBX's spread
 /// factor divides by their distance.
@@ -13,6 +15,8 @@ const SBX_MIN_GAP: f64 = 1e-14;
 /// Bounded simulated binary crossover (Deb and Agrawal 1995) applied gene by gene. As in
 /// Deb's code, each gene is crossed with probability 0.5 and the two children then swap it
 /// with probability 0.5, so that a child is not biased towards the smaller parent value.
+/// A categorical gene gets uniform crossover instead: the children swap it with
+/// probability 0.5, so each takes one parent's choice.
 pub(crate) fn sbx(
     p1: &[f64],
     p2: &[f64],
@@ -23,6 +27,12 @@ pub(crate) fn sbx(
     let mut c1 = p1.to_vec();
     let mut c2 = p2.to_vec();
     for (i, b) in bounds.iter().enumerate() {
+        if b.kind != GeneKind::Continuous {
+            if rng.random::<f64>() < 0.5 {
+                (c1[i], c2[i]) = (p2[i], p1[i]);
+            }
+            continue;
+        }
         if rng.random::<f64>() > 0.5 || (p1[i] - p2[i]).abs() <= SBX_MIN_GAP {
             continue;
         }
@@ -56,7 +66,7 @@ fn sbx_gene(y1: f64, y2: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> (f
     (clamp(c1, b), clamp(c2, b))
 }
 
-/// Polynomial mutation of each gene with probability `probability`.
+/// Mutation of each gene with probability `probability` (see [`mutate_gene`]).
 pub(crate) fn mutate(
     genome: &mut [f64],
     bounds: &[Interval],
@@ -77,9 +87,31 @@ pub(crate) fn mutate_one(genome: &mut [f64], bounds: &[Interval], eta: f64, rng:
     genome[i] = mutate_gene(genome[i], bounds[i], eta, rng);
 }
 
+/// A mutated value of one gene, always another value when the gene has one: polynomial
+/// mutation for a continuous gene, a different choice drawn uniformly for an unordered
+/// categorical one, an adjacent index (up or down by a coin, the only one at an end) for an
+/// ordered one.
+fn mutate_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
+    if b.kind == GeneKind::Continuous {
+        return polynomial_gene(y, b, eta, rng);
+    }
+    let last = b.choices() - 1;
+    if last == 0 {
+        return y;
+    }
+    let i = y as usize;
+    if b.kind == GeneKind::Ordered {
+        let up = i == 0 || (i < last && rng.random::<bool>());
+        return (if up { i + 1 } else { i - 1 }) as f64;
+    }
+    // Draw among the other choices: a mutation that keeps the value is wasted.
+    let k = rng.random_range(0..last);
+    (if k >= i { k + 1 } else { k }) as f64
+}
+
 /// Bounded polynomial mutation (Deb's code): the perturbation's distribution is scaled to
 /// each side's distance to the bound, so the result never needs clipping in exact arithmetic.
-fn mutate_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
+fn polynomial_gene(y: f64, b: Interval, eta: f64, rng: &mut ChaCha8Rng) -> f64 {
     let width = b.hi - b.lo;
     if width <= 0.0 {
         return y;
@@ -118,7 +150,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn unit(n: usize) -> Vec<Interval> {
-        vec![Interval { lo: 0.0, hi: 1.0 }; n]
+        vec![Interval::continuous(0.0, 1.0); n]
     }
 
     #[test]
@@ -136,10 +168,7 @@ mod tests {
     fn sbx_children_centre_on_parents() {
         // SBX preserves the parents' mean in expectation when bounds are far.
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let b = vec![Interval {
-            lo: -100.0,
-            hi: 100.0,
-        }];
+        let b = vec![Interval::continuous(-100.0, 100.0)];
         let mut sum = 0.0;
         let trials = 20_000;
         for _ in 0..trials {
@@ -147,5 +176,61 @@ mod tests {
             sum += c1[0] + c2[0];
         }
         assert!((sum / trials as f64 - 3.0).abs() < 0.01);
+    }
+
+    fn categorical(count: usize, kind: GeneKind) -> Interval {
+        Interval {
+            lo: 0.0,
+            hi: (count - 1) as f64,
+            kind,
+        }
+    }
+
+    proptest::proptest! {
+        /// Uniform crossover gives each child one parent's choice, the pair between them;
+        /// mutation keeps a whole index in range and, when there is another choice, moves:
+        /// to a neighbour when ordered.
+        #[test]
+        fn categorical_operators_keep_valid_choices(
+            count in 1usize..40,
+            a in 0usize..40,
+            b in 0usize..40,
+            ordered: bool,
+            seed: u64,
+        ) {
+            let kind = if ordered { GeneKind::Ordered } else { GeneKind::Unordered };
+            let bounds = [categorical(count, kind), Interval::continuous(0.0, 1.0)];
+            let (a, b) = ((a % count) as f64, (b % count) as f64);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let (c1, c2) = sbx(&[a, 0.2], &[b, 0.9], &bounds, 20.0, &mut rng);
+            proptest::prop_assert!((c1[0], c2[0]) == (a, b) || (c1[0], c2[0]) == (b, a));
+            let mut m = c1.clone();
+            mutate(&mut m, &bounds, 1.0, 20.0, &mut rng);
+            proptest::prop_assert!(m[0].fract() == 0.0 && (m[0] as usize) < count);
+            let step = (m[0] - c1[0]).abs();
+            match (count, ordered) {
+                (1, _) => proptest::prop_assert_eq!(step, 0.0),
+                (_, true) => proptest::prop_assert_eq!(step, 1.0),
+                (_, false) => proptest::prop_assert!(step >= 1.0),
+            }
+            mutate_one(&mut m, &bounds, 20.0, &mut rng);
+            proptest::prop_assert!(m[0].fract() == 0.0 && (m[0] as usize) < count);
+        }
+    }
+
+    #[test]
+    fn unordered_mutation_draws_every_other_choice_alike() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let b = [categorical(5, GeneKind::Unordered)];
+        let mut counts = [0usize; 5];
+        for _ in 0..40_000 {
+            let mut g = [2.0];
+            mutate(&mut g, &b, 1.0, 20.0, &mut rng);
+            counts[g[0] as usize] += 1;
+        }
+        assert_eq!(counts[2], 0);
+        for c in [counts[0], counts[1], counts[3], counts[4]] {
+            assert!((c as f64 / 10_000.0 - 1.0).abs() < 0.05, "{counts:?}");
+        }
     }
 }

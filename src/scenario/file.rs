@@ -348,6 +348,9 @@ pub struct OptimizerFile {
     /// What the search minimises as f1; absent: "paper".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub energy_objective: Option<EnergyObjectiveFile>,
+    /// "integer" | "categorical" | "categorical-by-torque"; absent: see `MotorEncoding`'s default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_encoding: Option<crate::scenario::types::MotorEncoding>,
 }
 
 /// `[lower, upper]` of each objective for the run's hypervolume; the reference point lies

@@ -392,6 +392,8 @@ pub struct OptimizerSettings {
     pub hypervolume_bounds: Option<[[f64; 2]; 3]>,
     /// What the search minimises as f1.
     pub energy_objective: EnergyObjective,
+    /// How the search represents a motor choice (`optimizer.motor_encoding`).
+    pub motor_encoding: MotorEncoding,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -536,4 +538,20 @@ pub struct Case {
     pub plant: PlantMismatch,
     /// Multiplies every motor's bus voltage (a sagging bus): V_N and V_max of (62)-(63).
     pub bus_voltage_scale: f64,
+}
+
+/// How the search represents each joint's motor choice; docs/encoding.md compares them.
+/// The default is the one that measured best there (a higher median hypervolume on the
+/// paper's case); "integer" reproduces fronts published before it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotorEncoding {
+    /// A whole number crossed and mutated as a relaxed real (the paper's encoding).
+    Integer,
+    /// A categorical choice: uniform crossover, uniform resampling.
+    #[default]
+    Categorical,
+    /// A categorical choice ordered by rated torque: uniform crossover, a step to the motor
+    /// of next lower or higher torque.
+    CategoricalByTorque,
 }

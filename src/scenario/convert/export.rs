@@ -60,6 +60,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
                 }
             }),
             energy_objective: super::cases::energy_objective_to_file(s.optimizer.energy_objective),
+            motor_encoding: Some(s.optimizer.motor_encoding),
         },
         simulation: SimulationFile {
             rtol: s.simulation.rtol,

@@ -479,6 +479,7 @@ fn optimizer(f: &OptimizerFile, c: &mut Checker) -> OptimizerSettings {
         seed: f.seed,
         hypervolume_bounds: f.hypervolume_bounds.map(|b| hypervolume_bounds(&b, c)),
         energy_objective: super::cases::energy_objective(f.energy_objective),
+        motor_encoding: f.motor_encoding.unwrap_or_default(),
     }
 }
 
