@@ -593,6 +593,8 @@ fn nachi_actuators() -> Vec<Actuator> {
         coordinate: k,
         reducer,
         mount,
+        allowed_motors: Vec::new(),
+        motor_filter: Default::default(),
     })
     .collect()
 }

@@ -8,9 +8,12 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::process::ExitCode;
 
+use crate::design::constraints::coordinate_limits;
 use crate::design::preflight::{bytes, preflight, Estimate, Request};
 use crate::scenario::lint::{self, Warning};
-use crate::scenario::{Issue, JointKind, Loaded, Scenario, DEFAULT_SCENARIO_FILE};
+use crate::scenario::{
+    Actuator, Catalog, Issue, JointKind, JointLimits, Loaded, Scenario, DEFAULT_SCENARIO_FILE,
+};
 use crate::util::Num;
 
 use super::{preflight_error, ScenarioArgs};
@@ -98,7 +101,7 @@ pub fn summary(loaded: &Loaded) -> String {
         actuated.len(),
         actuated.join(", ")
     );
-    out.push_str(&actuators(s));
+    out.push_str(&actuators(s, catalog));
     let _ = writeln!(
         out,
         "catalog   {}: {} motors (sha256 {})",
@@ -121,9 +124,21 @@ fn links(s: &Scenario) -> String {
     let links = &s.robot.links;
     let total: f64 = links.iter().map(|l| l.inertial.mass).sum();
     let mut out = format!("links     {}, {:.3} kg in total\n", links.len(), Num(total));
+    let wl = links
+        .iter()
+        .map(|l| l.name.len())
+        .max()
+        .unwrap_or(0)
+        .max(10);
+    let wj = links
+        .iter()
+        .map(|l| l.joint.name.len())
+        .max()
+        .unwrap_or(0)
+        .max(12);
     let _ = writeln!(
         out,
-        "  {:<10} {:<10} {:<12} {:<9} {:>10}",
+        "  {:<wl$} {:<wl$} {:<wj$} {:<9} {:>10}",
         "link", "parent", "joint", "type", "mass [kg]"
     );
     for l in links {
@@ -137,7 +152,7 @@ fn links(s: &Scenario) -> String {
         };
         let _ = writeln!(
             out,
-            "  {:<10} {:<10} {:<12} {:<9} {:>10.4}",
+            "  {:<wl$} {:<wl$} {:<wj$} {:<9} {:>10.4}",
             l.name,
             parent,
             l.joint.name,
@@ -148,7 +163,7 @@ fn links(s: &Scenario) -> String {
     out
 }
 
-fn actuators(s: &Scenario) -> String {
+fn actuators(s: &Scenario, catalog: &Catalog) -> String {
     let mut out = String::from("actuators\n");
     for a in &s.actuators {
         let coordinate = s
@@ -170,6 +185,53 @@ fn actuators(s: &Scenario) -> String {
             coordinate,
             Num(r.ratio),
             Num(r.efficiency)
+        );
+        out.push_str(&motor_list(a, catalog));
+    }
+    out.push_str(&joint_limits(s));
+    out
+}
+
+/// The motors an actuator's gene spans: every one, or its list by id.
+fn motor_list(a: &Actuator, catalog: &Catalog) -> String {
+    let all = a.allowed_motors.is_empty() || a.allowed_motors.len() == catalog.motors.len();
+    if all {
+        return format!(
+            "       motors: all {} of the catalog\n",
+            catalog.motors.len()
+        );
+    }
+    let ids: Vec<&str> = a
+        .allowed_motors
+        .iter()
+        .filter_map(|&i| catalog.motors.get(i))
+        .map(|m| m.id.as_str())
+        .collect();
+    format!("       motors ({}): {}\n", ids.len(), ids.join(", "))
+}
+
+/// The limits of the joint each coordinate drives, as the margins check them (in q_a).
+fn joint_limits(s: &Scenario) -> String {
+    let rows: Vec<(usize, JointLimits)> = (0..s.actuators.len())
+        .filter_map(|k| coordinate_limits(s, k).map(|l| (k, l)))
+        .collect();
+    if rows.is_empty() {
+        return "joint limits: none\n".into();
+    }
+    let cell = |v: Option<f64>| v.map_or_else(|| "none".to_string(), |v| format!("{:.4}", Num(v)));
+    let mut out = format!(
+        "joint limits (checked on the run as joint_position, joint_speed, joint_effort)\n  {:<4} {:>12} {:>12} {:>16} {:>12}\n",
+        "", "lower [rad]", "upper [rad]", "velocity [rad/s]", "effort [N m]"
+    );
+    for (k, l) in rows {
+        let _ = writeln!(
+            out,
+            "  {:<4} {:>12} {:>12} {:>16} {:>12}",
+            s.actuators[k].name,
+            cell(l.lower),
+            cell(l.upper),
+            cell(l.velocity),
+            cell(l.effort)
         );
     }
     out

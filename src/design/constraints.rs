@@ -1,7 +1,7 @@
 //! Feasibility as margins: (limit - value) / limit per constraint and joint, positive when
 //! met. Constraints (57)-(65) of the paper plus the settling band of Section V.
 
-use crate::scenario::{Motor, Scenario};
+use crate::scenario::{JointLimits, Motor, Scenario};
 use crate::sim::metrics::JointMetrics;
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +29,12 @@ pub enum Constraint {
     ReducerSpeed,
     /// band >= max |e| over [t_e, t_f] (Section V: within 2 % from t_e on)
     Settling,
+    /// lower <= q_a <= upper over the run: the driven joint's position limit (URDF `<limit>`)
+    JointPosition,
+    /// velocity limit >= max |qdot_a|
+    JointSpeed,
+    /// effort limit >= max |tau_a|
+    JointEffort,
 }
 
 impl Constraint {
@@ -45,6 +51,15 @@ impl Constraint {
         Constraint::Settling,
     ];
 
+    /// The joint limits' constraints: a joint has a margin of each only when its joint sets
+    /// that limit, after every joint's [`Constraint::ALL`] margins (so a robot without limits,
+    /// as the paper's, has the paper's constraint vector).
+    pub const JOINT_LIMITS: [Constraint; 3] = [
+        Constraint::JointPosition,
+        Constraint::JointSpeed,
+        Constraint::JointEffort,
+    ];
+
     /// The name used in files and tables.
     pub fn key(self) -> &'static str {
         match self {
@@ -58,6 +73,9 @@ impl Constraint {
             Constraint::ReducerTorque => "reducer_torque",
             Constraint::ReducerSpeed => "reducer_speed",
             Constraint::Settling => "settling",
+            Constraint::JointPosition => "joint_position",
+            Constraint::JointSpeed => "joint_speed",
+            Constraint::JointEffort => "joint_effort",
         }
     }
 
@@ -74,19 +92,22 @@ impl Constraint {
             Constraint::ReducerTorque => "(64)",
             Constraint::ReducerSpeed => "(65)",
             Constraint::Settling => "t_e",
+            Constraint::JointPosition | Constraint::JointSpeed | Constraint::JointEffort => "limit",
         }
     }
 
     /// Unit of value and limit (display units: rpm for speeds).
     pub fn unit(self) -> &'static str {
         match self {
-            Constraint::ContinuousTorque | Constraint::MaxTorque | Constraint::ReducerTorque => {
-                "N m"
-            }
+            Constraint::ContinuousTorque
+            | Constraint::MaxTorque
+            | Constraint::ReducerTorque
+            | Constraint::JointEffort => "N m",
             Constraint::MaxSpeed | Constraint::ReducerSpeed => "rpm",
             Constraint::ContinuousCurrent | Constraint::MaxCurrent => "A",
             Constraint::ContinuousVoltage | Constraint::MaxVoltage => "V",
-            Constraint::Settling => "rad",
+            Constraint::Settling | Constraint::JointPosition => "rad",
+            Constraint::JointSpeed => "rad/s",
         }
     }
 }
@@ -107,6 +128,7 @@ pub struct Margin {
 pub const MARGIN_FLOOR: f64 = -1e6;
 
 /// Builds all margins of one run. `travel` is |q_a(P2) - q_a(P1)| per joint.
+/// Joint-limit margins follow, joint by joint ([`Constraint::JOINT_LIMITS`]).
 pub fn margins(
     joints: &[JointMetrics],
     motors: &[&Motor],
@@ -140,9 +162,94 @@ pub fn margins(
                 Constraint::ReducerTorque => (m.peak_load_torque, red.max_output_torque),
                 Constraint::ReducerSpeed => (m.peak_motor_speed * rpm, red.max_input_speed * rpm),
                 Constraint::Settling => (m.settling_error, band),
+                // not in ALL: see limit_margins
+                Constraint::JointPosition | Constraint::JointSpeed | Constraint::JointEffort => {
+                    continue
+                }
             };
             out.push(Margin {
                 constraint: c,
+                joint: k,
+                value,
+                limit,
+                margin: margin(value, limit),
+            });
+        }
+    }
+    for (k, m) in joints.iter().enumerate() {
+        let ratio = scenario.actuators[k].reducer.ratio;
+        out.extend(limit_margins(k, m, ratio, scenario));
+    }
+    out
+}
+
+/// The limits of the joint that coordinate `k` drives one to one, shifted to q_a (q_joint =
+/// q_a + offset); `None` when it drives no single joint or that joint has no limits.
+pub fn coordinate_limits(scenario: &Scenario, k: usize) -> Option<JointLimits> {
+    let robot = &scenario.robot;
+    let (link, offset) = robot.driven_joint(k)?;
+    let l = robot.links[link].joint.limits?;
+    Some(JointLimits {
+        lower: l.lower.map(|x| x - offset),
+        upper: l.upper.map(|x| x - offset),
+        ..l
+    })
+}
+
+/// How many joint-limit margins a run of `scenario` has (see [`Constraint::JOINT_LIMITS`]).
+pub fn limit_margin_count(scenario: &Scenario) -> usize {
+    (0..scenario.actuators.len())
+        .filter_map(|k| coordinate_limits(scenario, k))
+        .map(|l| {
+            usize::from(l.range().is_some())
+                + usize::from(l.velocity.is_some())
+                + usize::from(l.effort.is_some())
+        })
+        .sum()
+}
+
+/// Joint `k`'s margins on its joint's limits, in [`Constraint::JOINT_LIMITS`] order. The
+/// position margin is the distance of the run's q_a range to the nearer end over half the
+/// allowed range: 1 at the centre, 0 on a limit, negative past it.
+fn limit_margins(k: usize, m: &JointMetrics, ratio: f64, scenario: &Scenario) -> Vec<Margin> {
+    let Some(limits) = coordinate_limits(scenario, k) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    if let Some([lower, upper]) = limits.range() {
+        let below = m.min_position - lower;
+        let above = upper - m.max_position;
+        let (value, limit) = if below <= above {
+            (m.min_position, lower)
+        } else {
+            (m.max_position, upper)
+        };
+        let half = 0.5 * (upper - lower);
+        let room = below.min(above) / half;
+        out.push(Margin {
+            constraint: Constraint::JointPosition,
+            joint: k,
+            value,
+            limit,
+            margin: if room.is_nan() {
+                MARGIN_FLOOR
+            } else {
+                room.max(MARGIN_FLOOR)
+            },
+        });
+    }
+    let peaks = [
+        (
+            Constraint::JointSpeed,
+            limits.velocity,
+            m.peak_motor_speed / ratio,
+        ),
+        (Constraint::JointEffort, limits.effort, m.peak_load_torque),
+    ];
+    for (constraint, limit, value) in peaks {
+        if let Some(limit) = limit {
+            out.push(Margin {
+                constraint,
                 joint: k,
                 value,
                 limit,

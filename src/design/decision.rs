@@ -16,9 +16,57 @@ pub struct Design {
 /// [K_p,q; K_p,d; K_I,q; K_I,d; K_1; K_2], each a block of n_a values.
 pub const GAIN_FAMILIES: [&str; 6] = ["kp_q", "kp_d", "ki_q", "ki_d", "k1", "k2"];
 
+/// The layout of the decision vector: which catalog motors each joint's motor gene spans.
+/// Gene z_k = i picks the i-th of joint k's allowed motors (`Actuator::allowed_motors`), so a
+/// joint restricted to three motors searches three values, not the whole catalog.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Genes {
+    /// Per joint, ascending catalog positions.
+    motors: Vec<Vec<usize>>,
+}
+
+impl Genes {
+    pub fn new(s: &Scenario, catalog: &Catalog) -> Self {
+        let all: Vec<usize> = (0..catalog.motors.len()).collect();
+        let motors = s
+            .actuators
+            .iter()
+            .map(|a| match a.allowed_motors.is_empty() {
+                true => all.clone(),
+                false => a.allowed_motors.clone(),
+            })
+            .collect();
+        Genes { motors }
+    }
+
+    /// The catalog positions joint `k`'s gene spans.
+    pub fn motor_choices(&self, k: usize) -> &[usize] {
+        &self.motors[k]
+    }
+
+    /// Decision vector to design: each motor gene through its joint's list.
+    pub fn design(&self, x: &[f64]) -> Design {
+        let mut d = Design::from_vector(x, self.motors.len());
+        for (m, choices) in d.motors.iter_mut().zip(&self.motors) {
+            *m = choices[(*m).min(choices.len() - 1)];
+        }
+        d
+    }
+
+    /// Design to decision vector; `None` when a motor is not in its joint's list.
+    pub fn vector(&self, d: &Design) -> Option<Vec<f64>> {
+        let mut x = d.to_vector();
+        for (z, choices) in x.iter_mut().zip(&self.motors) {
+            *z = choices.binary_search(&(*z as usize)).ok()? as f64;
+        }
+        Some(x)
+    }
+}
+
 impl Design {
-    /// Reads X = [z_1..z_n, kp_q(1..n), kp_d(..), ki_q(..), ki_d(..), k1(..), k2(..)]; the motor
-    /// entries are catalog positions (already rounded).
+    /// Reads X = [z_1..z_n, kp_q(1..n), kp_d(..), ki_q(..), ki_d(..), k1(..), k2(..)] with the
+    /// motor entries taken as catalog positions (already rounded): the layout of a scenario
+    /// whose joints may use every motor. [`Genes::design`] reads any scenario's.
     pub fn from_vector(x: &[f64], n: usize) -> Self {
         let motors = x[..n].iter().map(|z| z.round().max(0.0) as usize).collect();
         let g = |family: usize, k: usize| x[n + family * n + k];
@@ -61,9 +109,11 @@ pub fn gain_bounds(s: &Scenario, family: usize) -> Bounds {
 }
 
 impl Design {
-    /// A design drawn uniformly over the catalog and log-uniformly inside each gain family's
-    /// bounds: what a first generation looks like. For tests, benchmarks and sampling studies.
+    /// A design drawn uniformly over each joint's allowed motors and log-uniformly inside each
+    /// gain family's bounds: what a first generation looks like. For tests, benchmarks and
+    /// sampling studies.
     pub fn random<R: rand::Rng>(s: &Scenario, catalog: &Catalog, rng: &mut R) -> Self {
+        let genes = Genes::new(s, catalog);
         let n = s.actuators.len();
         let mut draw = |family: usize| {
             let b = gain_bounds(s, family);
@@ -80,7 +130,10 @@ impl Design {
             })
             .collect();
         let motors = (0..n)
-            .map(|_| rng.random_range(0..catalog.motors.len()))
+            .map(|k| {
+                let choices = genes.motor_choices(k);
+                choices[rng.random_range(0..choices.len())]
+            })
             .collect();
         Design { motors, gains }
     }

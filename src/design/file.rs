@@ -355,6 +355,29 @@ fn pick(designs: &[DesignFile], member: Option<&str>) -> Result<usize, String> {
     }
 }
 
+/// Whether joint `k` may use catalog motor `pos` (`Actuator::allowed_motors`; empty: any).
+fn allowed(scenario: &Scenario, k: usize, pos: usize) -> bool {
+    scenario
+        .actuators
+        .get(k)
+        .is_none_or(|a| a.allowed_motors.is_empty() || a.allowed_motors.binary_search(&pos).is_ok())
+}
+
+/// Joint `k`'s allowed motor ids, for a message (the first few).
+fn allowed_ids(scenario: &Scenario, catalog: &Catalog, k: usize) -> String {
+    let list = &scenario.actuators[k].allowed_motors;
+    let ids: Vec<&str> = list
+        .iter()
+        .take(8)
+        .map(|&i| catalog.motors[i].id.as_str())
+        .collect();
+    let more = list.len().saturating_sub(ids.len());
+    match more {
+        0 => ids.join(", "),
+        _ => format!("{}, and {more} more", ids.join(", ")),
+    }
+}
+
 /// The design a file describes, checked against the scenario and catalog. `prefix` places
 /// the file's keys in the text (`designs[3].` for a front member).
 fn check_design(
@@ -384,6 +407,14 @@ fn check_design(
     let mut motors = Vec::new();
     for (k, id) in parsed.design.motors.iter().enumerate() {
         match catalog.by_id(id) {
+            Some((pos, _)) if !allowed(scenario, k, pos) => fail(
+                format!("design.motors[{k}]"),
+                format!(
+                    "expected one of the motors actuator {} allows ({}), found '{id}'",
+                    scenario.actuators[k].name,
+                    allowed_ids(scenario, catalog, k)
+                ),
+            ),
             Some((pos, _)) => motors.push(pos),
             None => fail(
                 format!("design.motors[{k}]"),

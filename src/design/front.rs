@@ -1,7 +1,7 @@
 //! A run's results on disk: `front.toml` (every non-dominated design in the design-file
 //! format), `front.csv` (one row per design) and `history.csv` (one row per generation).
 
-use crate::design::decision::{Design, GAIN_FAMILIES};
+use crate::design::decision::{Design, Genes, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::design::file::{DesignFile, Provenance};
 use crate::moo::GenerationReport;
@@ -54,12 +54,12 @@ pub struct Member {
 /// Re-evaluates the designs of a report's front (cheap next to a run; it also guards the
 /// files against any drift between what the engine stored and what the model says).
 pub fn members(ev: &Evaluator, report: &GenerationReport) -> Vec<Member> {
-    let n = ev.n_joints();
+    let genes = Genes::new(ev.scenario, ev.catalog);
     report
         .front
         .iter()
         .filter_map(|d| {
-            let design = Design::from_vector(&d.x, n);
+            let design = genes.design(&d.x);
             ev.evaluate(&design, Mode::Fast, None)
                 .ok()
                 .map(|outcome| Member {

@@ -1,8 +1,8 @@
 //! The paper's optimization problem (80) as a generic [`crate::moo::Problem`]: the engine sees
 //! numbers only, this adapter knows they are motors and gains.
 
-use crate::design::constraints::{Constraint, MARGIN_FLOOR};
-use crate::design::decision::{gain_bounds, Design, GAIN_FAMILIES};
+use crate::design::constraints::{limit_margin_count, Constraint, MARGIN_FLOOR};
+use crate::design::decision::{gain_bounds, Design, Genes, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::moo::{Evaluation, Problem, Variable};
 use crate::sim::Mode;
@@ -19,6 +19,7 @@ pub struct DesignProblem<'a> {
     pub evaluator: Evaluator<'a>,
     variables: Vec<Variable>,
     mode: Mode,
+    pub genes: Genes,
 }
 
 impl<'a> DesignProblem<'a> {
@@ -26,9 +27,12 @@ impl<'a> DesignProblem<'a> {
         let s = evaluator.scenario;
         evaluator.budgeted = true;
         let n = evaluator.n_joints();
-        let last = (evaluator.catalog.motors.len() - 1) as f64;
+        let genes = Genes::new(s, evaluator.catalog);
         let mut variables: Vec<Variable> = (0..n)
-            .map(|k| Variable::integer(&format!("motor_{}", k + 1), 0.0, last))
+            .map(|k| {
+                let last = (genes.motor_choices(k).len() - 1) as f64;
+                Variable::integer(&format!("motor_{}", k + 1), 0.0, last)
+            })
             .collect();
         for (family, name) in GAIN_FAMILIES.iter().enumerate() {
             let b = gain_bounds(s, family);
@@ -41,17 +45,20 @@ impl<'a> DesignProblem<'a> {
             evaluator,
             variables,
             mode,
+            genes,
         }
     }
 
     /// Decision vector to design.
     pub fn design(&self, x: &[f64]) -> Design {
-        Design::from_vector(x, self.evaluator.n_joints())
+        self.genes.design(x)
     }
 
-    /// Number of margins per design: every constraint on every joint, plus completion.
+    /// Number of margins per design: every constraint on every joint, the joint limits,
+    /// plus completion.
     fn constraint_count(&self) -> usize {
-        self.evaluator.n_joints() * Constraint::ALL.len() + 1
+        let s = self.evaluator.scenario;
+        self.evaluator.n_joints() * Constraint::ALL.len() + limit_margin_count(s) + 1
     }
 }
 

@@ -51,7 +51,7 @@ pub fn urdf_from_file(path: &Path) -> Result<UrdfRobot, ModelError> {
 /// Converts URDF text (`file` names it in errors). Links are reordered parents-first; the
 /// coupling maps the movable joints in file order onto that tree order (the identity when the
 /// file lists joints parents-first, as usual). The TCP is the origin of the last link reached.
-/// Gravity is -9.81 m/s^2 along z, URDF's convention.
+/// Gravity is -9.81 m/s^2 along z, URDF's convention (a scenario's default is -9.80665).
 ///
 /// Refused: prismatic, floating, planar and spherical joints; mimic joints, whose coordinate
 /// follows another's; a link with two parents or on a closed loop; more than one root; a
@@ -100,6 +100,18 @@ pub fn urdf_from_str(text: &str, file: &Path) -> Result<UrdfRobot, ModelError> {
         loop_closures: Vec::new(),
     };
     Ok(UrdfRobot { robot, limits })
+}
+
+impl JointLimits {
+    /// The limits as the scenario's joint carries them.
+    pub fn si(&self) -> crate::scenario::JointLimits {
+        crate::scenario::JointLimits {
+            lower: self.position.map(|p| p[0]),
+            upper: self.position.map(|p| p[1]),
+            velocity: self.velocity,
+            effort: self.effort,
+        }
+    }
 }
 
 fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
@@ -236,6 +248,7 @@ fn convert_link(
                 origin_xyz: [0.0; 3],
                 origin_rpy: [0.0; 3],
                 axis: [0.0, 0.0, 1.0],
+                limits: None,
             },
         ),
         Some(j) => (
@@ -255,6 +268,7 @@ fn convert_link(
                 } else {
                     [0.0, 0.0, 1.0]
                 },
+                limits: moving.then(|| joint_limits(j).si()),
             },
         ),
     };

@@ -21,6 +21,9 @@ pub struct ScenarioFile {
     pub optimizer: OptimizerFile,
     pub simulation: SimulationFile,
     pub plant: PlantFile,
+    /// Keys every `[[actuators]]` entry inherits unless it gives them itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator_defaults: Option<ActuatorDefaultsFile>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,12 +39,21 @@ pub struct Header {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
-    pub gravity_m_s2: [f64; 3],
+    /// Absent: [0, 0, -9.80665], URDF's -z.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_m_s2: Option<[f64; 3]>,
+    /// The links form; empty when `urdf` gives the robot.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub links: Vec<LinkFile>,
-    pub coupling: CouplingFile,
+    /// The links form's Psi; a URDF's coupling is the identity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<CouplingFile>,
     pub tcp: TcpFile,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub loop_closures: Vec<LoopClosureFile>,
+    /// A URDF file, relative to the scenario file: replaces links, coupling and loop closures.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -76,6 +88,23 @@ pub struct JointFile {
     /// Required for revolute joints; fixed joints default to +z.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis: Option<[f64; 3]>,
+    /// A revolute joint's limits, as a URDF `<limit>` gives them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<JointLimitsFile>,
+}
+
+/// Each limit optional; a position range needs both ends.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointLimitsFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub upper_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_rad_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort_nm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -128,30 +157,69 @@ pub struct MotorBodyFile {
 #[serde(deny_unknown_fields)]
 pub struct ActuatorFile {
     pub name: String,
-    /// Name of the actuated coordinate this powertrain drives.
-    pub coordinate: String,
-    pub reducer: ReducerFile,
-    pub mount: MountFile,
+    /// Name of the actuated coordinate this powertrain drives (or give `joint`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coordinate: Option<String>,
+    /// Merged key by key with `[actuator_defaults]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reducer: Option<ReducerFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount: Option<MountFile>,
+    /// The revolute joint (of the URDF or the links) this powertrain drives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint: Option<String>,
+    /// Motor ids or globs (`*`, `?`, `[..]`) of the catalog this joint may use; absent: all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub allowed_motors: Option<Vec<String>>,
+    /// Ids or globs taken out of the allowed ones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excluded_motors: Option<Vec<String>>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `[actuator_defaults]`: any key of `[[actuators]]` but its name and what it drives.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorDefaultsFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reducer: Option<ReducerFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount: Option<MountFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub allowed_motors: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excluded_motors: Option<Vec<String>>,
+}
+
+/// Every key optional in the file: an entry and `[actuator_defaults]` together must give each.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReducerFile {
-    pub ratio: f64,
-    pub efficiency: f64,
-    pub inertia_kg_m2: f64,
-    pub viscous_friction_nm_s_per_rad: f64,
-    pub motor_viscous_friction_nm_s_per_rad: f64,
-    pub max_output_torque_nm: f64,
-    pub max_input_speed_rpm: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_kg_m2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous_friction_nm_s_per_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_viscous_friction_nm_s_per_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_output_torque_nm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_input_speed_rpm: Option<f64>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Absent `link`: the child link of the joint the actuator drives.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountFile {
-    pub link: String,
-    pub position_m: [f64; 3],
-    pub axis: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_m: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<[f64; 3]>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -142,7 +142,7 @@ pub fn load_checked(
         file: &scenario_file,
         text: &scenario_text,
     };
-    let (scenario, mut warnings) = scenario_from_text(source, path.map(Path::to_path_buf))?;
+    let (mut scenario, mut warnings) = scenario_from_text(source, path.map(Path::to_path_buf))?;
     let (catalog_file, catalog_text, catalog_origin) = match catalog_override {
         Some(p) => (
             p.display().to_string(),
@@ -158,6 +158,11 @@ pub fn load_checked(
     let (catalog, catalog_warnings) = catalog_from_text(catalog_source)
         .map_err(|e| name_the_reference(e, &catalog_origin, source))?;
     warnings.extend(catalog_warnings);
+    let (errors, list_warnings) = convert::resolve_motor_lists(&mut scenario, &catalog);
+    if !errors.is_empty() {
+        return Err(ScenarioError::Invalid(source.issues(errors)));
+    }
+    warnings.extend(source.issues(list_warnings));
     Ok(Checked {
         loaded: Loaded { scenario, catalog },
         warnings,

@@ -80,6 +80,28 @@ pub struct Joint {
     pub origin_rpy: [f64; 3],
     /// Unit rotation axis in the joint frame (ignored for fixed joints).
     pub axis: [f64; 3],
+    /// A revolute joint's limits (URDF `<limit>`); `None` for fixed joints or when none given.
+    pub limits: Option<JointLimits>,
+}
+
+/// A joint's limits, SI; each `None` where none is set. A position range has both ends.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct JointLimits {
+    /// rad
+    pub lower: Option<f64>,
+    /// rad
+    pub upper: Option<f64>,
+    /// rad/s
+    pub velocity: Option<f64>,
+    /// N m
+    pub effort: Option<f64>,
+}
+
+impl JointLimits {
+    /// `[lower, upper]` when both are set.
+    pub fn range(&self) -> Option<[f64; 2]> {
+        Some([self.lower?, self.upper?])
+    }
 }
 
 /// Inertial parameters of a rigid body.
@@ -120,6 +142,21 @@ pub struct Actuator {
     pub coordinate: usize,
     pub reducer: Reducer,
     pub mount: Mount,
+    /// Catalog positions the motor gene spans, ascending; all motors when the file sets no
+    /// list. Resolved against the catalog when it is loaded (empty until then: no restriction).
+    pub allowed_motors: Vec<usize>,
+    /// `allowed_motors` / `excluded_motors` as written, resolved once the catalog is known.
+    pub motor_filter: MotorFilter,
+}
+
+/// Ids or globs of catalog motors, as an `[[actuators]]` entry writes them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct MotorFilter {
+    /// `None`: every motor.
+    pub allowed: Option<Vec<String>>,
+    pub excluded: Vec<String>,
+    /// The `[[actuators]]` entry (0-based, file order) that gave it, for error locations.
+    pub entry: usize,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -348,5 +385,29 @@ impl Robot {
     /// Number of actuated coordinates, n_a.
     pub fn actuated_dof(&self) -> usize {
         self.coupling.actuated.len()
+    }
+
+    /// The link whose revolute joint coordinate `k` alone drives, one to one (its Psi row is
+    /// the unit vector e_k), with that joint's offset: q_joint = q_a,k + offset.
+    pub fn driven_joint(&self, k: usize) -> Option<(usize, f64)> {
+        let revolute = self
+            .links
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.joint.kind == JointKind::Revolute);
+        let mut found = revolute
+            .zip(self.coupling.psi.iter().zip(&self.coupling.offset))
+            .filter(|(_, (row, _))| {
+                row.iter()
+                    .enumerate()
+                    .all(|(j, x)| *x == if j == k { 1.0 } else { 0.0 })
+            })
+            .map(|((i, _), (_, offset))| (i, *offset));
+        let first = found.next();
+        // a coordinate that drives two joints one to one drives neither alone
+        match found.next() {
+            None => first,
+            Some(_) => None,
+        }
     }
 }

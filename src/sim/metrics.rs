@@ -18,6 +18,10 @@ pub struct Peaks {
     pub load_torque: Vec<f64>,
     /// max |e| over [t_e, t_f]: the settling band's test
     pub settling_error: Vec<f64>,
+    /// min q_a over the run, rad (a joint's position limit)
+    pub min_position: Vec<f64>,
+    /// max q_a over the run, rad
+    pub max_position: Vec<f64>,
 }
 
 impl Peaks {
@@ -30,6 +34,8 @@ impl Peaks {
             voltage: z.clone(),
             load_torque: z.clone(),
             settling_error: z,
+            min_position: vec![f64::INFINITY; n],
+            max_position: vec![f64::NEG_INFINITY; n],
         }
     }
 
@@ -45,6 +51,15 @@ impl Peaks {
             if in_band {
                 up(&mut self.settling_error[k], sig.e[k]);
             }
+            let q = x[layout.q(k)];
+            // NaN must not hide here either: it widens the range to everything
+            let (lo, hi) = if q.is_nan() {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (q, q)
+            };
+            self.min_position[k] = self.min_position[k].min(lo);
+            self.max_position[k] = self.max_position[k].max(hi);
         }
     }
 }
@@ -89,6 +104,9 @@ pub struct JointMetrics {
     pub settling_error: f64,
     /// |e| at the end of the run
     pub final_error: f64,
+    /// min and max q_a over the run, rad
+    pub min_position: f64,
+    pub max_position: f64,
 }
 
 /// Everything one simulation measured.
@@ -126,6 +144,8 @@ impl Metrics {
                 peak_load_torque: peaks.load_torque[k],
                 settling_error: peaks.settling_error[k],
                 final_error: final_error[k].abs(),
+                min_position: peaks.min_position[k],
+                max_position: peaks.max_position[k],
             })
             .collect();
         Metrics {

@@ -11,6 +11,7 @@ use ratatui::crossterm::event::{
 use ratatui::layout::{Position, Rect};
 use ratatui::symbols::Marker;
 
+use crate::design::decision::Genes;
 use crate::design::front::id_label;
 use crate::design::Design;
 use crate::scenario::Loaded;
@@ -677,7 +678,7 @@ impl App {
     fn selected_target(&self) -> Option<Target> {
         let s = self.selection.as_ref()?;
         Some(Target {
-            design: Design::from_vector(&s.entry.x, self.n_joints()),
+            design: Genes::new(&self.loaded.scenario, &self.loaded.catalog).design(&s.entry.x),
             id: s.entry.id,
             generation: s.generation,
         })

@@ -7,6 +7,7 @@ use ratatui::crossterm::event::KeyCode;
 use super::app::{App, Message, SimState, View};
 use super::event::Effect;
 use super::front::Entry;
+use crate::design::decision::Genes;
 use crate::design::{Constraint, Design, Margin};
 
 /// The panes of the compare view, in Tab order.
@@ -116,13 +117,12 @@ impl App {
             });
             return Vec::new();
         }
-        let n = self.n_joints();
         let mut entries = Vec::with_capacity(picked.len());
         for (e, labels) in picked {
             entries.push(CompareEntry {
                 id: crate::design::front::id_label(e.id),
                 label: labels.join(" "),
-                design: Design::from_vector(&e.x, n),
+                design: Genes::new(&self.loaded.scenario, &self.loaded.catalog).design(&e.x),
                 objectives: e.objectives,
                 margins: Vec::new(),
                 request: self.next_request,

@@ -15,6 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::design::constraints::Constraint;
+use crate::design::decision::Genes;
 use crate::design::front::{id_label, parse_id};
 use crate::design::Design;
 use crate::model::control::JointGains;
@@ -44,7 +45,7 @@ pub struct Pin {
 impl Pin {
     pub fn new(entry: &Entry, generation: usize, loaded: &Loaded) -> Self {
         let n = loaded.scenario.actuators.len();
-        let design = Design::from_vector(&entry.x, n);
+        let design = Genes::new(&loaded.scenario, &loaded.catalog).design(&entry.x);
         let motors = design
             .motors
             .iter()

@@ -34,6 +34,7 @@ pub fn link(
             origin_xyz: xyz,
             origin_rpy: [0.0; 3],
             axis,
+            limits: None,
         },
         inertial,
     }

@@ -72,6 +72,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
             payload_scale: s.plant.payload_scale,
             friction_scale: s.plant.friction_scale,
         },
+        actuator_defaults: None,
     }
 }
 
@@ -99,16 +100,16 @@ fn robot_to_file(r: &Robot) -> RobotFile {
         })
         .collect();
     RobotFile {
-        gravity_m_s2: r.gravity,
+        gravity_m_s2: Some(r.gravity),
         links: r
             .links
             .iter()
             .map(|l| link_to_file(l, l.parent.map_or_else(|| WORLD.to_string(), name)))
             .collect(),
-        coupling: CouplingFile {
+        coupling: Some(CouplingFile {
             actuated: r.coupling.actuated.clone(),
             rows,
-        },
+        }),
         tcp: TcpFile {
             link: name(r.tcp.link),
             offset_m: r.tcp.offset,
@@ -123,6 +124,7 @@ fn robot_to_file(r: &Robot) -> RobotFile {
                 point_b_m: l.point_b,
             })
             .collect(),
+        urdf: None,
     }
 }
 
@@ -142,6 +144,12 @@ fn link_to_file(l: &Link, parent: String) -> LinkFile {
             origin_xyz_m: l.joint.origin_xyz,
             origin_rpy_rad: l.joint.origin_rpy,
             axis: Some(l.joint.axis),
+            limits: l.joint.limits.map(|j| JointLimitsFile {
+                lower_rad: j.lower,
+                upper_rad: j.upper,
+                velocity_rad_s: j.velocity,
+                effort_nm: j.effort,
+            }),
         },
     }
 }
@@ -154,25 +162,31 @@ fn actuator_to_file(
     let r = &a.reducer;
     ActuatorFile {
         name: a.name.clone(),
-        coordinate: coupling
-            .actuated
-            .get(a.coordinate)
-            .cloned()
-            .unwrap_or_default(),
-        reducer: ReducerFile {
-            ratio: r.ratio,
-            efficiency: r.efficiency,
-            inertia_kg_m2: r.inertia,
-            viscous_friction_nm_s_per_rad: r.viscous_friction,
-            motor_viscous_friction_nm_s_per_rad: r.motor_viscous_friction,
-            max_output_torque_nm: r.max_output_torque,
-            max_input_speed_rpm: r.max_input_speed / RAD_S_PER_RPM,
-        },
-        mount: MountFile {
-            link: link_name(a.mount.link),
-            position_m: a.mount.position,
-            axis: a.mount.axis,
-        },
+        coordinate: Some(
+            coupling
+                .actuated
+                .get(a.coordinate)
+                .cloned()
+                .unwrap_or_default(),
+        ),
+        reducer: Some(ReducerFile {
+            ratio: Some(r.ratio),
+            efficiency: Some(r.efficiency),
+            inertia_kg_m2: Some(r.inertia),
+            viscous_friction_nm_s_per_rad: Some(r.viscous_friction),
+            motor_viscous_friction_nm_s_per_rad: Some(r.motor_viscous_friction),
+            max_output_torque_nm: Some(r.max_output_torque),
+            max_input_speed_rpm: Some(r.max_input_speed / RAD_S_PER_RPM),
+        }),
+        mount: Some(MountFile {
+            link: Some(link_name(a.mount.link)),
+            position_m: Some(a.mount.position),
+            axis: Some(a.mount.axis),
+        }),
+        joint: None,
+        allowed_motors: a.motor_filter.allowed.clone(),
+        excluded_motors: (!a.motor_filter.excluded.is_empty())
+            .then(|| a.motor_filter.excluded.clone()),
     }
 }
 

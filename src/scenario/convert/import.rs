@@ -8,6 +8,8 @@ use crate::scenario::file::*;
 use crate::scenario::ranges::{self as r, Plausible};
 use crate::scenario::types::*;
 
+use super::robot;
+
 /// Axis stored for fixed joints that give none (it is never used).
 const DEFAULT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
 
@@ -24,7 +26,8 @@ pub(crate) fn scenario_from_file(
 ) -> Scenario {
     c.non_empty("scenario.name", &f.scenario.name);
     c.non_empty("scenario.catalog", &f.scenario.catalog);
-    let robot = robot(&f.robot, c);
+    let dir = origin.source.as_deref().and_then(std::path::Path::parent);
+    let robot = robot(&f.robot, dir.unwrap_or(std::path::Path::new("")), c);
     let task = task(&f.task, robot.actuated_dof(), c);
     let simulation = simulation(&f.simulation, task.final_time, c);
     Scenario {
@@ -33,7 +36,7 @@ pub(crate) fn scenario_from_file(
         source: origin.source,
         hash: origin.hash,
         catalog: f.scenario.catalog.clone(),
-        actuators: actuators(&f.actuators, &robot, c),
+        actuators: actuators(&f.actuators, f.actuator_defaults.as_ref(), &robot, c),
         motor_body: match f.motor_body.model {
             MotorBodyModel::Box => MotorBody::Box,
             MotorBodyModel::Cylinder => MotorBody::Cylinder,
@@ -56,13 +59,30 @@ fn link_names(links: &[Link]) -> Vec<&str> {
 fn link_ref(links: &[Link], key: &str, name: &str, c: &mut Checker) -> usize {
     let found = links.iter().position(|l| l.name == name);
     let expected = format!("the name of a link (one of {:?})", link_names(links));
-    c.require(found.is_some(), key, expected, format!("\"{name}\""));
+    let known = found.is_some() || robot::urdf_failed(c);
+    c.require(known, key, expected, format!("\"{name}\""));
     found.unwrap_or(0)
 }
 
-fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
-    let links = links(&f.links, c);
-    let coupling = coupling(&f.coupling, &links, c);
+fn robot(f: &RobotFile, dir: &std::path::Path, c: &mut Checker) -> Robot {
+    let (links, coupling) = match &f.urdf {
+        Some(reference) => robot::urdf_tree(f, reference, dir, c),
+        None => {
+            let links = links(&f.links, c);
+            let none = CouplingFile {
+                actuated: Vec::new(),
+                rows: Vec::new(),
+            };
+            c.require(
+                f.coupling.is_some(),
+                "robot.coupling",
+                "a [robot.coupling] table (or robot.urdf)",
+                "none",
+            );
+            let coupling = coupling(f.coupling.as_ref().unwrap_or(&none), &links, c);
+            (links, coupling)
+        }
+    };
     let tcp = Tcp {
         link: link_ref(&links, "robot.tcp.link", &f.tcp.link, c),
         offset: length3(c, "robot.tcp.offset_m", f.tcp.offset_m),
@@ -74,7 +94,12 @@ fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
         .map(|(i, l)| loop_closure(l, &format!("robot.loop_closures[{i}]"), &links, c))
         .collect();
     Robot {
-        gravity: checked3(c, "robot.gravity_m_s2", f.gravity_m_s2, &r::GRAVITY),
+        gravity: checked3(
+            c,
+            "robot.gravity_m_s2",
+            f.gravity_m_s2.unwrap_or(robot::DEFAULT_GRAVITY),
+            &r::GRAVITY,
+        ),
         links,
         coupling,
         tcp,
@@ -195,6 +220,7 @@ fn joint(f: &JointFile, key: &str, c: &mut Checker) -> Joint {
             &r::ANGLE,
         ),
         axis,
+        limits: f.limits.map(|l| robot::joint_limits(&l, key, c)),
     }
 }
 
@@ -301,30 +327,44 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
     }
 }
 
-/// One actuator per actuated coordinate, returned in the coordinates' order.
-fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actuator> {
+/// One actuator per actuated coordinate, returned in the coordinates' order. Each entry is
+/// merged key by key with `[actuator_defaults]` first.
+fn actuators(
+    files: &[ActuatorFile],
+    defaults: Option<&ActuatorDefaultsFile>,
+    robot: &Robot,
+    c: &mut Checker,
+) -> Vec<Actuator> {
     let actuated = &robot.coupling.actuated;
     let mut out: Vec<Actuator> = Vec::with_capacity(files.len());
     for (i, f) in files.iter().enumerate() {
         let key = format!("actuators[{i}]");
         c.non_empty(&format!("{key}.name"), &f.name);
-        let coordinate = actuated.iter().position(|n| *n == f.coordinate);
-        let expected = format!("an actuated coordinate (one of {actuated:?})");
-        c.require(
-            coordinate.is_some(),
-            &format!("{key}.coordinate"),
-            expected,
-            format!("\"{}\"", f.coordinate),
+        let coordinate = robot::coordinate(f, &key, robot, c);
+        let (reducer_file, mount) = robot::merged(f, defaults);
+        let mount_key = format!("{key}.mount");
+        let link = mount
+            .link
+            .or_else(|| robot::default_mount_link(robot, coordinate));
+        let link = robot::given(link, &format!("{mount_key}.link"), String::new(), c);
+        let position = robot::given(
+            mount.position_m,
+            &format!("{mount_key}.position_m"),
+            [0.0; 3],
+            c,
         );
+        let axis = robot::given(mount.axis, &format!("{mount_key}.axis"), [0.0, 0.0, 1.0], c);
         out.push(Actuator {
             name: f.name.clone(),
-            coordinate: coordinate.unwrap_or(0),
-            reducer: reducer(&f.reducer, &format!("{key}.reducer"), c),
+            coordinate,
+            reducer: reducer(&reducer_file, &format!("{key}.reducer"), c),
             mount: Mount {
-                link: link_ref(&robot.links, &format!("{key}.mount.link"), &f.mount.link, c),
-                position: length3(c, &format!("{key}.mount.position_m"), f.mount.position_m),
-                axis: c.unit_axis(&format!("{key}.mount.axis"), f.mount.axis),
+                link: link_ref(&robot.links, &format!("{mount_key}.link"), &link, c),
+                position: length3(c, &format!("{mount_key}.position_m"), position),
+                axis: c.unit_axis(&format!("{mount_key}.axis"), axis),
             },
+            allowed_motors: Vec::new(),
+            motor_filter: robot::motor_filter(f, defaults, i, c),
         });
     }
     c.unique(
@@ -333,21 +373,25 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
         files.iter().map(|f| &f.name),
         "actuator name",
     );
-    c.unique(
-        "actuators",
-        ".coordinate",
-        files.iter().map(|f| &f.coordinate),
-        "coordinate (one actuator each)",
-    );
-    for name in actuated
-        .iter()
-        .filter(|n| !files.iter().any(|f| f.coordinate == **n))
-    {
-        c.fail(
-            "actuators",
-            "one actuator per actuated coordinate",
-            format!("none for \"{name}\""),
-        );
+    for (i, a) in out.iter().enumerate() {
+        let key = robot::drive_key(&files[i], &format!("actuators[{i}]"));
+        if !c.failed(&key) && out[..i].iter().any(|b| b.coordinate == a.coordinate) {
+            let name = actuated.get(a.coordinate).map_or("?", String::as_str);
+            c.fail(
+                &key,
+                "a unique coordinate (one actuator each)",
+                format!("a second actuator for \"{name}\""),
+            );
+        }
+    }
+    for (j, name) in actuated.iter().enumerate() {
+        if !out.iter().any(|a| a.coordinate == j) {
+            c.fail(
+                "actuators",
+                "one actuator per actuated coordinate",
+                format!("none for \"{name}\""),
+            );
+        }
     }
     out.sort_by_key(|a| a.coordinate);
     out
@@ -355,6 +399,24 @@ fn actuators(files: &[ActuatorFile], robot: &Robot, c: &mut Checker) -> Vec<Actu
 
 fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
     let k = |name: &str| format!("{key}.{name}");
+    let value = |name: &str, v: Option<f64>, c: &mut Checker| robot::given(v, &k(name), 1.0, c);
+    let f = ReducerFileValues {
+        ratio: value("ratio", f.ratio, c),
+        efficiency: value("efficiency", f.efficiency, c),
+        inertia_kg_m2: value("inertia_kg_m2", f.inertia_kg_m2, c),
+        viscous_friction_nm_s_per_rad: value(
+            "viscous_friction_nm_s_per_rad",
+            f.viscous_friction_nm_s_per_rad,
+            c,
+        ),
+        motor_viscous_friction_nm_s_per_rad: value(
+            "motor_viscous_friction_nm_s_per_rad",
+            f.motor_viscous_friction_nm_s_per_rad,
+            c,
+        ),
+        max_output_torque_nm: value("max_output_torque_nm", f.max_output_torque_nm, c),
+        max_input_speed_rpm: value("max_input_speed_rpm", f.max_input_speed_rpm, c),
+    };
     let ratio = c.positive(&k("ratio"), f.ratio, "(motor turns per output turn)");
     let efficiency = c.between(&k("efficiency"), f.efficiency, 0.0, 1.0, true);
     let inertia = c.non_negative(&k("inertia_kg_m2"), f.inertia_kg_m2, "kg m^2");
@@ -382,6 +444,17 @@ fn reducer(f: &ReducerFile, key: &str, c: &mut Checker) -> Reducer {
         max_input_speed: checked(c, &k("max_input_speed_rpm"), speed, &r::REDUCER_SPEED)
             * RAD_S_PER_RPM,
     }
+}
+
+/// A reducer table after merging, every key present.
+struct ReducerFileValues {
+    ratio: f64,
+    efficiency: f64,
+    inertia_kg_m2: f64,
+    viscous_friction_nm_s_per_rad: f64,
+    motor_viscous_friction_nm_s_per_rad: f64,
+    max_output_torque_nm: f64,
+    max_input_speed_rpm: f64,
 }
 
 fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {

@@ -8,11 +8,13 @@
 mod catalog;
 mod export;
 mod import;
+mod robot;
 
 pub(crate) use catalog::catalog_from_file;
 pub use catalog::catalog_to_file;
 pub use export::scenario_to_file;
 pub(crate) use import::{scenario_from_file, Provenance};
+pub(crate) use robot::resolve_motor_lists;
 
 /// rad/s per rpm.
 const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;

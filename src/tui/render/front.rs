@@ -8,8 +8,8 @@ use ratatui::Frame;
 
 use super::plot::y_axis;
 use super::{num, pane, signed, status, style, tick};
+use crate::design::decision::Genes;
 use crate::design::front::id_label;
-use crate::design::Design;
 use crate::tui::app::App;
 use crate::tui::front::{Column, Front, Scale};
 use crate::tui::layout::{self, PlotLayout, PROJECTIONS};
@@ -321,7 +321,8 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
 /// the catalog shares: `4150` for `abb-bsm100n-4150` when no other id ends so.
 fn short_motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    Design::from_vector(x, app.n_joints())
+    Genes::new(&app.loaded.scenario, &app.loaded.catalog)
+        .design(x)
         .motors
         .iter()
         .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
@@ -346,7 +347,8 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
 
 fn motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    Design::from_vector(x, app.n_joints())
+    Genes::new(&app.loaded.scenario, &app.loaded.catalog)
+        .design(x)
         .motors
         .iter()
         .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
