@@ -375,7 +375,8 @@ fn actuators(
     );
     for (i, a) in out.iter().enumerate() {
         let key = robot::drive_key(&files[i], &format!("actuators[{i}]"));
-        if !c.failed(&key) && out[..i].iter().any(|b| b.coordinate == a.coordinate) {
+        let unknown = c.failed(&key) || robot::urdf_failed(c);
+        if !unknown && out[..i].iter().any(|b| b.coordinate == a.coordinate) {
             let name = actuated.get(a.coordinate).map_or("?", String::as_str);
             c.fail(
                 &key,
@@ -470,7 +471,7 @@ fn task(f: &TaskFile, n_a: usize, c: &mut Checker) -> Task {
     );
     let seed = |key: &str, v: &[f64], c: &mut Checker| {
         c.require(
-            v.len() == n_a,
+            v.len() == n_a || robot::urdf_failed(c),
             key,
             format!("{n_a} angles in rad (one per actuated coordinate)"),
             v.len(),

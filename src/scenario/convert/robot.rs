@@ -43,7 +43,7 @@ pub(super) fn urdf_tree(
             c.fail(
                 "robot.urdf",
                 "a URDF file (relative to the scenario) of revolute, continuous and fixed joints",
-                format!("\"{reference}\" ({}: {e})", path.display()),
+                format!("\"{reference}\": {e}"),
             );
             let none = Coupling {
                 actuated: Vec::new(),
@@ -124,11 +124,13 @@ pub(super) fn merged(
 /// `instead` keeps the conversion going (the scenario is refused anyway).
 pub(super) fn given<T>(value: Option<T>, key: &str, instead: T, c: &mut Checker) -> T {
     value.unwrap_or_else(|| {
-        c.fail(
-            key,
-            "a value here or in [actuator_defaults]",
-            "none (missing)",
-        );
+        if !urdf_failed(c) {
+            c.fail(
+                key,
+                "a value here or in [actuator_defaults]",
+                "none (missing)",
+            );
+        }
         instead
     })
 }
