@@ -142,8 +142,8 @@ pub struct Actuator {
     pub coordinate: usize,
     pub reducer: Reducer,
     pub mount: Mount,
-    /// Catalog positions the motor gene spans, ascending; all motors when the file sets no
-    /// list. Resolved against the catalog when it is loaded (empty until then: no restriction).
+    /// Catalog positions the motor gene spans, ascending, resolved when the catalog is
+    /// loaded; empty when the file sets no list: every motor.
     pub allowed_motors: Vec<usize>,
     /// `allowed_motors` / `excluded_motors` as written, resolved once the catalog is known.
     pub motor_filter: MotorFilter,

@@ -279,6 +279,10 @@ pub(crate) fn resolve_motor_lists(
                 message: format!("\"{p}\" matches no motor of catalog '{}'", catalog.name),
             });
         }
+        if f.allowed.is_none() && f.excluded.is_empty() {
+            // no list: no restriction, as before the catalog is known (`Genes` reads it so)
+            continue;
+        }
         a.allowed_motors = catalog
             .motors
             .iter()
