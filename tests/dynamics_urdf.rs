@@ -594,6 +594,8 @@ fn nachi_actuators() -> Vec<Actuator> {
         reducer,
         mount,
         reducer_choices: Vec::new(),
+        allowed_motors: Vec::new(),
+        motor_filter: Default::default(),
     })
     .collect()
 }

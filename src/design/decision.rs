@@ -20,9 +20,96 @@ pub struct Design {
 /// [K_p,q; K_p,d; K_I,q; K_I,d; K_1; K_2], each a block of n_a values.
 pub const GAIN_FAMILIES: [&str; 6] = ["kp_q", "kp_d", "ki_q", "ki_d", "k1", "k2"];
 
+/// The layout of the decision vector X = [motor genes (n_a), reducer genes (one per joint
+/// that lists `reducers`, in joint order), gains (6 n_a)]. Motor gene z_k = i picks the i-th
+/// of joint k's allowed motors (`Actuator::allowed_motors`), so a joint restricted to three
+/// motors searches three values, not the whole catalog; a reducer gene picks one of its
+/// joint's `Actuator::reducer_choices`. For the paper's case X is the paper's [z_m, x_c].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Genes {
+    /// Per joint, ascending catalog positions.
+    motors: Vec<Vec<usize>>,
+    /// (joint, its reducer-catalog choices) per reducer gene, in joint order.
+    reducers: Vec<(usize, Vec<usize>)>,
+}
+
+impl Genes {
+    pub fn new(s: &Scenario, catalog: &Catalog) -> Self {
+        let all: Vec<usize> = (0..catalog.motors.len()).collect();
+        let motors = s
+            .actuators
+            .iter()
+            .map(|a| match a.allowed_motors.is_empty() {
+                true => all.clone(),
+                false => a.allowed_motors.clone(),
+            })
+            .collect();
+        let reducers = s
+            .actuators
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| !a.reducer_choices.is_empty())
+            .map(|(k, a)| (k, a.reducer_choices.clone()))
+            .collect();
+        Genes { motors, reducers }
+    }
+
+    /// The catalog positions joint `k`'s gene spans.
+    pub fn motor_choices(&self, k: usize) -> &[usize] {
+        &self.motors[k]
+    }
+
+    /// Per reducer gene: its joint and the reducer-catalog positions it spans.
+    pub fn reducer_genes(&self) -> &[(usize, Vec<usize>)] {
+        &self.reducers
+    }
+
+    /// Decision vector to design: each motor gene through its joint's list, each reducer gene
+    /// through its joint's choices.
+    pub fn design(&self, x: &[f64]) -> Design {
+        let (n, m) = (self.motors.len(), self.reducers.len());
+        let mut motors_and_gains = x[..n].to_vec();
+        motors_and_gains.extend_from_slice(&x[n + m..]);
+        let mut d = Design::from_vector(&motors_and_gains, n);
+        for (z, choices) in d.motors.iter_mut().zip(&self.motors) {
+            *z = choices[(*z).min(choices.len() - 1)];
+        }
+        if m > 0 {
+            d.reducers = vec![None; n];
+        }
+        for (g, (k, choices)) in self.reducers.iter().enumerate() {
+            let i = (x[n + g].round().max(0.0) as usize).min(choices.len() - 1);
+            d.reducers[*k] = Some(choices[i]);
+        }
+        d
+    }
+
+    /// Design to decision vector; `None` when a motor or reducer is not in its joint's list.
+    pub fn vector(&self, d: &Design) -> Option<Vec<f64>> {
+        let n = self.motors.len();
+        let mut x = d.to_vector();
+        for (z, choices) in x.iter_mut().zip(&self.motors) {
+            *z = choices.binary_search(&(*z as usize)).ok()? as f64;
+        }
+        let reducer_genes = self
+            .reducers
+            .iter()
+            .map(|(k, choices)| {
+                let r = d.reducer(*k)?;
+                choices.iter().position(|&c| c == r).map(|i| i as f64)
+            })
+            .collect::<Option<Vec<f64>>>()?;
+        let gains = x.split_off(n);
+        x.extend(reducer_genes);
+        x.extend(gains);
+        Some(x)
+    }
+}
+
 impl Design {
-    /// Reads X = [z_1..z_n, kp_q(1..n), kp_d(..), ki_q(..), ki_d(..), k1(..), k2(..)]; the motor
-    /// entries are catalog positions (already rounded).
+    /// Reads X = [z_1..z_n, kp_q(1..n), kp_d(..), ki_q(..), ki_d(..), k1(..), k2(..)] with the
+    /// motor entries taken as catalog positions (already rounded): the layout of a scenario
+    /// whose joints may use every motor. [`Genes::design`] reads any scenario's.
     pub fn from_vector(x: &[f64], n: usize) -> Self {
         let motors = x[..n].iter().map(|z| z.round().max(0.0) as usize).collect();
         let g = |family: usize, k: usize| x[n + family * n + k];
@@ -73,55 +160,6 @@ impl Design {
     pub fn reducer(&self, k: usize) -> Option<usize> {
         self.reducers.get(k).copied().flatten()
     }
-
-    /// Reads X = [motors (n), reducer genes (one per joint of [`reducer_joints`]), gains
-    /// (6 n)]. A reducer gene indexes the joint's `reducer_choices`.
-    pub fn decode(x: &[f64], s: &Scenario) -> Self {
-        let n = s.actuators.len();
-        let joints = reducer_joints(s);
-        if joints.is_empty() {
-            return Design::from_vector(x, n);
-        }
-        let m = joints.len();
-        let mut motors_and_gains = x[..n].to_vec();
-        motors_and_gains.extend_from_slice(&x[n + m..]);
-        let mut d = Design::from_vector(&motors_and_gains, n);
-        d.reducers = vec![None; n];
-        for (g, &k) in joints.iter().enumerate() {
-            let choices = &s.actuators[k].reducer_choices;
-            let i = (x[n + g].round().max(0.0) as usize).min(choices.len() - 1);
-            d.reducers[k] = Some(choices[i]);
-        }
-        d
-    }
-
-    /// The inverse of [`Design::decode`]. A chosen reducer outside the joint's choices
-    /// encodes as the first choice.
-    pub fn encode(&self, s: &Scenario) -> Vec<f64> {
-        let n = s.actuators.len();
-        let mut x = self.to_vector();
-        let genes = reducer_joints(s).into_iter().map(|k| {
-            let choices = &s.actuators[k].reducer_choices;
-            let pos = self
-                .reducer(k)
-                .and_then(|r| choices.iter().position(|&c| c == r));
-            pos.unwrap_or(0) as f64
-        });
-        let tail = x.split_off(n);
-        x.extend(genes);
-        x.extend(tail);
-        x
-    }
-}
-
-/// The joints that carry a reducer gene: those whose actuator lists `reducers`, in order.
-pub fn reducer_joints(s: &Scenario) -> Vec<usize> {
-    s.actuators
-        .iter()
-        .enumerate()
-        .filter(|(_, a)| !a.reducer_choices.is_empty())
-        .map(|(k, _)| k)
-        .collect()
 }
 
 /// Gain `family` (index into [`GAIN_FAMILIES`]) of one joint.
@@ -136,9 +174,11 @@ pub fn gain_bounds(s: &Scenario, family: usize) -> Bounds {
 }
 
 impl Design {
-    /// A design drawn uniformly over the catalog and log-uniformly inside each gain family's
-    /// bounds: what a first generation looks like. For tests, benchmarks and sampling studies.
+    /// A design drawn uniformly over each joint's allowed motors and log-uniformly inside each
+    /// gain family's bounds: what a first generation looks like. For tests, benchmarks and
+    /// sampling studies.
     pub fn random<R: rand::Rng>(s: &Scenario, catalog: &Catalog, rng: &mut R) -> Self {
+        let genes = Genes::new(s, catalog);
         let n = s.actuators.len();
         let mut draw = |family: usize| {
             let b = gain_bounds(s, family);
@@ -155,7 +195,10 @@ impl Design {
             })
             .collect();
         let motors = (0..n)
-            .map(|_| rng.random_range(0..catalog.motors.len()))
+            .map(|k| {
+                let choices = genes.motor_choices(k);
+                choices[rng.random_range(0..choices.len())]
+            })
             .collect();
         let mut d = Design {
             motors,
@@ -163,7 +206,7 @@ impl Design {
             reducers: Vec::new(),
         };
         // drawn after the rest, so that the paper's case keeps its draws
-        if !reducer_joints(s).is_empty() {
+        if !genes.reducer_genes().is_empty() {
             d.reducers = s
                 .actuators
                 .iter()

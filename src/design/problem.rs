@@ -1,8 +1,8 @@
 //! The paper's optimization problem (80) as a generic [`crate::moo::Problem`]: the engine sees
 //! numbers only, this adapter knows they are motors and gains.
 
-use crate::design::constraints::{Constraint, MARGIN_FLOOR};
-use crate::design::decision::{gain_bounds, reducer_joints, Design, GAIN_FAMILIES};
+use crate::design::constraints::{limit_margin_count, Constraint, MARGIN_FLOOR};
+use crate::design::decision::{gain_bounds, Design, Genes, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::moo::{Evaluation, Problem, Variable};
 use crate::scenario::types::{Motor, MotorEncoding};
@@ -22,6 +22,7 @@ pub struct DesignProblem<'a> {
     pub evaluator: Evaluator<'a>,
     variables: Vec<Variable>,
     mode: Mode,
+    pub genes: Genes,
 }
 
 impl<'a> DesignProblem<'a> {
@@ -29,13 +30,13 @@ impl<'a> DesignProblem<'a> {
         let s = evaluator.scenario;
         evaluator.budgeted = true;
         let n = evaluator.n_joints();
+        let genes = Genes::new(s, evaluator.catalog);
         let motors = &evaluator.catalog.motors;
         let mut variables: Vec<Variable> = (0..n)
-            .map(|k| motor_gene(&format!("motor_{}", k + 1), motors, s))
+            .map(|k| motor_gene(&format!("motor_{}", k + 1), genes.motor_choices(k), motors, s))
             .collect();
-        for k in reducer_joints(s) {
-            let last = (s.actuators[k].reducer_choices.len() - 1) as f64;
-            variables.push(Variable::integer(&format!("reducer_{}", k + 1), 0.0, last));
+        for (k, choices) in genes.reducer_genes() {
+            variables.push(reducer_gene(&format!("reducer_{}", k + 1), choices.len(), s));
         }
         for (family, name) in GAIN_FAMILIES.iter().enumerate() {
             let b = gain_bounds(s, family);
@@ -48,37 +49,53 @@ impl<'a> DesignProblem<'a> {
             evaluator,
             variables,
             mode,
+            genes,
         }
     }
 
     /// Decision vector to design.
     pub fn design(&self, x: &[f64]) -> Design {
-        Design::decode(x, self.evaluator.scenario)
+        self.genes.design(x)
     }
 
-    /// Number of margins per design: every constraint on every joint, plus completion.
+    /// Number of margins per design: every constraint on every joint, the joint limits,
+    /// plus completion.
     fn constraint_count(&self) -> usize {
-        self.evaluator.n_joints() * Constraint::ALL.len() + 1
+        let s = self.evaluator.scenario;
+        self.evaluator.n_joints() * Constraint::ALL.len() + limit_margin_count(s) + 1
     }
 }
 
-/// The decision variable of one joint's motor, in the scenario's `optimizer.motor_encoding`.
-fn motor_gene(name: &str, motors: &[Motor], s: &Scenario) -> Variable {
-    let count = motors.len();
+/// The decision variable of one joint's motor, in the scenario's `optimizer.motor_encoding`:
+/// an index into `choices`, the catalog positions the joint may use.
+fn motor_gene(name: &str, choices: &[usize], motors: &[Motor], s: &Scenario) -> Variable {
+    let count = choices.len();
     match s.optimizer.motor_encoding {
         MotorEncoding::Integer => Variable::integer(name, 0.0, (count - 1) as f64),
         MotorEncoding::Categorical => Variable::categorical(name, count),
         MotorEncoding::CategoricalByTorque => {
-            Variable::categorical(name, count).ordered_by(by_rated_torque(motors))
+            Variable::categorical(name, count).ordered_by(by_rated_torque(choices, motors))
         }
     }
 }
 
-/// Catalog positions from the lowest rated torque to the highest (ties by position, so the
-/// order is fixed by the catalog alone).
-fn by_rated_torque(motors: &[Motor]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..motors.len()).collect();
-    order.sort_by(|&a, &b| motors[a].rated_torque.total_cmp(&motors[b].rated_torque));
+/// A joint's reducer gene: an index into its `reducer_choices`, integer under the "integer"
+/// motor encoding and an unordered categorical choice otherwise.
+fn reducer_gene(name: &str, count: usize, s: &Scenario) -> Variable {
+    match s.optimizer.motor_encoding {
+        MotorEncoding::Integer => Variable::integer(name, 0.0, (count - 1) as f64),
+        MotorEncoding::Categorical | MotorEncoding::CategoricalByTorque => {
+            Variable::categorical(name, count)
+        }
+    }
+}
+
+/// Indexes into `choices` from the lowest rated torque to the highest (ties by position, so
+/// the order is fixed by the catalog alone).
+fn by_rated_torque(choices: &[usize], motors: &[Motor]) -> Vec<usize> {
+    let torque = |i: usize| motors[choices[i]].rated_torque;
+    let mut order: Vec<usize> = (0..choices.len()).collect();
+    order.sort_by(|&a, &b| torque(a).total_cmp(&torque(b)));
     order
 }
 

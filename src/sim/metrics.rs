@@ -23,6 +23,10 @@ pub struct Peaks {
     pub settling_band: Vec<f64>,
     /// The band of the window the run is in now (set by the driver at each stop).
     band_now: Vec<f64>,
+    /// min q_a over the run, rad (a joint's position limit)
+    pub min_position: Vec<f64>,
+    /// max q_a over the run, rad
+    pub max_position: Vec<f64>,
 }
 
 impl Peaks {
@@ -37,6 +41,8 @@ impl Peaks {
             settling_error: z.clone(),
             settling_band: z.clone(),
             band_now: z,
+            min_position: vec![f64::INFINITY; n],
+            max_position: vec![f64::NEG_INFINITY; n],
         }
     }
 
@@ -51,6 +57,22 @@ impl Peaks {
     pub fn record(&mut self, sig: &Signals, x: &[f64], layout: Layout, in_band: bool) {
         for k in 0..layout.n {
             self.record_joint(k, peaked(sig, x, layout, k), sig.e[k], in_band);
+        }
+        self.record_position(x, layout);
+    }
+
+    /// Folds in the joint positions q_a of the state x (for the joints' position limits).
+    pub fn record_position(&mut self, x: &[f64], layout: Layout) {
+        for k in 0..layout.n {
+            let q = x[layout.q(k)];
+            // NaN must not hide here either: it widens the range to everything
+            let (lo, hi) = if q.is_nan() {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (q, q)
+            };
+            self.min_position[k] = self.min_position[k].min(lo);
+            self.max_position[k] = self.max_position[k].max(hi);
         }
     }
 
@@ -129,6 +151,9 @@ pub struct JointMetrics {
     pub final_error: f64,
     /// The band `settling_error` is held against, rad (its window's).
     pub settling_band: f64,
+    /// min and max q_a over the run, rad
+    pub min_position: f64,
+    pub max_position: f64,
 }
 
 /// Everything one simulation measured.
@@ -210,6 +235,8 @@ impl Metrics {
                 settling_error: peaks.settling_error[k],
                 final_error: final_error[k].abs(),
                 settling_band: peaks.settling_band[k],
+                min_position: peaks.min_position[k],
+                max_position: peaks.max_position[k],
             })
             .collect();
         Metrics {

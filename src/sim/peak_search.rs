@@ -92,6 +92,7 @@ impl PeakSearch {
                 *o = v.abs();
             }
         }
+        peaks.record_position(x1, l);
         let (Some(t_a), Some(t_b), Some(t_c)) =
             (dense.time_back(2), dense.time_back(1), dense.time_back(0))
         else {

@@ -81,6 +81,7 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
         },
         tasks: super::cases::tasks_to_file(s, |t| super::task::task_to_file(t, &link_name)),
         cases: super::cases::cases_to_file(s),
+        actuator_defaults: None,
     }
 }
 
@@ -108,16 +109,16 @@ fn robot_to_file(r: &Robot) -> RobotFile {
         })
         .collect();
     RobotFile {
-        gravity_m_s2: r.gravity,
+        gravity_m_s2: Some(r.gravity),
         links: r
             .links
             .iter()
             .map(|l| link_to_file(l, l.parent.map_or_else(|| WORLD.to_string(), name)))
             .collect(),
-        coupling: CouplingFile {
+        coupling: Some(CouplingFile {
             actuated: r.coupling.actuated.clone(),
             rows,
-        },
+        }),
         tcp: TcpFile {
             link: name(r.tcp.link),
             offset_m: r.tcp.offset,
@@ -132,6 +133,7 @@ fn robot_to_file(r: &Robot) -> RobotFile {
                 point_b_m: l.point_b,
             })
             .collect(),
+        urdf: None,
     }
 }
 
@@ -151,6 +153,12 @@ fn link_to_file(l: &Link, parent: String) -> LinkFile {
             origin_xyz_m: l.joint.origin_xyz,
             origin_rpy_rad: l.joint.origin_rpy,
             axis: Some(l.joint.axis),
+            limits: l.joint.limits.map(|j| JointLimitsFile {
+                lower_rad: j.lower,
+                upper_rad: j.upper,
+                velocity_rad_s: j.velocity,
+                effort_nm: j.effort,
+            }),
         },
     }
 }
@@ -175,25 +183,31 @@ fn actuator_to_file(
     };
     ActuatorFile {
         name: a.name.clone(),
-        coordinate: coupling
-            .actuated
-            .get(a.coordinate)
-            .cloned()
-            .unwrap_or_default(),
-        reducer: ReducerFile {
+        coordinate: Some(
+            coupling
+                .actuated
+                .get(a.coordinate)
+                .cloned()
+                .unwrap_or_default(),
+        ),
+        reducer: Some(ReducerFile {
             ratio: own(r.ratio),
             efficiency: own(r.efficiency),
             inertia_kg_m2: own(r.inertia),
-            viscous_friction_nm_s_per_rad: r.viscous_friction,
-            motor_viscous_friction_nm_s_per_rad: r.motor_viscous_friction,
+            viscous_friction_nm_s_per_rad: Some(r.viscous_friction),
+            motor_viscous_friction_nm_s_per_rad: Some(r.motor_viscous_friction),
             max_output_torque_nm: own(r.max_output_torque),
             max_input_speed_rpm: own(r.max_input_speed / RAD_S_PER_RPM),
-        },
-        mount: MountFile {
-            link: link_name(a.mount.link),
-            position_m: a.mount.position,
-            axis: a.mount.axis,
-        },
+        }),
+        mount: Some(MountFile {
+            link: Some(link_name(a.mount.link)),
+            position_m: Some(a.mount.position),
+            axis: Some(a.mount.axis),
+        }),
+        joint: None,
+        allowed_motors: a.motor_filter.allowed.clone(),
+        excluded_motors: (!a.motor_filter.excluded.is_empty())
+            .then(|| a.motor_filter.excluded.clone()),
         reducers,
     }
 }

@@ -8,6 +8,8 @@ use crate::scenario::file::*;
 use crate::scenario::ranges::{self as r, Plausible};
 use crate::scenario::types::*;
 
+use super::robot;
+
 /// Axis stored for fixed joints that give none (it is never used).
 const DEFAULT_AXIS: [f64; 3] = [0.0, 0.0, 1.0];
 
@@ -25,7 +27,8 @@ pub(crate) fn scenario_from_file(
 ) -> Scenario {
     c.non_empty("scenario.name", &f.scenario.name);
     c.non_empty("scenario.catalog", &f.scenario.catalog);
-    let robot = robot(&f.robot, c);
+    let dir = origin.source.as_deref().and_then(std::path::Path::parent);
+    let robot = robot(&f.robot, dir.unwrap_or(std::path::Path::new("")), c);
     let task = super::task_from_file(&f.task, "task", &robot, c);
     let simulation = simulation(&f.simulation, task.duration(), c);
     let mut s = Scenario {
@@ -34,7 +37,13 @@ pub(crate) fn scenario_from_file(
         source: origin.source,
         hash: origin.hash,
         catalog: f.scenario.catalog.clone(),
-        actuators: actuators(&f.actuators, &robot, reducer_catalog.as_ref(), c),
+        actuators: actuators(
+            &f.actuators,
+            f.actuator_defaults.as_ref(),
+            &robot,
+            reducer_catalog.as_ref(),
+            c,
+        ),
         motor_body: match f.motor_body.model {
             MotorBodyModel::Box => MotorBody::Box,
             MotorBodyModel::Cylinder => MotorBody::Cylinder,
@@ -67,13 +76,30 @@ fn link_names(links: &[Link]) -> Vec<&str> {
 pub(super) fn link_ref(links: &[Link], key: &str, name: &str, c: &mut Checker) -> usize {
     let found = links.iter().position(|l| l.name == name);
     let expected = format!("the name of a link (one of {:?})", link_names(links));
-    c.require(found.is_some(), key, expected, format!("\"{name}\""));
+    let known = found.is_some() || robot::urdf_failed(c);
+    c.require(known, key, expected, format!("\"{name}\""));
     found.unwrap_or(0)
 }
 
-fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
-    let links = links(&f.links, c);
-    let coupling = coupling(&f.coupling, &links, c);
+fn robot(f: &RobotFile, dir: &std::path::Path, c: &mut Checker) -> Robot {
+    let (links, coupling) = match &f.urdf {
+        Some(reference) => robot::urdf_tree(f, reference, dir, c),
+        None => {
+            let links = links(&f.links, c);
+            let none = CouplingFile {
+                actuated: Vec::new(),
+                rows: Vec::new(),
+            };
+            c.require(
+                f.coupling.is_some(),
+                "robot.coupling",
+                "a [robot.coupling] table (or robot.urdf)",
+                "none",
+            );
+            let coupling = coupling(f.coupling.as_ref().unwrap_or(&none), &links, c);
+            (links, coupling)
+        }
+    };
     let tcp = Tcp {
         link: link_ref(&links, "robot.tcp.link", &f.tcp.link, c),
         offset: length3(c, "robot.tcp.offset_m", f.tcp.offset_m),
@@ -85,7 +111,12 @@ fn robot(f: &RobotFile, c: &mut Checker) -> Robot {
         .map(|(i, l)| loop_closure(l, &format!("robot.loop_closures[{i}]"), &links, c))
         .collect();
     Robot {
-        gravity: checked3(c, "robot.gravity_m_s2", f.gravity_m_s2, &r::GRAVITY),
+        gravity: checked3(
+            c,
+            "robot.gravity_m_s2",
+            f.gravity_m_s2.unwrap_or(robot::DEFAULT_GRAVITY),
+            &r::GRAVITY,
+        ),
         links,
         coupling,
         tcp,
@@ -206,6 +237,7 @@ fn joint(f: &JointFile, key: &str, c: &mut Checker) -> Joint {
             &r::ANGLE,
         ),
         axis,
+        limits: f.limits.map(|l| robot::joint_limits(&l, key, c)),
     }
 }
 
@@ -312,9 +344,11 @@ fn coupling(f: &CouplingFile, links: &[Link], c: &mut Checker) -> Coupling {
     }
 }
 
-/// One actuator per actuated coordinate, returned in the coordinates' order.
+/// One actuator per actuated coordinate, returned in the coordinates' order. Each entry is
+/// merged key by key with `[actuator_defaults]` first.
 fn actuators(
     files: &[ActuatorFile],
+    defaults: Option<&ActuatorDefaultsFile>,
     robot: &Robot,
     reducer_catalog: Option<&ReducerCatalog>,
     c: &mut Checker,
@@ -324,32 +358,40 @@ fn actuators(
     for (i, f) in files.iter().enumerate() {
         let key = format!("actuators[{i}]");
         c.non_empty(&format!("{key}.name"), &f.name);
-        let coordinate = actuated.iter().position(|n| *n == f.coordinate);
-        let expected = format!("an actuated coordinate (one of {actuated:?})");
-        c.require(
-            coordinate.is_some(),
-            &format!("{key}.coordinate"),
-            expected,
-            format!("\"{}\"", f.coordinate),
+        let coordinate = robot::coordinate(f, &key, robot, c);
+        let (reducer_file, mount) = robot::merged(f, defaults);
+        let mount_key = format!("{key}.mount");
+        let link = mount
+            .link
+            .or_else(|| robot::default_mount_link(robot, coordinate));
+        let link = robot::given(link, &format!("{mount_key}.link"), String::new(), c);
+        let position = robot::given(
+            mount.position_m,
+            &format!("{mount_key}.position_m"),
+            [0.0; 3],
+            c,
         );
+        let axis = robot::given(mount.axis, &format!("{mount_key}.axis"), [0.0, 0.0, 1.0], c);
         let choices =
             super::reducers::choices(&f.reducers, reducer_catalog, &format!("{key}.reducers"), c);
         out.push(Actuator {
             name: f.name.clone(),
-            coordinate: coordinate.unwrap_or(0),
+            coordinate,
             reducer: super::reducers::actuator_reducer(
-                &f.reducer,
+                &reducer_file,
                 &format!("{key}.reducer"),
                 &choices,
                 reducer_catalog,
                 c,
             ),
             mount: Mount {
-                link: link_ref(&robot.links, &format!("{key}.mount.link"), &f.mount.link, c),
-                position: length3(c, &format!("{key}.mount.position_m"), f.mount.position_m),
-                axis: c.unit_axis(&format!("{key}.mount.axis"), f.mount.axis),
+                link: link_ref(&robot.links, &format!("{mount_key}.link"), &link, c),
+                position: length3(c, &format!("{mount_key}.position_m"), position),
+                axis: c.unit_axis(&format!("{mount_key}.axis"), axis),
             },
             reducer_choices: choices,
+            allowed_motors: Vec::new(),
+            motor_filter: robot::motor_filter(f, defaults, i, c),
         });
     }
     c.unique(
@@ -358,21 +400,26 @@ fn actuators(
         files.iter().map(|f| &f.name),
         "actuator name",
     );
-    c.unique(
-        "actuators",
-        ".coordinate",
-        files.iter().map(|f| &f.coordinate),
-        "coordinate (one actuator each)",
-    );
-    for name in actuated
-        .iter()
-        .filter(|n| !files.iter().any(|f| f.coordinate == **n))
-    {
-        c.fail(
-            "actuators",
-            "one actuator per actuated coordinate",
-            format!("none for \"{name}\""),
-        );
+    for (i, a) in out.iter().enumerate() {
+        let key = robot::drive_key(&files[i], &format!("actuators[{i}]"));
+        let unknown = c.failed(&key) || robot::urdf_failed(c);
+        if !unknown && out[..i].iter().any(|b| b.coordinate == a.coordinate) {
+            let name = actuated.get(a.coordinate).map_or("?", String::as_str);
+            c.fail(
+                &key,
+                "a unique coordinate (one actuator each)",
+                format!("a second actuator for \"{name}\""),
+            );
+        }
+    }
+    for (j, name) in actuated.iter().enumerate() {
+        if !out.iter().any(|a| a.coordinate == j) {
+            c.fail(
+                "actuators",
+                "one actuator per actuated coordinate",
+                format!("none for \"{name}\""),
+            );
+        }
     }
     out.sort_by_key(|a| a.coordinate);
     out

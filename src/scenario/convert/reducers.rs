@@ -249,12 +249,17 @@ pub(crate) fn actuator_reducer(
         let x = c.non_negative(&k(name), x, "N m s/rad");
         checked(c, &k(name), x, &r::VISCOUS_FRICTION)
     };
-    let viscous = friction(
+    // the catalog never supplies frictions: they come from the entry or [actuator_defaults]
+    let given = |name: &str, v: Option<f64>, c: &mut Checker| {
+        let x = super::robot::given(v, &k(name), 0.0, c);
+        friction(name, x, c)
+    };
+    let viscous = given(
         "viscous_friction_nm_s_per_rad",
         f.viscous_friction_nm_s_per_rad,
         c,
     );
-    let motor_viscous = friction(
+    let motor_viscous = given(
         "motor_viscous_friction_nm_s_per_rad",
         f.motor_viscous_friction_nm_s_per_rad,
         c,
@@ -282,7 +287,7 @@ pub(crate) fn actuator_reducer(
         if v.is_none() {
             c.fail(
                 &k(name),
-                "a value for a fixed reducer (or list `reducers`)",
+                "a value here or in [actuator_defaults] for a fixed reducer (or list `reducers`)",
                 "none",
             );
         }
