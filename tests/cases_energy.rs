@@ -16,7 +16,7 @@
 mod design_common;
 
 use servopt::design::{Evaluator, Outcome};
-use servopt::scenario::{self, Catalog, Reference, Scenario};
+use servopt::scenario::{self, Catalog, Profile, Scenario, Segment};
 use servopt::sim::trace::Trace;
 use servopt::sim::Mode;
 
@@ -24,7 +24,14 @@ fn gravity_free(efficiency: f64) -> (Scenario, Catalog) {
     let l = scenario::load_default().expect("loads");
     let mut s = l.scenario;
     s.robot.gravity = [0.0; 3];
-    s.task.reference = Reference::Quintic { duration: 4.0 };
+    // the paper's move as a 4 s quintic, then holding P2 to t_f
+    let total = s.task.duration();
+    let Some(Segment::Move(m)) = s.task.segments.first_mut() else {
+        panic!("the paper's task is one move")
+    };
+    m.profile = Profile::Quintic;
+    m.duration = Some(4.0);
+    s.task.segments.push(Segment::Dwell(total - 4.0));
     for a in &mut s.actuators {
         a.reducer.efficiency = efficiency;
     }
@@ -131,7 +138,7 @@ fn copper_loss_agrees_with_the_rms_current() {
             .joints
             .iter()
             .zip(&design.motors)
-            .map(|(j, &m)| 1.5 * c.motors[m].resistance * j.rms_current.powi(2) * s.task.final_time)
+            .map(|(j, &m)| 1.5 * c.motors[m].resistance * j.rms_current.powi(2) * s.task.duration())
             .sum();
         let copper = o.energy_j.copper_loss;
         let tol = if mode == Mode::Fast { 1e-2 } else { 1e-6 };

@@ -58,7 +58,7 @@ fn cases_and_named_tasks_load() {
         scenario::parse_scenario(&with(&format!("{SLOW_TASK}{CASES}")), "s.toml").expect("loads");
     assert_eq!(s.tasks.len(), 1);
     assert_eq!(s.tasks[0].0, "slow");
-    assert_eq!(s.tasks[0].1.final_time, 10.0);
+    assert_eq!(s.tasks[0].1.duration(), 10.0);
     assert_eq!(s.cases.len(), 2);
     let (a, b) = (&s.cases[0], &s.cases[1]);
     assert_eq!(

@@ -2,10 +2,10 @@
 //! genes and the files that carry the choice. The catalog is a test fixture
 //! (tests/fixtures/reducers-test.toml: invented values).
 
-use servopt::design::decision::reducer_joints;
+use servopt::design::decision::Genes;
 use servopt::design::file::{parse_design, DesignFile};
 use servopt::design::problem::DesignProblem;
-use servopt::design::{Design, Evaluator};
+use servopt::design::Evaluator;
 use servopt::moo::Problem;
 use servopt::scenario::{self, parse_reducer_catalog, ScenarioError, DEFAULT_SCENARIO_TOML};
 use servopt::sim::Mode;
@@ -153,7 +153,9 @@ fn globs_select_choices_and_the_search_gets_one_gene_per_choosing_joint() {
     let s = &loaded.scenario;
     let choices: Vec<&Vec<usize>> = s.actuators.iter().map(|a| &a.reducer_choices).collect();
     assert_eq!(choices, [&vec![0, 1, 2, 3], &vec![1, 2, 3], &vec![0]]);
-    assert_eq!(reducer_joints(s), [0, 1, 2]);
+    let genes = Genes::new(s, &loaded.catalog);
+    let joints: Vec<usize> = genes.reducer_genes().iter().map(|(k, _)| *k).collect();
+    assert_eq!(joints, [0, 1, 2]);
     let ev = Evaluator::new(s, &loaded.catalog).unwrap();
     let problem = DesignProblem::new(ev, Mode::Fast);
     let vars = problem.variables();
@@ -162,9 +164,9 @@ fn globs_select_choices_and_the_search_gets_one_gene_per_choosing_joint() {
     // decode and encode are inverse; the genes index each joint's choices
     let mut x = vec![21.0, 21.0, 21.0, 3.0, 0.0, 0.0];
     x.extend(design_gains());
-    let d = Design::decode(&x, s);
+    let d = genes.design(&x);
     assert_eq!(d.reducers, [Some(3), Some(1), Some(0)]);
-    assert_eq!(d.encode(s), x);
+    assert_eq!(genes.vector(&d), Some(x));
 }
 
 fn design_gains() -> Vec<f64> {
@@ -182,7 +184,7 @@ fn a_chosen_reducer_sets_ratio_ratings_and_weight() {
     let ev = Evaluator::new(s, &loaded.catalog).unwrap();
     let mut x = vec![21.0, 21.0, 21.0, 0.0, 2.0, 3.0];
     x.extend(design_gains());
-    let d = Design::decode(&x, s);
+    let d = Genes::new(s, &loaded.catalog).design(&x);
     let reducers = ev.reducers(&d).unwrap();
     let ratios: Vec<f64> = reducers.iter().map(|r| r.ratio).collect();
     assert_eq!(ratios, [81.0, 121.0, 153.0]);
@@ -215,7 +217,7 @@ fn design_files_carry_reducer_ids_and_refuse_unknown_ones() {
     let s = &loaded.scenario;
     let mut x = vec![21.0, 21.0, 21.0, 1.0, 0.0, 2.0];
     x.extend(design_gains());
-    let d = Design::decode(&x, s);
+    let d = Genes::new(s, &loaded.catalog).design(&x);
     let text = DesignFile::new(&d, s, &loaded.catalog, None, &Default::default()).to_toml();
     assert!(
         text.contains("reducers = [\"test-rv-101\", \"test-rv-101\", \"test-rv-121\"]"),

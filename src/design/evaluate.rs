@@ -10,8 +10,7 @@ use crate::model::{
     motor_inertial, solve_pose_ik, spatial::rpy_matrix, spatial::to_rows, ActuatedModel, ModelError,
 };
 use crate::scenario::{
-    Catalog, EfficiencyModel, EnergyObjective, Inertial, Motor, Reducer, Robot, Scenario,
-    Waypoint,
+    Catalog, EfficiencyModel, EnergyObjective, Inertial, Motor, Reducer, Robot, Scenario, Waypoint,
 };
 use crate::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
 use crate::sim::metrics::{Energy, Metrics};
@@ -191,7 +190,10 @@ impl<'a> Evaluator<'a> {
 
     /// The longest simulated time of any load case, s.
     pub fn longest_duration(&self) -> f64 {
-        self.cases.iter().map(|c| c.cycle.duration).fold(0.0, f64::max)
+        self.cases
+            .iter()
+            .map(|c| c.cycle.duration)
+            .fold(0.0, f64::max)
     }
 
     pub fn n_joints(&self) -> usize {
@@ -482,8 +484,7 @@ fn payload_models(
     cycle: &Cycle,
     bodies: &[(usize, Inertial)],
 ) -> Result<Vec<Option<(ActuatedModel, Option<ActuatedModel>)>>, DesignError> {
-    let model =
-        |robot: &Robot| ActuatedModel::new(robot, bodies).map_err(DesignError::Mechanism);
+    let model = |robot: &Robot| ActuatedModel::new(robot, bodies).map_err(DesignError::Mechanism);
     let mut out = vec![None];
     for state in cycle.payloads.iter().skip(1) {
         let mut nominal = s.robot.clone();

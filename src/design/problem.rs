@@ -33,10 +33,21 @@ impl<'a> DesignProblem<'a> {
         let genes = Genes::new(s, evaluator.catalog);
         let motors = &evaluator.catalog.motors;
         let mut variables: Vec<Variable> = (0..n)
-            .map(|k| motor_gene(&format!("motor_{}", k + 1), genes.motor_choices(k), motors, s))
+            .map(|k| {
+                motor_gene(
+                    &format!("motor_{}", k + 1),
+                    genes.motor_choices(k),
+                    motors,
+                    s,
+                )
+            })
             .collect();
         for (k, choices) in genes.reducer_genes() {
-            variables.push(reducer_gene(&format!("reducer_{}", k + 1), choices.len(), s));
+            variables.push(reducer_gene(
+                &format!("reducer_{}", k + 1),
+                choices.len(),
+                s,
+            ));
         }
         for (family, name) in GAIN_FAMILIES.iter().enumerate() {
             let b = gain_bounds(s, family);

@@ -33,11 +33,16 @@ pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../scenarios/nachi-majo
 /// Name under which errors in the embedded default scenario are reported.
 pub const DEFAULT_SCENARIO_FILE: &str = "<embedded>/scenarios/nachi-major-axes.toml";
 /// Catalogs a scenario can name instead of a path: (name, text).
-pub const EMBEDDED_CATALOGS: &[(&str, &str)] =
-    &[("paper-pmsm", include_str!("../../catalog/paper-pmsm.toml"))];
+pub const EMBEDDED_CATALOGS: &[(&str, &str)] = &[
+    ("paper-pmsm", include_str!("../../catalog/paper-pmsm.toml")),
+    ("cobot-pmsm", include_str!("../../catalog/cobot-pmsm.toml")),
+];
 
 /// Reducer catalogs a scenario can name in `scenario.reducer_catalog` instead of a path.
-pub const EMBEDDED_REDUCER_CATALOGS: &[(&str, &str)] = &[];
+pub const EMBEDDED_REDUCER_CATALOGS: &[(&str, &str)] = &[(
+    "robot-reducers",
+    include_str!("../../catalog/reducers-robot.toml"),
+)];
 
 /// A scenario together with the catalog it selects motors from.
 #[derive(Debug, Clone, PartialEq)]

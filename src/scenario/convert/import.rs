@@ -425,7 +425,6 @@ fn actuators(
     out
 }
 
-
 fn electrical(f: &ElectricalFile, c: &mut Checker) -> ElectricalLimits {
     let max = c.between(
         "electrical.max_voltage_per_bus",

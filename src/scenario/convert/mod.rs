@@ -9,18 +9,18 @@ mod cases;
 mod catalog;
 mod export;
 mod import;
-mod task;
 mod reducers;
 mod robot;
+mod task;
 
 pub(crate) use catalog::catalog_from_file;
 pub use catalog::catalog_to_file;
 pub use export::scenario_to_file;
 pub(crate) use import::{scenario_from_file, Provenance};
-pub(crate) use task::task_from_file;
 pub(crate) use reducers::reducer_catalog_from_file;
 pub use reducers::{chosen as chosen_reducer, glob_matches};
 pub(crate) use robot::resolve_motor_lists;
+pub(crate) use task::task_from_file;
 
 /// rad/s per rpm.
 const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
