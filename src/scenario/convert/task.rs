@@ -304,7 +304,7 @@ fn limits(
         let v = v.as_ref()?;
         let k = format!("{key}.{name}");
         c.require(
-            v.len() == n_a,
+            v.len() == n_a || super::robot::urdf_failed(c),
             &k,
             format!("{n_a} values (one per actuated coordinate)"),
             v.len(),
@@ -439,8 +439,9 @@ fn waypoint(f: &WaypointFile, key: &str, n_a: usize, first: bool, c: &mut Checke
 
 /// n_a finite, plausible angles.
 fn angles(c: &mut Checker, key: &str, v: &[f64], n_a: usize) {
+    // a URDF that did not load has no joints: it is reported once, not at every list
     c.require(
-        v.len() == n_a,
+        v.len() == n_a || super::robot::urdf_failed(c),
         key,
         format!("{n_a} angles in rad (one per actuated coordinate)"),
         v.len(),
