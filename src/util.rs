@@ -278,3 +278,17 @@ mod tests {
         assert_eq!(format!("{}", Num(1e308)), "1e308");
     }
 }
+
+/// `name` with every character other than ASCII letters, digits, `-` and `_` as `_`: safe in a
+/// file name on any system (load-case names in CSV and figure files).
+pub fn file_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}

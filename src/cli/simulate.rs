@@ -151,16 +151,7 @@ fn case_csv_paths(csv: &Path, cases: &[&str]) -> Vec<PathBuf> {
     cases
         .iter()
         .map(|name| {
-            let safe: String = name
-                .chars()
-                .map(|c| {
-                    if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                        c
-                    } else {
-                        '_'
-                    }
-                })
-                .collect();
+            let safe = crate::util::file_safe(name);
             let mut file = stem.clone();
             file.push(format!(".{safe}"));
             if let Some(ext) = &ext {

@@ -80,21 +80,7 @@ pub fn solve_ik<C: CouplingMap>(
             damping *= 10.0;
         }
     }
-    let residual = error.norm();
-    if residual <= tol {
-        return Ok(IkSolution {
-            qa,
-            residual,
-            iterations,
-        });
-    }
-    Err(ModelError::IkNotConverged {
-        target,
-        tol,
-        residual,
-        iterations,
-        qa,
-    })
+    finish(qa, error.norm(), tol, target, iterations)
 }
 
 /// Solves for a TCP pose: position `target` and, when given, the orientation `rotation`
@@ -172,21 +158,7 @@ pub fn solve_pose_ik<C: CouplingMap>(
             damping *= 10.0;
         }
     }
-    let residual = size(&error);
-    if residual <= tol {
-        return Ok(IkSolution {
-            qa,
-            residual,
-            iterations,
-        });
-    }
-    Err(ModelError::IkNotConverged {
-        target,
-        tol,
-        residual,
-        iterations,
-        qa,
-    })
+    finish(qa, size(&error), tol, target, iterations)
 }
 
 /// (target - tcp(q_a), log(R_target R(q_a)^T)) as one 6-vector.
@@ -209,4 +181,28 @@ fn size(e: &DVector<f64>) -> f64 {
     let p = e.rows(0, 3).norm();
     let w = e.rows(3, 3).norm();
     p.max(w)
+}
+
+/// The solution when the residual is within `tol`, else the error naming how near it came.
+fn finish(
+    qa: Vec<f64>,
+    residual: f64,
+    tol: f64,
+    target: [f64; 3],
+    iterations: usize,
+) -> Result<IkSolution, ModelError> {
+    if residual <= tol {
+        return Ok(IkSolution {
+            qa,
+            residual,
+            iterations,
+        });
+    }
+    Err(ModelError::IkNotConverged {
+        target,
+        tol,
+        residual,
+        iterations,
+        qa,
+    })
 }

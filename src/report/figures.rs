@@ -294,16 +294,7 @@ fn tcp_figures(t: &[f64], tcp: &[[f64; 3]]) -> Result<Vec<Figure>> {
 /// A further load case's figures: file names prefixed `case-<name>-` (characters other than
 /// letters, digits, `-` and `_` as `_`), captions by the case's name.
 pub fn case_figures(case: &str, figs: Vec<Figure>) -> Vec<Figure> {
-    let safe: String = case
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let safe = crate::util::file_safe(case);
     figs.into_iter()
         .map(|f| Figure {
             file: format!("case-{safe}-{}", f.file),
