@@ -38,9 +38,11 @@ pub const EMBEDDED_CATALOGS: &[(&str, &str)] = &[
     ("cobot-pmsm", include_str!("../../catalog/cobot-pmsm.toml")),
 ];
 
-/// Reducer catalogs a scenario can name in `scenario.reducer_catalog` instead of a path.
-pub const EMBEDDED_REDUCER_CATALOGS: &[(&str, &str)] = &[(
+/// Reducer catalogs a scenario can name in `scenario.reducer_catalog` instead of a path: the
+/// name, the file it was embedded from (what its issues cite) and its text.
+pub const EMBEDDED_REDUCER_CATALOGS: &[(&str, &str, &str)] = &[(
     "robot-reducers",
+    "catalog/reducers-robot.toml",
     include_str!("../../catalog/reducers-robot.toml"),
 )];
 
@@ -287,19 +289,16 @@ fn referenced_reducer_catalog(
 ) -> Result<(ReducerCatalog, Vec<Issue>), ScenarioError> {
     let (file, text) = match EMBEDDED_REDUCER_CATALOGS
         .iter()
-        .find(|(n, _)| *n == reference)
+        .find(|(n, _, _)| *n == reference)
     {
-        Some((_, text)) => (
-            format!("<embedded>/catalog/reducers-{reference}.toml"),
-            text.to_string(),
-        ),
+        Some((_, file, text)) => (format!("<embedded>/{file}"), text.to_string()),
         None => {
             let dir = scenario_path
                 .and_then(Path::parent)
                 .unwrap_or(Path::new(""));
             let path = dir.join(reference);
             let bytes = read_regular(&path).map_err(|err| {
-                let names: Vec<&str> = EMBEDDED_REDUCER_CATALOGS.iter().map(|(n, _)| *n).collect();
+                let names: Vec<&str> = EMBEDDED_REDUCER_CATALOGS.iter().map(|(n, _, _)| *n).collect();
                 let message = format!(
                     "expected an embedded reducer catalog ({names:?}) or a reducer catalog file relative to the scenario, found \"{reference}\" ({}: {err})",
                     path.display()
