@@ -36,8 +36,10 @@ fn check_reports_the_urdf_joints_lists_and_limits() {
     let text = stdout(&o);
     for expected in [
         "actuated coordinates (n_a = 6): shoulder_pan_joint, shoulder_lift_joint",
-        "motors (4): hnc-130-060m25, hnc-s130-2-077m20",
-        "motors: all 30 of the catalog",
+        "motors (4): kollmorgen-tbm2g-06013c, kollmorgen-tbm2g-06813c",
+        "motors (7): kollmorgen-tbm2g-08526c",
+        "motors: all 16 of the catalog",
+        "cobot-pmsm: 16 motors",
         "joint limits (checked on the run",
         "P1 and P2 reached",
     ] {
@@ -59,20 +61,28 @@ fn simulate_runs_the_shipped_design_with_json_and_csv() {
         csv.to_str().expect("utf-8"),
     ]);
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
-    let feasible = report["feasible"].as_bool().expect("feasible");
-    // 0 when feasible, 3 when the run finds the design infeasible; never an error
-    assert_eq!(o.status.code(), Some(if feasible { 0 } else { 3 }));
+    // the shipped design is feasible: exit code 0, every margin non-negative
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(report["feasible"].as_bool(), Some(true));
     assert_eq!(report["motors"].as_array().expect("motors").len(), 6);
     let margins = report["margins"].as_array().expect("margins");
     assert_eq!(margins.len(), 6 * 10 + 6 * 3);
     assert!(margins
         .iter()
         .any(|m| m["constraint"] == "joint_position" && m["joint"] == 6));
+    assert!(margins
+        .iter()
+        .all(|m| m["margin"].as_f64().expect("margin") >= 0.0));
     assert_eq!(report["run"]["end"], "completed");
     let text = std::fs::read_to_string(&csv).expect("the CSV is written");
     let header = text.lines().next().expect("header");
     assert!(header.contains("j6_tau_nm"), "{header}");
-    assert!(text.lines().count() > 1000, "a 3 s run at 2 ms");
+    assert!(text.lines().count() > 2000, "a 5 s cycle at 2 ms");
 }
 
 #[test]
@@ -96,10 +106,10 @@ fn optimize_runs_a_few_generations() {
     assert!(front.starts_with("id,motor_1,motor_2,motor_3,motor_4,motor_5,motor_6,"));
     // every wrist motor of the front is one of the wrists' four
     let wrist = [
-        "hnc-130-060m25",
-        "hnc-s130-2-077m20",
-        "hnc-s130-2-077m25",
-        "hnc-s130-2-077m30",
+        "kollmorgen-tbm2g-06013c",
+        "kollmorgen-tbm2g-06813c",
+        "kollmorgen-tbm2g-06826c",
+        "kollmorgen-tbm2g-07608c",
     ];
     for row in front.lines().skip(1) {
         let cells: Vec<&str> = row.split(',').collect();
@@ -111,18 +121,19 @@ fn optimize_runs_a_few_generations() {
 fn allowed_and_excluded_lists_reach_the_decision_vector() {
     let mut loaded = loaded();
     let catalog = &loaded.catalog;
-    let hnc: Vec<usize> = catalog
+    let frame115: Vec<usize> = catalog
         .motors
         .iter()
         .enumerate()
-        .filter(|(_, m)| m.id.starts_with("hnc-"))
+        .filter(|(_, m)| m.id.starts_with("kollmorgen-tbm2g-115"))
         .map(|(i, _)| i)
         .collect();
-    // J1: the whole catalog less the HNC motors, as an excluded list leaves it
+    assert_eq!(frame115.len(), 2);
+    // J1: its seven allowed motors less the 115 frames, as an excluded list leaves it
     let text = std::fs::read_to_string(SCENARIO).expect("reads");
     let edited = text.replacen(
         "joint = \"shoulder_pan_joint\"",
-        "joint = \"shoulder_pan_joint\"\nexcluded_motors = [\"hnc-*\"]",
+        "joint = \"shoulder_pan_joint\"\nexcluded_motors = [\"*-115*\"]",
         1,
     );
     let dir = tempfile::tempdir().expect("temp dir");
@@ -134,14 +145,15 @@ fn allowed_and_excluded_lists_reach_the_decision_vector() {
     loaded = servopt::scenario::load(Some(&path), None).expect("loads");
     let (s, catalog) = (&loaded.scenario, &loaded.catalog);
     let j1 = &s.actuators[0].allowed_motors;
-    assert_eq!(j1.len(), catalog.motors.len() - hnc.len());
-    assert!(j1.iter().all(|m| !hnc.contains(m)));
+    assert_eq!(j1.len(), 7 - frame115.len());
+    assert!(j1.iter().all(|m| !frame115.contains(m)));
     let wrist = &s.actuators[3].allowed_motors;
     assert_eq!(wrist.len(), 4);
     let problem = DesignProblem::new(Evaluator::new(s, catalog).expect("IK"), Mode::Fast);
     let vars = problem.variables();
     assert_eq!(vars[0].hi, (j1.len() - 1) as f64);
-    assert_eq!(vars[1].hi, (catalog.motors.len() - 1) as f64);
+    assert_eq!(vars[1].hi, 6.0);
+    assert_eq!(vars[2].hi, (catalog.motors.len() - 1) as f64);
     assert_eq!((vars[3].lo, vars[3].hi), (0.0, 3.0));
     // every gene value maps into its joint's list, and back
     let genes = Genes::new(s, catalog);
@@ -173,7 +185,7 @@ fn a_design_file_naming_a_motor_outside_its_joints_list_is_refused() {
         .split(',')
         .map(|s| s.trim().trim_matches('"').to_string())
         .collect();
-    ids[4] = "abb-bsm100c-6150".into();
+    ids[4] = "kollmorgen-tbm2g-11526c".into();
     let quoted: Vec<String> = ids.iter().map(|i| format!("\"{i}\"")).collect();
     let edited = design.replacen(ids_line, &format!("motors = [{}]", quoted.join(", ")), 1);
     let dir = tempfile::tempdir().expect("temp dir");
@@ -196,5 +208,5 @@ fn a_design_file_naming_a_motor_outside_its_joints_list_is_refused() {
         err.contains("design.motors[4]") && err.contains("allows"),
         "{err}"
     );
-    assert!(err.contains("abb-bsm100c-6150"), "{err}");
+    assert!(err.contains("kollmorgen-tbm2g-11526c"), "{err}");
 }

@@ -285,19 +285,19 @@ fn motor_lists_are_checked_against_the_catalog() {
     assert_reported(
         &issues(&text),
         "actuators[2].allowed_motors",
-        line_of(&text, "allowed_motors"),
+        line_of(&text, "allowed_motors = []"),
         "at least one",
     );
     let text = edited(entry, &format!("{entry}allowed_motors = [\"nope-*\"]\n"));
     assert_reported(
         &issues(&text),
         "actuators[2].allowed_motors",
-        line_of(&text, "allowed_motors"),
+        line_of(&text, "allowed_motors = [\"nope-*\"]"),
         "matches no motor",
     );
     let text = edited(
         entry,
-        &format!("{entry}allowed_motors = [\"abb-*\"]\nexcluded_motors = [\"abb-bsm*\"]\n"),
+        &format!("{entry}allowed_motors = [\"kollmorgen-*\"]\nexcluded_motors = [\"kollmorgen-tbm2g*\"]\n"),
     );
     assert_reported(
         &issues(&text),
@@ -305,11 +305,14 @@ fn motor_lists_are_checked_against_the_catalog() {
         line_of(&text, "[[actuators]]\nname = \"J3\""),
         "found none",
     );
-    let text = edited(entry, &format!("{entry}allowed_motors = [\"abb-[\"]\n"));
+    let text = edited(
+        entry,
+        &format!("{entry}allowed_motors = [\"kollmorgen-[\"]\n"),
+    );
     assert_reported(
         &issues(&text),
         "actuators[2].allowed_motors[0]",
-        line_of(&text, "allowed_motors"),
+        line_of(&text, "allowed_motors = [\"kollmorgen-[\"]"),
         "glob",
     );
 }

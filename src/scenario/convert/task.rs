@@ -303,8 +303,9 @@ fn limits(
     let per_joint = |name: &str, v: &Option<Vec<f64>>, c: &mut Checker| -> Option<Vec<f64>> {
         let v = v.as_ref()?;
         let k = format!("{key}.{name}");
+        // a robot that failed to load has no coordinates to count; its error says why
         c.require(
-            v.len() == n_a,
+            v.len() == n_a || super::robot::urdf_failed(c),
             &k,
             format!("{n_a} values (one per actuated coordinate)"),
             v.len(),
@@ -437,10 +438,10 @@ fn waypoint(f: &WaypointFile, key: &str, n_a: usize, first: bool, c: &mut Checke
     }
 }
 
-/// n_a finite, plausible angles.
+/// n_a finite, plausible angles (any number when the URDF failed to load: its error says why).
 fn angles(c: &mut Checker, key: &str, v: &[f64], n_a: usize) {
     c.require(
-        v.len() == n_a,
+        v.len() == n_a || super::robot::urdf_failed(c),
         key,
         format!("{n_a} angles in rad (one per actuated coordinate)"),
         v.len(),
