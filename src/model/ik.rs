@@ -33,22 +33,7 @@ pub fn solve_ik<C: CouplingMap>(
     tol: f64,
 ) -> Result<IkSolution, ModelError> {
     let na = model.n_actuated();
-    if seed.len() != na {
-        return Err(ModelError::Length {
-            what: "inverse kinematics seed".to_string(),
-            expected: na,
-            got: seed.len(),
-        });
-    }
-    if let Some(&value) = target.iter().chain(seed).find(|x| !x.is_finite()) {
-        return Err(ModelError::NotFinite {
-            what: "inverse kinematics target or seed".to_string(),
-            value,
-        });
-    }
-    if !(tol.is_finite() && tol > 0.0) {
-        return Err(ModelError::IkTolerance { tol });
-    }
+    check_inputs(na, target.iter().chain(seed), seed.len(), tol)?;
     let goal = vec3(target);
     let mut qa = seed.to_vec();
     let mut trial = qa.clone();
@@ -100,27 +85,8 @@ pub fn solve_pose_ik<C: CouplingMap>(
         return solve_ik(model, target, seed, tol);
     };
     let na = model.n_actuated();
-    if seed.len() != na {
-        return Err(ModelError::Length {
-            what: "inverse kinematics seed".to_string(),
-            expected: na,
-            got: seed.len(),
-        });
-    }
-    if let Some(&value) = target
-        .iter()
-        .chain(seed)
-        .chain(rotation.iter().flatten())
-        .find(|x| !x.is_finite())
-    {
-        return Err(ModelError::NotFinite {
-            what: "inverse kinematics target or seed".to_string(),
-            value,
-        });
-    }
-    if !(tol.is_finite() && tol > 0.0) {
-        return Err(ModelError::IkTolerance { tol });
-    }
+    let numbers = target.iter().chain(seed).chain(rotation.iter().flatten());
+    check_inputs(na, numbers, seed.len(), tol)?;
     let goal = Matrix3::from_fn(|r, c| rotation[r][c]);
     let mut qa = seed.to_vec();
     let mut trial = qa.clone();
@@ -205,4 +171,31 @@ fn finish(
         iterations,
         qa,
     })
+}
+
+/// What both solvers refuse before iterating: a seed of the wrong length, a number of the
+/// target or seed that is not finite, a tolerance that is not positive.
+fn check_inputs<'a>(
+    na: usize,
+    mut numbers: impl Iterator<Item = &'a f64>,
+    seed_len: usize,
+    tol: f64,
+) -> Result<(), ModelError> {
+    if seed_len != na {
+        return Err(ModelError::Length {
+            what: "inverse kinematics seed".to_string(),
+            expected: na,
+            got: seed_len,
+        });
+    }
+    if let Some(&value) = numbers.find(|x| !x.is_finite()) {
+        return Err(ModelError::NotFinite {
+            what: "inverse kinematics target or seed".to_string(),
+            value,
+        });
+    }
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(ModelError::IkTolerance { tol });
+    }
+    Ok(())
 }

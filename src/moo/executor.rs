@@ -31,18 +31,6 @@ pub trait Executor {
     ) -> Result<Option<Vec<Evaluation>>, MooError>;
 }
 
-impl<E: Executor + ?Sized> Executor for &E {
-    fn evaluate_batch(
-        &self,
-        generation: usize,
-        xs: &[&[f64]],
-        evaluate: EvaluateFn<'_>,
-        cancel: &AtomicBool,
-    ) -> Result<Option<Vec<Evaluation>>, MooError> {
-        (**self).evaluate_batch(generation, xs, evaluate, cancel)
-    }
-}
-
 /// Evaluation in this process: in parallel on a rayon pool, or on the caller's thread.
 pub struct Local {
     /// `None` for one thread, which evaluates on the caller's thread and so spares the

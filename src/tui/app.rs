@@ -165,6 +165,9 @@ pub struct Message {
 
 pub struct App {
     pub loaded: Arc<Loaded>,
+    /// The decision-vector layout of `loaded`, made once: rows of the front decode through it
+    /// at every frame.
+    pub genes: Genes,
     pub marker: Marker,
     pub theme: Theme,
     pub generations: usize,
@@ -217,6 +220,7 @@ pub struct App {
 impl App {
     pub fn new(loaded: Arc<Loaded>, opts: Options) -> Self {
         App {
+            genes: Genes::new(&loaded.scenario, &loaded.catalog),
             loaded,
             marker: opts.marker,
             theme: opts.theme,
@@ -685,7 +689,7 @@ impl App {
     fn selected_target(&self) -> Option<Target> {
         let s = self.selection.as_ref()?;
         Some(Target {
-            design: Genes::new(&self.loaded.scenario, &self.loaded.catalog).design(&s.entry.x),
+            design: self.genes.design(&s.entry.x),
             id: s.entry.id,
             generation: s.generation,
         })

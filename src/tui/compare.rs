@@ -7,7 +7,6 @@ use ratatui::crossterm::event::KeyCode;
 use super::app::{App, Message, SimState, View};
 use super::event::Effect;
 use super::front::Entry;
-use crate::design::decision::Genes;
 use crate::design::{Constraint, Design, Margin};
 
 /// The panes of the compare view, in Tab order.
@@ -122,7 +121,7 @@ impl App {
             entries.push(CompareEntry {
                 id: crate::design::front::id_label(e.id),
                 label: labels.join(" "),
-                design: Genes::new(&self.loaded.scenario, &self.loaded.catalog).design(&e.x),
+                design: self.genes.design(&e.x),
                 objectives: e.objectives,
                 margins: Vec::new(),
                 request: self.next_request,

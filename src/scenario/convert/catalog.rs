@@ -32,16 +32,7 @@ pub(crate) fn catalog_from_file(f: &CatalogFile, hash: String, c: &mut Checker) 
 
 fn motor(f: &MotorFile, key: &str, c: &mut Checker) -> Motor {
     let k = |name: &str| format!("{key}.{name}");
-    let id_ok = !f.id.is_empty()
-        && f.id
-            .chars()
-            .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '-');
-    c.require(
-        id_ok,
-        &k("id"),
-        "an id of [a-z0-9-] characters",
-        format!("\"{}\"", f.id),
-    );
+    catalog_id(c, &k("id"), &f.id, "");
     c.require(f.index >= 1, &k("index"), "a 1-based index", f.index);
     let poles_ok = c.require(
         f.poles >= 2 && f.poles.is_multiple_of(2),
@@ -196,4 +187,18 @@ fn motor_to_file(m: &Motor) -> MotorFile {
         poles: m.pole_pairs * 2,
         back_emf_v_per_krpm: m.back_emf_constant * RAD_S_PER_KRPM,
     }
+}
+
+/// A catalog entry's id: lowercase letters, digits, `-`, and the characters of `extra`.
+pub(super) fn catalog_id(c: &mut Checker, key: &str, id: &str, extra: &str) {
+    let ok = !id.is_empty()
+        && id.chars().all(|ch| {
+            ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '-' || extra.contains(ch)
+        });
+    c.require(
+        ok,
+        key,
+        format!("an id of [a-z0-9{extra}-] characters"),
+        format!("\"{id}\""),
+    );
 }

@@ -53,16 +53,7 @@ pub(crate) fn reducer_catalog_from_file(
 
 fn entry(f: &ReducerEntryFile, key: &str, c: &mut Checker) -> CatalogReducer {
     let k = |name: &str| format!("{key}.{name}");
-    let id_ok = !f.id.is_empty()
-        && f.id
-            .chars()
-            .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '-' || ch == '.');
-    c.require(
-        id_ok,
-        &k("id"),
-        "an id of [a-z0-9.-] characters",
-        format!("\"{}\"", f.id),
-    );
+    super::catalog::catalog_id(c, &k("id"), &f.id, ".");
     let mut positive = |name: &str, x: f64, range: &Plausible| {
         let x = c.positive(&k(name), x, range.unit);
         checked(c, &k(name), x, range)

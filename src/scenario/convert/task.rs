@@ -276,19 +276,15 @@ fn limits(
 ) -> Option<Limits> {
     let given = f.v_max_rad_s.is_some() || f.a_max_rad_s2.is_some() || f.j_max_rad_s3.is_some();
     if profile == Profile::Step {
-        for (name, set) in [
+        let given = [
             ("v_max_rad_s", f.v_max_rad_s.is_some()),
             ("a_max_rad_s2", f.a_max_rad_s2.is_some()),
             ("j_max_rad_s3", f.j_max_rad_s3.is_some()),
             ("synchronized", f.synchronized.is_some()),
-        ] {
-            c.require(
-                !set,
-                &format!("{key}.{name}"),
-                "no limits for a step (it only has a duration)",
-                "a value",
-            );
-        }
+        ];
+        refuse(c, key, given, |_| {
+            "no limits for a step (it only has a duration)".to_string()
+        });
         return None;
     }
     if !given {
@@ -349,20 +345,28 @@ fn limits(
 }
 
 fn no_move_keys(f: &SegmentFile, key: &str, what: &str, c: &mut Checker) {
-    for (name, set) in [
+    let given = [
         ("profile", f.profile.is_some()),
         ("duration_s", f.duration_s.is_some()),
         ("v_max_rad_s", f.v_max_rad_s.is_some()),
         ("a_max_rad_s2", f.a_max_rad_s2.is_some()),
         ("j_max_rad_s3", f.j_max_rad_s3.is_some()),
         ("synchronized", f.synchronized.is_some()),
-    ] {
-        c.require(
-            !set,
-            &format!("{key}.{name}"),
-            format!("no {name} for {what} (only a move has one)"),
-            "a value",
-        );
+    ];
+    refuse(c, key, given, |name| {
+        format!("no {name} for {what} (only a move has one)")
+    });
+}
+
+/// Reports each of `given`'s keys that the file sets but this form does not take.
+fn refuse<const N: usize>(
+    c: &mut Checker,
+    key: &str,
+    given: [(&str, bool); N],
+    expected: impl Fn(&str) -> String,
+) {
+    for (name, set) in given {
+        c.require(!set, &format!("{key}.{name}"), expected(name), "a value");
     }
 }
 

@@ -8,7 +8,6 @@ use ratatui::Frame;
 
 use super::plot::y_axis;
 use super::{num, pane, signed, status, style, tick};
-use crate::design::decision::Genes;
 use crate::design::front::id_label;
 use crate::tui::app::App;
 use crate::tui::front::{Column, Front, Scale};
@@ -321,7 +320,7 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
 /// the catalog shares: `4150` for `abb-bsm100n-4150` when no other id ends so.
 fn short_motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    let design = Genes::new(&app.loaded.scenario, &app.loaded.catalog).design(x);
+    let design = app.genes.design(x);
     let reducers = app.loaded.scenario.reducer_catalog.as_ref();
     design
         .motors
@@ -358,7 +357,7 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
 
 fn motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    Genes::new(&app.loaded.scenario, &app.loaded.catalog)
+    app.genes
         .design(x)
         .motors
         .iter()
