@@ -67,7 +67,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let problem = design_problem(&loaded)?;
     let config = engine_config(&loaded.scenario, overrides(args));
     let local = Local::new(config.threads)?;
-    search(args, &loaded, &problem, Box::new(local), false).map(|_| ExitCode::SUCCESS)
+    search(args, &loaded, &problem, local, false).map(|_| ExitCode::SUCCESS)
 }
 
 fn overrides(args: &Args) -> Overrides {
@@ -87,11 +87,11 @@ fn design_problem(loaded: &crate::scenario::Loaded) -> anyhow::Result<DesignProb
 /// The search, its outputs and checkpoints, with the evaluations run by `executor`; whether
 /// a signal stopped it. `announce`: say at once, naming the generation, that a signal
 /// arrived (under mpirun it usually means the launcher is ending the job).
-fn search<'a>(
+fn search<'a, E: Executor>(
     args: &Args,
     loaded: &'a crate::scenario::Loaded,
     problem: &'a DesignProblem<'a>,
-    executor: Box<dyn Executor + Send + 'a>,
+    executor: E,
     announce: bool,
 ) -> anyhow::Result<bool> {
     let scenario = &loaded.scenario;
@@ -137,7 +137,8 @@ fn search<'a>(
             Err(e @ MooError::Executor(_)) => {
                 // a lost worker: keep the last complete generation, which resumes exactly
                 bar.finish_and_clear();
-                run_dir.save_checkpoint(&engine.checkpoint())?;
+                let info = run_info(loaded, &config, &report, started);
+                save_run(&run_dir, problem, &engine, info, &report)?;
                 return Err(anyhow::Error::new(e).context(format!(
                     "stopped in generation {}; the checkpoint of generation {} is saved in {} \
                      (continue with --resume)",
@@ -155,15 +156,44 @@ fn search<'a>(
             started.elapsed().as_secs_f64(),
             engine.evaluations(),
         ));
-        if report.generation % CHECKPOINT_EVERY == 0 {
-            run_dir.save_checkpoint(&engine.checkpoint())?;
+        // the last generation is saved below, once
+        if report.generation % CHECKPOINT_EVERY == 0 && report.generation < config.generations {
+            let info = run_info(loaded, &config, &report, started);
+            save_run(&run_dir, problem, &engine, info, &report)?;
         }
     }
     bar.finish_and_clear();
+    let info = run_info(loaded, &config, &report, started);
+    save_run(&run_dir, problem, &engine, info, &report)?;
+    let cancelled = cancel.load(Ordering::SeqCst);
+    say_summary(&args.out, &report, cancelled);
+    Ok(cancelled)
+}
+
+/// The checkpoint, `history.csv`, `front.toml` and `front.csv` of the generation `report`
+/// describes, each replaced atomically: a run's directory shows its last checkpoint while it
+/// runs (a designer watches a cluster job from the login node), and its end once it ended.
+fn save_run<E: Executor>(
+    run_dir: &RunDir,
+    problem: &DesignProblem<'_>,
+    engine: &Nsga2<'_, DesignProblem<'_>, E>,
+    info: RunInfo,
+    report: &GenerationReport,
+) -> anyhow::Result<()> {
     run_dir.save_checkpoint(&engine.checkpoint())?;
-    let info = RunInfo {
-        scenario: scenario.name.clone(),
-        scenario_hash: scenario.hash.clone(),
+    run_dir.save_front(&problem.evaluator, info, report)?;
+    Ok(())
+}
+
+fn run_info(
+    loaded: &crate::scenario::Loaded,
+    config: &crate::moo::Config,
+    report: &GenerationReport,
+    started: Instant,
+) -> RunInfo {
+    RunInfo {
+        scenario: loaded.scenario.name.clone(),
+        scenario_hash: loaded.scenario.hash.clone(),
         seed: config.seed,
         population: config.population,
         generations: report.generation,
@@ -171,11 +201,7 @@ fn search<'a>(
         wall_time_s: started.elapsed().as_secs_f64(),
         hypervolume: report.hypervolume,
         no_feasible: report.no_feasible,
-    };
-    run_dir.save_front(&problem.evaluator, info, &report)?;
-    let cancelled = cancel.load(Ordering::SeqCst);
-    say_summary(&args.out, &report, cancelled);
-    Ok(cancelled)
+    }
 }
 
 /// Generations between checkpoints: a few seconds of work at the paper's population.
@@ -281,7 +307,7 @@ mod on_cluster {
         let threads = engine_config(&loaded.scenario, overrides(args)).threads;
         let leader =
             Leader::start(cluster, &problem, threads, timeout).map_err(anyhow::Error::msg)?;
-        let result = search(args, &loaded, &problem, Box::new(leader.executor()), true);
+        let result = search(args, &loaded, &problem, &leader, true);
         match result {
             // MPI cannot end cleanly without every rank: say why, then end the job
             Err(e) if leader.lost_a_rank() => {

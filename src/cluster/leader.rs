@@ -150,12 +150,6 @@ impl Leader {
         }
     }
 
-    /// This leader as the engine's executor. The engine must be `Send` (the explorer steps
-    /// it on a worker thread), a leader is not: MPI is called from the main thread only.
-    pub fn executor(&self) -> OnMainThread<'_> {
-        OnMainThread(self)
-    }
-
     /// Ranks in the job, rank 0 included.
     pub fn ranks(&self) -> usize {
         self.workers.len() + 1
@@ -329,26 +323,6 @@ impl Leader {
             self.cluster.borrow_mut().universe.set_buffer_size(needed);
             state.buffer = needed;
         }
-    }
-}
-
-/// A [`Leader`] lent to an engine that is created, stepped and dropped on the main thread.
-pub struct OnMainThread<'a>(&'a Leader);
-
-// SAFETY: `Leader::executor` is documented for an engine that stays on the thread that
-// initialized MPI; `servopt optimize` creates, steps and drops its engine there, within one
-// function. `Send` is only needed because the engine type must be `Send` for other uses.
-unsafe impl Send for OnMainThread<'_> {}
-
-impl Executor for OnMainThread<'_> {
-    fn evaluate_batch(
-        &self,
-        generation: usize,
-        xs: &[&[f64]],
-        evaluate: EvaluateFn<'_>,
-        cancel: &AtomicBool,
-    ) -> Result<Option<Vec<Evaluation>>, MooError> {
-        self.0.evaluate_batch(generation, xs, evaluate, cancel)
     }
 }
 

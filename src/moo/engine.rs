@@ -146,13 +146,13 @@ pub enum Stop {
     Cancelled,
 }
 
-/// The NSGA-II solver for one problem.
-pub struct Nsga2<'a, P: Problem + ?Sized> {
+/// The NSGA-II solver for one problem, its evaluations run by `E`.
+pub struct Nsga2<'a, P: Problem + ?Sized, E: Executor = Local> {
     problem: &'a P,
     config: Config,
     codec: Codec,
     /// Runs each generation's evaluations: [`Local`] threads unless the caller gave another.
-    executor: Box<dyn Executor + Send + 'a>,
+    executor: E,
     rng: ChaCha8Rng,
     population: Vec<Individual>,
     /// Ranks and crowding of `population`, for the tournament and the report.
@@ -184,17 +184,36 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         config: Config,
         cancel: &AtomicBool,
     ) -> Result<Option<Self>, MooError> {
-        let local = Box::new(Local::new(config.threads)?);
+        let local = Local::new(config.threads)?;
         Self::new_on(problem, config, cancel, local)
     }
 
+    /// Continues a run from `checkpoint`. `config` may differ from the saved one only in
+    /// settings that do not change the search (threads, generations, hypervolume bounds);
+    /// anything else, or another problem, is refused with [`MooError::CheckpointMismatch`].
+    /// Pass `checkpoint.config.clone()` to continue with the saved settings.
+    ///
+    /// The population is re-evaluated (one generation's cost) and a member whose stored
+    /// evaluation differs bit for bit is refused with [`MooError::CheckpointCorrupt`]: an
+    /// edited checkpoint must not steer the run, even one whose digest was recomputed.
+    pub fn resume(
+        problem: &'a P,
+        config: Config,
+        checkpoint: Checkpoint,
+    ) -> Result<Self, MooError> {
+        let local = Local::new(config.threads)?;
+        Self::resume_on(problem, config, checkpoint, local)
+    }
+}
+
+impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
     /// [`Nsga2::new_or_cancel`] with the evaluations run by `executor` (another process's
     /// workers, say) instead of threads of this one; `config.threads` is then not used.
     pub fn new_on(
         problem: &'a P,
         config: Config,
         cancel: &AtomicBool,
-        executor: Box<dyn Executor + Send + 'a>,
+        executor: E,
     ) -> Result<Option<Self>, MooError> {
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut engine = Self::empty(problem, config, rng, executor)?;
@@ -227,29 +246,12 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         Ok(Some(engine))
     }
 
-    /// Continues a run from `checkpoint`. `config` may differ from the saved one only in
-    /// settings that do not change the search (threads, generations, hypervolume bounds);
-    /// anything else, or another problem, is refused with [`MooError::CheckpointMismatch`].
-    /// Pass `checkpoint.config.clone()` to continue with the saved settings.
-    ///
-    /// The population is re-evaluated (one generation's cost) and a member whose stored
-    /// evaluation differs bit for bit is refused with [`MooError::CheckpointCorrupt`]: an
-    /// edited checkpoint must not steer the run, even one whose digest was recomputed.
-    pub fn resume(
-        problem: &'a P,
-        config: Config,
-        checkpoint: Checkpoint,
-    ) -> Result<Self, MooError> {
-        let local = Box::new(Local::new(config.threads)?);
-        Self::resume_on(problem, config, checkpoint, local)
-    }
-
     /// [`Nsga2::resume`] with the evaluations run by `executor` (see [`Nsga2::new_on`]).
     pub fn resume_on(
         problem: &'a P,
         config: Config,
         checkpoint: Checkpoint,
-        executor: Box<dyn Executor + Send + 'a>,
+        executor: E,
     ) -> Result<Self, MooError> {
         let rng = checkpoint.rng.restore()?;
         let mut engine = Self::empty(problem, config, rng, executor)?;
@@ -277,7 +279,7 @@ impl<'a, P: Problem + ?Sized> Nsga2<'a, P> {
         problem: &'a P,
         config: Config,
         rng: ChaCha8Rng,
-        executor: Box<dyn Executor + Send + 'a>,
+        executor: E,
     ) -> Result<Self, MooError> {
         if problem.n_objectives() == 0 {
             return Err(MooError::Problem("no objectives".into()));

@@ -31,6 +31,20 @@ pub trait Executor {
     ) -> Result<Option<Vec<Evaluation>>, MooError>;
 }
 
+/// An executor lent to the engine, so that its owner keeps it for after the search (the MPI
+/// leader stops its ranks then).
+impl<E: Executor + ?Sized> Executor for &E {
+    fn evaluate_batch(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<Evaluation>>, MooError> {
+        (**self).evaluate_batch(generation, xs, evaluate, cancel)
+    }
+}
+
 /// Evaluation in this process: in parallel on a rayon pool, or on the caller's thread.
 pub struct Local {
     /// `None` for one thread, which evaluates on the caller's thread and so spares the
