@@ -21,7 +21,7 @@ use servopt::cluster::{serve, Cluster, Leader};
 use servopt::design::problem::DesignProblem;
 use servopt::design::Evaluator;
 use servopt::moo::testproblems::{Zdt, ZdtShape};
-use servopt::moo::{Config, Executor, Local, Nsga2, Problem};
+use servopt::moo::{Config, EvaluateFn, Evaluation, Executor, Local, Nsga2, Problem};
 use servopt::sim::Mode;
 
 fn main() {
@@ -66,6 +66,7 @@ fn bench<P: Problem>(cluster: Cluster, problem: &P, population: usize, name: &st
     let local = Local::new(1).expect("one thread");
     let evaluate = |x: &[f64]| problem.evaluate(x);
     let never = AtomicBool::new(false);
+    check_once(&local, &leader, &xs, &evaluate);
     let mut c = Criterion::default().configure_from_args();
     if spread {
         c = c.sample_size(10);
@@ -88,7 +89,72 @@ fn bench<P: Problem>(cluster: Cluster, problem: &P, population: usize, name: &st
     });
     group.finish();
     c.final_summary();
+    print_loads(&leader);
     leader.finish();
+}
+
+/// One batch timed on each executor, the answers compared bit for bit: a speedup is only
+/// worth quoting for the same evaluations.
+fn check_once(local: &Local, leader: &Leader, xs: &[&[f64]], evaluate: EvaluateFn<'_>) {
+    let never = AtomicBool::new(false);
+    let time = |e: &dyn Executor| {
+        let (t, cpu) = (Instant::now(), cpu_seconds());
+        let out = e.evaluate_batch(0, xs, evaluate, &never).expect("batch");
+        let wall = t.elapsed().as_secs_f64();
+        eprintln!(
+            "  rank 0 had the CPU {:.0} % of the batch's wall time",
+            100.0 * (cpu_seconds() - cpu) / wall
+        );
+        (wall * 1e3, out.expect("not cancelled"))
+    };
+    let (t1, one) = time(local);
+    let (tn, many) = time(leader);
+    let bits = |v: &[Evaluation]| -> Vec<u64> {
+        v.iter()
+            .flat_map(|e| e.objectives.iter().chain(&e.constraints))
+            .map(|f| f.to_bits())
+            .collect()
+    };
+    assert_eq!(bits(&one), bits(&many), "the ranks' evaluations differ");
+    eprintln!(
+        "one batch of {}: {t1:.2} ms on 1 rank, {tn:.2} ms on {} ranks ({:.2}x), same bits",
+        xs.len(),
+        leader.ranks(),
+        t1 / tn
+    );
+}
+
+/// User and system CPU seconds of this process, all threads (Linux's /proc; 0 elsewhere).
+/// On a shared machine a batch's wall time depends on how much CPU the other processes
+/// leave: this says how much this one got.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // the fields after the command name, which is in parentheses and may hold spaces
+    let fields: Vec<&str> = stat
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    let ticks = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name; the clock
+    // tick is 100 Hz on Linux
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Designs, chunks and busy time of each rank over the whole bench.
+fn print_loads(leader: &Leader) {
+    for (rank, load) in leader.loads().iter().enumerate() {
+        eprintln!(
+            "rank {rank}: {} designs in {} chunks, {:.3} s evaluating",
+            load.designs, load.chunks, load.busy_s
+        );
+    }
 }
 
 /// Minimum, median, 90th percentile and maximum of one evaluation's time over `xs`.

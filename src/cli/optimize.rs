@@ -317,6 +317,7 @@ mod on_cluster {
             // a signal: the other ranks may be gone or going, so do not wait for them
             Ok(true) => leader.abort(1),
             Ok(false) => {
+                say_loads(&leader);
                 leader.finish();
                 Ok(ExitCode::SUCCESS)
             }
@@ -325,6 +326,22 @@ mod on_cluster {
                 Err(e)
             }
         }
+    }
+
+    /// What each rank evaluated: the load balance, for whoever sizes the job.
+    fn say_loads(leader: &Leader) {
+        let loads: Vec<String> = leader
+            .loads()
+            .iter()
+            .enumerate()
+            .map(|(rank, l)| {
+                format!(
+                    "rank {rank} {} designs in {} chunks, {:.1} s busy",
+                    l.designs, l.chunks, l.busy_s
+                )
+            })
+            .collect();
+        eprintln!("ranks' work: {}", loads.join("; "));
     }
 
     fn stop_job(e: &anyhow::Error, cluster: &Cluster) -> ! {

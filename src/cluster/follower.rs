@@ -1,11 +1,20 @@
 //! Ranks 1, 2, ...: say hello, then evaluate what rank 0 sends until it says stop.
 
+use std::time::{Duration, Instant};
+
 use mpi::point_to_point::MatchedReceiveVec;
 use mpi::traits::{Communicator, Destination, Source};
 
 use super::wire::{decode_work, encode_done};
 use super::{Cluster, Hello, DONE, HELLO, STOP, WORK};
 use crate::moo::{Local, Problem};
+
+/// For how long after its answer a rank keeps looking for the next message without sleeping:
+/// long enough to cover rank 0's engine between two generations (about 0.2 ms at population
+/// 100), so that the next generation's chunk is taken at once rather than after a sleep,
+/// which lasts tens of microseconds longer than asked on a loaded machine. The rank has no
+/// work then, so the spin takes no time from its own evaluations.
+const IDLE_SPIN: Duration = Duration::from_millis(2);
 
 /// Serves rank 0 with `problem` (or, when this rank could not build it, tells rank 0 why
 /// and waits to be stopped), evaluating each chunk on `threads` threads (0: one per core).
@@ -28,7 +37,7 @@ pub fn serve<P: Problem + ?Sized>(
     let mut last = None;
     loop {
         let Some((message, status)) = leader.immediate_matched_probe() else {
-            super::leader::pause(last);
+            super::leader::pause(last, IDLE_SPIN);
             continue;
         };
         if status.tag() == STOP {
@@ -50,10 +59,12 @@ pub fn serve<P: Problem + ?Sized>(
         let xs: Vec<&[f64]> = work.xs.iter().map(Vec::as_slice).collect();
         let evaluate = |x: &[f64]| problem.evaluate(x);
         let never = std::sync::atomic::AtomicBool::new(false);
+        let started = Instant::now();
         let evaluations = local.evaluate(&xs, &evaluate, &never).unwrap_or_default();
-        let answer = encode_done(work.batch, work.start, &evaluations);
+        let busy_ns = started.elapsed().as_nanos() as u64;
+        let answer = encode_done(work.batch, work.start, busy_ns, &evaluations);
         leader.send_with_tag(&answer[..], DONE);
         // the next chunk usually follows at once
-        last = Some(std::time::Instant::now());
+        last = Some(Instant::now());
     }
 }

@@ -20,17 +20,32 @@ use crate::moo::{EvaluateFn, Evaluation, Executor, Local, MooError, Problem};
 /// spin a core instead).
 pub(super) const POLL: Duration = Duration::from_micros(20);
 
-/// For how long after a message a rank keeps looking without sleeping: messages come in
+/// For how long after a message rank 0 keeps looking without sleeping: messages come in
 /// bursts (each answer is followed by the next chunk), and a sleep lasts tens of
-/// microseconds longer than asked on a loaded machine.
-pub(super) const SPIN: Duration = Duration::from_micros(100);
+/// microseconds longer than asked on a loaded machine. Short, as rank 0's own evaluation
+/// threads may share the core.
+const SPIN: Duration = Duration::from_micros(100);
 
-/// Spins or sleeps until the next look for a message, by the time since the last one.
-pub(super) fn pause(last: Option<Instant>) {
-    if last.is_some_and(|t| t.elapsed() < SPIN) {
-        std::hint::spin_loop();
-    } else {
-        std::thread::sleep(POLL);
+/// The evaluation time a chunk should be worth at least: about 20 round trips of a message
+/// on a loaded localhost (0.1 ms each), so that cheap designs travel in few, large chunks
+/// (one per rank when a batch is cheaper than this) and the messages cost a few percent.
+/// Designs slower than this still go one per thread, for the balance.
+const CHUNK_COST: Duration = Duration::from_millis(2);
+
+/// The longest sleep between two looks for a message, reached after 20 ms without one.
+const LONGEST_POLL: Duration = Duration::from_millis(1);
+
+/// Spins or sleeps until the next look for a message, by the time since the last one: spins
+/// within `spin` of it, then sleeps a twentieth of the time since, from [`POLL`] to
+/// [`LONGEST_POLL`]. An answer is then taken at most 5 % (or 1 ms) later than it came,
+/// while a rank waiting for seconds wakes a thousand times a second, not fifty thousand: on
+/// a rank whose evaluation threads share the core, those wake-ups cost evaluations.
+pub(super) fn pause(last: Option<Instant>, spin: Duration) {
+    let idle = last.map(|t| t.elapsed());
+    match idle {
+        Some(idle) if idle < spin => std::hint::spin_loop(),
+        Some(idle) => std::thread::sleep((idle / 20).clamp(POLL, LONGEST_POLL)),
+        None => std::thread::sleep(POLL),
     }
 }
 
@@ -55,12 +70,35 @@ struct State {
     next_batch: u64,
     /// What each worker was sent and has not answered yet.
     busy: Vec<Option<Sent>>,
-    /// When rank 0 last received an answer (see [`SPIN`]).
+    /// When rank 0 last received an answer, or began the batch (see [`pause`]).
     last_answer: Option<Instant>,
     /// Bytes of MPI's buffer for buffered sends.
     buffer: usize,
     /// A rank stopped answering: the job can only be aborted.
     lost: bool,
+    /// Evaluation time of one design on one thread, measured over the last batch.
+    cost: Option<Duration>,
+    /// Each rank's work so far, rank 0's first.
+    loads: Vec<RankLoad>,
+    /// Of the batch under way: thread-seconds spent evaluating, and designs evaluated.
+    batch_work: (f64, usize),
+}
+
+/// What one rank evaluated over the run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RankLoad {
+    pub designs: usize,
+    pub chunks: usize,
+    /// Seconds spent evaluating (on all of the rank's threads at once).
+    pub busy_s: f64,
+}
+
+impl RankLoad {
+    fn add(&mut self, designs: usize, busy: Duration) {
+        self.designs += designs;
+        self.chunks += 1;
+        self.busy_s += busy.as_secs_f64();
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -95,6 +133,7 @@ impl Leader {
             timeout,
             state: RefCell::new(State {
                 busy: vec![None; n - 1],
+                loads: vec![RankLoad::default(); n],
                 ..State::default()
             }),
             local,
@@ -148,6 +187,11 @@ impl Leader {
         } else {
             Err(refusals.join("\n"))
         }
+    }
+
+    /// Each rank's work so far, rank 0's first: designs, chunks and time spent evaluating.
+    pub fn loads(&self) -> Vec<RankLoad> {
+        self.state.borrow().loads.clone()
     }
 
     /// Ranks in the job, rank 0 included.
@@ -238,7 +282,7 @@ impl Leader {
             .immediate_matched_probe_with_tag(DONE)
         else {
             self.check_deadlines(state)?;
-            pause(state.last_answer);
+            pause(state.last_answer, SPIN);
             return Ok(None);
         };
         state.last_answer = Some(Instant::now());
@@ -256,10 +300,15 @@ impl Leader {
         {
             return Err(fault("answered other designs than it was sent".into()));
         }
+        let busy = Duration::from_nanos(done.busy_ns);
+        state.loads[rank].add(end - start, busy);
         if current != Some(done.batch) {
             // the answer to an abandoned batch: the rank is free again, its answer not needed
             return Ok(Some((rank - 1, ((start, start), Vec::new()))));
         }
+        let threads = self.workers[rank - 1] as f64;
+        state.batch_work.0 += busy.as_secs_f64() * threads;
+        state.batch_work.1 += end - start;
         Ok(Some((rank - 1, (sent.range, done.evaluations))))
     }
 
@@ -342,7 +391,10 @@ impl Executor for Leader {
         state.next_batch += 1;
         self.reserve_buffer(&mut state, xs.len(), xs.first().map_or(0, |x| x.len()));
         let all_threads = self.local.threads() + self.workers.iter().sum::<usize>();
-        let queue = Mutex::new(Queue::new(xs.len(), all_threads));
+        let queue = Mutex::new(Queue::new(xs.len(), all_threads, state.cost));
+        state.batch_work = (0.0, 0);
+        // the first answers come within a chunk's time of the sends: look often at first
+        state.last_answer = Some(Instant::now());
         let mut results: Vec<Option<Evaluation>> = vec![None; xs.len()];
         let abandon = AtomicBool::new(false);
         let local = &self.local;
@@ -368,7 +420,8 @@ impl Executor for Leader {
         let Some(mine) = mine else {
             return Ok(None);
         };
-        for (start, evaluations) in mine {
+        self.account(&mut state, &mine);
+        for (start, evaluations, _) in mine {
             for (slot, e) in results[start..].iter_mut().zip(evaluations) {
                 *slot = Some(e);
             }
@@ -377,19 +430,37 @@ impl Executor for Leader {
     }
 }
 
+impl Leader {
+    /// Adds rank 0's chunks of a completed batch to its load, and measures the cost of one
+    /// design from the whole batch, for the next one's chunks.
+    fn account(&self, state: &mut State, mine: &[(usize, Vec<Evaluation>, Duration)]) {
+        let threads = self.local.threads() as f64;
+        for (_, evaluations, busy) in mine {
+            state.loads[0].add(evaluations.len(), *busy);
+            state.batch_work.0 += busy.as_secs_f64() * threads;
+            state.batch_work.1 += evaluations.len();
+        }
+        let (thread_s, designs) = state.batch_work;
+        if designs > 0 {
+            state.cost = Some(Duration::from_secs_f64(thread_s / designs as f64));
+        }
+    }
+}
+
 /// Rank 0's own share: chunks taken from the queue and evaluated on its threads, with where
-/// each starts. `None` once `abandon` is set.
+/// each starts and how long it took. `None` once `abandon` is set.
 fn evaluate_here(
     local: &Local,
     queue: &Mutex<Queue>,
     xs: &[&[f64]],
     evaluate: EvaluateFn<'_>,
     abandon: &AtomicBool,
-) -> Option<Vec<(usize, Vec<Evaluation>)>> {
+) -> Option<Vec<(usize, Vec<Evaluation>, Duration)>> {
     let mut done = Vec::new();
     while let Some(range) = lock(queue).take(local.threads()) {
+        let started = Instant::now();
         let evaluations = local.evaluate(&xs[range.clone()], evaluate, abandon)?;
-        done.push((range.start, evaluations));
+        done.push((range.start, evaluations, started.elapsed()));
     }
     Some(done)
 }
@@ -402,19 +473,30 @@ fn lock(queue: &Mutex<Queue>) -> std::sync::MutexGuard<'_, Queue> {
 /// threads takes `t / T` of half of what remains (`T` all ranks' threads), and never less
 /// than one design per thread. Early chunks are large (few messages), late ones small, so
 /// that ranks finish together however evaluation times vary.
+///
+/// When one design's cost is known (measured on the last batch), a chunk also holds at
+/// least [`CHUNK_COST`] of work per thread, but never more than the rank's fair share
+/// `t / T` of the batch: cheap batches go out in one chunk per rank.
 #[derive(Debug)]
 pub struct Queue {
     next: usize,
     len: usize,
     all_threads: usize,
+    /// Designs per thread that make a chunk worth [`CHUNK_COST`].
+    per_thread: usize,
 }
 
 impl Queue {
-    pub fn new(len: usize, all_threads: usize) -> Self {
+    pub fn new(len: usize, all_threads: usize, cost: Option<Duration>) -> Self {
+        let per_thread = cost.map_or(1, |c| {
+            let n = CHUNK_COST.as_secs_f64() / c.as_secs_f64().max(1e-9);
+            n.ceil().clamp(1.0, len.max(1) as f64) as usize
+        });
         Self {
             next: 0,
             len,
             all_threads: all_threads.max(1),
+            per_thread,
         }
     }
 
@@ -428,7 +510,9 @@ impl Queue {
             return None;
         }
         let guided = (remaining * threads).div_ceil(2 * self.all_threads);
-        let size = guided.max(threads).clamp(1, remaining);
+        let fair = (self.len * threads).div_ceil(self.all_threads);
+        let worth = (threads * self.per_thread).min(fair);
+        let size = guided.max(worth).max(threads).clamp(1, remaining);
         let start = self.next;
         self.next += size;
         Some(start..self.next)
@@ -441,7 +525,7 @@ mod tests {
 
     #[test]
     fn guided_chunks_cover_the_batch_once_and_shrink() {
-        let mut queue = Queue::new(100, 2);
+        let mut queue = Queue::new(100, 2, None);
         let mut sizes = Vec::new();
         let mut next = 0;
         while let Some(r) = queue.take(1) {
@@ -457,9 +541,33 @@ mod tests {
 
     #[test]
     fn a_rank_gets_at_least_one_design_per_thread() {
-        let mut queue = Queue::new(10, 16);
+        let mut queue = Queue::new(10, 16, Some(Duration::from_secs(1)));
         assert_eq!(queue.take(8), Some(0..8));
         assert_eq!(queue.take(8), Some(8..10));
         assert_eq!(queue.take(8), None);
+    }
+
+    #[test]
+    fn cheap_designs_go_in_one_chunk_per_rank_and_dear_ones_one_per_thread() {
+        // 1 µs a design: the batch is worth less than a chunk, so each rank gets its share
+        let mut cheap = Queue::new(100, 3, Some(Duration::from_micros(1)));
+        assert_eq!(cheap.take(1), Some(0..34));
+        assert_eq!(cheap.take(2), Some(34..100));
+        // 1 ms a design: two designs a thread make a chunk worth 2 ms
+        let mut middling = Queue::new(100, 4, Some(Duration::from_millis(1)));
+        let mut sizes = Vec::new();
+        while let Some(r) = middling.take(2) {
+            sizes.push(r.len());
+        }
+        assert_eq!(sizes[0], 25);
+        assert_eq!(sizes.iter().sum::<usize>(), 100);
+        assert!(sizes.iter().rev().skip(1).all(|&s| s >= 4), "{sizes:?}");
+        assert!(sizes.len() < 20, "{sizes:?}");
+        // 20 ms a design: the guided chunks down to one design per thread, as without a cost
+        let mut dear = Queue::new(100, 2, Some(Duration::from_millis(20)));
+        let mut plain = Queue::new(100, 2, None);
+        while let Some(r) = dear.take(1) {
+            assert_eq!(Some(r), plain.take(1));
+        }
     }
 }

@@ -28,7 +28,7 @@ use sha2::{Digest, Sha256};
 use crate::moo::Problem;
 
 pub use follower::serve;
-pub use leader::Leader;
+pub use leader::{Leader, RankLoad};
 
 /// Message tags.
 const HELLO: i32 = 1;

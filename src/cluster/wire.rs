@@ -14,11 +14,15 @@ pub struct Work {
     pub xs: Vec<Vec<f64>>,
 }
 
-/// A rank's answer to a [`Work`]: `[batch, start, count, then per design m, c, f..., g...]`.
+/// A rank's answer to a [`Work`]: `[batch, start, busy, count, then per design m, c, f...,
+/// g...]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Done {
     pub batch: u64,
     pub start: usize,
+    /// Nanoseconds the rank spent evaluating the chunk: rank 0 sizes chunks from it and
+    /// reports each rank's load.
+    pub busy_ns: u64,
     pub evaluations: Vec<Evaluation>,
 }
 
@@ -59,8 +63,8 @@ pub fn decode_work(words: &[u64]) -> Result<Work, Malformed> {
     })
 }
 
-pub fn encode_done(batch: u64, start: usize, evaluations: &[Evaluation]) -> Vec<u64> {
-    let mut words = vec![batch, start as u64, evaluations.len() as u64];
+pub fn encode_done(batch: u64, start: usize, busy_ns: u64, evaluations: &[Evaluation]) -> Vec<u64> {
+    let mut words = vec![batch, start as u64, busy_ns, evaluations.len() as u64];
     for e in evaluations {
         words.extend([e.objectives.len() as u64, e.constraints.len() as u64]);
         words.extend(
@@ -75,7 +79,7 @@ pub fn encode_done(batch: u64, start: usize, evaluations: &[Evaluation]) -> Vec<
 
 pub fn decode_done(words: &[u64]) -> Result<Done, Malformed> {
     let bad = || Malformed("result");
-    let [batch, start, count, body @ ..] = words else {
+    let [batch, start, busy_ns, count, body @ ..] = words else {
         return Err(bad());
     };
     let mut rest: &[u64] = body;
@@ -103,6 +107,7 @@ pub fn decode_done(words: &[u64]) -> Result<Done, Malformed> {
     Ok(Done {
         batch: *batch,
         start: size(*start).ok_or_else(bad)?,
+        busy_ns: *busy_ns,
         evaluations,
     })
 }
@@ -143,8 +148,8 @@ mod tests {
                 constraints: vec![-0.5, 0.25, f64::NAN],
             },
         ];
-        let done = decode_done(&encode_done(3, 9, &evaluations)).unwrap();
-        assert_eq!((done.batch, done.start), (3, 9));
+        let done = decode_done(&encode_done(3, 9, 1234, &evaluations)).unwrap();
+        assert_eq!((done.batch, done.start, done.busy_ns), (3, 9, 1234));
         assert_eq!(done.evaluations[0], evaluations[0]);
         assert_eq!(done.evaluations[1].objectives, evaluations[1].objectives);
         assert!(done.evaluations[1].constraints[2].is_nan());
@@ -159,10 +164,10 @@ mod tests {
             objectives: vec![1.0],
             constraints: vec![2.0],
         };
-        let mut words = encode_done(1, 0, &[e]);
+        let mut words = encode_done(1, 0, 5, &[e]);
         words.push(0);
         assert!(decode_done(&words).is_err());
         assert!(decode_done(&words[..words.len() - 2]).is_err());
-        assert!(decode_done(&[1, 0, u64::MAX, u64::MAX, 0]).is_err());
+        assert!(decode_done(&[1, 0, 5, u64::MAX, u64::MAX, 0]).is_err());
     }
 }
