@@ -18,7 +18,8 @@ scenario=${1:-scenarios/ur10.toml}
 population=${2:-40}
 generations=${3:-5}
 bin=${SERVOPT_BIN:-target/release/servopt}
-if ! "$bin" optimize --help | grep -q -- --rank-timeout; then
+help=$("$bin" optimize --help)
+if ! grep -q -- --rank-timeout <<<"$help"; then
     echo "$bin is not built with MPI: run cargo build --release --features mpi" >&2
     exit 2
 fi

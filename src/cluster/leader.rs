@@ -244,12 +244,7 @@ impl Leader {
         results: &mut [Option<Evaluation>],
         cancel: &AtomicBool,
     ) -> Result<bool, MooError> {
-        for w in 0..self.workers.len() {
-            // a worker still on an abandoned batch gets work once it answers
-            if state.busy[w].is_none() {
-                self.send_next(state, w, batch, xs, queue);
-            }
-        }
+        self.send_first(state, batch, xs, queue);
         loop {
             if cancel.load(Ordering::Relaxed) {
                 return Ok(false);
@@ -265,6 +260,29 @@ impl Leader {
                 self.send_next(state, w, batch, xs, queue);
             }
         }
+    }
+
+    /// A chunk to every worker that is free (one still on an abandoned batch gets work once
+    /// it answers).
+    fn send_first(
+        &self,
+        state: &mut State,
+        batch: (u64, usize),
+        xs: &[&[f64]],
+        queue: &Mutex<Queue>,
+    ) {
+        for w in 0..self.workers.len() {
+            if state.busy[w].is_none() {
+                self.send_next(state, w, batch, xs, queue);
+            }
+        }
+    }
+
+    /// Whether a batch of `len` designs is so cheap that each thread's fair share of it
+    /// takes less than [`CHUNK_COST`] (measured on the last batch).
+    fn is_cheap(&self, state: &State, len: usize, all_threads: usize) -> bool {
+        let share = len.div_ceil(all_threads.max(1)) as u32;
+        state.cost.is_some_and(|c| c * share <= CHUNK_COST)
     }
 
     /// One answer, if one arrived within [`POLL`]: the worker it came from, and the answered
@@ -398,22 +416,27 @@ impl Executor for Leader {
         let mut results: Vec<Option<Evaluation>> = vec![None; xs.len()];
         let abandon = AtomicBool::new(false);
         let local = &self.local;
-        let (remote, mine) = std::thread::scope(|s| {
-            let mine = s.spawn(|| evaluate_here(local, &queue, xs, evaluate, &abandon));
-            let remote = self.gather(
-                &mut state,
-                (batch, generation),
-                xs,
-                &queue,
-                &mut results,
-                cancel,
-            );
-            if !matches!(remote, Ok(true)) {
-                abandon.store(true, Ordering::Relaxed);
-            }
-            let mine = mine.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-            (remote, mine)
-        });
+        let gen = (batch, generation);
+        let (remote, mine) = if self.is_cheap(&state, xs.len(), all_threads) {
+            // rank 0's share takes less than a chunk's worth: evaluated on this thread after
+            // the sends, it spares the start of a thread, longer than the share itself
+            self.send_first(&mut state, gen, xs, &queue);
+            let Some(mine) = evaluate_here(local, &queue, xs, evaluate, cancel) else {
+                return Ok(None);
+            };
+            let remote = self.gather(&mut state, gen, xs, &queue, &mut results, cancel);
+            (remote, Some(mine))
+        } else {
+            std::thread::scope(|s| {
+                let mine = s.spawn(|| evaluate_here(local, &queue, xs, evaluate, &abandon));
+                let remote = self.gather(&mut state, gen, xs, &queue, &mut results, cancel);
+                if !matches!(remote, Ok(true)) {
+                    abandon.store(true, Ordering::Relaxed);
+                }
+                let mine = mine.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                (remote, mine)
+            })
+        };
         if !remote? {
             return Ok(None);
         }
