@@ -394,7 +394,10 @@ impl<'a> Evaluator<'a> {
                         power_flow: self.power_flow(design, k, r, m),
                         ..Powertrain::new(r, m, s.plant.friction_scale)
                     },
-                    nominal: Powertrain::new(r, m, 1.0),
+                    nominal: Powertrain {
+                        power_flow: self.power_flow(design, k, r, m),
+                        ..Powertrain::new(r, m, 1.0)
+                    },
                 }
             })
             .collect();

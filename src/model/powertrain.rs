@@ -25,8 +25,8 @@ pub struct Powertrain {
     pub inertia: f64,
     /// b_eq = b_motor + b_reducer, eq. (4), N m s/rad
     pub friction: f64,
-    /// `None`: the paper's eq. (6); otherwise the power-flow model (plant only: the
-    /// controller's model keeps (6) with the forward efficiency, a constant compensation).
+    /// `None`: the paper's eq. (6); otherwise the power-flow model. The controller's model
+    /// has it too when the plant has it: its computed torque then inverts the plant's map.
     pub power_flow: Option<PowerFlow>,
 }
 
@@ -93,6 +93,16 @@ impl Powertrain {
     /// (n_r eta)^{-1}: what the reducer divides the load torque by on its way to the motor.
     pub fn load_factor(&self) -> f64 {
         1.0 / (self.ratio * self.efficiency)
+    }
+
+    /// T_in(tau, qdot), the torque the reducer takes at its input to deliver tau at joint
+    /// speed qdot, with dT_in/dtau and dT_in/dqdot: tau / (n_r eta) by eq. (6), or the
+    /// power-flow map ([`PowerFlow::input_torque`]).
+    pub fn input_torque(&self, tau: f64, dq: f64) -> (f64, f64, f64) {
+        match self.power_flow {
+            Some(f) => f.input_torque(tau, dq),
+            None => (self.load_factor() * tau, self.load_factor(), 0.0),
+        }
     }
 
     /// F_R of (21): the motor-side viscous torque per joint speed, b_eq n_r.

@@ -232,6 +232,10 @@ struct Workspace {
     flow_tau: Vec<f64>,
     flow_r: Vec<f64>,
     scaled_inv: Vec<f64>,
+    /// Power-flow controller's model only ([`flow_command`]): per joint dT_in/dtau over the
+    /// paper's 1/(n_r eta), and dT_in/dqdot, at the output torque the controller asks for.
+    command_scale: Vec<f64>,
+    command_dw: Vec<f64>,
 }
 
 impl Workspace {
@@ -286,10 +290,7 @@ fn flow_solve(
             let row = &ws.m_a_plant[i * n..(i + 1) * n];
             let tau = row.iter().zip(&*qdd).map(|(m, a)| m * a).sum::<f64>() + ws.h_a_plant[i];
             let p = &pt[i];
-            let (t_in, dt, dw) = match p.power_flow {
-                Some(f) => f.input_torque(tau, w[i]),
-                None => (p.load_factor() * tau, p.load_factor(), 0.0),
-            };
+            let (t_in, dt, dw) = p.input_torque(tau, w[i]);
             let (accel, viscous) = (p.inertia * p.ratio * qdd[i], p.viscous() * w[i]);
             let r = tm[i] - accel - viscous - t_in;
             let size = tm[i].abs() + accel.abs() + viscous.abs() + t_in.abs() + f64::MIN_POSITIVE;
@@ -318,6 +319,68 @@ fn flow_solve(
         }
     }
     false
+}
+
+/// The computed torque (44) through each power-flow reducer of the controller's model, so
+/// that the controller inverts the map the plant follows. `tm_ref` holds (44) in the paper's
+/// form T_m* = H a* + b = J_eq n_r a* + b_eq n_r qdot + f tau_d (f = 1/(n_r eta), eqs. 18-21),
+/// where tau_d = M_A a* + h_A is the output torque the controller wants; for a power-flow
+/// reducer that becomes J_eq n_r a* + b_eq n_r qdot + T_in(tau_d, qdot) (eq. 2 with the
+/// reducer of [`crate::model::powertrain::PowerFlow`]), at the measured speed as the plant
+/// has it. At rest T_in = tau_d / n_r, the plant's holding torque, so a held arm has no
+/// offset. Per such joint `scale` gets dT_in/dtau / f (how much more the reducer passes on of
+/// a change in tau_d than (6) does) and `speed` dT_in/dqdot, for the Jacobian; `accel(k)` is
+/// joint k's a* = qdd* + K_1 e + K_2 edot
+/// ([`ClosedLoop::command_slopes`]); other joints are left as they are.
+fn flow_command(
+    pt: &[Powertrain],
+    accel: impl Fn(usize) -> f64,
+    w: &[f64],
+    tm_ref: &mut [f64],
+    scale: &mut [f64],
+    speed: &mut [f64],
+) {
+    for (k, p) in pt.iter().enumerate() {
+        if p.power_flow.is_none() {
+            continue;
+        }
+        let a = accel(k);
+        let tau = p.load_torque(tm_ref[k], w[k], a);
+        let (t_in, dt, dw) = p.input_torque(tau, w[k]);
+        tm_ref[k] = p.inertia * p.ratio * a + p.viscous() * w[k] + t_in;
+        scale[k] = dt / p.load_factor();
+        speed[k] = dw;
+    }
+}
+
+/// The reducer's loss, W, at output torque tau and joint speed dq (`energy_rates`):
+/// (n_r T_in - tau) qdot, written for eq. (6) as tau qdot (1/eta - 1).
+fn reducer_loss(p: &Powertrain, tau: f64, dq: f64) -> f64 {
+    match p.power_flow {
+        None => tau * dq * (1.0 / p.efficiency - 1.0),
+        Some(_) => (p.ratio * p.input_torque(tau, dq).0 - tau) * dq,
+    }
+}
+
+/// How [`reducer_loss`] moves with the reducer's input torque T_in, at fixed qdot, and with
+/// qdot at fixed T_in (tau then follows T_in's inverse: dtau = (dT_in - T_in,qdot dqdot) /
+/// T_in,tau). With L = (n_r T_in - tau) qdot: dL/dT_in = qdot (n_r - 1/T_in,tau) and
+/// dL/dqdot = n_r T_in - tau + qdot T_in,qdot / T_in,tau; under eq. (6), T_in = tau/(n_r eta),
+/// these are (1/eta - 1) qdot n_r eta and (1/eta - 1) tau.
+fn reducer_loss_slopes(p: &Powertrain, tau: f64, dq: f64) -> (f64, f64) {
+    match p.power_flow {
+        None => {
+            let a = 1.0 / p.efficiency - 1.0;
+            (a * dq * p.ratio * p.efficiency, a * tau)
+        }
+        Some(_) => {
+            let (t_in, dt, dw) = p.input_torque(tau, dq);
+            (
+                dq * (p.ratio - 1.0 / dt),
+                p.ratio * t_in - tau + dq * dw / dt,
+            )
+        }
+    }
 }
 
 /// How a model's motor-side H and bias are made, for the Jacobian's speed columns.
@@ -356,6 +419,8 @@ pub struct ClosedLoop<M: Mechanics> {
     payload_models: Vec<Option<(M, Option<M>)>>,
     /// Whether any plant reducer follows the power-flow model ([`flow_solve`]).
     power_flow: bool,
+    /// Whether any reducer of the controller's model does ([`flow_command`]).
+    controller_flow: bool,
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
@@ -381,15 +446,20 @@ impl<M: Mechanics> ClosedLoop<M> {
             motor_side_form(&drives, |d| d.plant),
             motor_side_form(&drives, |d| d.nominal),
         ];
-        // the power-flow reducer is solved after H and bias (`flow_solve`): its forms match
+        // the power-flow reducer is applied after H and bias (`flow_solve`, `flow_command`):
+        // its forms match
         let shared = nominal.is_none()
             && drives.iter().all(|d| {
                 Powertrain {
                     power_flow: None,
                     ..d.plant
-                } == d.nominal
+                } == Powertrain {
+                    power_flow: None,
+                    ..d.nominal
+                }
             });
         let power_flow = drives.iter().any(|d| d.plant.power_flow.is_some());
+        let controller_flow = drives.iter().any(|d| d.nominal.power_flow.is_some());
         let slopes = Slopes::new(forms, cyclic, shared);
         ClosedLoop {
             layout,
@@ -423,6 +493,8 @@ impl<M: Mechanics> ClosedLoop<M> {
                 flow_tau: z(n),
                 flow_r: z(n),
                 scaled_inv: z(n * n),
+                command_scale: z(n),
+                command_dw: z(n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
@@ -432,6 +504,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             payload: 0,
             payload_models: Vec::new(),
             power_flow,
+            controller_flow,
         }
     }
 
@@ -638,6 +711,16 @@ impl<M: Mechanics> ClosedLoop<M> {
             &self.gains,
             &mut tm_ref,
         );
+        let (mut scale, mut speed) = (vec![0.0; n], vec![0.0; n]);
+        let accel = |k: usize| self.gains[k].k1 * e[k];
+        flow_command(
+            &self.nominal_pt,
+            accel,
+            &rest,
+            &mut tm_ref,
+            &mut scale,
+            &mut speed,
+        );
         tm_ref
             .iter()
             .enumerate()
@@ -719,6 +802,18 @@ impl<M: Mechanics> ClosedLoop<M> {
             &self.gains,
             &mut sig.tm_ref,
         );
+        if self.controller_flow {
+            let (ws, g) = (&mut self.ws, &self.gains);
+            let accel = |k: usize| ws.ddqref[k] + g[k].k1 * sig.e[k] + g[k].k2 * sig.de[k];
+            flow_command(
+                &self.nominal_pt,
+                accel,
+                w,
+                &mut sig.tm_ref,
+                &mut ws.command_scale,
+                &mut ws.command_dw,
+            );
+        }
         for (k, d) in self.drives.iter().enumerate() {
             let (iq, id) = (x[l.iq(k)], x[l.id(k)]);
             let gk = d.gains;
@@ -793,9 +888,11 @@ impl<M: Mechanics> ClosedLoop<M> {
     /// share one DC bus, as a robot cabinet's do: what one axis regenerates another may draw,
     /// so "drawn" and "returned" split the sum of the drives' electrical powers
     /// 1.5 (v_q i_q + v_d i_d) (amplitude-invariant dq, like (75)'s copper term).
-    /// Reducer loss is tau_a qdot_a (1/eta - 1): what the efficiency of (2) takes between the
-    /// motor side and the load. It is negative when the load drives the motor (tau_a qdot_a
-    /// < 0), where that model returns more than the load gives (docs/load-cases.md).
+    /// Reducer loss is what the reducer takes between the motor side and the load,
+    /// (n_r T_in - tau_a) qdot_a with the plant's T_in ([`Powertrain::input_torque`]). Under
+    /// eq. (6) that is tau_a qdot_a (1/eta - 1), negative when the load drives the motor
+    /// (tau_a qdot_a < 0), where that model returns more than the load gives
+    /// (docs/load-cases.md); under the power-flow model it is never negative.
     fn energy_rates(&self, x: &[f64], dx: &mut [f64]) {
         let l = self.layout;
         let sig = &self.sig;
@@ -805,7 +902,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             bus += 1.5 * (sig.vq[k] * iq + sig.vd[k] * id);
             copper += 1.5 * d.motor.resistance * (iq * iq + id * id);
             friction += d.plant.friction * sig.motor_speed[k] * sig.motor_speed[k];
-            reducer += sig.tau[k] * x[l.w(k)] * (1.0 / d.plant.efficiency - 1.0);
+            reducer += reducer_loss(&d.plant, sig.tau[k], x[l.w(k)]);
         }
         let e = l.energy_quadratures();
         dx[e] = bus.max(0.0);
@@ -922,7 +1019,35 @@ impl<M: Mechanics> ClosedLoop<M> {
                 &self.gains,
             );
         }
+        if self.controller_flow {
+            self.command_slopes(&mut sl);
+        }
         self.ws.slopes = sl;
+    }
+
+    /// dT_m*/dx with the controller's power-flow reducers ([`flow_command`]). The slopes are
+    /// of (44) in the paper's form, T_m* = J n_r a* + c qdot + f tau_d (c = b_eq n_r), and the
+    /// power-flow command is J n_r a* + c qdot + T_in(tau_d, qdot). With s = T_in,tau / f,
+    /// row i of the mechanism's and the gains' pull through tau_d scales by s:
+    /// dT_m*/dq_j = s (paper's row) - (1 - s) J n_r K_1 [i = j] (J n_r a* is not scaled; a*
+    /// moves with q by -K_1), and dT_m*/dqdot_j = s (paper's row) + ((1 - s) (c - J n_r K_2)
+    /// + T_in,qdot) [i = j].
+    fn command_slopes(&self, sl: &mut Slopes) {
+        let n = self.layout.n;
+        for (i, p) in self.nominal_pt.iter().enumerate() {
+            if p.power_flow.is_none() {
+                continue;
+            }
+            let s = self.ws.command_scale[i];
+            let (jn, g) = (p.inertia * p.ratio, self.gains[i]);
+            for j in 0..n {
+                sl.torque_ref_dq[i * n + j] *= s;
+                sl.torque_ref_dw[i * n + j] *= s;
+            }
+            sl.torque_ref_dq[i * n + i] -= (1.0 - s) * jn * g.k1;
+            sl.torque_ref_dw[i * n + i] +=
+                (1.0 - s) * (p.viscous() - jn * g.k2) + self.ws.command_dw[i];
+        }
     }
 
     /// The slopes with the power-flow reducer. The mechanism's slopes are of the paper's form
@@ -1025,12 +1150,9 @@ impl<M: Mechanics> ClosedLoop<M> {
             emit(e + 1, col, -returned * d_bus);
             emit(e + 4, col, d_reducer);
         };
-        // per joint k: the reducer term c_k qdot_k tau_k, with d tau_k = n eta (dT_m - J n
-        // d qdd_k - b n d qdot_k) from `Powertrain::load_torque`
-        let coef = |k: usize| {
-            let p = self.drives[k].plant;
-            (1.0 / p.efficiency - 1.0) * x[l.w(k)] * p.ratio * p.efficiency
-        };
+        // per joint k the reducer loss moves with T_in = T_m - J n qdd - b n qdot by
+        // `coef`, and with qdot at fixed T_in by `own` (`reducer_loss_slopes`)
+        let coef = |k: usize| reducer_loss_slopes(&self.drives[k].plant, sig.tau[k], x[l.w(k)]).0;
         let torque_per_i = |j: usize| {
             let m = self.drives[j].motor;
             let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
@@ -1057,8 +1179,8 @@ impl<M: Mechanics> ClosedLoop<M> {
                 red_id -= coef(k) * jn * h_inv[k * n + j] * td_j;
             }
             let p = d.plant;
-            let tau_j = sig.tau[j];
-            red_w += (1.0 / p.efficiency - 1.0) * tau_j - coef(j) * p.friction * p.ratio;
+            let own = reducer_loss_slopes(&p, sig.tau[j], x[l.w(j)]).1;
+            red_w += own - coef(j) * p.friction * p.ratio;
             red_iq += coef(j) * tq_j;
             red_id += coef(j) * td_j;
             both(l.q(j), bus_q, red_q);

@@ -1,0 +1,251 @@
+//! The controller's model with the power-flow reducer: its computed torque inverts the
+//! plant's map, so a held arm has no offset, and the stiff integrator's Jacobian carries the
+//! map's derivatives (checked against central differences of the right-hand side).
+
+use servopt::model::control::JointGains;
+use servopt::model::pmsm::Pmsm;
+use servopt::model::powertrain::{PowerFlow, Powertrain};
+use servopt::scenario::{InitialState, Reference};
+use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
+use servopt::sim::integrate::{OdeSystem, StiffSystem};
+use servopt::sim::motion::Motion;
+use servopt::sim::{run, Mode, RunEnd, RunSettings};
+
+/// A mechanism whose inertia, gravity and velocity terms all vary with the state (smoothness
+/// and the Lagrangian form are what matter); `load` scales it, for a mismatched plant.
+struct Swinging {
+    load: f64,
+}
+
+impl Mechanics for Swinging {
+    fn mass_and_bias(&mut self, qa: &[f64], dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
+        let (s1, c1) = qa[1].sin_cos();
+        let (s2, c2) = qa[2].sin_cos();
+        let m = [
+            [2.0 + 0.5 * c1, 0.3 + 0.2 * c1, 0.1 * s2],
+            [0.3 + 0.2 * c1, 1.5, 0.2],
+            [0.1 * s2, 0.2, 0.8 + 0.1 * s2],
+        ];
+        let d1 = [[-0.5 * s1, -0.2 * s1, 0.0], [-0.2 * s1, 0.0, 0.0], [0.0; 3]];
+        let d2 = [[0.0, 0.0, 0.1 * c2], [0.0; 3], [0.1 * c2, 0.0, 0.1 * c2]];
+        let dm = [[[0.0; 3]; 3], d1, d2];
+        let g = [5.0 * qa[0].sin(), -3.0 * (qa[1] + qa[2]).cos(), qa[2].cos()];
+        for k in 0..3 {
+            let mut c = 0.0;
+            for i in 0..3 {
+                m_a[k * 3 + i] = self.load * m[k][i];
+                for j in 0..3 {
+                    let gamma = 0.5 * (dm[j][k][i] + dm[i][k][j] - dm[k][i][j]);
+                    c += gamma * dqa[i] * dqa[j];
+                }
+            }
+            h_a[k] = self.load * (c + g[k]);
+        }
+    }
+}
+
+/// A constant inertia under a constant gravity torque.
+struct Lumped {
+    m: Vec<f64>,
+    g: Vec<f64>,
+}
+
+impl Mechanics for Lumped {
+    fn mass_and_bias(&mut self, _qa: &[f64], _dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
+        m_a.copy_from_slice(&self.m);
+        h_a.copy_from_slice(&self.g);
+    }
+}
+
+/// A lossy power-flow reducer (eta 0.8, eta_b 0.6) with output-power band `band` W, in plant
+/// and controller alike unless `controller_knows` is false (then the controller keeps eq. 6).
+fn flow_drive(k: usize, band: f64, controller_knows: bool) -> Drive {
+    let kf = k as f64;
+    let ratio = 80.0 + 20.0 * kf;
+    let flow = PowerFlow {
+        ratio,
+        efficiency: 0.8,
+        backdrive_efficiency: 0.6,
+        band,
+    };
+    let pt = Powertrain {
+        ratio,
+        efficiency: 0.8,
+        inertia: 4e-4 * (1.0 + kf),
+        friction: 1e-3 * (1.0 + kf),
+        power_flow: Some(flow),
+    };
+    Drive {
+        // a salient motor, so the reluctance terms are exercised
+        motor: Pmsm {
+            resistance: 0.4 + 0.1 * kf,
+            lq: 4e-3,
+            ld: 2.5e-3 + 1e-4 * kf,
+            flux: 0.2 + 0.05 * kf,
+            pole_pairs: 4.0,
+        },
+        gains: JointGains {
+            kp_q: 5.0 + kf,
+            kp_d: 3.0 + kf,
+            ki_q: 400.0 + 50.0 * kf,
+            ki_d: 300.0,
+            k1: 2.0 + kf,
+            k2: 3.0 + 0.5 * kf,
+        },
+        plant: pt,
+        nominal: Powertrain {
+            power_flow: controller_knows.then_some(flow),
+            ..pt
+        },
+    }
+}
+
+fn scale() -> Scale {
+    Scale {
+        current: 20.0,
+        speed: 1.0,
+        voltage: 200.0,
+        torque: 20.0,
+        duration: 8.0,
+    }
+}
+
+fn swinging_loop(nominal: Option<Swinging>, band: f64) -> ClosedLoop<Swinging> {
+    let motion = Motion {
+        start: vec![0.1, 0.2, -0.3],
+        goal: vec![1.0, -0.5, 0.4],
+        kind: Reference::Quintic { duration: 2.0 },
+    };
+    let drives = (0..3).map(|k| flow_drive(k, band, true)).collect();
+    ClosedLoop::new(
+        Swinging { load: 1.0 },
+        nominal,
+        drives,
+        motion,
+        &[scale(); 3],
+    )
+}
+
+/// Every core column of the Jacobian against central differences, at a state away from rest
+/// (moving joints, currents of both signs, wound-up integrators).
+fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
+    let (dim, core) = (cl.dim(), cl.core_dim());
+    let x: Vec<f64> = (0..dim)
+        .map(|i| {
+            if i < core {
+                3.0 * ((i as f64) * 1.7).sin() + 1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let t = 0.7;
+    let mut jac = vec![0.0; dim * core];
+    cl.jacobian(t, &x, &mut jac);
+    let pattern = cl.jacobian_pattern();
+    let (mut fp, mut fm) = (vec![0.0; dim], vec![0.0; dim]);
+    for c in 0..core {
+        let h = 1e-6 * (1.0 + x[c].abs());
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        xp[c] += h;
+        xm[c] -= h;
+        assert!(cl.rhs(t, &xp, &mut fp) && cl.rhs(t, &xm, &mut fm));
+        for r in 0..dim {
+            let fd = (fp[r] - fm[r]) / (2.0 * h);
+            let j = jac[r * core + c];
+            // the mechanism terms are forward differences with sqrt(eps) steps; the
+            // rounding of these central ones is eps |f| / h
+            let rounding = 1e-14 * fp[r].abs().max(fm[r].abs()) / h;
+            let tol = 2e-5 * fd.abs().max(j.abs()) + rounding + 1e-9;
+            assert!(
+                (fd - j).abs() <= tol,
+                "d f[{r}] / d x[{c}]: Jacobian {j:.9e}, differences {fd:.9e}"
+            );
+            if fd.abs() > tol {
+                assert!(pattern.contains(&(r, c)), "({r}, {c}) missing");
+            }
+        }
+    }
+}
+
+/// Bands from well inside the switch (the output powers here are some 1-30 W) to outside it.
+#[test]
+fn jacobian_matches_differences_with_power_flow_in_plant_and_controller() {
+    for band in [2.0, 20.0, 200.0] {
+        check_against_differences(swinging_loop(None, band));
+    }
+}
+
+#[test]
+fn jacobian_matches_differences_with_power_flow_and_a_mismatched_plant() {
+    for band in [2.0, 20.0] {
+        check_against_differences(swinging_loop(Some(Swinging { load: 0.8 }), band));
+    }
+}
+
+/// One joint holding g = 800 N m at the output, stepped 0.3 rad and held.
+fn holding(controller_knows: bool) -> ClosedLoop<Lumped> {
+    let mut d = flow_drive(1, 0.5, controller_knows);
+    d.gains = JointGains::equal_loops(50.0, 5.0e3, 4.0, 4.0);
+    let mech = Lumped {
+        m: vec![300.0],
+        g: vec![800.0],
+    };
+    let motion = Motion {
+        start: vec![0.0],
+        goal: vec![0.3],
+        kind: Reference::Quintic { duration: 2.0 },
+    };
+    ClosedLoop::new(mech, None, vec![d], motion, &[scale()])
+}
+
+fn settings() -> RunSettings {
+    RunSettings {
+        mode: Mode::Fast,
+        rtol: 1e-6,
+        final_time: 8.0,
+        settling_time: 7.0,
+        current_limit: vec![1e4],
+        speed_limit: vec![1e5],
+        max_steps: 1_000_000,
+        initial_state: InitialState::Holding,
+    }
+}
+
+/// At rest the power-flow reducer passes its load unchanged (phi = 1): the drive holds
+/// i_q = g / (n_r K_t), and with the controller inverting that map it settles on the goal.
+/// With the controller's model at eq. (6) it asks for g / (n_r eta) and rests where K_1 e
+/// makes up the difference: e = (g/n_r)(1/eta - 1) / (H K_1), H = J n_r + M / (n_r eta).
+#[test]
+fn a_held_arm_settles_without_offset_under_power_flow() {
+    let mut cl = holding(true);
+    let l = cl.layout();
+    let x = cl.holding_state();
+    let d = flow_drive(1, 0.5, true);
+    let kt = 1.5 * d.motor.pole_pairs * d.motor.flux;
+    let n = d.plant.ratio;
+    let want = 800.0 / (n * kt);
+    assert!(
+        (x[l.iq(0)] - want).abs() < 1e-12 * want,
+        "i_q {} vs {want}",
+        x[l.iq(0)]
+    );
+    assert_eq!(x[l.q(0)], 0.0, "the hold is at the start");
+    let r = run(&mut cl, &settings(), None, None);
+    assert_eq!(r.end, RunEnd::Completed);
+    let e = r.metrics.joints[0].final_error;
+    assert!(e < 1e-7, "final error {e}");
+
+    // the controller at eq. (6) asks for g / (n_r eta) at rest and creeps towards where K_1 e
+    // makes up the difference, e = (g/n_r)(1/eta - 1) / (H K_1) with H = J n_r + M/(n_r eta);
+    // near zero speed the smoothed reducer is a steep damper, so it has not got there by t_f
+    let mut old = holding(false);
+    let r = run(&mut old, &settings(), None, None);
+    assert_eq!(r.end, RunEnd::Completed);
+    let (eta, g) = (0.8, 800.0);
+    let h = d.plant.inertia * n + 300.0 / (n * eta);
+    let offset = (g / n) * (1.0 / eta - 1.0) / (h * 4.0);
+    let old_e = r.metrics.joints[0].final_error;
+    eprintln!("final error {e:e} rad; with the paper's model in the controller {old_e:e} rad (rest at {offset:e})");
+    assert!(old_e > 1e-3 && old_e < offset, "offset {old_e} vs {offset}");
+}
