@@ -148,3 +148,46 @@ fn copper_loss_agrees_with_the_rms_current() {
         );
     }
 }
+
+/// With the power-flow reducer the books balance too, and every loss is a loss: the reducer
+/// loss (n_r T_in - tau_a) qdot_a is never negative at any instant (its integrand, see
+/// `servopt::model::powertrain::PowerFlow::factor`), so over a rest-to-rest move without
+/// gravity it is positive where the paper's nets out to ~0.
+#[test]
+fn power_flow_balances_and_every_loss_is_positive() {
+    let (mut s, c) = gravity_free(0.8);
+    s.efficiency_model = scenario::EfficiencyModel::PowerFlow;
+    let (o, trace) = run(&s, &c, Mode::Reference);
+    assert!(o.end == servopt::sim::RunEnd::Completed);
+    assert_at_rest(&trace);
+    let e = &o.energy_j;
+    eprintln!("power-flow {e:?}: imbalance {}", imbalance(&o));
+    assert!(
+        imbalance(&o).abs() < 1e-6 * e.drawn,
+        "{e:?}: {}",
+        imbalance(&o)
+    );
+    for (what, loss) in [
+        ("copper", e.copper_loss),
+        ("friction", e.friction_loss),
+        ("reducer", e.reducer_loss),
+    ] {
+        assert!(loss > 0.0, "{what} loss {loss} J");
+    }
+    // the arm's kinetic energy (a few J) passes the reducer twice at 80 % each way
+    let (paper, _) = run(&gravity_free(0.8).0, &c, Mode::Reference);
+    assert!(
+        e.reducer_loss > 1e3 * paper.energy_j.reducer_loss.abs(),
+        "power-flow {} J vs paper {} J",
+        e.reducer_loss,
+        paper.energy_j.reducer_loss
+    );
+    // the fast integrator's quadratures ride without error control: within 2 % of the drawn
+    let (fast, _) = run(&s, &c, Mode::Fast);
+    assert!(
+        imbalance(&fast).abs() < 2e-2 * fast.energy_j.drawn,
+        "fast: {:?}: {}",
+        fast.energy_j,
+        imbalance(&fast)
+    );
+}

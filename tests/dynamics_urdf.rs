@@ -575,6 +575,7 @@ fn nachi_actuators() -> Vec<Actuator> {
         motor_viscous_friction: 5e-4,
         max_output_torque: 7840.0,
         max_input_speed: 471.0,
+        rated_output_torque: None,
     };
     let mount = |link, position, axis| Mount {
         link,

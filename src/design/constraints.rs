@@ -1,5 +1,6 @@
 //! Feasibility as margins: (limit - value) / limit per constraint and joint, positive when
-//! met. Constraints (57)-(65) of the paper plus the settling band of Section V.
+//! met. Constraints (57)-(65) of the paper plus the settling band of Section V, the joint
+//! limits, and the catalog reducers' rated output torque.
 
 use crate::scenario::{JointLimits, Motor, Reducer, Scenario};
 use crate::sim::metrics::JointMetrics;
@@ -35,6 +36,9 @@ pub enum Constraint {
     JointSpeed,
     /// effort limit >= max |tau_a|
     JointEffort,
+    /// T_G,N >= tau_a,rms: a catalog reducer's rated (continuous) output torque against the
+    /// cycle's RMS output torque, the reducer's counterpart of (57)
+    ReducerRatedTorque,
 }
 
 impl Constraint {
@@ -76,6 +80,7 @@ impl Constraint {
             Constraint::JointPosition => "joint_position",
             Constraint::JointSpeed => "joint_speed",
             Constraint::JointEffort => "joint_effort",
+            Constraint::ReducerRatedTorque => "reducer_rated_torque",
         }
     }
 
@@ -93,6 +98,7 @@ impl Constraint {
             Constraint::ReducerSpeed => "(65)",
             Constraint::Settling => "t_e",
             Constraint::JointPosition | Constraint::JointSpeed | Constraint::JointEffort => "limit",
+            Constraint::ReducerRatedTorque => "rated",
         }
     }
 
@@ -102,7 +108,8 @@ impl Constraint {
             Constraint::ContinuousTorque
             | Constraint::MaxTorque
             | Constraint::ReducerTorque
-            | Constraint::JointEffort => "N m",
+            | Constraint::JointEffort
+            | Constraint::ReducerRatedTorque => "N m",
             Constraint::MaxSpeed | Constraint::ReducerSpeed => "rpm",
             Constraint::ContinuousCurrent | Constraint::MaxCurrent => "A",
             Constraint::ContinuousVoltage | Constraint::MaxVoltage => "V",
@@ -131,7 +138,9 @@ pub const MARGIN_FLOOR: f64 = -1e6;
 /// `crate::sim::metrics::Peaks`): fraction x that move's travel per joint. `reducers` are the
 /// design's reducers, one per joint (the fixed one or the chosen catalog reducer, whose peak
 /// output torque (64) and maximum input speed (65) they carry).
-/// Joint-limit margins follow, joint by joint ([`Constraint::JOINT_LIMITS`]).
+/// Joint-limit margins follow, joint by joint ([`Constraint::JOINT_LIMITS`]), then the rated
+/// output torque of each joint whose reducer has a rating (a catalog reducer), so scenarios
+/// of fixed reducers keep the paper's constraint vector.
 pub fn margins(
     joints: &[JointMetrics],
     motors: &[&Motor],
@@ -164,10 +173,11 @@ pub fn margins(
                 Constraint::ReducerTorque => (m.peak_load_torque, red.max_output_torque),
                 Constraint::ReducerSpeed => (m.peak_motor_speed * rpm, red.max_input_speed * rpm),
                 Constraint::Settling => (m.settling_error, m.settling_band),
-                // not in ALL: see limit_margins
-                Constraint::JointPosition | Constraint::JointSpeed | Constraint::JointEffort => {
-                    continue
-                }
+                // not in ALL: see limit_margins and rated_margins
+                Constraint::JointPosition
+                | Constraint::JointSpeed
+                | Constraint::JointEffort
+                | Constraint::ReducerRatedTorque => continue,
             };
             out.push(Margin {
                 constraint: c,
@@ -181,7 +191,28 @@ pub fn margins(
     for (k, m) in joints.iter().enumerate() {
         out.extend(limit_margins(k, m, reducers[k].ratio, scenario));
     }
+    for (k, (m, red)) in joints.iter().zip(reducers).enumerate() {
+        if let Some(rated) = red.rated_output_torque {
+            out.push(Margin {
+                constraint: Constraint::ReducerRatedTorque,
+                joint: k,
+                value: m.rms_load_torque,
+                limit: rated,
+                margin: margin(m.rms_load_torque, rated),
+            });
+        }
+    }
     out
+}
+
+/// How many rated-torque margins a run of `scenario` has: one per joint that chooses its
+/// reducer from the catalog, whose every entry has a rated output torque.
+pub fn rated_margin_count(scenario: &Scenario) -> usize {
+    scenario
+        .actuators
+        .iter()
+        .filter(|a| !a.reducer_choices.is_empty())
+        .count()
 }
 
 /// The limits of the joint that coordinate `k` drives one to one, shifted to q_a (q_joint =

@@ -1,7 +1,9 @@
 //! The paper's optimization problem (80) as a generic [`crate::moo::Problem`]: the engine sees
 //! numbers only, this adapter knows they are motors and gains.
 
-use crate::design::constraints::{limit_margin_count, Constraint, MARGIN_FLOOR};
+use crate::design::constraints::{
+    limit_margin_count, rated_margin_count, Constraint, MARGIN_FLOOR,
+};
 use crate::design::decision::{gain_bounds, Design, Genes, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::moo::{Evaluation, Problem, Variable};
@@ -73,7 +75,10 @@ impl<'a> DesignProblem<'a> {
     /// plus completion.
     fn constraint_count(&self) -> usize {
         let s = self.evaluator.scenario;
-        self.evaluator.n_joints() * Constraint::ALL.len() + limit_margin_count(s) + 1
+        self.evaluator.n_joints() * Constraint::ALL.len()
+            + limit_margin_count(s)
+            + rated_margin_count(s)
+            + 1
     }
 }
 

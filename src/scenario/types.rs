@@ -189,6 +189,9 @@ pub struct Reducer {
     pub max_output_torque: f64,
     /// omega_G,max, rad/s at the input (eq. 65).
     pub max_input_speed: f64,
+    /// T_G,N, N m at the output: the continuous (rated) output torque, which the cycle's RMS
+    /// output torque must not exceed; `None` when unknown (a fixed reducer).
+    pub rated_output_torque: Option<f64>,
 }
 
 /// How a reducer's efficiency enters the motor-side dynamics (eqs. 2, 6, 18-19).

@@ -140,7 +140,7 @@ impl Layout {
         9 * self.n + 1
     }
     pub fn dim(self) -> usize {
-        self.energy_quadratures() + ENERGY_QUADRATURES
+        self.load_torque_sq(0) + self.n
     }
     /// States under step-size control: all but the energy quadratures, which ride along
     /// without a say in the step (so that adding them left every trajectory as it was).
@@ -152,6 +152,11 @@ impl Layout {
     /// reducer loss (in that order; see [`crate::sim::metrics::Energy`]).
     pub fn energy_quadratures(self) -> usize {
         self.controlled()
+    }
+    /// Integral of tau_a^2 per joint, for the reducer's rated (RMS) output torque; after
+    /// the energy integrals and, like them, without a say in the step.
+    pub fn load_torque_sq(self, k: usize) -> usize {
+        self.energy_quadratures() + ENERGY_QUADRATURES + k
     }
 }
 
@@ -379,6 +384,19 @@ fn reducer_loss_slopes(p: &Powertrain, tau: f64, dq: f64) -> (f64, f64) {
                 dq * (p.ratio - 1.0 / dt),
                 p.ratio * t_in - tau + dq * dw / dt,
             )
+        }
+    }
+}
+
+/// How the output torque tau moves with the reducer's input torque T_in at fixed qdot, and
+/// with qdot at fixed T_in: n_r eta and 0 under eq. (6); 1/T_in,tau and -T_in,qdot/T_in,tau
+/// under the power-flow map (its inverse).
+fn output_torque_slopes(p: &Powertrain, tau: f64, dq: f64) -> (f64, f64) {
+    match p.power_flow {
+        None => (p.ratio * p.efficiency, 0.0),
+        Some(_) => {
+            let (_, dt, dw) = p.input_torque(tau, dq);
+            (1.0 / dt, -dw / dt)
         }
     }
 }
@@ -868,6 +886,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             dx[l.torque_sq(k)] = sig.tm[k] * sig.tm[k];
             dx[l.current_sq(k)] = i_sq;
             dx[l.voltage_sq(k)] = sig.vq[k] * sig.vq[k] + sig.vd[k] * sig.vd[k];
+            dx[l.load_torque_sq(k)] = sig.tau[k] * sig.tau[k];
         }
         dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
         dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
@@ -1189,6 +1208,36 @@ impl<M: Mechanics> ClosedLoop<M> {
             both(l.id(j), 1.5 * (sig.vd[j] - g.kp_d * id), red_id);
             both(l.zq(j), 1.5 * g.ki_q * iq, 0.0);
             both(l.zd(j), 1.5 * g.ki_d * id, 0.0);
+        }
+        self.load_torque_entries(x, emit);
+    }
+
+    /// The rows of the tau_a^2 quadratures: d(tau_k^2) = 2 tau_k dtau_k, with dtau_k from
+    /// the reducer's input torque T_in = T_m - J n_r qdd - b_eq n_r qdot
+    /// ([`output_torque_slopes`]), over joint j's q, qdot, i_q, i_d.
+    fn load_torque_entries(&self, x: &[f64], emit: &mut impl FnMut(usize, usize, f64)) {
+        let l = self.layout;
+        let n = l.n;
+        let (sig, sl, h_inv) = (&self.sig, &self.ws.slopes, &self.ws.h_inv);
+        for k in 0..n {
+            let p = self.drives[k].plant;
+            let tau = sig.tau[k];
+            let (per_t_in, per_w) = output_torque_slopes(&p, tau, x[l.w(k)]);
+            let c = 2.0 * tau * per_t_in;
+            let jn = p.inertia * p.ratio;
+            let row = l.load_torque_sq(k);
+            for j in 0..n {
+                let m = self.drives[j].motor;
+                let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
+                let (tq, td) = (m.torque_per_iq(id), 1.5 * m.pole_pairs * (m.ld - m.lq) * iq);
+                // T_m,k moves with joint k's currents only
+                let own = f64::from(u8::from(j == k));
+                let speed = own * (2.0 * tau * per_w - c * p.viscous());
+                emit(row, l.q(j), -c * jn * sl.accel_dq[k * n + j]);
+                emit(row, l.w(j), -c * jn * sl.accel_dw[k * n + j] + speed);
+                emit(row, l.iq(j), c * (own - jn * h_inv[k * n + j]) * tq);
+                emit(row, l.id(j), c * (own - jn * h_inv[k * n + j]) * td);
+            }
         }
     }
 

@@ -312,6 +312,7 @@ pub(crate) fn actuator_reducer(
         motor_viscous_friction: motor_viscous,
         max_output_torque: torque,
         max_input_speed: speed * RAD_S_PER_RPM,
+        rated_output_torque: None,
     }
 }
 
@@ -330,7 +331,8 @@ fn checked_if(
 }
 
 /// The powertrain reducer of catalog entry `r` with the scenario's friction coefficients:
-/// (64) checks the peak (momentary) output torque, (65) the maximum input speed.
+/// (64) checks the peak (momentary) output torque, (65) the maximum input speed, and the
+/// rated output torque bounds the cycle's RMS output torque.
 pub fn chosen(r: &CatalogReducer, viscous: f64, motor_viscous: f64) -> Reducer {
     Reducer {
         ratio: r.ratio,
@@ -340,6 +342,7 @@ pub fn chosen(r: &CatalogReducer, viscous: f64, motor_viscous: f64) -> Reducer {
         motor_viscous_friction: motor_viscous,
         max_output_torque: r.peak_output_torque,
         max_input_speed: r.max_input_speed,
+        rated_output_torque: Some(r.rated_output_torque),
     }
 }
 
