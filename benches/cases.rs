@@ -1,82 +1,108 @@
-//! Load cases: a 3-case evaluation against the one-case evaluation of the same designs, fast
-//! mode, one core. The goal: the cost per case within 1.5x of one single-case run, so
-//! that the case loop adds no more than the extra simulations themselves.
+//! Load cases on a duty cycle: a 3-case evaluation of a 4-move cycle against ONE move of the
+//! same simulated length, fast mode, one core. The goal: the cost per case within
+//! 1.5x of the one move, so that neither the cases nor the cycle's moves, payload events and
+//! settling windows add more than the simulated time itself.
 //!
-//! The cases are the paper's task under (a) the nominal plant, (b) 1.5x payload with 1.2x
-//! friction, (c) a bus sagged to 90 %; the designs are the hand-tuned feasible one and the
-//! slowest feasible design of the paper-size run (`slowest-feasible.design.toml`). Both are
-//! infeasible under the heavier payload, which would stop the search's evaluation after that
-//! case; the evaluators here are unbudgeted, so every case runs to t_f and the ratio is that
-//! of three full simulations (for a feasible design the budget changes nothing). Compare
-//! `cases/three/<design>` / (3 x `cases/one/<design>`); the step counts per case are printed,
-//! since a heavier case may take more steps than the nominal one.
-
-#[path = "../tests/design_common/mod.rs"]
-mod design_common;
+//! The cycle is the pick-and-place of `scenarios/nachi-pick-place.toml` laid out twice in one
+//! cycle (pick at P1, place at P2, back; again: 4 s-curve moves, 8 payload events, 14.8 s);
+//! the cases are its two (max-payload, nominal) and the nominal one on a bus sagged to 90 %.
+//! The one move carries the plate from P1 to P2 on the file's first s-curve, then holds P2
+//! until the cycle's length. The design is the shipped one, feasible in every case, so the
+//! search's early stop changes nothing. Compare `cases/cycle_3_cases` / (3 x
+//! `cases/one_move`); the step counts are printed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use servopt::design::decision::Design;
 use servopt::design::file::parse_design;
 use servopt::design::Evaluator;
-use servopt::scenario::{Case, Scenario};
+use servopt::scenario::{self, Case, Scenario, Segment, Task};
 use servopt::sim::Mode;
 use std::hint::black_box;
+use std::path::Path;
 
-fn three_cases(s: &Scenario) -> Scenario {
-    let case = |name: &str, payload: f64, friction: f64, bus: f64| {
-        let mut plant = s.plant;
-        plant.payload_scale = payload;
-        plant.friction_scale = friction;
-        Case {
-            name: name.into(),
-            weight: 1.0,
-            task_name: None,
-            task: s.task.clone(),
-            plant,
-            bus_voltage_scale: bus,
-        }
-    };
+/// The task's segments twice over: two pick-and-place round trips in one cycle.
+fn doubled(t: &Task) -> Task {
+    let mut t = t.clone();
+    t.segments = [t.segments.clone(), t.segments.clone()].concat();
+    t
+}
+
+fn cycle_3_cases(s: &Scenario) -> Scenario {
     let mut three = s.clone();
-    three.cases = vec![
-        case("nominal", 1.0, 1.0, 1.0),
-        case("max-payload", 1.5, 1.2, 1.0),
-        case("sag", 1.0, 1.0, 0.9),
-    ];
+    for c in &mut three.cases {
+        c.task = doubled(&c.task);
+    }
+    let nominal = three.cases.iter().find(|c| c.name == "nominal");
+    let sag = Case {
+        name: "sag".into(),
+        bus_voltage_scale: 0.9,
+        ..nominal.expect("the example's nominal case").clone()
+    };
+    three.cases.push(sag);
+    three.tasks.clear();
     three
 }
 
+/// The plate carried from P1 to P2 on the file's first move, then P2 held to `length` s.
+fn one_move(s: &Scenario, length: f64, move_time: f64) -> Scenario {
+    let mut one = s.clone();
+    one.cases.clear();
+    one.tasks.clear();
+    let payload = |s: &&Segment| matches!(s, Segment::Payload { .. });
+    let first_move = |s: &&Segment| matches!(s, Segment::Move(_));
+    let segs = &s.task.segments;
+    let carry = segs.iter().filter(payload).nth(1).expect("the pick event");
+    let to_p2 = segs.iter().find(first_move).expect("a move");
+    one.task.segments = vec![
+        carry.clone(),
+        to_p2.clone(),
+        Segment::Dwell(length - move_time),
+    ];
+    one
+}
+
 fn bench(c: &mut Criterion) {
-    let loaded = servopt::scenario::load_default().expect("embedded scenario");
-    let (scenario, catalog) = (&loaded.scenario, &loaded.catalog);
-    let three = three_cases(scenario);
-    let one_ev = Evaluator::new(scenario, catalog).expect("IK");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = scenario::load(Some(&root.join("scenarios/nachi-pick-place.toml")), None)
+        .expect("the pick-and-place example");
+    let (s, catalog) = (&loaded.scenario, &loaded.catalog);
+    let three = cycle_3_cases(s);
     let three_ev = Evaluator::new(&three, catalog).expect("IK");
-    let (slow, _) = parse_design(
-        include_str!("slowest-feasible.design.toml"),
-        "benches/slowest-feasible.design.toml",
-        scenario,
+    let length = three_ev.longest_duration();
+    // the move's own time: the one-move task with a 1 s hold, less that second
+    let probe = Evaluator::new(&one_move(s, 1.0, 0.0), catalog).expect("IK");
+    let move_time = probe.longest_duration() - 1.0;
+    let one = one_move(s, length, move_time);
+    let one_ev = Evaluator::new(&one, catalog).expect("IK");
+    assert!((one_ev.longest_duration() - length).abs() < 1e-9);
+    let (design, _) = parse_design(
+        include_str!("../scenarios/nachi-pick-place.design.toml"),
+        "scenarios/nachi-pick-place.design.toml",
+        s,
         catalog,
     )
     .expect("design file");
-    let designs: [(&str, Design); 2] = [
-        ("feasible", design_common::tuned(1.5, 3.0)),
-        ("slowest_feasible", slow),
-    ];
-    for (name, d) in &designs {
-        let o = three_ev.evaluate(d, Mode::Fast, None).expect("evaluates");
-        let steps: Vec<(String, usize, bool)> = o
-            .cases
-            .iter()
-            .map(|k| (k.name.clone(), k.outcome.steps, k.outcome.feasible()))
-            .collect();
-        eprintln!("{name}: steps and feasibility per case {steps:?}");
-        c.bench_function(&format!("cases/one/{name}"), |b| {
-            b.iter(|| one_ev.evaluate(black_box(d), Mode::Fast, None))
-        });
-        c.bench_function(&format!("cases/three/{name}"), |b| {
-            b.iter(|| three_ev.evaluate(black_box(d), Mode::Fast, None))
-        });
-    }
+    let o = three_ev
+        .evaluate(&design, Mode::Fast, None)
+        .expect("evaluates");
+    let steps: Vec<(String, usize, bool)> = o
+        .cases
+        .iter()
+        .map(|k| (k.name.clone(), k.outcome.steps, k.outcome.feasible()))
+        .collect();
+    let single = one_ev
+        .evaluate(&design, Mode::Fast, None)
+        .expect("evaluates");
+    eprintln!(
+        "cycle of {length:.3} s: steps and feasibility per case {steps:?}; one move: {} steps, feasible {}",
+        single.steps,
+        single.feasible()
+    );
+    c.bench_function("cases/one_move", |b| {
+        b.iter(|| one_ev.evaluate(black_box(&design), Mode::Fast, None))
+    });
+    c.bench_function("cases/cycle_3_cases", |b| {
+        b.iter(|| three_ev.evaluate(black_box(&design), Mode::Fast, None))
+    });
 }
 
 criterion_group!(benches, bench);

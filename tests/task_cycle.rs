@@ -54,6 +54,15 @@ fn check_refuses(from: &str, to: &str, key: &str, at: &str, says: &str) {
     assert!(hit.contains(says), "{hit} does not say {says:?}");
 }
 
+/// The example without its load cases (its `[task]` alone, the nominal case).
+fn nominal_only() -> String {
+    let cases = PICK_PLACE.find("# Load cases:").expect("a load-case block");
+    let cases = PICK_PLACE[..cases].rfind("# ----").unwrap();
+    let end = PICK_PLACE.find("# Electrical conventions").unwrap();
+    let end = PICK_PLACE[..end].rfind("# ----").unwrap();
+    format!("{}{}", &PICK_PLACE[..cases], &PICK_PLACE[end..])
+}
+
 fn evaluate(text: &str) -> Outcome {
     evaluate_design(text, FEASIBLE)
 }
@@ -112,16 +121,17 @@ duration_s = 8.0
 /// the plant and the controller's model switch at the payload events.
 #[test]
 fn payload_events_switch_the_plant_at_their_instant() {
+    let part = nominal_only();
     let never = edited(
-        PICK_PLACE,
+        &part,
         "payload = { link = \"load\", mass_kg = 24.2856,",
         "payload = { link = \"load\", mass_kg = 0.0,",
     );
-    let always = PICK_PLACE.replace(
+    let always = part.replace(
         "payload = { link = \"load\", mass_kg = 0.0 }",
         "dwell_s = 0.0",
     );
-    let [never, part, always] = [&never, PICK_PLACE, &always].map(|t| evaluate(t));
+    let [never, part, always] = [&never, &part, &always].map(|t| evaluate(t));
     for k in [0, 2] {
         let rms = |o: &Outcome| o.metrics.joints[k].rms_torque;
         assert!(
@@ -140,8 +150,9 @@ fn payload_events_switch_the_plant_at_their_instant() {
 /// the energy, the same RMS values.
 #[test]
 fn a_repeated_cycle_doubles_the_integrals_and_keeps_the_rms() {
-    let once = evaluate_design(PICK_PLACE, PICK_DESIGN);
-    let twice = evaluate_design(&edited(PICK_PLACE, "repeat = 1", "repeat = 2"), PICK_DESIGN);
+    let nominal = nominal_only();
+    let once = evaluate_design(&nominal, PICK_DESIGN);
+    let twice = evaluate_design(&edited(&nominal, "repeat = 1", "repeat = 2"), PICK_DESIGN);
     assert!(once.feasible() && twice.feasible());
     let ratio = twice.objectives.energy / once.objectives.energy;
     assert!((ratio - 2.0).abs() < 0.005, "energy ratio {ratio}");
@@ -232,4 +243,96 @@ fn a_segment_of_two_kinds_is_refused() {
         "profile = \"quintic\"",
         "only a move has one",
     );
+}
+
+/// A payload event after the cycle's last move or dwell would never act: refused at its line.
+#[test]
+fn a_segment_after_the_cycles_end_is_refused() {
+    check_refuses(
+        "# Settled at P1 before the next cycle (1 s).\n[[task.segments]]\ndwell_s = 1.0\n",
+        "# Settled at P1 before the next cycle (1 s).\n[[task.segments]]\ndwell_s = 1.0\n[[task.segments]]\npayload = { link = \"load\", mass_kg = 1.0 }\n",
+        "task.segments[10].payload",
+        "payload = { link = \"load\", mass_kg = 1.0 }",
+        "before the cycle's end",
+    );
+}
+
+/// The legacy form's quintic must arrive before the settling window (and so before t_f).
+#[test]
+fn a_legacy_move_past_the_tasks_end_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = edited(
+        DEFAULT_SCENARIO_TOML,
+        "reference = { kind = \"step\" }",
+        "reference = { kind = \"quintic\", duration_s = 9.0 }",
+    );
+    let path = write(dir.path(), &text);
+    let out = servopt(&["check", path.to_str().expect("utf-8 path")]);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let located = format!("s.toml:{}:", line_of(&text, "duration_s = 9.0"));
+    assert!(
+        err.lines()
+            .any(|l| l.contains(&located) && l.contains("task.reference.duration_s: expected a duration in (0, task.settling_time_s")),
+        "{err}"
+    );
+}
+
+/// A move timed by its limits counts in the task's length once the cycle is resolved: the
+/// example's first move (1.91 s) and its named task's.
+#[test]
+fn limit_timed_moves_count_in_the_tasks_duration() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/nachi-pick-place.toml");
+    let mut loaded = scenario::load(Some(Path::new(path)), None).expect("loads");
+    let s = &mut loaded.scenario;
+    let fixed = s.task.duration();
+    let ev = Evaluator::new(s, &loaded.catalog).expect("evaluator");
+    let resolved = ev.cycle().duration;
+    let longest = ev.longest_duration();
+    // the file fixes every time but the synchronized s-curve's
+    assert!((fixed - 5.5).abs() < 1e-12, "{fixed}");
+    assert!(resolved > fixed + 1.8 && resolved < fixed + 2.0, "{resolved}");
+    servopt::design::cases::time_tasks(s);
+    assert_eq!(s.task.duration(), resolved);
+    assert_eq!(s.tasks[0].1.duration(), longest);
+    assert!(s.cases.iter().all(|c| c.task.duration() == resolved));
+}
+
+/// With load cases the front and design files name the case of each worst margin.
+#[test]
+fn design_and_front_files_record_the_cases() {
+    use servopt::design::file::DesignFile;
+    let s = scenario::parse_scenario(PICK_PLACE, "s.toml").expect("loads");
+    let catalog = scenario::load_default().unwrap().catalog;
+    let (design, _) = parse_design(PICK_DESIGN, "d.toml", &s, &catalog).expect("design");
+    let ev = Evaluator::new(&s, &catalog).expect("evaluator");
+    let o = ev.evaluate(&design, Mode::Fast, None).expect("evaluates");
+    let file = DesignFile::new(&design, &s, &catalog, Some(&o), &Default::default());
+    let names: Vec<&str> = file.cases.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["max-payload", "nominal"]);
+    assert_eq!(file.cases[0].weight, 0.2);
+    for (i, (m, &c)) in file.margins.iter().zip(&o.margin_cases).enumerate() {
+        assert_eq!(m.case.as_deref(), Some(names[c]));
+        assert_eq!(m.margin, o.cases[c].outcome.margins[i].margin);
+    }
+    let worst = servopt::design::cases::worst_case(&o).expect("a worst case");
+    let smallest = |k: &servopt::design::cases::CaseOutcome| k.outcome.worst_margin();
+    let by_hand = o
+        .cases
+        .iter()
+        .min_by(|a, b| smallest(a).total_cmp(&smallest(b)))
+        .unwrap();
+    assert_eq!(worst, by_hand.name);
+    // it round-trips through the file's TOML
+    let text = file.to_toml();
+    assert!(text.contains("[[cases]]") && text.contains("case = \"max-payload\""));
+    let (back, _) = parse_design(&text, "d.toml", &s, &catalog).expect("reads back");
+    assert_eq!(back.motors, design.motors);
+    // a scenario without cases keeps the files as they were
+    let bare = scenario::parse_scenario(&nominal_only(), "s.toml").expect("loads");
+    let ev = Evaluator::new(&bare, &catalog).expect("evaluator");
+    let o = ev.evaluate(&design, Mode::Fast, None).expect("evaluates");
+    let file = DesignFile::new(&design, &bare, &catalog, Some(&o), &Default::default());
+    assert!(file.cases.is_empty() && file.margins.iter().all(|m| m.case.is_none()));
+    assert_eq!(servopt::design::cases::worst_case(&o), None);
 }

@@ -179,6 +179,7 @@ fn task(segments: Vec<Segment>) -> Task {
         settling_window: 0.3,
         legacy: false,
         key: "task".to_string(),
+        resolved_duration: None,
     }
 }
 

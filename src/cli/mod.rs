@@ -75,7 +75,10 @@ impl ScenarioArgs {
         for w in &cleared.warnings {
             eprintln!("servopt: warning: {w}");
         }
-        Ok(checked.loaded)
+        let mut loaded = checked.loaded;
+        // the moves timed by their limits get their time, for what shows a task's length
+        crate::design::cases::time_tasks(&mut loaded.scenario);
+        Ok(loaded)
     }
 
     pub fn load_checked(&self) -> Result<Checked, ScenarioError> {

@@ -11,8 +11,8 @@
 //! - in search mode the cases run in file order and stop at the first infeasible one; the
 //!   cases not run leave f1 and f2 infinite (such a design ranks by its violation alone).
 
-use crate::design::evaluate::{Objectives, Outcome};
-use crate::scenario::{Case, Scenario};
+use crate::design::evaluate::{resolve_cycle, Objectives, Outcome};
+use crate::scenario::{Case, Scenario, Task};
 use crate::sim::metrics::Energy;
 use crate::sim::RunEnd;
 
@@ -163,6 +163,50 @@ fn governing_case(outcomes: &[Outcome]) -> usize {
         }
     }
     best
+}
+
+/// The case in which the design's smallest margin occurs (the first on a tie), or the first
+/// case whose run did not complete when that is worse; `None` for an outcome without cases.
+/// What the front file's `worst_case` column and a design file's margins name.
+pub fn worst_case(o: &Outcome) -> Option<&str> {
+    let margin = o
+        .margins
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.margin.total_cmp(&b.1.margin));
+    let by_margin = margin.and_then(|(i, m)| Some((*o.margin_cases.get(i)?, m.margin)));
+    let unfinished = o
+        .cases
+        .iter()
+        .position(|c| c.outcome.completion < 0.0)
+        .map(|c| (c, o.cases[c].outcome.completion));
+    let case = match (by_margin, unfinished) {
+        (Some((c, m)), Some((u, done))) => Some(if done < m { u } else { c }),
+        (a, b) => a.or(b).map(|(c, _)| c),
+    }?;
+    o.cases.get(case).map(|c| c.name.as_str())
+}
+
+/// Sets `resolved_duration` of every task of `s` (the `[task]`, each `[tasks.<name>]` and
+/// each case's own copy) to its resolved cycle's time, so that `Task::duration` counts the
+/// moves timed by their limits. A task that cannot be resolved is left as it is: the
+/// evaluator reports why.
+pub fn time_tasks(s: &mut Scenario) {
+    let time = |t: &Task| {
+        let mut one = bare(s);
+        one.task = t.clone();
+        resolve_cycle(&one).ok().map(|c| c.duration)
+    };
+    let task = time(&s.task);
+    let named: Vec<Option<f64>> = s.tasks.iter().map(|(_, t)| time(t)).collect();
+    let cases: Vec<Option<f64>> = s.cases.iter().map(|c| time(&c.task)).collect();
+    s.task.resolved_duration = task;
+    for ((_, t), d) in s.tasks.iter_mut().zip(named) {
+        t.resolved_duration = d;
+    }
+    for (c, d) in s.cases.iter_mut().zip(cases) {
+        c.task.resolved_duration = d;
+    }
 }
 
 #[cfg(test)]

@@ -59,6 +59,10 @@ pub struct DesignFile {
     pub objectives: Option<ObjectivesRecord>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub margins: Vec<MarginRecord>,
+    /// Per load case, only when the scenario has `[[cases]]`: a record of the outcome (the
+    /// file's margins are the worst over the cases, each naming its case).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cases: Vec<CaseRecord>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -124,6 +128,22 @@ pub struct MarginRecord {
     pub value: f64,
     pub limit: f64,
     pub margin: f64,
+    /// The load case this margin is the worst in; only when the scenario has `[[cases]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub case: Option<String>,
+}
+
+/// One load case of a design's outcome, as a design file records it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseRecord {
+    pub name: String,
+    /// Normalised duty weight.
+    pub weight: f64,
+    pub energy_w2_s: f64,
+    pub tracking_rad2_s: f64,
+    pub feasible: bool,
+    pub worst_margin: f64,
 }
 
 /// Where a design came from, for the header.
@@ -149,7 +169,7 @@ impl DesignFile {
                 .map(|g| gain(g, f))
                 .collect::<Vec<f64>>()
         };
-        DesignFile {
+        let mut file = DesignFile {
             id: None,
             design: Header {
                 motors: design
@@ -182,7 +202,12 @@ impl DesignFile {
             margins: outcome
                 .map(|o| o.margins.iter().map(margin_record).collect())
                 .unwrap_or_default(),
+            cases: Vec::new(),
+        };
+        if let (false, Some(o)) = (scenario.cases.is_empty(), outcome) {
+            record_cases(&mut file, o);
         }
+        file
     }
 
     pub fn to_toml(&self) -> String {
@@ -216,7 +241,28 @@ fn margin_record(m: &Margin) -> MarginRecord {
         value: m.value,
         limit: m.limit,
         margin: m.margin,
+        case: None,
     }
+}
+
+/// The cases of a scenario with `[[cases]]`: each margin names the case it is worst in, and
+/// each case gets its record.
+fn record_cases(file: &mut DesignFile, o: &Outcome) {
+    for (m, &c) in file.margins.iter_mut().zip(&o.margin_cases) {
+        m.case = o.cases.get(c).map(|k| k.name.clone());
+    }
+    file.cases = o
+        .cases
+        .iter()
+        .map(|k| CaseRecord {
+            name: k.name.clone(),
+            weight: k.weight,
+            energy_w2_s: k.outcome.objectives.energy,
+            tracking_rad2_s: k.outcome.objectives.tracking,
+            feasible: k.outcome.feasible(),
+            worst_margin: k.outcome.worst_margin(),
+        })
+        .collect();
 }
 
 /// Parses and checks a design file against a scenario and catalog. Every error names the

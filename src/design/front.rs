@@ -1,6 +1,7 @@
 //! A run's results on disk: `front.toml` (every non-dominated design in the design-file
 //! format), `front.csv` (one row per design) and `history.csv` (one row per generation).
 
+use crate::design::cases;
 use crate::design::decision::{Design, Genes, GAIN_FAMILIES};
 use crate::design::evaluate::{Evaluator, Outcome};
 use crate::design::file::{DesignFile, Provenance};
@@ -88,7 +89,8 @@ pub fn front_file(ev: &Evaluator, run: RunInfo, members: &[Member]) -> FrontFile
     FrontFile { run, designs }
 }
 
-/// `front.csv`: the id, motor ids, the gains, f1, f2, f3 and the worst margin.
+/// `front.csv`: the id, motor ids, the gains, f1, f2, f3 and the worst margin; with load
+/// cases, the case it is worst in (`worst_case`).
 pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Error> {
     let n = ev.n_joints();
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -118,6 +120,11 @@ pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Erro
         ]
         .map(String::from),
     );
+    // the case of the smallest margin, only with [[cases]]: one-case fronts keep their columns
+    let with_cases = !ev.scenario.cases.is_empty();
+    if with_cases {
+        header.push("worst_case".to_string());
+    }
     w.write_record(&header)?;
     for m in members {
         let mut row = vec![id_label(m.id)];
@@ -146,6 +153,9 @@ pub fn front_csv(ev: &Evaluator, members: &[Member]) -> Result<String, csv::Erro
             .map(|v| v.to_string()),
         );
         row.push(o.feasible().to_string());
+        if with_cases {
+            row.push(cases::worst_case(o).unwrap_or_default().to_string());
+        }
         w.write_record(&row)?;
     }
     let bytes = w.into_inner().map_err(|e| e.into_error())?;

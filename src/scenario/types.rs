@@ -283,6 +283,9 @@ pub struct Task {
     pub legacy: bool,
     /// The file's table this task came from (`task`, or `tasks.<name>`), for error locations.
     pub key: String,
+    /// t_f of the resolved cycle, s (moves timed by their limits included); set by
+    /// `crate::design::cases::time_tasks` once the waypoints are solved, `None` before.
+    pub resolved_duration: Option<f64>,
 }
 
 /// A configuration to move to.
@@ -358,10 +361,13 @@ pub enum Reference {
 }
 
 impl Task {
-    /// The run's length t_f, s: the cycle's time x `repeat`, as far as the file fixes it. A
-    /// move given by limits alone takes its time from the joint travel, known once the
-    /// waypoints are solved (`crate::sim::motion::Cycle::duration`); here it counts 0.
+    /// The run's length t_f, s: the cycle's time x `repeat`. A move given by limits alone
+    /// takes its time from the joint travel, known once the waypoints are solved: the
+    /// resolved cycle's time when `resolved_duration` holds it, else such a move counts 0.
     pub fn duration(&self) -> f64 {
+        if let Some(t) = self.resolved_duration {
+            return t;
+        }
         let cycle: f64 = self
             .segments
             .iter()

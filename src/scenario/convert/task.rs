@@ -124,6 +124,7 @@ fn legacy_task(f: &TaskFile, key: &str, band: f64, n_a: usize, c: &mut Checker) 
         settling_window: final_time - settling_time,
         legacy: true,
         key: key.to_string(),
+        resolved_duration: None,
     }
 }
 
@@ -186,6 +187,17 @@ fn cycle_task(f: &TaskFile, key: &str, band: f64, robot: &Robot, c: &mut Checker
         "at least one move",
         "none",
     );
+    // a payload event after the last move or dwell would take effect once the cycle is over
+    let last_timed = segments
+        .iter()
+        .rposition(|s| !matches!(s, Segment::Payload { .. }));
+    if let Some(i) = last_timed.map(|t| t + 1).filter(|&i| i < segments.len()) {
+        c.fail(
+            &format!("{key}.segments[{i}].payload"),
+            "a segment before the cycle's end (an event after the last move or dwell never acts; put it first in the cycle)",
+            "a payload event after the end",
+        );
+    }
     let repeat = f.repeat.unwrap_or(1);
     c.require(repeat >= 1, &k("repeat"), "at least 1 cycle", repeat);
     let window = required(c, &k("settling_window_s"), f.settling_window_s, 0.0);
@@ -204,6 +216,7 @@ fn cycle_task(f: &TaskFile, key: &str, band: f64, robot: &Robot, c: &mut Checker
         settling_window: window,
         legacy: false,
         key: key.to_string(),
+        resolved_duration: None,
     }
 }
 

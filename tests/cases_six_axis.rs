@@ -1,0 +1,73 @@
+//! The six-axis duty-cycle example through the commands: `check`, `simulate --strict` of its
+//! design file (feasible in both load cases, exit 0, per-case JSON) and a short `optimize`
+//! whose front names the worst case of each design.
+
+use std::process::Command;
+
+const SCENARIO: &str = "scenarios/ur10-pick-place.toml";
+const DESIGN: &str = "scenarios/ur10-pick-place.design.toml";
+
+fn servopt(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_servopt"))
+        .args(args)
+        .output()
+        .expect("runs the binary")
+}
+
+#[test]
+fn check_passes_and_resolves_every_move() {
+    let o = servopt(&["check", SCENARIO]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn the_shipped_design_is_feasible_in_both_cases() {
+    let o = servopt(&["simulate", SCENARIO, "--design", DESIGN, "--strict", "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let cases = json["cases"].as_array().expect("a cases list");
+    let names: Vec<&str> = cases.iter().filter_map(|c| c["name"].as_str()).collect();
+    assert_eq!(names, ["max-payload", "nominal"]);
+    assert_eq!(cases[0]["weight"], 0.2);
+    for c in cases {
+        assert_eq!(c["feasible"], true, "{}", c["name"]);
+        // six joints' margins per case, every one positive
+        let margins = c["margins"].as_array().expect("margins");
+        assert!(margins.len() >= 6 * 10, "{}", margins.len());
+        assert!(margins.iter().all(|m| m["margin"].as_f64().unwrap() >= 0.0));
+    }
+    // carrying the rated payload costs more energy than the nominal part
+    let drawn = |i: usize| cases[i]["energy_j"]["drawn"].as_f64().expect("drawn J");
+    assert!(drawn(0) > drawn(1), "{} vs {}", drawn(0), drawn(1));
+}
+
+#[test]
+fn optimize_runs_two_generations_and_names_worst_cases() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("run");
+    let o = servopt(&[
+        "optimize",
+        SCENARIO,
+        "--population",
+        "8",
+        "--generations",
+        "2",
+        "--seed",
+        "5",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let front = std::fs::read_to_string(out.join("front.csv")).expect("front.csv");
+    let header = front.lines().next().expect("a header");
+    assert!(header.ends_with(",worst_margin,feasible,worst_case"), "{header}");
+    for row in front.lines().skip(1) {
+        let last = row.rsplit(',').next().expect("cells");
+        assert!(["max-payload", "nominal"].contains(&last), "{row}");
+    }
+}
