@@ -163,7 +163,14 @@ fn a_repeated_cycle_doubles_the_integrals_and_keeps_the_rms() {
             a.rms_torque,
             b.rms_torque
         );
-        assert!(b.peak_torque >= a.peak_torque * 0.999);
+        // the same first cycle, but its settling windows (integrator breakpoints) end
+        // elsewhere: the fast mode's peaks agree to its 0.5 % accuracy, not to the bit
+        assert!(
+            b.peak_torque >= a.peak_torque * 0.995,
+            "peak {} vs {}",
+            b.peak_torque,
+            a.peak_torque
+        );
     }
     assert!((twice.metrics.t_end - 2.0 * once.metrics.t_end).abs() < 1e-9);
 }
@@ -251,7 +258,7 @@ fn a_segment_after_the_cycles_end_is_refused() {
     check_refuses(
         "# Settled at P1 before the next cycle (1 s).\n[[task.segments]]\ndwell_s = 1.0\n",
         "# Settled at P1 before the next cycle (1 s).\n[[task.segments]]\ndwell_s = 1.0\n[[task.segments]]\npayload = { link = \"load\", mass_kg = 1.0 }\n",
-        "task.segments[10].payload",
+        "task.segments[9].payload",
         "payload = { link = \"load\", mass_kg = 1.0 }",
         "before the cycle's end",
     );
@@ -272,8 +279,10 @@ fn a_legacy_move_past_the_tasks_end_is_refused() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     let located = format!("s.toml:{}:", line_of(&text, "duration_s = 9.0"));
     assert!(
-        err.lines()
-            .any(|l| l.contains(&located) && l.contains("task.reference.duration_s: expected a duration in (0, task.settling_time_s")),
+        err.lines().any(|l| l.contains(&located)
+            && l.contains(
+                "task.reference.duration_s: expected a duration in (0, task.settling_time_s"
+            )),
         "{err}"
     );
 }
@@ -282,7 +291,10 @@ fn a_legacy_move_past_the_tasks_end_is_refused() {
 /// example's first move (1.91 s) and its named task's.
 #[test]
 fn limit_timed_moves_count_in_the_tasks_duration() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/nachi-pick-place.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/nachi-pick-place.toml"
+    );
     let mut loaded = scenario::load(Some(Path::new(path)), None).expect("loads");
     let s = &mut loaded.scenario;
     let fixed = s.task.duration();
@@ -291,7 +303,10 @@ fn limit_timed_moves_count_in_the_tasks_duration() {
     let longest = ev.longest_duration();
     // the file fixes every time but the synchronized s-curve's
     assert!((fixed - 5.5).abs() < 1e-12, "{fixed}");
-    assert!(resolved > fixed + 1.8 && resolved < fixed + 2.0, "{resolved}");
+    assert!(
+        resolved > fixed + 1.8 && resolved < fixed + 2.0,
+        "{resolved}"
+    );
     servopt::design::cases::time_tasks(s);
     assert_eq!(s.task.duration(), resolved);
     assert_eq!(s.tasks[0].1.duration(), longest);
@@ -334,5 +349,5 @@ fn design_and_front_files_record_the_cases() {
     let o = ev.evaluate(&design, Mode::Fast, None).expect("evaluates");
     let file = DesignFile::new(&design, &bare, &catalog, Some(&o), &Default::default());
     assert!(file.cases.is_empty() && file.margins.iter().all(|m| m.case.is_none()));
-    assert_eq!(servopt::design::cases::worst_case(&o), None);
+    assert_eq!(servopt::design::cases::worst_case(&o), Some("nominal"));
 }

@@ -166,7 +166,8 @@ fn governing_case(outcomes: &[Outcome]) -> usize {
 }
 
 /// The case in which the design's smallest margin occurs (the first on a tie), or the first
-/// case whose run did not complete when that is worse; `None` for an outcome without cases.
+/// case whose run did not complete when that is worse ("nominal" for a scenario without
+/// `[[cases]]`); `None` only for the outcome of one case itself, which lists no cases.
 /// What the front file's `worst_case` column and a design file's margins name.
 pub fn worst_case(o: &Outcome) -> Option<&str> {
     let margin = o
