@@ -69,7 +69,8 @@ fn bench(c: &mut Criterion) {
     let three_ev = Evaluator::new(&three, catalog).expect("IK");
     let length = three_ev.longest_duration();
     // the move's own time: the one-move task with a 1 s hold, less that second
-    let probe = Evaluator::new(&one_move(s, 1.0, 0.0), catalog).expect("IK");
+    let probe = one_move(s, 1.0, 0.0);
+    let probe = Evaluator::new(&probe, catalog).expect("IK");
     let move_time = probe.longest_duration() - 1.0;
     let one = one_move(s, length, move_time);
     let one_ev = Evaluator::new(&one, catalog).expect("IK");
