@@ -5,6 +5,8 @@
 //! estimate its local error; everything about accepting, rejecting and reporting is here, so
 //! the two modes differ in the method alone.
 
+use crate::sim::quadrature::PointQuadrature;
+
 /// A first-order system x' = f(t, x). The first `core_dim` components are dynamic states;
 /// the rest are quadratures that never feed back (no Jacobian columns, but error-controlled).
 pub trait OdeSystem {
@@ -64,6 +66,13 @@ impl<T: StepMatrix + ?Sized> StepMatrix for Box<T> {
 pub trait Stepper<S: OdeSystem> {
     /// Order of the embedded (lower-order) solution: the step-size exponent is 1/(order + 1).
     fn embedded_order(&self) -> f64;
+    /// Whether the quadratures (the states past `core_dim`) are to be summed from the
+    /// accepted points ([`crate::sim::quadrature`]) rather than taken from the step: a
+    /// method whose stages are inaccurate in the stiff components says so. The step's own
+    /// quadrature error estimate still takes part in the step-size control (see there).
+    fn quadratures_from_points(&self) -> bool {
+        false
+    }
     /// `new_point` is true for the first attempt from a point (a Jacobian may be formed then).
     // Inputs and outputs are the loop's own buffers; bundling them would only rename them.
     #[allow(clippy::too_many_arguments)]
@@ -139,6 +148,8 @@ pub struct Integration {
     x_new: Vec<f64>,
     f_new: Vec<f64>,
     err: Vec<f64>,
+    /// The quadratures summed from the accepted points, for a stepper that asks for it.
+    points: Option<PointQuadrature>,
 }
 
 impl Integration {
@@ -158,6 +169,7 @@ impl Integration {
             x_new: vec![0.0; dim],
             f_new: vec![0.0; dim],
             err: vec![0.0; dim],
+            points: None,
         })
     }
 
@@ -176,6 +188,13 @@ impl Integration {
         St: Stepper<S>,
         O: FnMut(&mut S, &StepView) -> Flow,
     {
+        if stepper.quadratures_from_points() {
+            // a new stretch: f may change at the breakpoint it starts from
+            let points = self
+                .points
+                .get_or_insert_with(|| PointQuadrature::new(sys.core_dim(), sys.dim()));
+            points.restart(self.t, &self.fx);
+        }
         let mut new_point = true;
         // (h, error) of the last rejected attempt from the current point
         let mut rejected: Option<(f64, f64)> = None;
@@ -208,6 +227,9 @@ impl Integration {
             let t1 = if last { t_end } else { self.t + h };
             if e <= 1.0 && sys.rhs(t1, &self.x_new, &mut self.f_new) {
                 self.stats.accepted += 1;
+                if let Some(points) = self.points.as_mut() {
+                    points.step(&self.x, t1, &self.f_new, &mut self.x_new);
+                }
                 let view = StepView {
                     t0: self.t,
                     x0: &self.x,

@@ -8,6 +8,7 @@ pub mod linalg;
 pub mod metrics;
 pub mod motion;
 pub mod peak_search;
+pub mod quadrature;
 pub mod rosenbrock;
 pub mod slopes;
 pub mod step_matrix;

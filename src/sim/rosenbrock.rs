@@ -172,6 +172,11 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
         2.0
     }
 
+    /// Its stages are first-order in the stiff currents: see [`crate::sim::quadrature`].
+    fn quadratures_from_points(&self) -> bool {
+        true
+    }
+
     fn step(
         &mut self,
         sys: &mut Sys,
