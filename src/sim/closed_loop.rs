@@ -860,7 +860,8 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) {
         let nc = self.layout.core();
         // The integrator asks for J right where it last evaluated f: reuse that evaluation.
-        if !(self.last_t == t && self.last_x == x) {
+        // (f never reads the quadratures, which the integrator may have rewritten since)
+        if !(self.last_t == t && self.last_x[..nc] == x[..nc]) {
             let mut dx = std::mem::take(&mut self.scratch);
             let ok = self.evaluate(t, x, &mut dx);
             self.scratch = dx;

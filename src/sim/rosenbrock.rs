@@ -20,13 +20,16 @@
 //! x_new = x + sum_i m_i u_i, with A' = A Gamma^-1, C' = -Gamma^-1 (below the diagonal) and
 //! m = b Gamma^-1.
 //!
-//! The quadratures (integrands g(x) that nothing depends on) are integrated as rows of the
+//! The quadratures (integrands g(x) that nothing depends on) are stepped as rows of the
 //! same system with Jacobian G = dg/dx: their rows of W are I/(gamma h) - G, so each stage
 //! costs u = gamma h (rhs + G u_core) and no solve. Without G they would be plain
 //! Runge-Kutta sums of g at the stage points, whose stiff components a Rosenbrock method
 //! does not make accurate; on the paper's case that made the RMS voltage's error estimate
 //! bind: a feasible design took 274 steps, and 111 with G (at rtol 2e-5, before the Jacobian
-//! had the mechanism's terms).
+//! had the mechanism's terms). G makes the linear part of g exact, not the square of a stiff
+//! stage error, so the values the step leaves in the quadratures are replaced by a rule on
+//! the accepted points ([`crate::sim::quadrature`]); their error estimate from the stages
+//! still takes part in the step-size control, which keeps the steps where they were.
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
