@@ -34,8 +34,8 @@ fn bench(c: &mut Criterion) {
         .map(|(a, &m)| motor_inertial(&catalog.motors[m], &a.mount, s.motor_body).expect("mounts"))
         .collect();
     let mut model = ActuatedModel::new(&s.robot, &bodies).expect("model");
-    let nearby: Vec<f64> = ev.start.iter().map(|q| q + 1e-3).collect();
-    let positions = [ev.start.clone(), nearby];
+    let nearby: Vec<f64> = ev.cycle().start.iter().map(|q| q + 1e-3).collect();
+    let positions = [ev.cycle().start.clone(), nearby];
     let dqa = [0.4, -0.3, 0.8, 0.2, -0.5, 0.1];
     let (mut m_a, mut h_a) = ([0.0; 36], [0.0; 6]);
     let mut k = 0;

@@ -62,10 +62,18 @@ pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
 /// inv = A^-1 for the n x n matrix `a`; `work` (n (n + 1)) and `piv` (n) are scratch. Returns
 /// false when A is singular or not finite. For n = 3 (the paper's arms) by cofactors: a third
 /// of the operations of LU and three solves, and no pivoting branches; the simulator inverts
-/// the 3 x 3 H of (46) in every right-hand side.
+/// the 3 x 3 H of (46) in every right-hand side. Other sizes up to 7 go through
+/// [`invert_fixed`], the same LU and solves compiled for their size.
 pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut [usize]) -> bool {
-    if n == 3 {
-        return invert3(a, inv);
+    match n {
+        1 => return invert_fixed::<1>(a, inv),
+        2 => return invert_fixed::<2>(a, inv),
+        3 => return invert3(a, inv),
+        4 => return invert_fixed::<4>(a, inv),
+        5 => return invert_fixed::<5>(a, inv),
+        6 => return invert_fixed::<6>(a, inv),
+        7 => return invert_fixed::<7>(a, inv),
+        _ => {}
     }
     let (lu, col) = work.split_at_mut(n * n);
     lu.copy_from_slice(a);
@@ -78,6 +86,69 @@ pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut 
         lu_solve(lu, n, piv, col);
         for (i, c) in col.iter().enumerate() {
             inv[i * n + j] = *c;
+        }
+    }
+    true
+}
+
+/// [`lu_factor`] and one [`lu_solve`] per column, for a size known at compile time and on
+/// stack arrays: the same operations in the same order, so the same result to the bit, with
+/// the loops unrolled and no bounds checks. The six-axis arm inverts a 6 x 6 H (and, with
+/// the power-flow reducer, 2-4 Newton matrices) in every right-hand side: callgrind over
+/// `tests/six_axis_instructions.rs` counted 7,000 instructions a call on the slice path.
+fn invert_fixed<const N: usize>(a: &[f64], inv: &mut [f64]) -> bool {
+    let mut lu = [[0.0; N]; N];
+    for (row, from) in lu.iter_mut().zip(a.chunks_exact(N)) {
+        row.copy_from_slice(from);
+    }
+    let mut piv = [0; N];
+    for k in 0..N {
+        let mut p = k;
+        let mut best = lu[k][k].abs();
+        for i in k + 1..N {
+            let v = lu[i][k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return false;
+        }
+        piv[k] = p;
+        lu.swap(k, p);
+        let inv_pivot = 1.0 / lu[k][k];
+        let pivot_row = lu[k];
+        for row in &mut lu[k + 1..] {
+            let l = row[k] * inv_pivot;
+            row[k] = l;
+            row[k + 1..]
+                .iter_mut()
+                .zip(&pivot_row[k + 1..])
+                .for_each(|(x, u)| *x -= l * u);
+        }
+    }
+    for j in 0..N {
+        let mut col = [0.0; N];
+        col[j] = 1.0;
+        for (k, &p) in piv.iter().enumerate() {
+            col.swap(k, p);
+        }
+        for i in 1..N {
+            let s: f64 = lu[i][..i].iter().zip(&col[..i]).map(|(l, x)| l * x).sum();
+            col[i] -= s;
+        }
+        for i in (0..N).rev() {
+            let row = &lu[i];
+            let s: f64 = row[i + 1..]
+                .iter()
+                .zip(&col[i + 1..])
+                .map(|(u, x)| u * x)
+                .sum();
+            col[i] = (col[i] - s) / row[i];
+        }
+        for (i, c) in col.iter().enumerate() {
+            inv[i * N + j] = *c;
         }
     }
     true
@@ -132,7 +203,7 @@ mod tests {
 
     #[test]
     fn inverts_small_matrices() {
-        for n in [2, 3, 4] {
+        for n in [1, 2, 3, 4, 6, 7, 8] {
             // a pseudo-random matrix, made well conditioned
             let mut m: Vec<f64> = (0..n * n).map(|k| (k as f64 * 2.3 + 0.4).sin()).collect();
             for i in 0..n {
@@ -156,6 +227,53 @@ mod tests {
             &mut [0.0; 9],
             &mut [0.0; 12],
             &mut [0; 3]
+        ));
+    }
+
+    /// The compiled sizes must give the slice path's inverse to the bit (their results feed
+    /// the step sequence), pivoting included.
+    #[test]
+    fn fixed_sizes_match_the_slice_path_exactly() {
+        for n in [1, 2, 4, 5, 6, 7] {
+            // rows in an order that makes every column pivot
+            let m: Vec<f64> = (0..n * n)
+                .map(|k| {
+                    let (i, j) = (k / n, k % n);
+                    let near = if (i + 1) % n == j { 5.0 } else { 0.0 };
+                    near + (k as f64 * 1.7 + 0.3).sin()
+                })
+                .collect();
+            let mut fixed = vec![0.0; n * n];
+            assert!(invert(
+                &m,
+                n,
+                &mut fixed,
+                &mut vec![0.0; n * (n + 1)],
+                &mut vec![0; n]
+            ));
+            let (mut lu, mut piv) = (m.clone(), vec![0; n]);
+            assert!(lu_factor(&mut lu, n, &mut piv));
+            for j in 0..n {
+                let mut col = vec![0.0; n];
+                col[j] = 1.0;
+                lu_solve(&lu, n, &piv, &mut col);
+                for i in 0..n {
+                    assert_eq!(
+                        fixed[i * n + j].to_bits(),
+                        col[i].to_bits(),
+                        "n={n} ({i},{j})"
+                    );
+                }
+            }
+        }
+        let mut singular = [0.0; 36];
+        singular[0] = 1.0;
+        assert!(!invert(
+            &singular,
+            6,
+            &mut [0.0; 36],
+            &mut [0.0; 42],
+            &mut [0; 6]
         ));
     }
 

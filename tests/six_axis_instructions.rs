@@ -1,0 +1,46 @@
+//! The six-axis workload behind the README's UR10 instruction counts, for
+//! `valgrind --tool=callgrind`: the `six_axis` bench's 32 random designs of
+//! `scenarios/ur10.toml` (seed 3), each evaluated once in fast mode with the search's budgets.
+//! `SIX_AXIS_DESIGNS=k` takes the first k only (callgrind is some 50x slower than a native
+//! run). Ignored in the normal suite:
+//! `valgrind --tool=callgrind target/release/deps/six_axis_instructions-* --ignored`.
+//! Prints each design's steps and end, to compare two builds' step sequences.
+
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use servopt::design::decision::Design;
+use servopt::design::Evaluator;
+use servopt::sim::Mode;
+
+#[test]
+#[ignore = "a workload for callgrind, not a check"]
+fn evaluate_the_six_axis_bench_designs_budgeted() {
+    let loaded = servopt::scenario::load(Some(Path::new("scenarios/ur10.toml")), None)
+        .expect("the six-axis example loads");
+    let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
+    ev.budgeted = true;
+    let count = std::env::var("SIX_AXIS_DESIGNS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(32);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let designs: Vec<Design> = (0..32)
+        .map(|_| Design::random(ev.scenario, ev.catalog, &mut rng))
+        .collect();
+    let mut total = 0;
+    for (i, d) in designs.iter().take(count).enumerate() {
+        let start = std::time::Instant::now();
+        let o = ev.evaluate(d, Mode::Fast, None).expect("evaluates");
+        eprintln!(
+            "design {i}: {} steps, {:?}, feasible {}, {:.1} ms",
+            o.steps,
+            o.end,
+            o.feasible(),
+            start.elapsed().as_secs_f64() * 1e3
+        );
+        total += o.steps;
+    }
+    eprintln!("{total} steps");
+}
