@@ -63,7 +63,7 @@ pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
 /// false when A is singular or not finite. For n = 3 (the paper's arms) by cofactors: a third
 /// of the operations of LU and three solves, and no pivoting branches; the simulator inverts
 /// the 3 x 3 H of (46) in every right-hand side. Other sizes up to 7 go through
-/// [`invert_fixed`], the same LU and solves compiled for their size.
+/// [`invert_fixed`], Gauss-Jordan compiled for their size.
 pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut [usize]) -> bool {
     match n {
         1 => return invert_fixed::<1>(a, inv),
@@ -91,22 +91,28 @@ pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut 
     true
 }
 
-/// [`lu_factor`] and one [`lu_solve`] per column, for a size known at compile time and on
-/// stack arrays: the same operations in the same order, so the same result to the bit, with
-/// the loops unrolled and no bounds checks. The six-axis arm inverts a 6 x 6 H (and, with
-/// the power-flow reducer, 2-4 Newton matrices) in every right-hand side: callgrind over
-/// `tests/six_axis_instructions.rs` counted 7,000 instructions a call on the slice path.
+/// Gauss-Jordan elimination with partial pivoting, in place on a stack copy, for a size known
+/// at compile time (so the loops unroll and nothing is bounds-checked): n^3 multiply-adds,
+/// against n^3 / 3 + n^3 for [`lu_factor`] and one [`lu_solve`] per unit column, whose
+/// forward substitutions mostly multiply zeros. The pivots are LU's (the largest remaining
+/// entry of the column), and so is the singularity test; the result agrees with the LU path
+/// to rounding, not to the bit.
+///
+/// The six-axis arm inverts a 6 x 6 H (and, with the power-flow reducer, 2-4 Newton matrices)
+/// in every right-hand side. Callgrind over `tests/six_axis_instructions.rs` (the first 5
+/// designs): 7,000 instructions a call on the slice path, 2,400 for the same LU compiled for
+/// n = 6, and 830 this way.
 fn invert_fixed<const N: usize>(a: &[f64], inv: &mut [f64]) -> bool {
-    let mut lu = [[0.0; N]; N];
-    for (row, from) in lu.iter_mut().zip(a.chunks_exact(N)) {
+    let mut m = [[0.0; N]; N];
+    for (row, from) in m.iter_mut().zip(a.chunks_exact(N)) {
         row.copy_from_slice(from);
     }
-    let mut piv = [0; N];
+    let mut swaps = [0; N];
     for k in 0..N {
         let mut p = k;
-        let mut best = lu[k][k].abs();
+        let mut best = m[k][k].abs();
         for i in k + 1..N {
-            let v = lu[i][k].abs();
+            let v = m[i][k].abs();
             if v > best {
                 best = v;
                 p = i;
@@ -115,41 +121,34 @@ fn invert_fixed<const N: usize>(a: &[f64], inv: &mut [f64]) -> bool {
         if !(best > 0.0 && best.is_finite()) {
             return false;
         }
-        piv[k] = p;
-        lu.swap(k, p);
-        let inv_pivot = 1.0 / lu[k][k];
-        let pivot_row = lu[k];
-        for row in &mut lu[k + 1..] {
-            let l = row[k] * inv_pivot;
-            row[k] = l;
-            row[k + 1..]
-                .iter_mut()
-                .zip(&pivot_row[k + 1..])
-                .for_each(|(x, u)| *x -= l * u);
+        swaps[k] = p;
+        m.swap(k, p);
+        // row k becomes the pivot row of the inverse: its column k turns into 1 / pivot
+        let d = 1.0 / m[k][k];
+        m[k][k] = 1.0;
+        m[k].iter_mut().for_each(|x| *x *= d);
+        let pivot_row = m[k];
+        for (i, row) in m.iter_mut().enumerate() {
+            if i == k {
+                continue;
+            }
+            let f = row[k];
+            row[k] = 0.0;
+            row.iter_mut()
+                .zip(&pivot_row)
+                .for_each(|(x, u)| *x -= f * u);
         }
     }
-    for j in 0..N {
-        let mut col = [0.0; N];
-        col[j] = 1.0;
-        for (k, &p) in piv.iter().enumerate() {
-            col.swap(k, p);
+    // the row swaps of A are column swaps of its inverse, undone last first
+    for k in (0..N).rev() {
+        if swaps[k] != k {
+            for row in &mut m {
+                row.swap(k, swaps[k]);
+            }
         }
-        for i in 1..N {
-            let s: f64 = lu[i][..i].iter().zip(&col[..i]).map(|(l, x)| l * x).sum();
-            col[i] -= s;
-        }
-        for i in (0..N).rev() {
-            let row = &lu[i];
-            let s: f64 = row[i + 1..]
-                .iter()
-                .zip(&col[i + 1..])
-                .map(|(u, x)| u * x)
-                .sum();
-            col[i] = (col[i] - s) / row[i];
-        }
-        for (i, c) in col.iter().enumerate() {
-            inv[i * N + j] = *c;
-        }
+    }
+    for (to, row) in inv.chunks_exact_mut(N).zip(&m) {
+        to.copy_from_slice(row);
     }
     true
 }
@@ -230,10 +229,9 @@ mod tests {
         ));
     }
 
-    /// The compiled sizes must give the slice path's inverse to the bit (their results feed
-    /// the step sequence), pivoting included.
+    /// The compiled sizes agree with the slice path's LU to rounding, pivoting included.
     #[test]
-    fn fixed_sizes_match_the_slice_path_exactly() {
+    fn fixed_sizes_match_the_slice_path() {
         for n in [1, 2, 4, 5, 6, 7] {
             // rows in an order that makes every column pivot
             let m: Vec<f64> = (0..n * n)
@@ -253,16 +251,14 @@ mod tests {
             ));
             let (mut lu, mut piv) = (m.clone(), vec![0; n]);
             assert!(lu_factor(&mut lu, n, &mut piv));
+            let size = fixed.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
             for j in 0..n {
                 let mut col = vec![0.0; n];
                 col[j] = 1.0;
                 lu_solve(&lu, n, &piv, &mut col);
                 for i in 0..n {
-                    assert_eq!(
-                        fixed[i * n + j].to_bits(),
-                        col[i].to_bits(),
-                        "n={n} ({i},{j})"
-                    );
+                    let diff = (fixed[i * n + j] - col[i]).abs();
+                    assert!(diff <= 1e-14 * size, "n={n} ({i},{j}): {diff:e}");
                 }
             }
         }
@@ -270,6 +266,16 @@ mod tests {
         singular[0] = 1.0;
         assert!(!invert(
             &singular,
+            6,
+            &mut [0.0; 36],
+            &mut [0.0; 42],
+            &mut [0; 6]
+        ));
+        let mut poisoned = [0.0; 36];
+        (0..6).for_each(|i| poisoned[i * 7] = 1.0);
+        poisoned[35] = f64::NAN;
+        assert!(!invert(
+            &poisoned,
             6,
             &mut [0.0; 36],
             &mut [0.0; 42],
