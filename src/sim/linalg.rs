@@ -101,7 +101,7 @@ pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut 
 /// The six-axis arm inverts a 6 x 6 H (and, with the power-flow reducer, 2-4 Newton matrices)
 /// in every right-hand side. Callgrind over `tests/six_axis_instructions.rs` (the first 5
 /// designs): 7,000 instructions a call on the slice path, 2,400 for the same LU compiled for
-/// n = 6, and 830 this way.
+/// n = 6, and 1,350 this way.
 fn invert_fixed<const N: usize>(a: &[f64], inv: &mut [f64]) -> bool {
     let mut m = [[0.0; N]; N];
     for (row, from) in m.iter_mut().zip(a.chunks_exact(N)) {
