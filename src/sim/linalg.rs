@@ -62,10 +62,18 @@ pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
 /// inv = A^-1 for the n x n matrix `a`; `work` (n (n + 1)) and `piv` (n) are scratch. Returns
 /// false when A is singular or not finite. For n = 3 (the paper's arms) by cofactors: a third
 /// of the operations of LU and three solves, and no pivoting branches; the simulator inverts
-/// the 3 x 3 H of (46) in every right-hand side.
+/// the 3 x 3 H of (46) in every right-hand side. Other sizes up to 7 go through
+/// [`invert_fixed`], Gauss-Jordan compiled for their size.
 pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut [usize]) -> bool {
-    if n == 3 {
-        return invert3(a, inv);
+    match n {
+        1 => return invert_fixed::<1>(a, inv),
+        2 => return invert_fixed::<2>(a, inv),
+        3 => return invert3(a, inv),
+        4 => return invert_fixed::<4>(a, inv),
+        5 => return invert_fixed::<5>(a, inv),
+        6 => return invert_fixed::<6>(a, inv),
+        7 => return invert_fixed::<7>(a, inv),
+        _ => {}
     }
     let (lu, col) = work.split_at_mut(n * n);
     lu.copy_from_slice(a);
@@ -79,6 +87,68 @@ pub fn invert(a: &[f64], n: usize, inv: &mut [f64], work: &mut [f64], piv: &mut 
         for (i, c) in col.iter().enumerate() {
             inv[i * n + j] = *c;
         }
+    }
+    true
+}
+
+/// Gauss-Jordan elimination with partial pivoting, in place on a stack copy, for a size known
+/// at compile time (so the loops unroll and nothing is bounds-checked): n^3 multiply-adds,
+/// against n^3 / 3 + n^3 for [`lu_factor`] and one [`lu_solve`] per unit column, whose
+/// forward substitutions mostly multiply zeros. The pivots are LU's (the largest remaining
+/// entry of the column), and so is the singularity test; the result agrees with the LU path
+/// to rounding, not to the bit.
+///
+/// The six-axis arm inverts a 6 x 6 H (and, with the power-flow reducer, 2-4 Newton matrices)
+/// in every right-hand side. Callgrind over `tests/six_axis_instructions.rs` (the first 5
+/// designs): 7,000 instructions a call on the slice path, 2,400 for the same LU compiled for
+/// n = 6, and 1,350 this way.
+fn invert_fixed<const N: usize>(a: &[f64], inv: &mut [f64]) -> bool {
+    let mut m = [[0.0; N]; N];
+    for (row, from) in m.iter_mut().zip(a.chunks_exact(N)) {
+        row.copy_from_slice(from);
+    }
+    let mut swaps = [0; N];
+    for k in 0..N {
+        let mut p = k;
+        let mut best = m[k][k].abs();
+        for i in k + 1..N {
+            let v = m[i][k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return false;
+        }
+        swaps[k] = p;
+        m.swap(k, p);
+        // row k becomes the pivot row of the inverse: its column k turns into 1 / pivot
+        let d = 1.0 / m[k][k];
+        m[k][k] = 1.0;
+        m[k].iter_mut().for_each(|x| *x *= d);
+        let pivot_row = m[k];
+        for (i, row) in m.iter_mut().enumerate() {
+            if i == k {
+                continue;
+            }
+            let f = row[k];
+            row[k] = 0.0;
+            row.iter_mut()
+                .zip(&pivot_row)
+                .for_each(|(x, u)| *x -= f * u);
+        }
+    }
+    // the row swaps of A are column swaps of its inverse, undone last first
+    for k in (0..N).rev() {
+        if swaps[k] != k {
+            for row in &mut m {
+                row.swap(k, swaps[k]);
+            }
+        }
+    }
+    for (to, row) in inv.chunks_exact_mut(N).zip(&m) {
+        to.copy_from_slice(row);
     }
     true
 }
@@ -132,7 +202,7 @@ mod tests {
 
     #[test]
     fn inverts_small_matrices() {
-        for n in [2, 3, 4] {
+        for n in [1, 2, 3, 4, 6, 7, 8] {
             // a pseudo-random matrix, made well conditioned
             let mut m: Vec<f64> = (0..n * n).map(|k| (k as f64 * 2.3 + 0.4).sin()).collect();
             for i in 0..n {
@@ -156,6 +226,60 @@ mod tests {
             &mut [0.0; 9],
             &mut [0.0; 12],
             &mut [0; 3]
+        ));
+    }
+
+    /// The compiled sizes agree with the slice path's LU to rounding, pivoting included.
+    #[test]
+    fn fixed_sizes_match_the_slice_path() {
+        for n in [1, 2, 4, 5, 6, 7] {
+            // rows in an order that makes every column pivot
+            let m: Vec<f64> = (0..n * n)
+                .map(|k| {
+                    let (i, j) = (k / n, k % n);
+                    let near = if (i + 1) % n == j { 5.0 } else { 0.0 };
+                    near + (k as f64 * 1.7 + 0.3).sin()
+                })
+                .collect();
+            let mut fixed = vec![0.0; n * n];
+            assert!(invert(
+                &m,
+                n,
+                &mut fixed,
+                &mut vec![0.0; n * (n + 1)],
+                &mut vec![0; n]
+            ));
+            let (mut lu, mut piv) = (m.clone(), vec![0; n]);
+            assert!(lu_factor(&mut lu, n, &mut piv));
+            let size = fixed.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+            for j in 0..n {
+                let mut col = vec![0.0; n];
+                col[j] = 1.0;
+                lu_solve(&lu, n, &piv, &mut col);
+                for i in 0..n {
+                    let diff = (fixed[i * n + j] - col[i]).abs();
+                    assert!(diff <= 1e-14 * size, "n={n} ({i},{j}): {diff:e}");
+                }
+            }
+        }
+        let mut singular = [0.0; 36];
+        singular[0] = 1.0;
+        assert!(!invert(
+            &singular,
+            6,
+            &mut [0.0; 36],
+            &mut [0.0; 42],
+            &mut [0; 6]
+        ));
+        let mut poisoned = [0.0; 36];
+        (0..6).for_each(|i| poisoned[i * 7] = 1.0);
+        poisoned[35] = f64::NAN;
+        assert!(!invert(
+            &poisoned,
+            6,
+            &mut [0.0; 36],
+            &mut [0.0; 42],
+            &mut [0; 6]
         ));
     }
 
