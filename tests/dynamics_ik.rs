@@ -5,8 +5,8 @@ mod dynamics_common;
 use dynamics_common::{nachi_robot, P1, P2, SEED_P1, SEED_P2};
 use nalgebra::Matrix3;
 use servopt::model::spatial::{rpy_matrix, to_rows};
-use servopt::model::urdf::robot_from_urdf_file;
 use servopt::model::{solve_ik, solve_pose_ik, ActuatedModel, ModelError};
+use servopt::scenario::urdf::robot_from_urdf_file;
 use servopt::scenario::{Segment, Waypoint};
 
 fn degrees(q: &[f64]) -> Vec<f64> {

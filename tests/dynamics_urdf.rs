@@ -11,8 +11,10 @@ use dynamics_common::{
     diag, inertial, link, motor, nachi_robot, rel_diff, solve_spd, Rng, P1, SEED_P1,
 };
 use servopt::cli::robot::{scenario_report, urdf_report, RobotArgs};
-use servopt::model::urdf::{robot_from_urdf_file, robot_from_urdf_str, urdf_from_str, JointLimits};
-use servopt::model::{solve_ik, ActuatedModel, ModelError};
+use servopt::model::{solve_ik, ActuatedModel};
+use servopt::scenario::urdf::{
+    robot_from_urdf_file, robot_from_urdf_str, urdf_from_str, JointLimits, UrdfError,
+};
 use servopt::scenario::{
     Actuator, Catalog, Coupling, JointKind, Motor, MotorBody, Mount, Reducer, Robot, Tcp,
 };
@@ -158,7 +160,7 @@ fn arm_by_hand() -> Robot {
     }
 }
 
-fn parse(text: &str) -> Result<Robot, ModelError> {
+fn parse(text: &str) -> Result<Robot, UrdfError> {
     robot_from_urdf_str(text, Path::new("test.urdf"))
 }
 
@@ -246,7 +248,7 @@ fn urdf_in_the_wild_has_the_same_dynamics() {
 fn urdf_zero_axis_is_refused_on_a_moving_joint_only() {
     let zero = ARM.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
     match refused(&zero) {
-        ModelError::Axis { joint, norm, .. } => {
+        UrdfError::Axis { joint, norm, .. } => {
             assert_eq!(joint, "j2");
             assert_eq!(norm, 0.0);
         }
@@ -333,7 +335,7 @@ fn urdf_single_link_gravity_is_weight_times_lever() {
     assert!(g[0].abs() < 1e-12);
 }
 
-fn refused(text: &str) -> ModelError {
+fn refused(text: &str) -> UrdfError {
     parse(text).expect_err("must be refused")
 }
 
@@ -355,7 +357,7 @@ fn two_joint_robot(second_type: &str, child_inertial: &str) -> String {
 fn urdf_refuses_unsupported_joints() {
     for kind in ["prismatic", "floating", "planar"] {
         match refused(&two_joint_robot(kind, LINK)) {
-            ModelError::UrdfJointKind { joint, kind: k } => {
+            UrdfError::JointKind { joint, kind: k } => {
                 assert_eq!(joint, "bc");
                 assert_eq!(k, kind);
             }
@@ -378,7 +380,7 @@ fn urdf_refuses_prismatic_and_mimic_joints_by_name() {
     let err = refused(&mimic);
     assert_eq!(
         err,
-        ModelError::UrdfMimic {
+        UrdfError::Mimic {
             joint: "bc".into(),
             leader: "ab".into()
         }
@@ -395,7 +397,7 @@ fn urdf_refuses_a_moving_link_without_inertial() {
     let err = refused(&two_joint_robot("revolute", ""));
     assert_eq!(
         err,
-        ModelError::UrdfMissingInertial {
+        UrdfError::MissingInertial {
             link: "c".into(),
             joint: "bc".into()
         }
@@ -415,7 +417,7 @@ fn urdf_refuses_two_parents_loops_and_two_roots() {
     };
     assert_eq!(
         refused(&extra_joint("a", "c")),
-        ModelError::UrdfTwoParents {
+        UrdfError::TwoParents {
             link: "c".into(),
             first: "bc".into(),
             second: "extra".into()
@@ -423,7 +425,7 @@ fn urdf_refuses_two_parents_loops_and_two_roots() {
     );
     assert!(matches!(
         refused(&extra_joint("c", "a")),
-        ModelError::UrdfLoop { .. }
+        UrdfError::Loop { .. }
     ));
     let two_roots = two_joint_robot("revolute", LINK).replace(
         "</robot>",
@@ -431,7 +433,7 @@ fn urdf_refuses_two_parents_loops_and_two_roots() {
     );
     assert_eq!(
         refused(&two_roots),
-        ModelError::UrdfRoots {
+        UrdfError::Roots {
             links: vec!["a".into(), "d".into()]
         }
     );
@@ -440,7 +442,7 @@ fn urdf_refuses_two_parents_loops_and_two_roots() {
 #[test]
 fn urdf_parse_errors_name_the_file() {
     match refused("<robot name=\"x\"><link name=\"a\"></robot>") {
-        ModelError::UrdfParse { file, .. } => assert_eq!(file, Path::new("test.urdf")),
+        UrdfError::Parse { file, .. } => assert_eq!(file, Path::new("test.urdf")),
         other => panic!("{other:?}"),
     }
     let missing = Path::new("/nonexistent/arm.urdf");
@@ -740,7 +742,7 @@ fn ur10() -> ActuatedModel {
 #[test]
 #[allow(clippy::approx_constant)] // 6.28318530718 is the file's limit, not 2 pi
 fn shipped_ur10_loads_its_six_joints_masses_and_limits() {
-    let imported = servopt::model::urdf::urdf_from_file(Path::new(UR10)).unwrap();
+    let imported = servopt::scenario::urdf::urdf_from_file(Path::new(UR10)).unwrap();
     let names = [
         "shoulder_pan_joint",
         "shoulder_lift_joint",

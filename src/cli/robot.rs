@@ -12,8 +12,8 @@ use anyhow::{bail, Context};
 use serde_json::json;
 
 use super::ScenarioArgs;
-use crate::model::urdf::{urdf_from_file, JointLimits};
-use crate::model::{motor_inertial, ActuatedModel, ModelError};
+use crate::model::{motor_inertial, ActuatedModel};
+use crate::scenario::urdf::{urdf_from_file, JointLimits, UrdfError};
 use crate::scenario::{Actuator, Catalog, Inertial, MotorBody, Robot};
 use crate::util::Num;
 
@@ -97,7 +97,7 @@ pub fn run(args: &RobotArgs) -> anyhow::Result<()> {
 pub fn urdf_report(path: &Path, args: &RobotArgs) -> anyhow::Result<String> {
     // Only a parse error names the file itself; the others name joints and links.
     let urdf = urdf_from_file(path).map_err(|e| match e {
-        ModelError::UrdfParse { .. } => anyhow::Error::new(e),
+        UrdfError::Parse { .. } => anyhow::Error::new(e),
         other => anyhow::Error::new(other).context(path.display().to_string()),
     })?;
     let names = &urdf.robot.coupling.actuated;

@@ -1,6 +1,4 @@
-//! Errors of model construction, inverse kinematics and URDF import.
-
-use std::path::PathBuf;
+//! Errors of model construction and inverse kinematics.
 
 use thiserror::Error;
 
@@ -78,33 +76,4 @@ pub enum ModelError {
     },
     #[error("inverse kinematics tolerance {tol} m must be finite and positive")]
     IkTolerance { tol: f64 },
-    #[error("URDF {file}: {message}")]
-    UrdfParse { file: PathBuf, message: String },
-    #[error(
-        "URDF joint '{joint}' is {kind}; only revolute, continuous and fixed joints are supported"
-    )]
-    UrdfJointKind { joint: String, kind: String },
-    #[error(
-        "URDF joint '{joint}' mimics joint '{leader}'; mimic joints are not supported: every \
-         movable joint of a URDF becomes a coordinate of its own"
-    )]
-    UrdfMimic { joint: String, leader: String },
-    #[error("URDF joint '{joint}' refers to link '{link}', which is not defined")]
-    UrdfUnknownLink { joint: String, link: String },
-    #[error("URDF link '{link}' is defined twice")]
-    UrdfDuplicateLink { link: String },
-    #[error("URDF link '{link}' has two parents, through joints '{first}' and '{second}'")]
-    UrdfTwoParents {
-        link: String,
-        first: String,
-        second: String,
-    },
-    #[error("URDF links {links:?} have no parent; a robot has exactly one root")]
-    UrdfRoots { links: Vec<String> },
-    #[error("URDF link '{link}' lies on a closed kinematic loop, which a tree cannot represent")]
-    UrdfLoop { link: String },
-    #[error(
-        "URDF link '{link}' is moved by joint '{joint}' but has no <inertial> (or an all-zero one)"
-    )]
-    UrdfMissingInertial { link: String, joint: String },
 }

@@ -1,6 +1,6 @@
 //! Rigid-body mechanics of the manipulator: the joint-space model of eq. (1), its reduction
 //! to the actuated coordinates (eqs. 7-16), mounted motor bodies (eqs. 69-72), inverse
-//! kinematics of the tool centre point and URDF import; the powertrain (eqs. 2-6, 17-21),
+//! kinematics of the tool centre point; the powertrain (eqs. 2-6, 17-21),
 //! the PMSM (eqs. 22-37) and the field-oriented control laws (eqs. 38-45).
 //!
 //! The hot path is [`ActuatedModel::mass_and_bias`], which the closed-loop simulator calls at
@@ -16,7 +16,6 @@ pub mod pmsm;
 pub mod powertrain;
 pub mod spatial;
 pub mod tree;
-pub mod urdf;
 
 pub use actuated::ActuatedModel;
 pub use coupling::{AffineCoupling, CouplingMap};

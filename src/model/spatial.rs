@@ -5,6 +5,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+pub use crate::scenario::frames::{mat3, rpy_matrix, to_rows};
+
 pub type Vec3 = Vector3<f64>;
 pub type Mat3 = Matrix3<f64>;
 
@@ -161,24 +163,6 @@ pub fn skew(w: &Vec3) -> Mat3 {
     Mat3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0)
 }
 
-/// URDF roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll).
-pub fn rpy_matrix(rpy: [f64; 3]) -> Mat3 {
-    let (sr, cr) = rpy[0].sin_cos();
-    let (sp, cp) = rpy[1].sin_cos();
-    let (sy, cy) = rpy[2].sin_cos();
-    Mat3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
-}
-
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
@@ -190,14 +174,6 @@ pub fn vec3(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
 
-pub fn mat3(a: [[f64; 3]; 3]) -> Mat3 {
-    Mat3::from_fn(|i, j| a[i][j])
-}
-
 pub fn to_array(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
-}
-
-pub fn to_rows(m: &Mat3) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }

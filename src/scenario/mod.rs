@@ -13,10 +13,12 @@ mod checker;
 pub mod convert;
 pub mod error;
 pub mod file;
+pub mod frames;
 pub mod lint;
 pub(crate) mod locate;
 pub mod ranges;
 pub mod types;
+pub mod urdf;
 
 use std::path::{Path, PathBuf};
 

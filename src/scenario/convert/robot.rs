@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use crate::model::urdf::urdf_from_file;
 use crate::scenario::checker::Checker;
 use crate::scenario::file::*;
 use crate::scenario::locate::Pending;
 use crate::scenario::types::*;
+use crate::scenario::urdf::urdf_from_file;
 
 /// Gravity when `robot.gravity_m_s2` is absent: standard gravity along -z, URDF's convention.
 pub(crate) const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.80665];

@@ -9,10 +9,52 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::scenario::{Coupling, Inertial, Joint, JointKind, Link, Robot, Tcp};
+use std::path::PathBuf;
 
-use super::error::ModelError;
-use super::spatial::{mat3, rpy_matrix, to_rows};
+use thiserror::Error;
+
+use super::frames::{mat3, rpy_matrix, to_rows};
+use super::types::{Coupling, Inertial, Joint, JointKind, Link, Robot, Tcp};
+
+/// Why a URDF file could not become a [`Robot`]: the file, joint or link that failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum UrdfError {
+    #[error("URDF {file}: {message}")]
+    Parse { file: PathBuf, message: String },
+    #[error(
+        "URDF joint '{joint}' is {kind}; only revolute, continuous and fixed joints are supported"
+    )]
+    JointKind { joint: String, kind: String },
+    #[error(
+        "URDF joint '{joint}' mimics joint '{leader}'; mimic joints are not supported: every \
+         movable joint of a URDF becomes a coordinate of its own"
+    )]
+    Mimic { joint: String, leader: String },
+    #[error("URDF joint '{joint}' refers to link '{link}', which is not defined")]
+    UnknownLink { joint: String, link: String },
+    #[error("URDF link '{link}' is defined twice")]
+    DuplicateLink { link: String },
+    #[error("URDF link '{link}' has two parents, through joints '{first}' and '{second}'")]
+    TwoParents {
+        link: String,
+        first: String,
+        second: String,
+    },
+    #[error("URDF links {links:?} have no parent; a robot has exactly one root")]
+    Roots { links: Vec<String> },
+    #[error("URDF link '{link}' lies on a closed kinematic loop, which a tree cannot represent")]
+    Loop { link: String },
+    #[error(
+        "URDF link '{link}' is moved by joint '{joint}' but has no <inertial> (or an all-zero one)"
+    )]
+    MissingInertial { link: String, joint: String },
+    #[error("joint '{joint}' has axis {axis:?} of length {norm}, expected a unit vector")]
+    Axis {
+        joint: String,
+        axis: [f64; 3],
+        norm: f64,
+    },
+}
 
 /// The limits a URDF `<limit>` gives one movable joint, SI: rad, rad/s, N m. `None` where the
 /// file sets none: the position of a continuous joint, or of a revolute one whose range is
@@ -35,13 +77,13 @@ pub struct UrdfRobot {
 }
 
 /// Reads and converts a URDF file; see [`robot_from_urdf_str`].
-pub fn robot_from_urdf_file(path: &Path) -> Result<Robot, ModelError> {
+pub fn robot_from_urdf_file(path: &Path) -> Result<Robot, UrdfError> {
     urdf_from_file(path).map(|u| u.robot)
 }
 
 /// Reads and converts a URDF file, keeping its joint limits; see [`robot_from_urdf_str`].
-pub fn urdf_from_file(path: &Path) -> Result<UrdfRobot, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError::UrdfParse {
+pub fn urdf_from_file(path: &Path) -> Result<UrdfRobot, UrdfError> {
+    let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Parse {
         file: path.to_path_buf(),
         message: e.to_string(),
     })?;
@@ -57,13 +99,13 @@ pub fn urdf_from_file(path: &Path) -> Result<UrdfRobot, ModelError> {
 /// follows another's; a link with two parents or on a closed loop; more than one root; a
 /// moving link without `<inertial>`. Frame-only links on fixed joints (a `tool0`, say) may omit
 /// `<inertial>`: they carry no mass either way.
-pub fn robot_from_urdf_str(text: &str, file: &Path) -> Result<Robot, ModelError> {
+pub fn robot_from_urdf_str(text: &str, file: &Path) -> Result<Robot, UrdfError> {
     urdf_from_str(text, file).map(|u| u.robot)
 }
 
 /// [`robot_from_urdf_str`], keeping the joint limits.
-pub fn urdf_from_str(text: &str, file: &Path) -> Result<UrdfRobot, ModelError> {
-    let urdf = urdf_rs::read_from_string(text).map_err(|e| ModelError::UrdfParse {
+pub fn urdf_from_str(text: &str, file: &Path) -> Result<UrdfRobot, UrdfError> {
+    let urdf = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse {
         file: file.to_path_buf(),
         message: e.to_string(),
     })?;
@@ -104,8 +146,8 @@ pub fn urdf_from_str(text: &str, file: &Path) -> Result<UrdfRobot, ModelError> {
 
 impl JointLimits {
     /// The limits as the scenario's joint carries them.
-    pub fn si(&self) -> crate::scenario::JointLimits {
-        crate::scenario::JointLimits {
+    pub fn si(&self) -> super::types::JointLimits {
+        super::types::JointLimits {
             lower: self.position.map(|p| p[0]),
             upper: self.position.map(|p| p[1]),
             velocity: self.velocity,
@@ -129,11 +171,11 @@ fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
     }
 }
 
-fn link_index(urdf: &urdf_rs::Robot) -> Result<HashMap<&str, usize>, ModelError> {
+fn link_index(urdf: &urdf_rs::Robot) -> Result<HashMap<&str, usize>, UrdfError> {
     let mut index = HashMap::new();
     for (i, link) in urdf.links.iter().enumerate() {
         if index.insert(link.name.as_str(), i).is_some() {
-            return Err(ModelError::UrdfDuplicateLink {
+            return Err(UrdfError::DuplicateLink {
                 link: link.name.clone(),
             });
         }
@@ -141,11 +183,11 @@ fn link_index(urdf: &urdf_rs::Robot) -> Result<HashMap<&str, usize>, ModelError>
     Ok(index)
 }
 
-fn find(index: &HashMap<&str, usize>, joint: &str, link: &str) -> Result<usize, ModelError> {
+fn find(index: &HashMap<&str, usize>, joint: &str, link: &str) -> Result<usize, UrdfError> {
     index
         .get(link)
         .copied()
-        .ok_or_else(|| ModelError::UrdfUnknownLink {
+        .ok_or_else(|| UrdfError::UnknownLink {
             joint: joint.to_string(),
             link: link.to_string(),
         })
@@ -155,18 +197,18 @@ fn find(index: &HashMap<&str, usize>, joint: &str, link: &str) -> Result<usize, 
 fn parent_joints(
     urdf: &urdf_rs::Robot,
     index: &HashMap<&str, usize>,
-) -> Result<Vec<Option<usize>>, ModelError> {
+) -> Result<Vec<Option<usize>>, UrdfError> {
     let mut parent = vec![None; urdf.links.len()];
     for (j, joint) in urdf.joints.iter().enumerate() {
         use urdf_rs::JointType::*;
         if !matches!(joint.joint_type, Revolute | Continuous | Fixed) {
-            return Err(ModelError::UrdfJointKind {
+            return Err(UrdfError::JointKind {
                 joint: joint.name.clone(),
                 kind: format!("{:?}", joint.joint_type).to_lowercase(),
             });
         }
         if let Some(mimic) = &joint.mimic {
-            return Err(ModelError::UrdfMimic {
+            return Err(UrdfError::Mimic {
                 joint: joint.name.clone(),
                 leader: mimic.joint.clone(),
             });
@@ -174,7 +216,7 @@ fn parent_joints(
         find(index, &joint.name, &joint.parent.link)?;
         let child = find(index, &joint.name, &joint.child.link)?;
         if let Some(first) = parent[child].replace(j) {
-            return Err(ModelError::UrdfTwoParents {
+            return Err(UrdfError::TwoParents {
                 link: joint.child.link.clone(),
                 first: urdf.joints[first].name.clone(),
                 second: joint.name.clone(),
@@ -184,17 +226,17 @@ fn parent_joints(
     Ok(parent)
 }
 
-fn single_root(urdf: &urdf_rs::Robot, parent: &[Option<usize>]) -> Result<usize, ModelError> {
+fn single_root(urdf: &urdf_rs::Robot, parent: &[Option<usize>]) -> Result<usize, UrdfError> {
     let roots: Vec<usize> = (0..urdf.links.len())
         .filter(|&l| parent[l].is_none())
         .collect();
     match roots[..] {
         [root] => Ok(root),
         // Every link has a parent: following parents must cycle.
-        [] if !urdf.links.is_empty() => Err(ModelError::UrdfLoop {
+        [] if !urdf.links.is_empty() => Err(UrdfError::Loop {
             link: urdf.links[0].name.clone(),
         }),
-        _ => Err(ModelError::UrdfRoots {
+        _ => Err(UrdfError::Roots {
             links: roots.iter().map(|&l| urdf.links[l].name.clone()).collect(),
         }),
     }
@@ -205,7 +247,7 @@ fn parents_first(
     urdf: &urdf_rs::Robot,
     index: &HashMap<&str, usize>,
     root: usize,
-) -> Result<Vec<usize>, ModelError> {
+) -> Result<Vec<usize>, UrdfError> {
     let mut order = Vec::with_capacity(urdf.links.len());
     let mut stack = vec![root];
     while let Some(l) = stack.pop() {
@@ -217,7 +259,7 @@ fn parents_first(
         stack.extend(found);
     }
     match (0..urdf.links.len()).find(|l| !order.contains(l)) {
-        Some(l) => Err(ModelError::UrdfLoop {
+        Some(l) => Err(UrdfError::Loop {
             link: urdf.links[l].name.clone(),
         }),
         None => Ok(order),
@@ -229,12 +271,12 @@ fn convert_link(
     joint: Option<&urdf_rs::Joint>,
     index: &HashMap<&str, usize>,
     position: &[usize],
-) -> Result<Link, ModelError> {
+) -> Result<Link, UrdfError> {
     let inertial = convert_inertial(&link.inertial);
     let moving = joint.is_some_and(|j| j.joint_type != urdf_rs::JointType::Fixed);
     let massless = inertial.mass == 0.0 && inertial.inertia.iter().flatten().all(|x| *x == 0.0);
     if let (true, true, Some(j)) = (moving, massless, joint) {
-        return Err(ModelError::UrdfMissingInertial {
+        return Err(UrdfError::MissingInertial {
             link: link.name.clone(),
             joint: j.name.clone(),
         });
@@ -280,10 +322,10 @@ fn convert_link(
     })
 }
 
-fn unit(joint: &str, axis: [f64; 3]) -> Result<[f64; 3], ModelError> {
+fn unit(joint: &str, axis: [f64; 3]) -> Result<[f64; 3], UrdfError> {
     let norm = axis.iter().map(|x| x * x).sum::<f64>().sqrt();
     if !(norm.is_finite() && norm > 1e-12) {
-        return Err(ModelError::Axis {
+        return Err(UrdfError::Axis {
             joint: joint.to_string(),
             axis,
             norm,
