@@ -14,11 +14,26 @@ pub const COMPARE_PANES: [&str; 2] = ["sheet", "signals"];
 /// Rows a page key scrolls the sheet.
 const PAGE: usize = 10;
 
-/// Rows of the compare sheet for `n_joints` joints: four section titles, the three objectives
-/// and the re-simulated verdict, the worst margin of each constraint, a motor per joint and
-/// the six gains per joint.
-pub fn sheet_len(n_joints: usize) -> usize {
-    4 + 3 + 1 + Constraint::ALL.len() + 7 * n_joints
+/// Joints the sheet's motor, reducer and gain rows show at a time; `←`/`→` pages.
+pub const SHEET_JOINTS: usize = 3;
+
+/// Rows of the compare sheet for `joints` joints shown and `constraints` margin rows: four
+/// section titles, the three objectives and the re-simulated verdict, the worst margin of
+/// each constraint, a motor per joint, the six gains per joint, and with `reducers` a
+/// section of one reducer per joint.
+pub fn sheet_len(joints: usize, constraints: usize, reducers: bool) -> usize {
+    let reducer_rows = if reducers { 1 + joints } else { 0 };
+    4 + 3 + 1 + constraints + 7 * joints + reducer_rows
+}
+
+/// The joints the sheet shows: the page of [`SHEET_JOINTS`] that holds `focus`.
+pub fn sheet_joints(n_joints: usize, focus: usize) -> std::ops::Range<usize> {
+    crate::tui::render::joint_page::window(n_joints, focus, SHEET_JOINTS)
+}
+
+/// The margin rows of the sheet: every constraint any entry reports.
+pub fn sheet_constraints(entries: &[CompareEntry]) -> Vec<Constraint> {
+    crate::tui::margins::margin_rows(entries.iter().flat_map(|e| &e.margins))
 }
 
 /// One design in the compare view.
@@ -163,7 +178,17 @@ impl App {
             return;
         };
         let sheet = compare.focus == 0;
-        let last = sheet_len(n);
+        let reducers = self
+            .loaded
+            .scenario
+            .actuators
+            .iter()
+            .any(|a| !a.reducer_choices.is_empty());
+        let last = sheet_len(
+            sheet_joints(n, self.joint).len(),
+            sheet_constraints(&compare.entries).len(),
+            reducers,
+        );
         match code {
             KeyCode::Esc | KeyCode::Backspace if self.signals.full => self.signals.full = false,
             KeyCode::Esc | KeyCode::Backspace => self.view = View::Front,

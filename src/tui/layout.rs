@@ -3,8 +3,6 @@
 
 use ratatui::layout::{Constraint, Layout, Rect};
 
-use crate::design::Constraint as Limit;
-
 /// Rows of the status bar at the top of every view.
 pub const STATUS_HEIGHT: u16 = 2;
 /// Width of a plot's y tick labels.
@@ -101,7 +99,15 @@ pub struct DesignLayout {
 }
 
 /// `full`: the signals pane alone fills the body (`z`).
-pub fn design(area: Rect, n_joints: usize, focus: usize, full: bool) -> DesignLayout {
+/// `margin_rows`: the constraints the margins pane lists (`Constraint::ALL` and any others
+/// the margins carry, such as joint limits).
+pub fn design(
+    area: Rect,
+    n_joints: usize,
+    margin_rows: usize,
+    focus: usize,
+    full: bool,
+) -> DesignLayout {
     let [status, body] = split_status(area);
     if full {
         DesignLayout {
@@ -111,7 +117,7 @@ pub fn design(area: Rect, n_joints: usize, focus: usize, full: bool) -> DesignLa
         }
     } else if is_wide(area) {
         let summary = (n_joints.max(6) + 3) as u16;
-        let margins = (Limit::ALL.len() + 3) as u16;
+        let margins = (margin_rows + 3) as u16;
         // Fixed summary and margins, the signals between: the wide layout's height leaves
         // the signals at least 8 rows.
         let [a, rest] = rows(body, summary);

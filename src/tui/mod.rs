@@ -12,6 +12,7 @@ pub mod event;
 pub mod filter;
 pub mod front;
 pub mod layout;
+pub mod margins;
 pub mod pins;
 pub mod render;
 pub mod shell;

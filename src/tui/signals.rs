@@ -29,6 +29,9 @@ pub struct SignalView {
     /// One plot (or the torque-speed plane) fills the view below the status bar.
     pub full: bool,
     pub content: Content,
+    /// The torque-speed plane at the reducer's output (|tau_a| against |qdot_a|, over the
+    /// reducer's ratings) instead of at the motor shaft; `o` toggles it.
+    pub output: bool,
 }
 
 impl Default for SignalView {
@@ -39,6 +42,7 @@ impl Default for SignalView {
             plot: 0,
             full: false,
             content: Content::Time,
+            output: false,
         }
     }
 }
@@ -63,7 +67,7 @@ impl SignalView {
     /// `+` halves the window keeping its start (a step response happens at the start of its
     /// window, so zooming there keeps it in view), `-` doubles it, `[` and `]` move it by half
     /// its width, `0` shows the whole run again; `z` toggles the full-height plot, `v` the
-    /// content, `↑↓`/`jk` pick the plot. True when the key was one of these: the signals
+    /// content, `o` the torque-speed side (motor or reducer output), `↑↓`/`jk` pick the plot. True when the key was one of these: the signals
     /// should then be in view.
     pub fn on_key(&mut self, code: KeyCode) -> bool {
         match code {
@@ -81,6 +85,10 @@ impl SignalView {
                     Content::Time => Content::TorqueSpeed,
                     Content::TorqueSpeed => Content::Time,
                 }
+            }
+            KeyCode::Char('o') => {
+                self.output = !self.output;
+                self.content = Content::TorqueSpeed;
             }
             KeyCode::Down | KeyCode::Char('j') => self.plot = (self.plot + 1) % PLOTS.len(),
             KeyCode::Up | KeyCode::Char('k') => {

@@ -8,15 +8,19 @@ use ratatui::widgets::{Cell, Row, Table};
 use ratatui::Frame;
 
 use super::design::{
-    limit_of, pane_tabs, rated_current_name, signal_grid, signals_title, GAINS, THIN_MARGIN,
+    chooses_reducers, chosen_reducer, limit_of, pane_tabs, rated_current_name, ratio_of,
+    signal_grid, signals_title, GAINS, THIN_MARGIN,
 };
 use super::front::AXES;
+use super::joint_page;
 use super::plot::{Curve, Limit as PlotLimit, TimePlot};
-use super::{num, pane, signed, status, style, torque_speed};
+use super::{num, pane, signed, status, style, tick, torque_speed};
 use crate::design::decision::gain;
 use crate::design::Constraint as Limit;
 use crate::tui::app::{App, SimState};
-use crate::tui::compare::{sheet_len, CompareEntry, COMPARE_PANES};
+use crate::tui::compare::{
+    sheet_constraints, sheet_joints, sheet_len, CompareEntry, COMPARE_PANES,
+};
 use crate::tui::signals::Content;
 use crate::tui::theme::Role;
 
@@ -43,11 +47,21 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
 
 /// The entries' columns: a header of tag, id and why each is here, then the rows.
 pub fn sheet(frame: &mut Frame, app: &App, entries: &[CompareEntry], scroll: usize, area: Rect) {
-    let block = pane(app, " Compare · Tab: signals overlaid · Esc: front ", true);
+    let n = app.n_joints();
+    let joints = sheet_joints(n, app.joint);
+    let title = format!(
+        " Compare{} · Tab: signals overlaid · Esc: front ",
+        joint_page::note(&joints, n)
+    );
+    let block = pane(app, title, true);
     let inner = block.inner(area);
     frame.render_widget(block, area);
-    let rows = sheet_rows(app, entries);
-    debug_assert_eq!(rows.len(), sheet_len(app.n_joints()));
+    let constraints = sheet_constraints(entries);
+    let rows = sheet_rows(app, entries, &constraints, joints.clone());
+    debug_assert_eq!(
+        rows.len(),
+        sheet_len(joints.len(), constraints.len(), chooses_reducers(app))
+    );
     let visible = usize::from(inner.height.saturating_sub(1));
     let first = scroll.min(rows.len().saturating_sub(visible));
     let mut widths = vec![Constraint::Length(NAME_WIDTH)];
@@ -100,7 +114,13 @@ fn best_row(
     Row::new(cells)
 }
 
-fn sheet_rows(app: &App, entries: &[CompareEntry]) -> Vec<Row<'static>> {
+/// The sheet's rows: per-joint rows for the joints of `joints` only.
+fn sheet_rows(
+    app: &App,
+    entries: &[CompareEntry],
+    constraints: &[Limit],
+    joints: std::ops::Range<usize>,
+) -> Vec<Row<'static>> {
     let mut rows = vec![section(app, "objectives (optimizer)")];
     for (k, (name, unit)) in AXES.iter().enumerate() {
         let values: Vec<Option<f64>> = entries.iter().map(|e| Some(e.objectives[k])).collect();
@@ -137,7 +157,7 @@ fn sheet_rows(app: &App, entries: &[CompareEntry]) -> Vec<Row<'static>> {
     }));
     rows.push(Row::new(verdict));
     rows.push(section(app, "worst margin over joints (eq.)"));
-    for c in Limit::ALL {
+    for &c in constraints {
         let mut cells = vec![Cell::from(format!("{} {}", c.key(), c.equation()))];
         cells.extend(entries.iter().map(|e| match e.worst(c) {
             Some((m, joint)) => {
@@ -159,7 +179,7 @@ fn sheet_rows(app: &App, entries: &[CompareEntry]) -> Vec<Row<'static>> {
     }
     rows.push(section(app, "motors"));
     let catalog = &app.loaded.catalog.motors;
-    for k in 0..app.n_joints() {
+    for k in joints.clone() {
         let mut cells = vec![Cell::from(format!("J{}", k + 1))];
         cells.extend(entries.iter().map(|e| {
             let motor = e.design.motors.get(k).and_then(|&m| catalog.get(m));
@@ -167,9 +187,23 @@ fn sheet_rows(app: &App, entries: &[CompareEntry]) -> Vec<Row<'static>> {
         }));
         rows.push(Row::new(cells));
     }
+    if chooses_reducers(app) {
+        rows.push(section(app, "reducers"));
+        for k in joints.clone() {
+            let mut cells = vec![Cell::from(format!("J{}", k + 1))];
+            cells.extend(entries.iter().map(|e| {
+                let ratio = tick(ratio_of(app, &e.design, k));
+                Cell::from(match chosen_reducer(app, &e.design, k) {
+                    Some(r) => format!("{} n {ratio}", r.id),
+                    None => format!("fixed n {ratio}"),
+                })
+            }));
+            rows.push(Row::new(cells));
+        }
+    }
     rows.push(section(app, "gains"));
     for (f, (name, unit)) in GAINS.iter().enumerate() {
-        for k in 0..app.n_joints() {
+        for k in joints.clone() {
             let mut cells = vec![Cell::from(format!("{name} J{} {unit}", k + 1))];
             cells.extend(entries.iter().map(|e| {
                 Cell::from(
@@ -217,10 +251,13 @@ pub fn overlay(frame: &mut Frame, app: &App, entries: &[CompareEntry], area: Rec
                         series: i as u8,
                         sim,
                         motor,
+                        name: String::new(),
+                        ratio: ratio_of(app, &e.design, joint),
+                        reducer: chosen_reducer(app, &e.design, joint),
                     })
                 })
                 .collect();
-            torque_speed::draw(frame, app, &operating, joint, inner);
+            torque_speed::draw(frame, app, &operating, joint, "design", inner);
         }
         Content::Time => {
             // |v_dq|, which (63) bounds: phase voltages of several designs would be a blur.

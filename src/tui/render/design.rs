@@ -13,11 +13,13 @@ use super::joint_page;
 use super::plot::{time_plot, Curve, Limit as PlotLimit, TimePlot};
 use super::{num, pane, signed, status, style, tick, torque_speed};
 use crate::design::decision::gain;
-use crate::design::{Constraint as Limit, Margin, Outcome};
+use crate::design::{Constraint as Limit, Design, Margin, Outcome};
+use crate::scenario::CatalogReducer;
 use crate::sim::RunEnd;
 use crate::tui::app::{App, Inspect, SimState, DESIGN_PANES, TICK_SECONDS};
 use crate::tui::event::Simulation;
 use crate::tui::layout::{self, is_wide};
+use crate::tui::margins::margin_rows;
 use crate::tui::signals::Content;
 use crate::tui::theme::Role;
 
@@ -47,11 +49,23 @@ const MOTORS_MIN_WIDTH: u16 = 30;
 const MARGIN_MIN_CELL_WIDTH: u16 = 12;
 
 pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
-    let l = layout::design(area, app.n_joints(), app.design_focus, app.signals.full);
-    status::draw(frame, app, l.status);
     let Some(inspect) = &app.inspect else {
+        let l = layout::design(area, app.n_joints(), Limit::ALL.len(), 0, false);
+        status::draw(frame, app, l.status);
         return;
     };
+    let margin_count = match &inspect.sim {
+        SimState::Done(sim) => margin_rows(&shown(app, sim).outcome.margins).len(),
+        _ => Limit::ALL.len(),
+    };
+    let l = layout::design(
+        area,
+        app.n_joints(),
+        margin_count,
+        app.design_focus,
+        app.signals.full,
+    );
+    status::draw(frame, app, l.status);
     if let Some(tabs) = l.tabs {
         pane_tabs(frame, app, &DESIGN_PANES, app.design_focus, tabs);
     }
@@ -128,8 +142,37 @@ fn plain<'a>(app: &App, title: &'a str) -> Block<'a> {
     pane(app, title, false)
 }
 
+/// The catalog reducer joint `k` of `design` chooses, if it chooses one.
+pub fn chosen_reducer<'a>(app: &'a App, design: &Design, k: usize) -> Option<&'a CatalogReducer> {
+    let catalog = app.loaded.scenario.reducer_catalog.as_ref()?;
+    catalog.reducers.get(design.reducer(k)?)
+}
+
+/// n_r of joint `k` as `design` has it: its chosen reducer's, else the scenario's fixed one.
+pub fn ratio_of(app: &App, design: &Design, k: usize) -> f64 {
+    match chosen_reducer(app, design, k) {
+        Some(r) => r.ratio,
+        None => app
+            .loaded
+            .scenario
+            .actuators
+            .get(k)
+            .map_or(1.0, |a| a.reducer.ratio),
+    }
+}
+
+/// Whether any joint chooses its reducer from a catalog: the tables then name it.
+pub fn chooses_reducers(app: &App) -> bool {
+    app.loaded
+        .scenario
+        .actuators
+        .iter()
+        .any(|a| !a.reducer_choices.is_empty())
+}
+
 /// One row per joint of `shown`: the catalog id with the mass, then (on a second line when
-/// `two_lines`) brand and model.
+/// `two_lines`) brand and model; and the chosen reducer's id and ratio when the scenario
+/// chooses reducers.
 fn motor_table(
     app: &App,
     inspect: &Inspect,
@@ -137,10 +180,11 @@ fn motor_table(
     two_lines: bool,
 ) -> Table<'static> {
     let catalog = &app.loaded.catalog.motors;
+    let reducers = chooses_reducers(app);
     let motors = inspect.design.motors.iter().enumerate();
     let rows = motors.skip(shown.start).take(shown.len()).map(|(k, &m)| {
         let joint = Cell::from(format!("J{}", k + 1)).style(style(app, Role::Title));
-        let cells = match catalog.get(m) {
+        let mut cells = match catalog.get(m) {
             Some(m) => vec![
                 joint,
                 Cell::from(Text::from(vec![
@@ -149,16 +193,34 @@ fn motor_table(
                 ])),
                 Cell::from(format!("{:.2} kg", m.mass)),
             ],
-            None => vec![joint, Cell::from(format!("catalog #{m}?"))],
+            None => vec![joint, Cell::from(format!("catalog #{m}?")), Cell::from("")],
         };
+        if reducers {
+            cells.push(reducer_cell(app, &inspect.design, k));
+        }
         Row::new(cells).height(if two_lines { 2 } else { 1 })
     });
-    let widths = [
+    let mut widths = vec![
         Constraint::Length(2),
         Constraint::Fill(1),
         Constraint::Length(9),
     ];
+    if reducers {
+        widths.push(Constraint::Fill(1));
+    }
     Table::new(rows, widths)
+}
+
+/// The reducer of joint `k`: the chosen one's id, then ratio and mass; a fixed one's ratio.
+fn reducer_cell(app: &App, design: &Design, k: usize) -> Cell<'static> {
+    let ratio = ratio_of(app, design, k);
+    match chosen_reducer(app, design, k) {
+        Some(r) => Cell::from(Text::from(vec![
+            Line::raw(format!("{} n {}", r.id, tick(ratio))),
+            Line::styled(format!("{:.1} kg", r.mass), style(app, Role::Dim)),
+        ])),
+        None => Cell::from(format!("fixed n {}", tick(ratio))),
+    }
 }
 
 fn gain_table(app: &App, inspect: &Inspect, shown: Range<usize>) -> Table<'static> {
@@ -280,7 +342,6 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
         );
         return;
     };
-    let sim = shown(app, sim);
     match app.signals.content {
         Content::TorqueSpeed => {
             let motor = inspect
@@ -289,21 +350,46 @@ fn draw_signals(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
                 .get(app.joint)
                 .and_then(|&m| app.loaded.catalog.motors.get(m));
             if let Some(motor) = motor {
-                let one = [torque_speed::Operating {
-                    tag: '1',
-                    series: 0,
-                    sim,
-                    motor,
-                }];
-                torque_speed::draw(frame, app, &one, app.joint, inner);
+                let operating = case_operating(app, &inspect.design, sim, motor);
+                torque_speed::draw(frame, app, &operating, app.joint, "case", inner);
             }
         }
         Content::Time => {
-            if let Some(plots) = joint_plots(app, sim, app.joint) {
+            if let Some(plots) = joint_plots(app, shown(app, sim), app.joint) {
                 signal_grid(frame, app, &plots, focused(app, 1), inner);
             }
         }
     }
+}
+
+/// The design's run on the torque-speed plane: every load case's trajectory, numbered in the
+/// scenario's order, or the one run when there are no cases.
+fn case_operating<'a>(
+    app: &'a App,
+    design: &Design,
+    sim: &'a Simulation,
+    motor: &'a crate::scenario::Motor,
+) -> Vec<torque_speed::Operating<'a>> {
+    let runs: Vec<(&Simulation, String)> = if sim.cases.is_empty() {
+        vec![(sim, String::new())]
+    } else {
+        let names = sim.outcome.cases.iter().map(|c| c.name.clone());
+        sim.cases.iter().zip(names).collect()
+    };
+    runs.into_iter()
+        .enumerate()
+        .filter_map(|(i, (sim, name))| {
+            Some(torque_speed::Operating {
+                tag: char::from_digit(i as u32 + 1, 36)?,
+                series: i as u8,
+                sim,
+                motor,
+                name,
+                ratio: ratio_of(app, design, app.joint),
+                reducer: chosen_reducer(app, design, app.joint),
+            })
+        })
+        .collect()
 }
 
 /// The joint, the time window and, where there is room, the keys that change them.
@@ -465,7 +551,8 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
     columns.extend((0..cols).map(|_| Constraint::Ratio(1, cols as u32)));
     // One row per line, all with the header's columns: solved once, not per row (the layout
     // solver is most of a frame's time).
-    let rows: Vec<Rect> = (0..=Limit::ALL.len() as u16)
+    let limits = margin_rows(&o.margins);
+    let rows: Vec<Rect> = (0..=limits.len() as u16)
         .take_while(|&r| r < inner.height)
         .map(|r| Rect::new(inner.x, inner.y + r, inner.width, 1))
         .collect();
@@ -485,7 +572,7 @@ fn draw_margins(frame: &mut Frame, app: &App, inspect: &Inspect, area: Rect) {
             header[col + 1],
         );
     }
-    for (c, row) in Limit::ALL.iter().zip(rows.iter().skip(1)) {
+    for (c, row) in limits.iter().zip(rows.iter().skip(1)) {
         let cells: Vec<Rect> = header.iter().map(|c| Rect { y: row.y, ..*c }).collect();
         frame.render_widget(
             Paragraph::new(format!("{} {}", c.key(), c.equation())),

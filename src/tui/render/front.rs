@@ -355,13 +355,25 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
         .join(" ")
 }
 
+/// Each motor's catalog id, and a chosen reducer's id after it: `abb-bsm100n-4150+rv-42n`.
 fn motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
-    app.genes
-        .design(x)
+    let design = app.genes.design(x);
+    let reducers = app.loaded.scenario.reducer_catalog.as_ref();
+    design
         .motors
         .iter()
-        .filter_map(|&m| motors.get(m).map(|m| m.id.as_str()))
+        .enumerate()
+        .filter_map(|(k, &m)| motors.get(m).map(|m| (k, m.id.as_str())))
+        .map(|(k, id)| {
+            let chosen = design
+                .reducer(k)
+                .and_then(|i| reducers.and_then(|c| c.reducers.get(i)));
+            match chosen {
+                Some(r) => format!("{id}+{}", r.id),
+                None => id.to_string(),
+            }
+        })
         .collect::<Vec<_>>()
         .join(" ")
 }

@@ -38,7 +38,7 @@ mod design;
 mod filter;
 mod front;
 mod help;
-mod joint_page;
+pub(crate) mod joint_page;
 mod pins;
 mod plot;
 mod status;

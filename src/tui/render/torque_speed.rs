@@ -6,6 +6,10 @@
 //! Speeds are drawn as magnitudes in rpm: the envelope is the motoring one (the limits of
 //! (58), (59) and (63) hold for either sign, and braking needs less voltage, so the motoring
 //! corner is the one that binds).
+//!
+//! With a catalog reducer, `o` moves the plane to the reducer's output: |tau_a| against
+//! |qdot_a| over the reducer's rated output torque (up to its rated input speed over n_r),
+//! its peak torque (64) and its maximum input speed over n_r (65).
 
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
@@ -18,7 +22,7 @@ use super::plot::{axes, decimate, polyline, TextGrid};
 use super::{style, tick};
 use crate::design::{Constraint as Limit, Outcome};
 use crate::model::pmsm::Pmsm;
-use crate::scenario::Motor;
+use crate::scenario::{CatalogReducer, Motor};
 use crate::tui::app::App;
 use crate::tui::event::Simulation;
 use crate::tui::layout;
@@ -30,14 +34,39 @@ const CURVE_POINTS: usize = 48;
 /// Headroom above the largest speed and torque drawn.
 const HEADROOM: f64 = 1.08;
 
-/// One design's run on one joint.
+/// One design's run (or one load case of it) on one joint.
 pub struct Operating<'a> {
-    /// Tells designs apart when several share the plane.
+    /// Tells designs (or cases) apart when several share the plane.
     pub tag: char,
     /// Its curve's colour: `Role::Series(series)`.
     pub series: u8,
     pub sim: &'a Simulation,
     pub motor: &'a Motor,
+    /// What the info line calls it when several share the plane: a case's name; empty for a
+    /// design, which its tag names.
+    pub name: String,
+    /// n_r of the joint's reducer as the design has it (a chosen reducer's, else the fixed).
+    pub ratio: f64,
+    /// The joint's catalog reducer, when the design chooses one: its ratings bound the
+    /// output side.
+    pub reducer: Option<&'a CatalogReducer>,
+}
+
+/// Which shaft the plane shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    Motor,
+    Output,
+}
+
+impl Side {
+    /// The names of the rated torque, the peak torque and the maximum speed.
+    fn names(self) -> [&'static str; 3] {
+        match self {
+            Side::Motor => ["T_N", "T_max", "ω_max"],
+            Side::Output => ["T_R", "T_peak", "ω_max/n"],
+        }
+    }
 }
 
 /// The motor's envelope in rpm and N m, with the limits exactly as the margins use them.
@@ -111,6 +140,29 @@ impl Envelope {
     }
 }
 
+impl Envelope {
+    /// The reducer's ratings at its output, in rpm and N m: the rated box, and the peak
+    /// torque (64) up to the maximum input speed (65) over n_r, as the margins use them.
+    fn output(reducer: &CatalogReducer, o: &Outcome, joint: usize, ratio: f64) -> Option<Self> {
+        let peak_torque = limit_of(o, Limit::ReducerTorque, joint)?;
+        let max_speed = limit_of(o, Limit::ReducerSpeed, joint)? / ratio;
+        Some(Envelope {
+            rated_torque: reducer.rated_output_torque,
+            rated_speed: reducer.rated_input_speed / ratio * RPM,
+            peak_torque,
+            max_speed,
+            max_voltage: f64::NAN,
+            corner_speed: None,
+            no_load_speed: None,
+            peak: vec![
+                (0.0, peak_torque),
+                (max_speed, peak_torque),
+                (max_speed, 0.0),
+            ],
+        })
+    }
+}
+
 /// The segment a-b up to speed `max` (a is at or below it).
 fn clip_at(a: (f64, f64), b: (f64, f64), max: f64) -> Vec<(f64, f64)> {
     if a.0 > max {
@@ -130,11 +182,20 @@ struct Trajectory {
     rms: (f64, f64),
 }
 
-fn trajectory(app: &App, sim: &Simulation, joint: usize) -> Option<Trajectory> {
+/// At the output the RMS torque is the trace's (no margin measures it there), at the motor
+/// the continuous-torque margin's value.
+fn trajectory(app: &App, d: &Operating, joint: usize, side: Side) -> Option<Trajectory> {
+    let sim = d.sim;
     let j = sim.trace.joints.get(joint)?;
-    let ratio = app.loaded.scenario.actuators.get(joint)?.reducer.ratio;
+    let ratio = match side {
+        Side::Motor => d.ratio,
+        Side::Output => 1.0,
+    };
     let speed: Vec<f64> = j.qd.iter().map(|w| (ratio * w).abs() * RPM).collect();
-    let torque: Vec<f64> = j.tm.iter().map(|t| t.abs()).collect();
+    let torque: Vec<f64> = match side {
+        Side::Motor => j.tm.iter().map(|t| t.abs()).collect(),
+        Side::Output => j.tau.iter().map(|t| t.abs()).collect(),
+    };
     let (t0, t1) = app.signals.window(app.loaded.scenario.task.duration());
     let t = &sim.trace.t;
     let (a, b) = (
@@ -146,8 +207,12 @@ fn trajectory(app: &App, sim: &Simulation, joint: usize) -> Option<Trajectory> {
     let points = decimate(&speed[a..b], &torque[a..b], 400)
         .into_iter()
         .collect::<Vec<_>>();
-    let rms_speed = (speed[..n].iter().map(|w| w * w).sum::<f64>() / n.max(1) as f64).sqrt();
-    let rms_torque = limit_value(&sim.outcome, Limit::ContinuousTorque, joint)?;
+    let rms = |v: &[f64]| (v.iter().map(|w| w * w).sum::<f64>() / n.max(1) as f64).sqrt();
+    let rms_speed = rms(&speed[..n]);
+    let rms_torque = match side {
+        Side::Motor => limit_value(&sim.outcome, Limit::ContinuousTorque, joint)?,
+        Side::Output => rms(&torque[..n]),
+    };
     Some(Trajectory {
         points,
         rms: (rms_speed, rms_torque),
@@ -162,13 +227,31 @@ fn limit_value(o: &Outcome, c: Limit, joint: usize) -> Option<f64> {
         .map(|m| m.value)
 }
 
-/// The plane for `designs` on `joint`, one line per design below it.
-pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, area: Rect) {
+/// The plane for `designs` on `joint`, one line per design (or case: `each` names which)
+/// below it. At the reducer's output when `o` asked for it and every design has a catalog
+/// reducer on the joint.
+pub fn draw(
+    frame: &mut Frame,
+    app: &App,
+    designs: &[Operating],
+    joint: usize,
+    each: &str,
+    area: Rect,
+) {
+    let has_reducers = !designs.is_empty() && designs.iter().all(|d| d.reducer.is_some());
+    let side = if app.signals.output && has_reducers {
+        Side::Output
+    } else {
+        Side::Motor
+    };
     let parts: Vec<(&Operating, Envelope, Trajectory)> = designs
         .iter()
         .filter_map(|d| {
-            let env = Envelope::new(d.motor, &d.sim.outcome, joint)?;
-            Some((d, env, trajectory(app, d.sim, joint)?))
+            let env = match (side, d.reducer) {
+                (Side::Output, Some(r)) => Envelope::output(r, &d.sim.outcome, joint, d.ratio)?,
+                _ => Envelope::new(d.motor, &d.sim.outcome, joint)?,
+            };
+            Some((d, env, trajectory(app, d, joint, side)?))
         })
         .collect();
     let rows = (parts.len() as u16).min(area.height / 3);
@@ -189,10 +272,15 @@ pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, a
         })
         .fold(1.0, f64::max)
         * HEADROOM;
+    let speed_axis = match side {
+        Side::Motor => " |ω_m| [rpm] ",
+        Side::Output => " |q̇_a| at the reducer output [rpm] ",
+    };
+    let many = parts.len() > 1;
     let block = Block::bordered()
         .border_style(style(app, Role::Focus))
-        .title(legend(app, designs.len() > 1))
-        .title_bottom(Line::from(" |ω_m| [rpm] ").right_aligned());
+        .title(legend(app, many.then_some(each), side, has_reducers))
+        .title_bottom(Line::from(speed_axis).right_aligned());
     let inner = block.inner(plot_area);
     frame.render_widget(block, plot_area);
     let l = layout::plot(inner);
@@ -201,14 +289,25 @@ pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, a
     }
     axes(frame, app, &l, (0.0, x_max), (0.0, y_max), tick);
     let text = TextGrid::new(app.marker, l.canvas, (0.0, x_max), (0.0, y_max));
-    let many = parts.len() > 1;
+    // Cases of one design share its envelope (unless a case changes the bus): drawn once,
+    // and tagged only when they differ.
+    let mut envelopes: Vec<&Envelope> = Vec::new();
+    for (_, env, _) in &parts {
+        if !envelopes.contains(&env) {
+            envelopes.push(env);
+        }
+    }
+    let tagged = envelopes.len() > 1;
     let canvas = Canvas::default()
         .marker(app.marker)
         .x_bounds([0.0, x_max])
         .y_bounds([0.0, y_max])
         .paint(|ctx| {
-            for (d, env, traj) in &parts {
-                draw_envelope(ctx, app, env, &text, many.then_some(d.tag));
+            for (k, (d, env, traj)) in parts.iter().enumerate() {
+                let first = parts[..k].iter().all(|(_, e, _)| e != env);
+                if first {
+                    draw_envelope(ctx, app, env, &text, tagged.then_some(d.tag), side);
+                }
                 polyline(ctx, &traj.points, app.theme.color(Role::Series(d.series)));
             }
             for (d, _, traj) in &parts {
@@ -227,30 +326,55 @@ pub fn draw(frame: &mut Frame, app: &App, designs: &[Operating], joint: usize, a
     frame.render_widget(canvas, l.canvas);
     let lines: Vec<Line> = parts
         .iter()
-        .map(|(d, env, traj)| info_line(app, d, env, traj, many))
+        .map(|(d, env, traj)| info_line(app, d, env, traj, many, side))
         .collect();
     frame.render_widget(Paragraph::new(lines), info);
 }
 
-fn legend(app: &App, many: bool) -> Line<'static> {
-    let trajectory = if many {
-        "1 2 …: |T_m| of each design"
-    } else {
-        "|T_m| trajectory"
+/// `many`: what the numbered curves are (designs or cases); `switch`: whether `o` can move
+/// the plane to the other side.
+fn legend(app: &App, many: Option<&str>, side: Side, switch: bool) -> Line<'static> {
+    let torque = match side {
+        Side::Motor => "|T_m|",
+        Side::Output => "|τ_a|",
     };
-    Line::from(vec![
+    let trajectory = match many {
+        Some(each) => format!("1 2 …: {torque} of each {each}"),
+        None => format!("{torque} trajectory"),
+    };
+    let limits = match side {
+        Side::Motor => ["T_N rated · ", "T_max peak, V: bus voltage limit "],
+        Side::Output => ["T_R rated · ", "T_peak (64), ω_max/n (65) "],
+    };
+    let mut spans = vec![
         Span::raw(" "),
         Span::styled(trajectory, style(app, Role::Series(0))),
         Span::styled(" · R: RMS point · ", style(app, Role::Selected)),
-        Span::styled("T_N rated · ", style(app, Role::Warn)),
-        Span::styled("T_max peak, V: bus voltage limit ", style(app, Role::Bad)),
+        Span::styled(limits[0], style(app, Role::Warn)),
+        Span::styled(limits[1], style(app, Role::Bad)),
         Span::styled("[N m] ", style(app, Role::Title)),
-    ])
+    ];
+    if switch {
+        let other = match side {
+            Side::Motor => "o: reducer output ",
+            Side::Output => "o: motor side ",
+        };
+        spans.push(Span::styled(other, style(app, Role::Dim)));
+    }
+    Line::from(spans)
 }
 
 /// The rated box, the peak envelope and the maximum speed, each named where it starts.
-fn draw_envelope(ctx: &mut Context, app: &App, e: &Envelope, text: &TextGrid, tag: Option<char>) {
+fn draw_envelope(
+    ctx: &mut Context,
+    app: &App,
+    e: &Envelope,
+    text: &TextGrid,
+    tag: Option<char>,
+    side: Side,
+) {
     let suffix = tag.map(|t| t.to_string()).unwrap_or_default();
+    let [rated_name, peak_name, max_name] = side.names();
     let rated = app.theme.color(Role::Warn);
     polyline(
         ctx,
@@ -280,8 +404,13 @@ fn draw_envelope(ctx: &mut Context, app: &App, e: &Envelope, text: &TextGrid, ta
         let (x, y) = (text.col_x(col), text.row_y(y));
         ctx.print(x, y, Span::styled(name, style(app, role)));
     };
-    label(1, e.rated_torque, format!("T_N{suffix}"), Role::Warn);
-    label(1, e.peak_torque, format!("T_max{suffix}"), Role::Bad);
+    label(
+        1,
+        e.rated_torque,
+        format!("{rated_name}{suffix}"),
+        Role::Warn,
+    );
+    label(1, e.peak_torque, format!("{peak_name}{suffix}"), Role::Bad);
     if let Some(corner) = e.corner_speed.filter(|&c| c < e.max_speed) {
         // Partway down the voltage-limit curve, just right of it.
         let on_curve = e
@@ -293,7 +422,7 @@ fn draw_envelope(ctx: &mut Context, app: &App, e: &Envelope, text: &TextGrid, ta
         }
     }
     // The torque left at the maximum speed, where its line rises from the axis.
-    let name = format!("ω_max{suffix}");
+    let name = format!("{max_name}{suffix}");
     let col = text
         .col_of(e.max_speed)
         .saturating_sub(name.chars().count() as u16 / 2);
@@ -306,7 +435,11 @@ fn info_line(
     env: &Envelope,
     traj: &Trajectory,
     many: bool,
+    side: Side,
 ) -> Line<'static> {
+    if side == Side::Output {
+        return output_info_line(app, d, env, traj, many);
+    }
     let (w, t) = traj.rms;
     let (relation, role) = if t <= env.rated_torque {
         ("≤", Role::Good)
@@ -322,13 +455,8 @@ fn info_line(
         ),
         _ => format!("V_max {} V cannot hold T_max", tick(env.max_voltage)),
     };
-    let who = if many {
-        format!(" {} ", d.tag)
-    } else {
-        " ".into()
-    };
     Line::from(vec![
-        Span::styled(who, style(app, Role::Title)),
+        Span::styled(who(d, many), style(app, Role::Title)),
         Span::styled(
             format!(
                 "T_rms {} {relation} T_N {} N m (57) at ω_rms {} rpm",
@@ -340,6 +468,53 @@ fn info_line(
         ),
         Span::styled(
             format!(" · {corner} · {}", d.motor.id),
+            style(app, Role::Dim),
+        ),
+    ])
+}
+
+/// The tag (and a case's name) that starts an info line when several share the plane.
+fn who(d: &Operating, many: bool) -> String {
+    match (many, d.name.is_empty()) {
+        (false, _) => " ".into(),
+        (true, true) => format!(" {} ", d.tag),
+        (true, false) => format!(" {} {}: ", d.tag, d.name),
+    }
+}
+
+/// The RMS output torque against the reducer's rated torque, then its peak and speed limits.
+fn output_info_line(
+    app: &App,
+    d: &Operating,
+    env: &Envelope,
+    traj: &Trajectory,
+    many: bool,
+) -> Line<'static> {
+    let (w, t) = traj.rms;
+    let (relation, role) = if t <= env.rated_torque {
+        ("≤", Role::Good)
+    } else {
+        (">", Role::Bad)
+    };
+    let id = d.reducer.map_or("", |r| r.id.as_str());
+    Line::from(vec![
+        Span::styled(who(d, many), style(app, Role::Title)),
+        Span::styled(
+            format!(
+                "τ_rms {} {relation} T_R {} N m at q̇_rms {} rpm",
+                tick(t),
+                tick(env.rated_torque),
+                tick(w)
+            ),
+            style(app, role),
+        ),
+        Span::styled(
+            format!(
+                " · T_peak {} N m (64) · ω_max/n {} rpm (65) · {id} n {}",
+                tick(env.peak_torque),
+                tick(env.max_speed),
+                tick(d.ratio)
+            ),
             style(app, Role::Dim),
         ),
     ])
