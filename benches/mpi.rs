@@ -5,10 +5,16 @@
 //! - `nachi_pop40`: one batch of 40 designs of the paper's case, 1 rank x 1 thread against
 //!   N ranks x 1 thread: the speedup. It first prints the spread of the evaluation times.
 //!
+//! Before criterion, each executor evaluates the batch once: the answers are compared bit
+//! for bit and the share of the CPU rank 0 had is printed (on a shared machine a wall-time
+//! ratio says as much about the other processes as about MPI). At the end it prints each
+//! rank's designs, chunks and busy time: the load balance. The end-to-end speedup of a real
+//! search is `benches/mpi-speedup.sh`.
+//!
 //! Run under the launcher, rank 0 running criterion and the others serving it:
 //!
 //! ```text
-//! cargo bench --features mpi --bench mpi --no-run
+//! cargo build --release --features mpi --bench mpi
 //! mpirun -n 2 target/release/deps/mpi-<hash> --bench              # ZDT1 overhead
 //! SERVOPT_BENCH_PROBLEM=nachi mpirun -n 2 target/release/deps/mpi-<hash> --bench
 //! ```

@@ -17,7 +17,7 @@ fn mpi_tests_need_the_mpi_feature() {
 
 #[cfg(feature = "mpi")]
 mod cluster {
-    use std::path::{Path, PathBuf};
+    use std::path::Path;
     use std::process::{Child, Command, Output, Stdio};
     use std::time::{Duration, Instant};
 
@@ -186,6 +186,23 @@ mod cluster {
         cp.generation
     }
 
+    /// The run directory's front and history are those of the checkpoint's generation `g`,
+    /// as a designer watching the run reads them.
+    fn files_show_generation(run: &Path, g: usize) {
+        let read = |name: &str| std::fs::read_to_string(run.join(name)).expect(name);
+        let history = read("history.csv");
+        let last = history.lines().last().expect("a row");
+        assert!(last.starts_with(&format!("{g},")), "{last}");
+        assert_eq!(
+            history.lines().count(),
+            g + 2,
+            "a header and generations 0..={g}"
+        );
+        let front = read("front.toml");
+        assert!(front.contains(&format!("\ngenerations = {g}\n")), "{front}");
+        assert!(read("front.csv").lines().count() > 1);
+    }
+
     /// Resumes `run` to `to` generations (on `ranks`, or without mpirun) and checks the
     /// outcome is that of an uninterrupted run.
     fn resumes_to_the_straight_front(dir: &Path, run: &Path, to: usize, ranks: Option<usize>) {
@@ -220,6 +237,7 @@ mod cluster {
             text.contains(&format!("stopped in generation {}", g + 1)),
             "{text}"
         );
+        files_show_generation(&run, g);
         resumes_to_the_straight_front(dir.path(), &run, g + 3, None);
     }
 
