@@ -110,13 +110,24 @@ fn scale() -> Scale {
     }
 }
 
-fn swinging_loop(nominal: Option<Swinging>, band: f64) -> ClosedLoop<Swinging> {
+/// The closed loop of three `flow_drive`s of band `band` W, or with eq. (6)'s reducers (same
+/// eta) when `band` is `None`; with the tau_a^2 quadratures, so their rows are checked too.
+fn swinging_loop(nominal: Option<Swinging>, band: Option<f64>) -> ClosedLoop<Swinging> {
     let motion = Motion {
         start: vec![0.1, 0.2, -0.3],
         goal: vec![1.0, -0.5, 0.4],
         kind: Reference::Quintic { duration: 2.0 },
     };
-    let drives = (0..3).map(|k| flow_drive(k, band, true)).collect();
+    let drives = (0..3)
+        .map(|k| {
+            let mut d = flow_drive(k, band.unwrap_or(1.0), true);
+            if band.is_none() {
+                d.plant.power_flow = None;
+                d.nominal.power_flow = None;
+            }
+            d
+        })
+        .collect();
     ClosedLoop::new(
         Swinging { load: 1.0 },
         nominal,
@@ -124,6 +135,7 @@ fn swinging_loop(nominal: Option<Swinging>, band: f64) -> ClosedLoop<Swinging> {
         motion,
         &[scale(); 3],
     )
+    .with_load_torque_rms(true)
 }
 
 /// Every core column of the Jacobian against central differences, at a state away from rest
@@ -172,14 +184,20 @@ fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
 #[test]
 fn jacobian_matches_differences_with_power_flow_in_plant_and_controller() {
     for band in [2.0, 20.0, 200.0] {
-        check_against_differences(swinging_loop(None, band));
+        check_against_differences(swinging_loop(None, Some(band)));
     }
+}
+
+#[test]
+fn jacobian_matches_differences_with_the_papers_lossy_reducer() {
+    check_against_differences(swinging_loop(None, None));
+    check_against_differences(swinging_loop(Some(Swinging { load: 0.8 }), None));
 }
 
 #[test]
 fn jacobian_matches_differences_with_power_flow_and_a_mismatched_plant() {
     for band in [2.0, 20.0] {
-        check_against_differences(swinging_loop(Some(Swinging { load: 0.8 }), band));
+        check_against_differences(swinging_loop(Some(Swinging { load: 0.8 }), Some(band)));
     }
 }
 
@@ -231,6 +249,11 @@ fn a_held_arm_settles_without_offset_under_power_flow() {
         x[l.iq(0)]
     );
     assert_eq!(x[l.q(0)], 0.0, "the hold is at the start");
+    // and it is a steady state: the controller asks for what the plant needs at rest
+    let mut dx = vec![0.0; l.dim()];
+    assert!(cl.rhs(0.0, &x, &mut dx));
+    let worst = dx[..l.core()].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(worst < 1e-9, "max |f| at the holding start {worst:e}");
     let r = run(&mut cl, &settings(), None, None);
     assert_eq!(r.end, RunEnd::Completed);
     let e = r.metrics.joints[0].final_error;

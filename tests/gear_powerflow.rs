@@ -195,3 +195,41 @@ fn power_flow_conserves_energy_and_never_loses_negative_power() {
         "the paper's model should show negative losses when back-driven"
     );
 }
+
+/// The design of these tests is feasible under "paper"; under "power-flow" its settling band
+/// once failed on joints 2 and 3 (0.061 and 0.041 rad), because the controller's model asked
+/// for tau/(n_r eta) at standstill where the plant needs tau/n_r. With the controller
+/// inverting the plant's map it settles within its band on every joint, and its final error
+/// is as small as under "paper".
+#[test]
+fn the_moderate_design_settles_under_power_flow() {
+    let cat = catalog();
+    let settled = |model: &str| {
+        let s = scenario(model);
+        let ev = Evaluator::new(&s, &cat).unwrap();
+        let o = ev.evaluate(&design(), Mode::Fast, None).expect("runs");
+        assert_eq!(o.end, RunEnd::Completed);
+        let settling: Vec<_> = o
+            .margins
+            .iter()
+            .filter(|m| m.constraint == Constraint::Settling)
+            .map(|m| (m.value, m.limit))
+            .collect();
+        eprintln!("{model}: settling (value, band) {settling:?}");
+        assert!(
+            settling.iter().all(|(v, band)| v <= band),
+            "{model}: {settling:?}"
+        );
+        o.margins
+            .iter()
+            .filter(|m| m.constraint == Constraint::Settling)
+            .map(|m| m.value)
+            .collect::<Vec<f64>>()
+    };
+    let paper = settled("paper");
+    let flow = settled("power-flow");
+    for (k, (p, f)) in paper.iter().zip(&flow).enumerate() {
+        // the two models differ in the move, not in the hold: the same order of magnitude
+        assert!(*f < 10.0 * p.max(1e-6), "joint {}: {f} vs {p}", k + 1);
+    }
+}

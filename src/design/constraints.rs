@@ -193,12 +193,14 @@ pub fn margins(
     }
     for (k, (m, red)) in joints.iter().zip(reducers).enumerate() {
         if let Some(rated) = red.rated_output_torque {
+            // a run without the quadrature fails the row rather than passing it unseen
+            let value = m.rms_load_torque.unwrap_or(f64::NAN);
             out.push(Margin {
                 constraint: Constraint::ReducerRatedTorque,
                 joint: k,
-                value: m.rms_load_torque,
+                value,
                 limit: rated,
-                margin: margin(m.rms_load_torque, rated),
+                margin: margin(value, rated),
             });
         }
     }

@@ -415,7 +415,8 @@ impl<'a> Evaluator<'a> {
         let payloads = payload_models(s, &case.cycle, &bodies)?;
         Ok(
             ClosedLoop::new(plant, nominal, drives, case.cycle.clone(), &scales)
-                .with_payload_models(payloads),
+                .with_payload_models(payloads)
+                .with_load_torque_rms(reducers.iter().any(|r| r.rated_output_torque.is_some())),
         )
     }
 

@@ -94,9 +94,19 @@ pub struct Drive {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
     pub n: usize,
+    /// Whether the tau_a^2 quadratures ride at the end ([`Layout::load_torque_sq`]).
+    pub load_torque: bool,
 }
 
 impl Layout {
+    /// The layout of n joints, without the tau_a^2 quadratures.
+    pub fn new(n: usize) -> Self {
+        Layout {
+            n,
+            load_torque: false,
+        }
+    }
+
     pub fn q(self, k: usize) -> usize {
         k
     }
@@ -140,7 +150,7 @@ impl Layout {
         9 * self.n + 1
     }
     pub fn dim(self) -> usize {
-        self.load_torque_sq(0) + self.n
+        self.load_torque_sq(0) + if self.load_torque { self.n } else { 0 }
     }
     /// States under step-size control: all but the energy quadratures, which ride along
     /// without a say in the step (so that adding them left every trajectory as it was).
@@ -154,7 +164,9 @@ impl Layout {
         self.controlled()
     }
     /// Integral of tau_a^2 per joint, for the reducer's rated (RMS) output torque; after
-    /// the energy integrals and, like them, without a say in the step.
+    /// the energy integrals and, like them, without a say in the step. Only with
+    /// `load_torque` (a run that checks a rated reducer): it costs 6.7 % of the instructions
+    /// of a run of the paper's case, which needs none.
     pub fn load_torque_sq(self, k: usize) -> usize {
         self.energy_quadratures() + ENERGY_QUADRATURES + k
     }
@@ -453,7 +465,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         let motion: Cycle = motion.into();
         let n = drives.len();
         let z = |len: usize| vec![0.0; len];
-        let layout = Layout { n };
+        let layout = Layout::new(n);
         let scales = error_scales(layout, &motion, scales);
         let mut cyclic = plant.cyclic_coordinates();
         if let Some(nom) = &nominal {
@@ -524,6 +536,20 @@ impl<M: Mechanics> ClosedLoop<M> {
             power_flow,
             controller_flow,
         }
+    }
+
+    /// Integrates tau_a^2 per joint too (for the RMS output torque) when `wanted`.
+    pub fn with_load_torque_rms(mut self, wanted: bool) -> Self {
+        if wanted && !self.layout.load_torque {
+            self.layout.load_torque = true;
+            let dim = self.layout.dim();
+            // beyond the controlled states no scale is read
+            self.scales.resize(dim, 0.0);
+            self.last_x = vec![0.0; dim];
+            self.scratch = vec![0.0; dim];
+            self.last_t = f64::NAN;
+        }
+        self
     }
 
     /// The mechanics of the cycle's payload states (index as [`Cycle::payloads`]), `None` at
@@ -886,7 +912,9 @@ impl<M: Mechanics> ClosedLoop<M> {
             dx[l.torque_sq(k)] = sig.tm[k] * sig.tm[k];
             dx[l.current_sq(k)] = i_sq;
             dx[l.voltage_sq(k)] = sig.vq[k] * sig.vq[k] + sig.vd[k] * sig.vd[k];
-            dx[l.load_torque_sq(k)] = sig.tau[k] * sig.tau[k];
+            if l.load_torque {
+                dx[l.load_torque_sq(k)] = sig.tau[k] * sig.tau[k];
+            }
         }
         dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
         dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
@@ -1209,7 +1237,9 @@ impl<M: Mechanics> ClosedLoop<M> {
             both(l.zq(j), 1.5 * g.ki_q * iq, 0.0);
             both(l.zd(j), 1.5 * g.ki_d * id, 0.0);
         }
-        self.load_torque_entries(x, emit);
+        if l.load_torque {
+            self.load_torque_entries(x, emit);
+        }
     }
 
     /// The rows of the tau_a^2 quadratures: d(tau_k^2) = 2 tau_k dtau_k, with dtau_k from

@@ -154,8 +154,9 @@ pub struct JointMetrics {
     /// min and max q_a over the run, rad
     pub min_position: f64,
     pub max_position: f64,
-    /// RMS of the output torque tau_a over the run, N m (as (50) for T_m)
-    pub rms_load_torque: f64,
+    /// RMS of the output torque tau_a over the run, N m (as (50) for T_m); `None` when the
+    /// run did not integrate it ([`Layout::load_torque`])
+    pub rms_load_torque: Option<f64>,
 }
 
 /// Everything one simulation measured.
@@ -239,7 +240,7 @@ impl Metrics {
                 settling_band: peaks.settling_band[k],
                 min_position: peaks.min_position[k],
                 max_position: peaks.max_position[k],
-                rms_load_torque: rms(x[layout.load_torque_sq(k)]),
+                rms_load_torque: layout.load_torque.then(|| rms(x[layout.load_torque_sq(k)])),
             })
             .collect();
         Metrics {

@@ -150,6 +150,7 @@ impl<const N: usize> BlockStep<N> {
     fn layout(&self) -> Layout {
         Layout {
             n: if N == 0 { self.l.n } else { N },
+            ..self.l
         }
     }
 
@@ -328,7 +329,7 @@ mod tests {
     #[test]
     fn solves_like_a_dense_lu() {
         for (n, seed) in [(3, 1), (3, 2), (1, 3), (2, 4), (5, 5), (9, 6)] {
-            let l = Layout { n };
+            let l = Layout::new(n);
             let nc = l.core();
             let jac = random_jacobian(l, seed);
             for c in [1e2, 1e5] {
@@ -361,7 +362,7 @@ mod tests {
 
     #[test]
     fn a_poisoned_matrix_does_not_factor() {
-        let l = Layout { n: 3 };
+        let l = Layout::new(3);
         let mut jac = random_jacobian(l, 9);
         let nc = l.core();
         jac[l.iq(1) * nc + l.iq(1)] = f64::NAN;
