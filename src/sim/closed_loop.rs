@@ -345,10 +345,10 @@ fn flow_solve(
 /// reducer that becomes J_eq n_r a* + b_eq n_r qdot + T_in(tau_d, qdot) (eq. 2 with the
 /// reducer of [`crate::model::powertrain::PowerFlow`]), at the measured speed as the plant
 /// has it. At rest T_in = tau_d / n_r, the plant's holding torque, so a held arm has no
-/// offset. Per such joint `scale` gets dT_in/dtau / f (how much more the reducer passes on of
-/// a change in tau_d than (6) does) and `speed` dT_in/dqdot, for the Jacobian; `accel(k)` is
-/// joint k's a* = qdd* + K_1 e + K_2 edot
-/// ([`ClosedLoop::command_slopes`]); other joints are left as they are.
+/// offset. `accel(k)` is joint k's a* = qdd* + K_1 e + K_2 edot. Per such joint `scale` gets
+/// dT_in/dtau / f (how much more the reducer passes on of a change in tau_d than (6) does)
+/// and `speed` dT_in/dqdot, for the Jacobian ([`ClosedLoop::command_slopes`]); other joints
+/// are left as they are.
 fn flow_command(
     pt: &[Powertrain],
     accel: impl Fn(usize) -> f64,
