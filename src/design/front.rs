@@ -7,7 +7,9 @@ use crate::design::evaluate::{Evaluator, Outcome};
 use crate::design::file::{DesignFile, Provenance};
 use crate::moo::GenerationReport;
 use crate::sim::Mode;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 
 /// Metadata of a run, at the top of `front.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,19 +48,26 @@ pub fn parse_id(label: &str) -> Option<u64> {
 }
 
 /// One front member, re-simulated so that its file carries the full margins.
+#[derive(Debug, Clone)]
 pub struct Member {
     pub id: u64,
     pub design: Design,
     pub outcome: Outcome,
 }
 
-/// Re-evaluates the designs of a report's front (cheap next to a run; it also guards the
-/// files against any drift between what the engine stored and what the model says).
-pub fn members(ev: &Evaluator, report: &GenerationReport) -> Vec<Member> {
+/// Front members already re-simulated, by evaluation number: the run files are written at
+/// every checkpoint, and most of a front outlives many checkpoints.
+pub type MemberCache = HashMap<u64, Member>;
+
+/// Re-evaluates the designs of a report's front that `cache` does not hold yet, in parallel
+/// (cheap next to a run; it also guards the files against any drift between what the engine
+/// stored and what the model says). The cache keeps just the current front afterwards.
+pub fn members(ev: &Evaluator, report: &GenerationReport, cache: &mut MemberCache) -> Vec<Member> {
     let genes = Genes::new(ev.scenario, ev.catalog);
-    report
+    let fresh: Vec<Member> = report
         .front
-        .iter()
+        .par_iter()
+        .filter(|d| !cache.contains_key(&d.id))
         .filter_map(|d| {
             let design = genes.design(&d.x);
             ev.evaluate(&design, Mode::Fast, None)
@@ -69,7 +78,15 @@ pub fn members(ev: &Evaluator, report: &GenerationReport) -> Vec<Member> {
                     outcome,
                 })
         })
-        .collect()
+        .collect();
+    cache.extend(fresh.into_iter().map(|m| (m.id, m)));
+    let front: Vec<Member> = report
+        .front
+        .iter()
+        .filter_map(|d| cache.get(&d.id).cloned())
+        .collect();
+    cache.retain(|id, _| report.front.iter().any(|d| d.id == *id));
+    front
 }
 
 pub fn front_file(ev: &Evaluator, run: RunInfo, members: &[Member]) -> FrontFile {

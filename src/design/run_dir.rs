@@ -20,9 +20,10 @@
 use std::fs::{self, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use crate::design::evaluate::Evaluator;
-use crate::design::front::{front_csv, front_file, history_csv, members, RunInfo};
+use crate::design::front::{front_csv, front_file, history_csv, members, MemberCache, RunInfo};
 use crate::moo::{Checkpoint, GenerationReport};
 use crate::util::write_atomic;
 
@@ -75,6 +76,7 @@ pub enum RunDirError {
 pub struct RunDir {
     path: PathBuf,
     lock: PathBuf,
+    members: Mutex<MemberCache>,
 }
 
 impl RunDir {
@@ -89,6 +91,7 @@ impl RunDir {
         let dir = RunDir {
             path: path.to_path_buf(),
             lock,
+            members: Mutex::default(),
         };
         match intent {
             Intent::New if !dir.is_empty()? => Err(RunDirError::NotEmpty(dir.path.clone())),
@@ -139,7 +142,10 @@ impl RunDir {
         info: RunInfo,
         report: &GenerationReport,
     ) -> Result<(), RunDirError> {
-        let members = members(ev, report);
+        let members = {
+            let mut cache = self.members.lock().unwrap_or_else(|e| e.into_inner());
+            members(ev, report, &mut cache)
+        };
         let front = front_file(ev, info, &members);
         let toml = toml::to_string(&front).map_err(|e| other(&self.file(FRONT_TOML), e))?;
         self.write(FRONT_TOML, toml.as_bytes())?;
