@@ -108,7 +108,9 @@ fn compare(k: usize, fast: &Outcome, reference: &Outcome, failures: &mut Vec<Str
 /// at the step points only (before `servopt::sim::peak_search`). What is left is the
 /// integrator's own error at the peak, not sampling: it shrinks with rtol (at 3e-6 instead of
 /// the scenario's 3e-5, to 3e-4 on all but two of the 48, with the first version of the
-/// interpolant, whose Hermite currents overshot on those two).
+/// interpolant, whose Hermite currents overshot on those two). With the quadratures summed
+/// from the accepted points (`servopt::sim::quadrature`), which moves the steps a little:
+/// at most 2.4e-3 and 2.6e-3, medians 1e-6 to 3e-5 per quantity (the tests print them).
 const PEAK_TOLERANCE: f64 = 4e-3;
 
 /// The relative peak differences seen: the largest, with where it was, and all of them by
