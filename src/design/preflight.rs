@@ -17,13 +17,13 @@
 //!
 //! Problems in a file are reported at its key and line, as loading reports them.
 
-use crate::design::constraints::Constraint;
+use crate::design::constraints::{limit_margin_count, Constraint};
 use crate::design::decision::GAIN_FAMILIES;
 use crate::design::evaluate::{DesignError, Evaluator};
 use crate::design::problem::Overrides;
 use crate::model::motor_inertial;
 use crate::scenario::ranges::num;
-use crate::scenario::{Checked, Issue, ScenarioError, Segment, Task, Waypoint};
+use crate::scenario::{Checked, Issue, Scenario, ScenarioError, Segment, Task, Waypoint};
 use crate::sim::motion::CycleError;
 
 /// Memory budget where `/proc/meminfo` cannot be read (not Linux, or a sandbox).
@@ -69,7 +69,8 @@ pub struct Estimate {
     pub evaluations: u128,
     /// Bytes of the search: population, offspring, ranking, checkpoint text.
     pub search_bytes: u128,
-    /// Samples of one time series and their bytes (in memory and as CSV).
+    /// Samples of one time series, and the bytes of one per load case (in memory and as
+    /// CSV): `simulate --csv` writes, and the explorer's design view holds, one per case.
     pub trace_samples: u128,
     pub trace_bytes: u128,
     /// The memory the estimates were held against, and where it came from.
@@ -244,13 +245,16 @@ fn estimate(
     };
     let per_sample = (1 + TRACE_SIGNALS_PER_JOINT as u128 * n_a)
         * u128::from(BYTES_PER_VALUE + BYTES_PER_TEXT_NUMBER);
+    let cases = s.cases.len().max(1) as u128;
     Estimate {
         population,
         generations,
         evaluations: (population as u128).saturating_mul(generations as u128 + 1),
-        search_bytes: (population as u128).saturating_mul(bytes_per_individual(s.actuators.len())),
+        search_bytes: (population as u128).saturating_mul(bytes_per_individual(s)),
         trace_samples,
-        trace_bytes: trace_samples.saturating_mul(per_sample),
+        trace_bytes: trace_samples
+            .saturating_mul(per_sample)
+            .saturating_mul(cases),
         memory,
         memory_source,
     }
@@ -258,11 +262,19 @@ fn estimate(
 
 /// Memory of one member of the search. The engine holds the population and as many offspring
 /// (genome, decision vector, objectives, constraints, each a `Vec`), ranks both together, and
-/// writes the population as JSON text into each checkpoint.
-fn bytes_per_individual(n_a: usize) -> u128 {
-    let variables = (n_a * (1 + GAIN_FAMILIES.len())) as u64;
+/// writes the population as JSON text into each checkpoint. The decision vector holds a motor
+/// gene and the gains per joint and a reducer gene per joint that chooses one; the constraint
+/// vector the paper's margins per joint, the joint-limit margins and the completion.
+fn bytes_per_individual(s: &Scenario) -> u128 {
+    let n_a = s.actuators.len();
+    let reducer_genes = s
+        .actuators
+        .iter()
+        .filter(|a| !a.reducer_choices.is_empty())
+        .count();
+    let variables = (n_a * (1 + GAIN_FAMILIES.len()) + reducer_genes) as u64;
     let objectives = 3;
-    let constraints = (n_a * Constraint::ALL.len() + 1) as u64;
+    let constraints = (n_a * Constraint::ALL.len() + limit_margin_count(s) + 1) as u64;
     let values = 2 * variables + objectives + constraints;
     let member = 4 * BYTES_PER_VEC + BYTES_PER_VALUE * (values + 1);
     let ranking = BYTES_PER_VALUE * (objectives + 4);
@@ -292,7 +304,7 @@ fn size_problems(
         None => issues.push(checked.scenario_issue(key, message)),
     };
     if e.search_bytes > memory {
-        let per = bytes_per_individual(checked.loaded.scenario.actuators.len());
+        let per = bytes_per_individual(&checked.loaded.scenario);
         let message = format!(
             "expected a population that fits in memory, found {}, which needs about {}, more than the {budget}; at most {} fit",
             e.population,
@@ -382,11 +394,57 @@ mod tests {
         assert_eq!(mem_available("MemTotal: 1 kB\n"), None);
     }
 
+    fn ur10() -> Scenario {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ur10.toml");
+        crate::scenario::load(Some(&path), None).unwrap().scenario
+    }
+
     #[test]
     fn a_member_costs_kilobytes() {
         // 3 joints: 21 variables, 3 objectives, 3 x 10 + 1 constraints
-        let b = bytes_per_individual(3);
+        let paper = crate::scenario::load_default().unwrap().scenario;
+        let b = bytes_per_individual(&paper);
         assert!((1_000..20_000).contains(&b), "{b}");
+    }
+
+    /// Each joint-limit margin is one more constraint per member: the six-axis example's
+    /// URDF limits (position, speed, effort on six joints) cost exactly their values.
+    #[test]
+    fn the_estimate_counts_joint_limit_margins() {
+        let with = ur10();
+        let limits = limit_margin_count(&with) as u128;
+        assert!(limits >= 12, "the example's URDF sets limits: {limits}");
+        let mut without = with.clone();
+        for link in &mut without.robot.links {
+            link.joint.limits = None;
+        }
+        assert_eq!(limit_margin_count(&without), 0);
+        let per_value = u128::from(2 * BYTES_PER_VALUE + BYTES_PER_TEXT_NUMBER);
+        assert_eq!(
+            bytes_per_individual(&with) - bytes_per_individual(&without),
+            limits * per_value
+        );
+    }
+
+    /// A scenario with load cases records one time series per case.
+    #[test]
+    fn the_trace_estimate_grows_with_the_cases() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cases.toml");
+        let cases_text = "\n[[cases]]\nname = \"nominal\"\nweight = 2.0\n\n[[cases]]\n\
+                          name = \"heavy\"\nweight = 1.0\nfriction_scale = 1.5\n\n[[cases]]\n\
+                          name = \"sagging bus\"\nweight = 1.0\nbus_voltage_scale = 0.8\n";
+        let text = format!("{}{cases_text}", crate::scenario::DEFAULT_SCENARIO_TOML);
+        std::fs::write(&path, text).unwrap();
+        let checked = crate::scenario::load_checked(Some(&path), None).unwrap();
+        let cases = checked.loaded.scenario.cases.len() as u128;
+        assert_eq!(cases, 3);
+        let request = Request::default();
+        let e = estimate(&checked, &request, 8.0, 1 << 30, "test");
+        let mut one = checked.clone();
+        one.loaded.scenario.cases.truncate(1);
+        let single = estimate(&one, &request, 8.0, 1 << 30, "test");
+        assert_eq!(e.trace_bytes, single.trace_bytes * cases);
     }
 
     #[test]

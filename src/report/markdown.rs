@@ -177,14 +177,25 @@ fn cases_section(p: &Parts) -> String {
     s
 }
 
+/// One row per joint: the motor, and where the scenario chooses reducers, the reducer (the
+/// chosen catalog entry, or the fixed ratio).
 fn motor_table(p: &Parts) -> String {
-    let mut s = String::from(
-        "| joint | motor id | paper index | brand and model | mass (kg) |\n|---|---|---|---|---|\n",
-    );
-    for (k, &m) in p.detail.design.motors.iter().enumerate() {
+    let reducers = p
+        .scenario
+        .actuators
+        .iter()
+        .any(|a| !a.reducer_choices.is_empty());
+    let mut s = String::from("| joint | motor id | paper index | brand and model | mass (kg) |");
+    s += if reducers {
+        " reducer | ratio | reducer mass (kg) |\n|---|---|---|---|---|---|---|---|\n"
+    } else {
+        "\n|---|---|---|---|---|\n"
+    };
+    let design = &p.detail.design;
+    for (k, &m) in design.motors.iter().enumerate() {
         let motor = &p.catalog.motors[m];
         s += &format!(
-            "| {} | {} | {} | {} {} | {:.3} |\n",
+            "| {} | {} | {} | {} {} | {:.3} |",
             k + 1,
             motor.id,
             motor.index,
@@ -192,8 +203,29 @@ fn motor_table(p: &Parts) -> String {
             motor.model,
             motor.mass
         );
+        if reducers {
+            s += &reducer_cells(p, k);
+        }
+        s += "\n";
     }
     s + "\n"
+}
+
+/// The reducer of joint `k`: the chosen catalog entry's id, ratio and mass, or the fixed one's
+/// ratio.
+fn reducer_cells(p: &Parts, k: usize) -> String {
+    let chosen = p.detail.design.reducer(k).and_then(|i| {
+        let catalog = p.scenario.reducer_catalog.as_ref()?;
+        catalog.reducers.get(i)
+    });
+    match (chosen, p.scenario.actuators.get(k)) {
+        (Some(r), _) => format!(
+            " {} {} {} | {} | {:.2} |",
+            r.id, r.brand, r.model, r.ratio, r.mass
+        ),
+        (None, Some(a)) => format!(" fixed | {} | - |", a.reducer.ratio),
+        (None, None) => " - | - | - |".into(),
+    }
 }
 
 fn gain_table(f: &DesignFile) -> String {

@@ -160,11 +160,14 @@ pub fn example_design(loaded: &Loaded) -> Design {
 pub fn real_report(loaded: &Loaded, designs: &[Design], generation: usize) -> GenerationReport {
     let evaluator = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("evaluator");
     let problem = DesignProblem::new(evaluator, Mode::Fast);
+    // Motor and reducer genes index each joint's own list (the whole catalog in the paper's
+    // case, where this is the catalog position).
+    let genes = servopt::design::decision::Genes::new(&loaded.scenario, &loaded.catalog);
     let front: Vec<moo::Design> = designs
         .iter()
         .zip(1..)
         .map(|(d, id)| {
-            let x = d.to_vector();
+            let x = genes.vector(d).expect("each motor in its joint's list");
             let e = problem.evaluate(&x);
             let violation = e.constraints.iter().map(|c| (-c).max(0.0)).sum();
             moo::Design {

@@ -57,7 +57,10 @@ pub fn sheet(frame: &mut Frame, app: &App, entries: &[CompareEntry], scroll: usi
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let constraints = sheet_constraints(entries);
-    let rows = sheet_rows(app, entries, &constraints, joints.clone());
+    // Each design's column; motor ids shortened to their distinguishing tail when it is
+    // narrower than one.
+    let column = inner.width.saturating_sub(NAME_WIDTH) / entries.len().max(1) as u16;
+    let rows = sheet_rows(app, entries, &constraints, joints.clone(), column);
     debug_assert_eq!(
         rows.len(),
         sheet_len(joints.len(), constraints.len(), chooses_reducers(app))
@@ -120,6 +123,7 @@ fn sheet_rows(
     entries: &[CompareEntry],
     constraints: &[Limit],
     joints: std::ops::Range<usize>,
+    column: u16,
 ) -> Vec<Row<'static>> {
     let mut rows = vec![section(app, "objectives (optimizer)")];
     for (k, (name, unit)) in AXES.iter().enumerate() {
@@ -183,7 +187,13 @@ fn sheet_rows(
         let mut cells = vec![Cell::from(format!("J{}", k + 1))];
         cells.extend(entries.iter().map(|e| {
             let motor = e.design.motors.get(k).and_then(|&m| catalog.get(m));
-            Cell::from(motor.map_or_else(|| "?".into(), |m| m.id.clone()))
+            Cell::from(motor.map_or_else(
+                || "?".into(),
+                |m| match m.id.chars().count() < usize::from(column) {
+                    true => m.id.clone(),
+                    false => super::front::short_id(catalog, &m.id).to_string(),
+                },
+            ))
         }));
         rows.push(Row::new(cells));
     }

@@ -185,11 +185,21 @@ fn motor_table(
     let rows = motors.skip(shown.start).take(shown.len()).map(|(k, &m)| {
         let joint = Cell::from(format!("J{}", k + 1)).style(style(app, Role::Title));
         let mut cells = match catalog.get(m) {
-            Some(m) => vec![
+            Some(m) if two_lines => vec![
                 joint,
                 Cell::from(Text::from(vec![
                     Line::raw(m.id.clone()),
                     Line::styled(format!("{} {}", m.brand, m.model), style(app, Role::Dim)),
+                ])),
+                Cell::from(format!("{:.2} kg", m.mass)),
+            ],
+            // One line: the id's distinguishing tail first, so that a narrow column still
+            // tells the motors apart (six `kollmorgen-tbm2g-…` ids cut at the same place).
+            Some(m) => vec![
+                joint,
+                Cell::from(Line::from(vec![
+                    Span::raw(format!("{} ", super::front::short_id(catalog, &m.id))),
+                    Span::styled(format!("{} {}", m.brand, m.model), style(app, Role::Dim)),
                 ])),
                 Cell::from(format!("{:.2} kg", m.mass)),
             ],
@@ -272,8 +282,20 @@ fn verdict(app: &App, o: &Outcome) -> [Line<'static>; 3] {
     [
         Line::styled(text, style(app, role)),
         Line::raw(run_end(&o.end)),
-        Line::raw(format!("worst margin {}", signed(worst_margin(o)))),
+        Line::raw(format!(
+            "worst margin {}{}",
+            signed(worst_margin(o)),
+            governing(o)
+        )),
     ]
+}
+
+/// " in <case>": the load case of the smallest margin, with several cases; else nothing.
+fn governing(o: &Outcome) -> String {
+    match o.cases.get(o.governing) {
+        Some(c) if o.cases.len() > 1 => format!(" in {}", c.name),
+        _ => String::new(),
+    }
 }
 
 /// The smallest constraint margin, or the completion penalty when the run did not complete.

@@ -9,6 +9,7 @@ use ratatui::Frame;
 use super::plot::y_axis;
 use super::{num, pane, signed, status, style, tick};
 use crate::design::front::id_label;
+use crate::scenario::Motor;
 use crate::tui::app::App;
 use crate::tui::front::{Column, Front, Scale};
 use crate::tui::layout::{self, PlotLayout, PROJECTIONS};
@@ -23,6 +24,9 @@ pub const AXES: [(&str, &str); 3] = [
 
 /// Width of the id column: `e` and six digits (a million evaluations) fit.
 const ID_WIDTH: u16 = 7;
+/// The wide table's width besides its motors column: borders, highlight symbol, id, mark,
+/// the four numbers and the spaces between the seven columns.
+const WIDE_FIXED_WIDTH: u16 = 2 + 1 + ID_WIDTH + 2 + (9 + 9 + 6 + 7) + 6;
 
 /// How S1, S2 and the knee are marked on the plots and in the table.
 pub const PICK_MARKS: [&str; 3] = ["1", "2", "K"];
@@ -210,10 +214,17 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
     let visible = usize::from(layout::table_body(rect).height);
     let selected = app.selected_row();
     let offset = layout::table_offset(selected.unwrap_or(0), visible, front.order.len());
+    // Full motor ids where they fit the wide table (the paper's three do), else short ones.
+    let room = usize::from(rect.width.saturating_sub(WIDE_FIXED_WIDTH));
+    let full_ids = wide
+        && front.order[offset..]
+            .iter()
+            .take(visible)
+            .all(|&i| motor_ids(app, &front.entries[i].x).chars().count() <= room);
     let rows: Vec<Row> = front.order[offset..]
         .iter()
         .take(visible)
-        .map(|&i| table_row(app, front, i, wide))
+        .map(|&i| table_row(app, front, i, wide, full_ids))
         .collect();
     let mut state = TableState::default().with_selected(selected.map(|s| s - offset));
     let id_width = front.order[offset..]
@@ -274,7 +285,7 @@ fn header(front: &Front, wide: bool) -> Row<'static> {
     ])
 }
 
-fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
+fn table_row(app: &App, front: &Front, i: usize, wide: bool, full_ids: bool) -> Row<'static> {
     let e = &front.entries[i];
     let p = front.picks;
     let mut mark = [p.s1, p.s2, p.knee]
@@ -303,7 +314,7 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool) -> Row<'static> {
         }),
         Cell::from(last),
     ];
-    cells.push(Cell::from(if wide {
+    cells.push(Cell::from(if full_ids {
         motor_ids(app, &e.x)
     } else {
         short_motor_ids(app, &e.x)
@@ -328,20 +339,7 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
         .enumerate()
         .filter_map(|(k, &m)| motors.get(m).map(|m| (k, m.id.as_str())))
         .map(|(k, id)| {
-            let cuts = id.match_indices('-').map(|(i, _)| i + 1).rev();
-            let short = cuts
-                .map(|i| &id[i..])
-                .find(|tail| {
-                    motors
-                        .iter()
-                        .filter(|m| {
-                            m.id.ends_with(tail)
-                                && m.id.as_bytes().get(m.id.len() - tail.len() - 1) == Some(&b'-')
-                        })
-                        .count()
-                        == 1
-                })
-                .unwrap_or(id);
+            let short = short_id(motors, id);
             // a chosen reducer shows as its ratio: `4150/121`
             let chosen = design
                 .reducer(k)
@@ -356,6 +354,24 @@ fn short_motor_ids(app: &App, x: &[f64]) -> String {
 }
 
 /// Each motor's catalog id, and a chosen reducer's id after it: `abb-bsm100n-4150+rv-42n`.
+/// The shortest tail of catalog id `id` (`-` separated) that no other motor of `motors`
+/// shares; the whole id when every tail is shared.
+pub fn short_id<'a>(motors: &[Motor], id: &'a str) -> &'a str {
+    let cuts = id.match_indices('-').map(|(i, _)| i + 1).rev();
+    cuts.map(|i| &id[i..])
+        .find(|tail| {
+            motors
+                .iter()
+                .filter(|m| {
+                    m.id.ends_with(tail)
+                        && m.id.as_bytes().get(m.id.len() - tail.len() - 1) == Some(&b'-')
+                })
+                .count()
+                == 1
+        })
+        .unwrap_or(id)
+}
+
 fn motor_ids(app: &App, x: &[f64]) -> String {
     let motors = &app.loaded.catalog.motors;
     let design = app.genes.design(x);
