@@ -48,9 +48,17 @@ fn run_and_report(scenario: &str, dir: &Path, extra: &[&str]) -> String {
 fn assert_valid_svg(path: &Path) {
     let text = std::fs::read_to_string(path).expect("reading an SVG");
     let t = text.trim();
-    assert!(t.starts_with("<svg") || t.starts_with("<?xml"), "{}", path.display());
+    assert!(
+        t.starts_with("<svg") || t.starts_with("<?xml"),
+        "{}",
+        path.display()
+    );
     assert!(t.ends_with("</svg>"), "{} is truncated", path.display());
-    assert!(t.contains("<polyline") || t.contains("<path"), "{} draws nothing", path.display());
+    assert!(
+        t.contains("<polyline") || t.contains("<path"),
+        "{} draws nothing",
+        path.display()
+    );
 }
 
 #[test]
@@ -63,12 +71,18 @@ fn six_axis_report_has_a_figure_per_joint_and_every_motor() {
     );
     for k in 1..=6 {
         let file = format!("voltage-abc-{k}.svg");
-        assert!(md.contains(&format!("]({file})")), "figure {file} linked:\n{md}");
+        assert!(
+            md.contains(&format!("]({file})")),
+            "figure {file} linked:\n{md}"
+        );
         assert_valid_svg(&dir.path().join("report").join(&file));
     }
     assert!(!dir.path().join("report/voltage-abc-7.svg").exists());
     for k in 1..=6 {
-        assert!(md.contains(&format!("\n| {k} | kollmorgen-")), "motor of J{k}:\n{md}");
+        assert!(
+            md.contains(&format!("\n| {k} | kollmorgen-")),
+            "motor of J{k}:\n{md}"
+        );
     }
     // The joint signals carry a series per joint.
     let torques = std::fs::read_to_string(dir.path().join("report/motor-torques.svg")).unwrap();
@@ -79,7 +93,10 @@ fn six_axis_report_has_a_figure_per_joint_and_every_motor() {
 fn reducer_choice_report_lists_each_joints_reducer() {
     let dir = tempfile::tempdir().unwrap();
     let md = run_and_report("scenarios/nachi-reducers.toml", dir.path(), &[]);
-    assert!(md.contains("| reducer | ratio | reducer mass (kg) |"), "{md}");
+    assert!(
+        md.contains("| reducer | ratio | reducer mass (kg) |"),
+        "{md}"
+    );
     let rows: Vec<&str> = md
         .lines()
         .filter(|l| l.starts_with("| 1 |") || l.starts_with("| 2 |") || l.starts_with("| 3 |"))

@@ -221,13 +221,17 @@ fn motor_table(
     Table::new(rows, widths)
 }
 
-/// The reducer of joint `k`: the chosen one's id, then ratio and mass; a fixed one's ratio.
+/// The reducer of joint `k`: the chosen one's model (its id less the brand, which fits a
+/// narrow column), then ratio and mass; a fixed one's ratio.
 fn reducer_cell(app: &App, design: &Design, k: usize) -> Cell<'static> {
     let ratio = ratio_of(app, design, k);
     match chosen_reducer(app, design, k) {
         Some(r) => Cell::from(Text::from(vec![
-            Line::raw(format!("{} n {}", r.id, tick(ratio))),
-            Line::styled(format!("{:.1} kg", r.mass), style(app, Role::Dim)),
+            Line::raw(r.model.clone()),
+            Line::styled(
+                format!("n {} · {:.1} kg", tick(ratio), r.mass),
+                style(app, Role::Dim),
+            ),
         ])),
         None => Cell::from(format!("fixed n {}", tick(ratio))),
     }

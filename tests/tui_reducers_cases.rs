@@ -1,0 +1,138 @@
+//! The explorer on a scenario that chooses reducers (scenarios/nachi-reducers.toml) and on
+//! the paper's case with load cases: the reducer of each joint in the tables, the
+//! torque-speed plane at the reducer's output (`o`), and every case's trajectory on it.
+
+mod tui_common;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use ratatui::crossterm::event::KeyCode;
+use servopt::design::Design;
+use servopt::scenario::Loaded;
+use servopt::tui::app::View;
+use servopt::tui::{worker, App, Effect, Event};
+use tui_common::*;
+
+fn load(path: &Path) -> Arc<Loaded> {
+    Arc::new(servopt::scenario::load(Some(path), None).expect("the scenario loads"))
+}
+
+/// The example design (read against the paper's case, whose catalog this scenario shares)
+/// with each joint's reducer the `pick`-th of its choices.
+fn with_reducers(loaded: &Loaded, pick: usize) -> Design {
+    let mut design = example_design(&tui_common::loaded());
+    design.reducers = loaded
+        .scenario
+        .actuators
+        .iter()
+        .map(|a| {
+            a.reducer_choices
+                .get(pick.min(a.reducer_choices.len() - 1))
+                .copied()
+        })
+        .collect();
+    design
+}
+
+/// The design view of the front's first design, re-simulated for real.
+fn design_app(loaded: Arc<Loaded>, designs: &[Design], width: u16, height: u16) -> App {
+    let report = real_report(&loaded, designs, 5);
+    let mut app = app_with(loaded.clone(), width, height, true);
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(report),
+    });
+    let effects = app.handle(press(KeyCode::Enter));
+    assert_eq!(app.view, View::Design);
+    for effect in effects {
+        if let Effect::Simulate { request, design } = effect {
+            let result = worker::simulate(&loaded, &design).map(Box::new);
+            app.handle(Event::Simulated { request, result });
+        }
+    }
+    app
+}
+
+fn reducers() -> Arc<Loaded> {
+    load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/nachi-reducers.toml"))
+}
+
+#[test]
+fn reducers_in_the_tables_and_at_the_output() {
+    let loaded = reducers();
+    let designs = [with_reducers(&loaded, 0), with_reducers(&loaded, 3)];
+    let mut app = design_app(loaded.clone(), &designs, 120, 40);
+    let design = render(&app);
+    let first = &loaded.scenario.reducer_catalog.as_ref().unwrap().reducers
+        [designs[0].reducers[0].unwrap()];
+    assert!(
+        design.contains(&first.model),
+        "J1's reducer named:\n{design}"
+    );
+    app.handle(ch('v'));
+    let motor_side = render(&app);
+    assert!(motor_side.contains("o: reducer output"), "{motor_side}");
+    app.handle(ch('o'));
+    let output = render(&app);
+    assert!(
+        output.contains("T_peak (64)") && output.contains("τ_rms"),
+        "{output}"
+    );
+    app.handle(press(KeyCode::Esc));
+    let front = render(&app);
+    // Six long ids do not fit the wide table: each motor's tail with its reducer's ratio.
+    assert!(
+        front.contains(&format!("4150/{:.0}", first.ratio)),
+        "{front}"
+    );
+    insta::assert_snapshot!("reducers_design_120x40", design);
+    insta::assert_snapshot!("reducers_torque_speed_output_120x40", output);
+    insta::assert_snapshot!("reducers_front_120x40", front);
+}
+
+#[test]
+fn reducers_at_80x24() {
+    let loaded = reducers();
+    let designs = [with_reducers(&loaded, 1)];
+    let mut app = design_app(loaded, &designs, 80, 24);
+    let summary = render(&app);
+    app.handle(ch('o'));
+    let output = render(&app);
+    assert!(output.contains("reducer output"), "{output}");
+    insta::assert_snapshot!("reducers_design_80x24_summary", summary);
+    insta::assert_snapshot!("reducers_torque_speed_output_80x24", output);
+}
+
+const CASES: &str = r#"
+[[cases]]
+name = "nominal"
+weight = 3.0
+
+[[cases]]
+name = "sagging bus"
+weight = 1.0
+bus_voltage_scale = 0.5
+"#;
+
+#[test]
+fn every_case_on_the_torque_speed_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cases.toml");
+    let text = format!("{}{CASES}", servopt::scenario::DEFAULT_SCENARIO_TOML);
+    std::fs::write(&path, text).unwrap();
+    let loaded = load(&path);
+    let design = example_design(&loaded);
+    let mut app = design_app(loaded, &[design], 120, 40);
+    let view = render(&app);
+    assert!(view.contains("worst margin"), "{view}");
+    app.handle(ch('v'));
+    let plane = render(&app);
+    assert!(plane.contains("of each case"), "{plane}");
+    assert!(
+        plane.contains("1 nominal:") && plane.contains("2 sagging bus:"),
+        "{plane}"
+    );
+    insta::assert_snapshot!("cases_design_120x40", view);
+    insta::assert_snapshot!("cases_torque_speed_120x40", plane);
+}
