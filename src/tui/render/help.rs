@@ -85,6 +85,20 @@ pub fn draw(frame: &mut Frame, app: &App, area: Rect) {
             }
         })
         .collect();
+    // Only a scenario with catalog reducers has a reducer output to show.
+    if super::design::chooses_reducers(app) {
+        let after_v = KEYS
+            .iter()
+            .position(|(k, _)| *k == "v")
+            .map_or(lines.len(), |i| i + 1);
+        lines.insert(
+            after_v,
+            Line::from(vec![
+                Span::styled(format!("  {:<15}", "o"), key_style),
+                Span::raw("torque-speed plane at the motor / at the reducer output"),
+            ]),
+        );
+    }
     lines.push(Line::raw(""));
     lines.push(Line::styled(
         format!(
