@@ -1,5 +1,5 @@
 //! The six-axis duty-cycle example through the commands: `check`, `simulate --strict` of its
-//! design file (per-case JSON; the design is not feasible yet, see the test) and a short
+//! design file (per-case JSON, feasible in both cases) and a short
 //! `optimize` whose front names the worst case of each design.
 
 use std::process::Command;
@@ -20,18 +20,17 @@ fn check_passes_and_resolves_every_move() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// The shipped design is the least-infeasible one a short search found (no feasible design
-/// yet): both cases run to the end, the file matches the scenario (`--strict`), and what it
-/// misses is settling alone, every rating and limit held in both cases.
+/// The shipped design is feasible in both cases: the file matches the scenario (`--strict`),
+/// both cases run to the end, and every margin of both is held.
 #[test]
-fn the_shipped_design_runs_both_cases_and_misses_only_settling() {
+fn the_shipped_design_is_feasible_in_both_cases() {
     let o = servopt(&[
         "simulate", SCENARIO, "--design", DESIGN, "--strict", "--json",
     ]);
-    // 3: simulated, infeasible (a hash mismatch under --strict would be an error, 1)
+    // 0: simulated, feasible (3 would be infeasible, 1 a hash mismatch under --strict)
     assert_eq!(
         o.status.code(),
-        Some(3),
+        Some(0),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
@@ -44,12 +43,8 @@ fn the_shipped_design_runs_both_cases_and_misses_only_settling() {
         let margins = c["margins"].as_array().expect("margins");
         assert!(margins.len() >= 6 * 10, "{}", margins.len());
         for m in margins {
-            let broken = m["margin"].as_f64().expect("a margin") < 0.0;
-            assert!(
-                !broken || m["constraint"] == "settling",
-                "{}: {m}",
-                c["name"]
-            );
+            let margin = m["margin"].as_f64().expect("a margin");
+            assert!(margin >= 0.0, "{}: {m}", c["name"]);
         }
     }
     // carrying the rated payload draws more energy than the nominal part
