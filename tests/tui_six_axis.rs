@@ -146,7 +146,8 @@ fn six_axis_design_view_80x24_panes() {
 
 fn compare_app(width: u16, height: u16) -> App {
     let (loaded, mut app) = front_app(width, height);
-    keys(&mut app, "bjbjb");
+    // from the top row (the selection starts at the knee), pin all three
+    keys(&mut app, "kkbjbjb");
     let effects = app.handle(ch('c'));
     assert_eq!(app.view, View::Compare);
     assert_eq!(app.compare.as_ref().map(|c| c.entries.len()), Some(3));

@@ -7,7 +7,7 @@ use super::front::Filter;
 pub const FIELDS: [&str; 4] = [
     "f1 energy ≤ [W²s]",
     "f2 tracking ≤ [rad²s]",
-    "f3 weight ≤ [kg]",
+    "f3 drive train ≤ [kg]",
     "worst margin ≥",
 ];
 

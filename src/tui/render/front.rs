@@ -19,7 +19,7 @@ use crate::tui::theme::Role;
 pub const AXES: [(&str, &str); 3] = [
     ("f1 energy", "W²s"),
     ("f2 tracking", "rad²s"),
-    ("f3 weight", "kg"),
+    ("f3 drive train", "kg"),
 ];
 
 /// Width of the id column: `e` and six digits (a million evaluations) fit.
