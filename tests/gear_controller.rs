@@ -7,9 +7,12 @@ use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::{PowerFlow, Powertrain};
 use servopt::scenario::{InitialState, Reference};
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
-use servopt::sim::integrate::{OdeSystem, StiffSystem};
+use servopt::sim::integrate::OdeSystem;
 use servopt::sim::motion::Motion;
 use servopt::sim::{run, Mode, RunEnd, RunSettings};
+
+mod sim_common;
+use sim_common::{assert_jacobian_matches_differences, Lumped};
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (smoothness
 /// and the Lagrangian form are what matter); `load` scales it, for a mismatched plant.
@@ -41,19 +44,6 @@ impl Mechanics for Swinging {
             }
             h_a[k] = self.load * (c + g[k]);
         }
-    }
-}
-
-/// A constant inertia under a constant gravity torque.
-struct Lumped {
-    m: Vec<f64>,
-    g: Vec<f64>,
-}
-
-impl Mechanics for Lumped {
-    fn mass_and_bias(&mut self, _qa: &[f64], _dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
-        m_a.copy_from_slice(&self.m);
-        h_a.copy_from_slice(&self.g);
     }
 }
 
@@ -151,33 +141,7 @@ fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
             }
         })
         .collect();
-    let t = 0.7;
-    let mut jac = vec![0.0; dim * core];
-    cl.jacobian(t, &x, &mut jac);
-    let pattern = cl.jacobian_pattern();
-    let (mut fp, mut fm) = (vec![0.0; dim], vec![0.0; dim]);
-    for c in 0..core {
-        let h = 1e-6 * (1.0 + x[c].abs());
-        let (mut xp, mut xm) = (x.clone(), x.clone());
-        xp[c] += h;
-        xm[c] -= h;
-        assert!(cl.rhs(t, &xp, &mut fp) && cl.rhs(t, &xm, &mut fm));
-        for r in 0..dim {
-            let fd = (fp[r] - fm[r]) / (2.0 * h);
-            let j = jac[r * core + c];
-            // the mechanism terms are forward differences with sqrt(eps) steps; the
-            // rounding of these central ones is eps |f| / h
-            let rounding = 1e-14 * fp[r].abs().max(fm[r].abs()) / h;
-            let tol = 2e-5 * fd.abs().max(j.abs()) + rounding + 1e-9;
-            assert!(
-                (fd - j).abs() <= tol,
-                "d f[{r}] / d x[{c}]: Jacobian {j:.9e}, differences {fd:.9e}"
-            );
-            if fd.abs() > tol {
-                assert!(pattern.contains(&(r, c)), "({r}, {c}) missing");
-            }
-        }
-    }
+    assert_jacobian_matches_differences(&mut cl, 0.7, &x);
 }
 
 /// Bands from well inside the switch (the output powers here are some 1-30 W) to outside it.

@@ -4,24 +4,14 @@ use servopt::model::control::JointGains;
 use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::scenario::{InitialState, Reference};
-use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
+use servopt::sim::closed_loop::{ClosedLoop, Drive, Scale};
 use servopt::sim::integrate::OdeSystem;
 use servopt::sim::metrics::Metrics;
 use servopt::sim::motion::Motion;
 use servopt::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
-/// A mechanism with constant inertia and constant gravity torque.
-struct Lumped {
-    m: Vec<f64>,
-    g: Vec<f64>,
-}
-
-impl Mechanics for Lumped {
-    fn mass_and_bias(&mut self, _qa: &[f64], _dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
-        m_a.copy_from_slice(&self.m);
-        h_a.copy_from_slice(&self.g);
-    }
-}
+mod sim_common;
+use sim_common::Lumped;
 
 fn motor() -> Pmsm {
     Pmsm {

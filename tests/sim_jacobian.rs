@@ -6,9 +6,12 @@ use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::scenario::Reference;
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
-use servopt::sim::integrate::{OdeSystem, StiffSystem};
+use servopt::sim::integrate::OdeSystem;
 use servopt::sim::motion::Motion;
 use servopt::sim::step_matrix;
+
+mod sim_common;
+use sim_common::assert_jacobian_matches_differences;
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (not a
 /// physical arm: only smoothness and the Lagrangian form matter here); `load` scales it, for a
@@ -130,41 +133,12 @@ fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
         })
         .map(|v| v * 10.0)
         .collect();
-    let t = 0.7;
-    let mut jac = vec![0.0; dim * core];
-    cl.jacobian(t, &x, &mut jac);
-    let pattern = cl.jacobian_pattern();
+    let pattern = assert_jacobian_matches_differences(&mut cl, 0.7, &x);
     // the step matrix's block elimination reads the core rows of J at these entries only
     for &(r, c) in pattern.iter().filter(|(r, _)| *r < core) {
         assert!(
             step_matrix::covers(cl.layout(), r, c),
             "({r}, {c}) is outside the step matrix's blocks"
         );
-    }
-    let (mut fp, mut fm) = (vec![0.0; dim], vec![0.0; dim]);
-    for c in 0..core {
-        let h = 1e-6 * (1.0 + x[c].abs());
-        let (mut xp, mut xm) = (x.clone(), x.clone());
-        xp[c] += h;
-        xm[c] -= h;
-        assert!(cl.rhs(t, &xp, &mut fp) && cl.rhs(t, &xm, &mut fm));
-        for r in 0..dim {
-            let fd = (fp[r] - fm[r]) / (2.0 * h);
-            let j = jac[r * core + c];
-            // the Jacobian's mechanism terms are forward differences with sqrt(eps) steps;
-            // the rounding of these central ones is eps |f| / h
-            let rounding = 1e-14 * fp[r].abs().max(fm[r].abs()) / h;
-            let tol = 2e-5 * fd.abs().max(j.abs()) + rounding + 1e-9;
-            assert!(
-                (fd - j).abs() <= tol,
-                "d f[{r}] / d x[{c}]: Jacobian {j:.9e}, differences {fd:.9e}"
-            );
-            if fd.abs() > tol {
-                assert!(
-                    pattern.contains(&(r, c)),
-                    "({r}, {c}) missing from the pattern"
-                );
-            }
-        }
     }
 }
