@@ -2,17 +2,11 @@
 //! design file (per-case JSON, feasible in both cases) and a short
 //! `optimize` whose front names the worst case of each design.
 
-use std::process::Command;
+mod cli_common;
+use cli_common::{servopt, short_search_front};
 
 const SCENARIO: &str = "scenarios/ur10-pick-place.toml";
 const DESIGN: &str = "scenarios/ur10-pick-place.design.toml";
-
-fn servopt(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_servopt"))
-        .args(args)
-        .output()
-        .expect("runs the binary")
-}
 
 #[test]
 fn check_passes_and_resolves_every_move() {
@@ -54,22 +48,7 @@ fn the_shipped_design_is_feasible_in_both_cases() {
 
 #[test]
 fn optimize_runs_two_generations_and_names_worst_cases() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let out = dir.path().join("run");
-    let o = servopt(&[
-        "optimize",
-        SCENARIO,
-        "--population",
-        "8",
-        "--generations",
-        "2",
-        "--seed",
-        "5",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let front = std::fs::read_to_string(out.join("front.csv")).expect("front.csv");
+    let front = short_search_front(SCENARIO);
     let header = front.lines().next().expect("a header");
     assert!(
         header.ends_with(",worst_margin,feasible,worst_case"),

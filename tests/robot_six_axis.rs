@@ -3,7 +3,8 @@
 //! decision vector sees them.
 
 use std::path::Path;
-use std::process::Command;
+mod cli_common;
+use cli_common::{servopt, short_search_front};
 
 use servopt::design::decision::Genes;
 use servopt::design::problem::DesignProblem;
@@ -13,13 +14,6 @@ use servopt::sim::Mode;
 
 const SCENARIO: &str = "scenarios/ur10.toml";
 const DESIGN: &str = "scenarios/ur10.design.toml";
-
-fn servopt(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_servopt"))
-        .args(args)
-        .output()
-        .expect("runs the binary")
-}
 
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
@@ -87,22 +81,7 @@ fn simulate_runs_the_shipped_design_with_json_and_csv() {
 
 #[test]
 fn optimize_runs_a_few_generations() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let out = dir.path().join("run");
-    let o = servopt(&[
-        "optimize",
-        SCENARIO,
-        "--population",
-        "8",
-        "--generations",
-        "2",
-        "--seed",
-        "5",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let front = std::fs::read_to_string(out.join("front.csv")).expect("front.csv");
+    let front = short_search_front(SCENARIO);
     assert!(front.starts_with("id,motor_1,motor_2,motor_3,motor_4,motor_5,motor_6,"));
     // every wrist motor of the front is one of the wrists' four
     let wrist = [
