@@ -5,16 +5,8 @@ use std::process::Command;
 
 const PAPER: &str = include_str!("../scenarios/nachi-major-axes.toml");
 
-const CASES: &str = r#"
-[[cases]]
-name = "nominal"
-weight = 3.0
-
-[[cases]]
-name = "sagging bus"
-weight = 1.0
-bus_voltage_scale = 0.5
-"#;
+/// Two load cases to append to a scenario (a nominal one, a sagging bus).
+const CASES: &str = include_str!("fixtures/two-cases.toml");
 
 fn servopt(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_servopt"))

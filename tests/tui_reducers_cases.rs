@@ -104,16 +104,8 @@ fn reducers_at_80x24() {
     insta::assert_snapshot!("reducers_torque_speed_output_80x24", output);
 }
 
-const CASES: &str = r#"
-[[cases]]
-name = "nominal"
-weight = 3.0
-
-[[cases]]
-name = "sagging bus"
-weight = 1.0
-bus_voltage_scale = 0.5
-"#;
+/// Two load cases to append to a scenario (a nominal one, a sagging bus).
+const CASES: &str = include_str!("fixtures/two-cases.toml");
 
 #[test]
 fn every_case_on_the_torque_speed_plane() {
