@@ -143,7 +143,9 @@ pub const BUS_VOLTAGE: Plausible = range(1.0, 1e4, (12.0, 1e3), "V", "a bus volt
 pub const MOTOR_CURRENT: Plausible = range(1e-3, 1e4, (0.1, 1e3), "A", "a servomotor current");
 /// Rotor inertias of servomotors span 10^-6 (100 W) to 10^-1 kg m^2 (large 100 kW machines).
 pub const ROTOR_INERTIA: Plausible = range(1e-9, 10.0, (1e-7, 1.0), "kg m^2", "a rotor inertia");
-pub const MOTOR_SIZE: Plausible = range(1e-3, 5.0, (0.02, 2.0), "m", "a servomotor dimension");
+/// Frameless kits are thinner than housed motors (stacks of 18-19 mm in the shipped cobot
+/// catalog), so the usual range starts at 1 cm.
+pub const MOTOR_SIZE: Plausible = range(1e-3, 5.0, (0.01, 2.0), "m", "a servomotor dimension");
 pub const SHAFT_DIAMETER: Plausible = range(1e-4, 1.0, (3e-3, 0.2), "m", "a shaft diameter");
 pub const MOTOR_MASS: Plausible = range(1e-3, 1e4, (0.1, 1e3), "kg", "a servomotor's mass");
 /// Phase inductances of servomotors: 0.05-500 mH; below 1 uH the current loop's time constant
