@@ -3,16 +3,15 @@
 //! map's derivatives (checked against central differences of the right-hand side).
 
 use servopt::model::control::JointGains;
-use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::{PowerFlow, Powertrain};
 use servopt::scenario::{InitialState, Reference};
-use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
+use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics};
 use servopt::sim::integrate::OdeSystem;
 use servopt::sim::motion::Motion;
 use servopt::sim::{run, Mode, RunEnd, RunSettings};
 
 mod sim_common;
-use sim_common::{assert_jacobian_matches_differences, Lumped};
+use sim_common::{assert_jacobian_matches_differences, salient_drive, scale, Lumped};
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (smoothness
 /// and the Lagrangian form are what matter); `load` scales it, for a mismatched plant.
@@ -65,39 +64,14 @@ fn flow_drive(k: usize, band: f64, controller_knows: bool) -> Drive {
         friction: 1e-3 * (1.0 + kf),
         power_flow: Some(flow),
     };
-    Drive {
-        // a salient motor, so the reluctance terms are exercised
-        motor: Pmsm {
-            resistance: 0.4 + 0.1 * kf,
-            lq: 4e-3,
-            ld: 2.5e-3 + 1e-4 * kf,
-            flux: 0.2 + 0.05 * kf,
-            pole_pairs: 4.0,
-        },
-        gains: JointGains {
-            kp_q: 5.0 + kf,
-            kp_d: 3.0 + kf,
-            ki_q: 400.0 + 50.0 * kf,
-            ki_d: 300.0,
-            k1: 2.0 + kf,
-            k2: 3.0 + 0.5 * kf,
-        },
-        plant: pt,
-        nominal: Powertrain {
+    salient_drive(
+        k,
+        pt,
+        Powertrain {
             power_flow: controller_knows.then_some(flow),
             ..pt
         },
-    }
-}
-
-fn scale() -> Scale {
-    Scale {
-        current: 20.0,
-        speed: 1.0,
-        voltage: 200.0,
-        torque: 20.0,
-        duration: 8.0,
-    }
+    )
 }
 
 /// The closed loop of three `flow_drive`s of band `band` W, or with eq. (6)'s reducers (same

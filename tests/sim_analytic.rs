@@ -4,14 +4,14 @@ use servopt::model::control::JointGains;
 use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::scenario::{InitialState, Reference};
-use servopt::sim::closed_loop::{ClosedLoop, Drive, Scale};
+use servopt::sim::closed_loop::{ClosedLoop, Drive};
 use servopt::sim::integrate::OdeSystem;
 use servopt::sim::metrics::Metrics;
 use servopt::sim::motion::Motion;
 use servopt::sim::{run, EarlyStop, Mode, RunEnd, RunSettings};
 
 mod sim_common;
-use sim_common::Lumped;
+use sim_common::{scale, Lumped};
 
 fn motor() -> Pmsm {
     Pmsm {
@@ -36,16 +36,6 @@ fn drive(gains: JointGains) -> Drive {
         gains,
         plant: pt,
         nominal: pt,
-    }
-}
-
-fn scale() -> Scale {
-    Scale {
-        current: 20.0,
-        speed: 1.0,
-        voltage: 200.0,
-        torque: 20.0,
-        duration: 8.0,
     }
 }
 

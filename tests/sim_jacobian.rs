@@ -1,17 +1,15 @@
 //! The stiff integrator's Jacobian against central differences of the right-hand side, in
 //! every row: states and quadratures, electrical and mechanical terms.
 
-use servopt::model::control::JointGains;
-use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::scenario::Reference;
-use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics, Scale};
+use servopt::sim::closed_loop::{ClosedLoop, Drive, Mechanics};
 use servopt::sim::integrate::OdeSystem;
 use servopt::sim::motion::Motion;
 use servopt::sim::step_matrix;
 
 mod sim_common;
-use sim_common::assert_jacobian_matches_differences;
+use sim_common::{assert_jacobian_matches_differences, salient_drive, scale};
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (not a
 /// physical arm: only smoothness and the Lagrangian form matter here); `load` scales it, for a
@@ -65,26 +63,7 @@ fn drive(k: usize) -> Drive {
         friction: 1e-3 * (1.0 + kf),
         power_flow: None,
     };
-    Drive {
-        // a salient motor, so the reluctance terms are exercised
-        motor: Pmsm {
-            resistance: 0.4 + 0.1 * kf,
-            lq: 4e-3,
-            ld: 2.5e-3 + 1e-4 * kf,
-            flux: 0.2 + 0.05 * kf,
-            pole_pairs: 4.0,
-        },
-        gains: JointGains {
-            kp_q: 5.0 + kf,
-            kp_d: 3.0 + kf,
-            ki_q: 400.0 + 50.0 * kf,
-            ki_d: 300.0,
-            k1: 2.0 + kf,
-            k2: 3.0 + 0.5 * kf,
-        },
-        plant: pt,
-        nominal: pt,
-    }
+    salient_drive(k, pt, pt)
 }
 
 fn closed_loop(nominal: Option<Swinging>) -> ClosedLoop<Swinging> {
@@ -94,13 +73,7 @@ fn closed_loop(nominal: Option<Swinging>) -> ClosedLoop<Swinging> {
         goal: vec![1.0, -0.5, 0.4],
         kind: Reference::Quintic { duration: 2.0 },
     };
-    let scale = Scale {
-        current: 20.0,
-        speed: 1.0,
-        voltage: 200.0,
-        torque: 20.0,
-        duration: 8.0,
-    };
+    let scale = scale();
     ClosedLoop::new(
         Swinging { load: 1.0 },
         nominal,

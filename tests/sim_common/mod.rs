@@ -3,7 +3,10 @@
 //! side.
 #![allow(dead_code)] // each test file uses its own part
 
-use servopt::sim::closed_loop::Mechanics;
+use servopt::model::control::JointGains;
+use servopt::model::pmsm::Pmsm;
+use servopt::model::powertrain::Powertrain;
+use servopt::sim::closed_loop::{Drive, Mechanics, Scale};
 use servopt::sim::integrate::StiffSystem;
 
 /// A mechanism with constant inertia and constant gravity torque.
@@ -16,6 +19,42 @@ impl Mechanics for Lumped {
     fn mass_and_bias(&mut self, _qa: &[f64], _dqa: &[f64], m_a: &mut [f64], h_a: &mut [f64]) {
         m_a.copy_from_slice(&self.m);
         h_a.copy_from_slice(&self.g);
+    }
+}
+
+/// Joint `k`'s drive for the Jacobian tests: a salient motor (so the reluctance terms are
+/// exercised) and gains that differ by joint, on the given plant and controller powertrains.
+pub fn salient_drive(k: usize, plant: Powertrain, nominal: Powertrain) -> Drive {
+    let kf = k as f64;
+    Drive {
+        motor: Pmsm {
+            resistance: 0.4 + 0.1 * kf,
+            lq: 4e-3,
+            ld: 2.5e-3 + 1e-4 * kf,
+            flux: 0.2 + 0.05 * kf,
+            pole_pairs: 4.0,
+        },
+        gains: JointGains {
+            kp_q: 5.0 + kf,
+            kp_d: 3.0 + kf,
+            ki_q: 400.0 + 50.0 * kf,
+            ki_d: 300.0,
+            k1: 2.0 + kf,
+            k2: 3.0 + 0.5 * kf,
+        },
+        plant,
+        nominal,
+    }
+}
+
+/// Error scales of a small test arm (20 A, 1 rad/s, 200 V, 20 N m over 8 s).
+pub fn scale() -> Scale {
+    Scale {
+        current: 20.0,
+        speed: 1.0,
+        voltage: 200.0,
+        torque: 20.0,
+        duration: 8.0,
     }
 }
 
