@@ -58,6 +58,7 @@ impl Problem for Parts {
         Evaluation {
             objectives: vec![-capacity * scale, cost * scale * scale],
             constraints: vec![capacity - 3.0],
+            label: 0,
         }
     }
 }

@@ -181,6 +181,7 @@ fn population_holds_no_duplicates_when_avoidable() {
         f: |x| Evaluation {
             objectives: vec![x[0], 9.0 - x[0] + x[1]],
             constraints: vec![1.0],
+            label: 0,
         },
     };
     let engine = run_steps(&grid, config(1, 1), 30);
@@ -197,6 +198,7 @@ fn without_feasible_designs_the_report_shows_the_least_infeasible() {
         f: |x| Evaluation {
             objectives: vec![-x[0]],
             constraints: vec![-1.0 - x[0]],
+            label: 0,
         },
     };
     let report = run_steps(&problem, config(5, 1), 20).report();
@@ -280,6 +282,7 @@ fn bad_settings_and_problems_are_errors() {
         f: |x| Evaluation {
             objectives: vec![x[0], x[0]],
             constraints: vec![],
+            label: 0,
         },
     };
     assert!(matches!(

@@ -15,7 +15,7 @@ pub struct Work {
 }
 
 /// A rank's answer to a [`Work`]: `[batch, start, busy, count, then per design m, c, f...,
-/// g...]`.
+/// g..., then each design's label]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Done {
     pub batch: u64,
@@ -74,6 +74,8 @@ pub fn encode_done(batch: u64, start: usize, busy_ns: u64, evaluations: &[Evalua
                 .map(|v| v.to_bits()),
         );
     }
+    // the labels last, so that the layout before them is the one of unlabelled results
+    words.extend(evaluations.iter().map(|e| u64::from(e.label)));
     words
 }
 
@@ -84,8 +86,8 @@ pub fn decode_done(words: &[u64]) -> Result<Done, Malformed> {
     };
     let mut rest: &[u64] = body;
     let count = size(*count).ok_or_else(bad)?;
-    // every evaluation takes at least its two length words
-    let mut evaluations = Vec::with_capacity(count.min(rest.len() / 2));
+    // every evaluation takes at least its two length words and its label
+    let mut evaluations = Vec::with_capacity(count.min(rest.len() / 3));
     for _ in 0..count {
         let [m, c, tail @ ..] = rest else {
             return Err(bad());
@@ -95,14 +97,14 @@ pub fn decode_done(words: &[u64]) -> Result<Done, Malformed> {
             .checked_add(c)
             .filter(|&n| n <= tail.len())
             .ok_or_else(bad)?;
-        evaluations.push(Evaluation {
-            objectives: floats(&tail[..m]),
-            constraints: floats(&tail[m..n]),
-        });
+        evaluations.push(Evaluation::new(floats(&tail[..m]), floats(&tail[m..n])));
         rest = &tail[n..];
     }
-    if !rest.is_empty() {
+    if rest.len() != count {
         return Err(bad());
+    }
+    for (e, &label) in evaluations.iter_mut().zip(rest) {
+        e.label = u32::try_from(label).map_err(|_| bad())?;
     }
     Ok(Done {
         batch: *batch,
@@ -142,16 +144,19 @@ mod tests {
             Evaluation {
                 objectives: vec![1.0, f64::NEG_INFINITY],
                 constraints: vec![],
+                label: 0,
             },
             Evaluation {
                 objectives: vec![2.0],
                 constraints: vec![-0.5, 0.25, f64::NAN],
+                label: 7,
             },
         ];
         let done = decode_done(&encode_done(3, 9, 1234, &evaluations)).unwrap();
         assert_eq!((done.batch, done.start, done.busy_ns), (3, 9, 1234));
         assert_eq!(done.evaluations[0], evaluations[0]);
         assert_eq!(done.evaluations[1].objectives, evaluations[1].objectives);
+        assert_eq!(done.evaluations[1].label, 7);
         assert!(done.evaluations[1].constraints[2].is_nan());
     }
 
@@ -163,11 +168,17 @@ mod tests {
         let e = Evaluation {
             objectives: vec![1.0],
             constraints: vec![2.0],
+            label: 3,
         };
         let mut words = encode_done(1, 0, 5, &[e]);
         words.push(0);
         assert!(decode_done(&words).is_err());
         assert!(decode_done(&words[..words.len() - 2]).is_err());
         assert!(decode_done(&[1, 0, 5, u64::MAX, u64::MAX, 0]).is_err());
+        // a label that is no u32, and a result without its label
+        let mut words = encode_done(1, 0, 5, &[Evaluation::new(vec![1.0], vec![])]);
+        *words.last_mut().unwrap() = u64::MAX;
+        assert!(decode_done(&words).is_err());
+        assert!(decode_done(&words[..words.len() - 1]).is_err());
     }
 }

@@ -170,6 +170,12 @@ fn governing_case(outcomes: &[Outcome]) -> usize {
 /// `[[cases]]`); `None` only for the outcome of one case itself, which lists no cases.
 /// What the front file's `worst_case` column and a design file's margins name.
 pub fn worst_case(o: &Outcome) -> Option<&str> {
+    worst_case_index(o).map(|c| o.cases[c].name.as_str())
+}
+
+/// [`worst_case`] as the case's position in file order (in `o.cases`, which holds the cases
+/// in that order, up to the one a search stopped at).
+pub fn worst_case_index(o: &Outcome) -> Option<usize> {
     let margin = o
         .margins
         .iter()
@@ -185,7 +191,7 @@ pub fn worst_case(o: &Outcome) -> Option<&str> {
         (Some((c, m)), Some((u, done))) => Some(if done < m { u } else { c }),
         (a, b) => a.or(b).map(|(c, _)| c),
     }?;
-    o.cases.get(case).map(|c| c.name.as_str())
+    (case < o.cases.len()).then_some(case)
 }
 
 /// Sets `resolved_duration` of every task of `s` (the `[task]`, each `[tasks.<name>]` and

@@ -1,6 +1,7 @@
 //! The paper's optimization problem (80) as a generic [`crate::moo::Problem`]: the engine sees
 //! numbers only, this adapter knows they are motors and gains.
 
+use crate::design::cases;
 use crate::design::constraints::{
     limit_margin_count, rated_margin_count, Constraint, MARGIN_FLOOR,
 };
@@ -156,14 +157,24 @@ impl Problem for DesignProblem<'_> {
             Ok(o) => Evaluation {
                 objectives: o.objectives.as_array().map(sortable).to_vec(),
                 constraints: constraint_vector(&o),
+                // the explorer's front table names this case ([`case_label`])
+                label: case_label(&o),
             },
             // A design the model refuses (e.g. a motor body it cannot mount) is as bad as it gets.
-            Err(_) => Evaluation {
-                objectives: vec![f64::MAX; 3],
-                constraints: vec![MARGIN_FLOOR; self.constraint_count()],
-            },
+            Err(_) => Evaluation::new(
+                vec![f64::MAX; 3],
+                vec![MARGIN_FLOOR; self.constraint_count()],
+            ),
         }
     }
+}
+
+/// The label of an outcome's evaluation: the position of its worst load case
+/// ([`cases::worst_case_index`]) in the scenario's `[[cases]]`, 0 without cases. In the search
+/// the cases stop at the first infeasible one, so an infeasible design's label names the worst
+/// of the cases it ran.
+pub fn case_label(o: &Outcome) -> u32 {
+    cases::worst_case_index(o).map_or(0, |c| c as u32)
 }
 
 /// The engine sorts and crowds objectives: a run that did not finish (infinite f_1, f_2) gets a

@@ -54,6 +54,11 @@ pub struct Design {
     /// written before ids existed.
     #[serde(default)]
     pub id: u64,
+    /// The problem's [`Evaluation::label`], carried for its callers and never read here.
+    /// Checkpoints written before it existed lack it; a resumed run takes it from the
+    /// re-evaluation that checks the population.
+    #[serde(default, skip_serializing_if = "super::problem::is_zero")]
+    pub label: u32,
 }
 
 impl Design {
@@ -262,8 +267,11 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             });
         }
         engine.check_saved(&checkpoint.population)?;
-        engine.verify_saved(&checkpoint.population, checkpoint.generation)?;
+        let labels = engine.verify_saved(&checkpoint.population, checkpoint.generation)?;
         engine.population = checkpoint.population;
+        for (member, label) in engine.population.iter_mut().zip(labels) {
+            member.design.label = label;
+        }
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
         engine.history = checkpoint.history;
@@ -658,6 +666,7 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             constraints,
             violation,
             id,
+            label: e.label,
         })
     }
 
@@ -730,13 +739,19 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
     /// Re-evaluates a saved population and refuses the first member whose stored evaluation
     /// differs bit for bit from the problem's. Evaluation is a pure function of `x`, so an
     /// honest checkpoint always matches; a mismatch means an edit (or a problem changed
-    /// behind an unchanged identity).
-    fn verify_saved(&self, population: &[Individual], generation: usize) -> Result<(), MooError> {
+    /// behind an unchanged identity). Returns the fresh labels, which are not compared: a
+    /// checkpoint written before labels existed holds none.
+    fn verify_saved(
+        &self,
+        population: &[Individual],
+        generation: usize,
+    ) -> Result<Vec<u32>, MooError> {
         let xs: Vec<&[f64]> = population.iter().map(|m| m.design.x.as_slice()).collect();
         let never = AtomicBool::new(false);
         let fresh_all = self
             .evaluate_all(generation, &xs, &never)?
             .unwrap_or_default();
+        let mut labels = Vec::with_capacity(population.len());
         for (k, (member, e)) in population.iter().zip(fresh_all).enumerate() {
             let fresh = self.design(member.design.x.clone(), e, member.design.id)?;
             if let Some(what) = first_difference(&member.design, &fresh) {
@@ -747,8 +762,9 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
                     population.len()
                 )));
             }
+            labels.push(fresh.label);
         }
-        Ok(())
+        Ok(labels)
     }
 }
 

@@ -103,6 +103,28 @@ pub struct Evaluation {
     pub objectives: Vec<f64>,
     /// Margins: `c >= 0` is satisfied, `c < 0` violated by `-c`.
     pub constraints: Vec<f64>,
+    /// An opaque tag the problem may attach (say, which of its scenarios governs the
+    /// result): the engine stores it with the design, checkpoints and ships it, and never
+    /// reads it, so it cannot steer the search. 0 when the problem has nothing to say; left
+    /// out of the serialization then, so that files written before it existed read the same.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub label: u32,
+}
+
+/// Serde's test for leaving a [`Evaluation::label`] (or a design's) out.
+pub(crate) fn is_zero(v: &u32) -> bool {
+    *v == 0
+}
+
+impl Evaluation {
+    /// An evaluation without a label.
+    pub fn new(objectives: Vec<f64>, constraints: Vec<f64>) -> Self {
+        Self {
+            objectives,
+            constraints,
+            label: 0,
+        }
+    }
 }
 
 /// A multi-objective minimization problem.

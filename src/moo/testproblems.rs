@@ -230,10 +230,7 @@ impl Problem for Tnk {
         2
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
-        Evaluation {
-            objectives: x.to_vec(),
-            constraints: Self::margins(x[0], x[1]),
-        }
+        Evaluation::new(x.to_vec(), Self::margins(x[0], x[1]))
     }
 }
 
@@ -317,10 +314,7 @@ fn unit_box(n: usize) -> Vec<Variable> {
 }
 
 fn unconstrained(objectives: Vec<f64>) -> Evaluation {
-    Evaluation {
-        objectives,
-        constraints: Vec::new(),
-    }
+    Evaluation::new(objectives, Vec::new())
 }
 
 fn mean(v: &[f64]) -> f64 {

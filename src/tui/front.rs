@@ -23,6 +23,9 @@ pub struct Entry {
     pub worst_margin: f64,
     /// The constraint vector as `design::problem::constraint_vector` lays it out.
     pub constraints: Vec<f64>,
+    /// The design's worst load case, its position in the scenario's `[[cases]]`
+    /// (`design::problem::case_label`); 0 without cases.
+    pub label: u32,
 }
 
 /// A column the table can be sorted by.
@@ -291,6 +294,7 @@ fn entry(d: &crate::moo::Design) -> Entry {
         violation: d.violation,
         worst_margin: worst_margin(&d.constraints),
         constraints: d.constraints.clone(),
+        label: d.label,
     }
 }
 

@@ -107,6 +107,13 @@ struct PinRecord {
     objectives: [f64; 3],
     constraints: Vec<f64>,
     violation: f64,
+    /// The worst load case's position (`Entry::label`); absent in files written before it.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    label: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 /// `pins.toml` for `pins`.
@@ -122,6 +129,7 @@ pub fn to_toml(pins: &[Pin]) -> String {
                 objectives: p.objectives,
                 constraints: p.entry.constraints.clone(),
                 violation: p.entry.violation,
+                label: p.entry.label,
             })
             .collect(),
     };
@@ -164,6 +172,7 @@ pub fn from_toml(text: &str, what: &str, loaded: &Loaded) -> Result<Vec<Pin>, St
                 worst_margin: worst_margin(&r.constraints),
                 constraints: r.constraints,
                 x: r.x,
+                label: r.label,
             };
             Ok(Pin::new(&entry, r.generation, loaded))
         })

@@ -115,6 +115,7 @@ pub fn synthetic_report(generation: usize, n: usize, infeasible: bool) -> Genera
                 violation,
                 // Ids follow the design, not its position, as the engine's do.
                 id: 101 + 3 * i as u64,
+                label: 0,
             }
         })
         .collect();
@@ -176,6 +177,7 @@ pub fn real_report(loaded: &Loaded, designs: &[Design], generation: usize) -> Ge
                 constraints: e.constraints,
                 violation,
                 id,
+                label: e.label,
             }
         })
         .collect();

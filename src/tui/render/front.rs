@@ -28,6 +28,10 @@ const ID_WIDTH: u16 = 7;
 /// the four numbers and the spaces between the seven columns.
 const WIDE_FIXED_WIDTH: u16 = 2 + 1 + ID_WIDTH + 2 + (9 + 9 + 6 + 7) + 6;
 
+/// The worst-case column's header in the wide table, and its widest name there.
+const CASE_HEADER: &str = "case";
+const CASE_NAME_WIDTH: u16 = 12;
+
 /// How S1, S2 and the knee are marked on the plots and in the table.
 pub const PICK_MARKS: [&str; 3] = ["1", "2", "K"];
 /// How the selected design is marked on the plots.
@@ -214,8 +218,12 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
     let visible = usize::from(layout::table_body(rect).height);
     let selected = app.selected_row();
     let offset = layout::table_offset(selected.unwrap_or(0), visible, front.order.len());
+    let case = case_width(app, wide);
     // Full motor ids where they fit the wide table (the paper's three do), else short ones.
-    let room = usize::from(rect.width.saturating_sub(WIDE_FIXED_WIDTH));
+    let room = usize::from(
+        rect.width
+            .saturating_sub(WIDE_FIXED_WIDTH + case.map_or(0, |w| w + 1)),
+    );
     let full_ids = wide
         && front.order[offset..]
             .iter()
@@ -224,7 +232,7 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
     let rows: Vec<Row> = front.order[offset..]
         .iter()
         .take(visible)
-        .map(|&i| table_row(app, front, i, wide, full_ids))
+        .map(|&i| table_row(app, front, i, wide, full_ids, case.is_some()))
         .collect();
     let mut state = TableState::default().with_selected(selected.map(|s| s - offset));
     let id_width = front.order[offset..]
@@ -232,17 +240,53 @@ fn table(frame: &mut Frame, app: &App, rect: Rect) {
         .take(visible)
         .map(|&i| id_label(front.entries[i].id).len() as u16)
         .fold(3, u16::max);
-    let table = Table::new(rows, widths(wide, id_width))
-        .header(header(front, wide).style(style(app, Role::Title)))
+    let table = Table::new(rows, widths(wide, id_width, case))
+        .header(header(front, wide, case.is_some()).style(style(app, Role::Title)))
         .block(pane(app, title, focused))
         .row_highlight_style(style(app, Role::Selected))
         .highlight_symbol("▶");
     frame.render_stateful_widget(table, rect, &mut state);
 }
 
+/// The width of the worst-case column, shown only when the scenario has `[[cases]]` (so the
+/// paper's table keeps its columns): the longest case name in the wide table (at most
+/// [`CASE_NAME_WIDTH`]), the case's number in the compact one.
+fn case_width(app: &App, wide: bool) -> Option<u16> {
+    let cases = &app.loaded.scenario.cases;
+    if cases.is_empty() {
+        return None;
+    }
+    Some(if wide {
+        cases
+            .iter()
+            .map(|c| c.name.chars().count() as u16)
+            .fold(CASE_HEADER.len() as u16, u16::max)
+            .min(CASE_NAME_WIDTH)
+    } else {
+        cases.len().to_string().len().max(1) as u16
+    })
+}
+
+/// The worst case's name (wide table, cut to the column) or 1-based number (compact), as
+/// the design view's `c` key counts the cases.
+fn case_cell(app: &App, label: u32, wide: bool) -> String {
+    let cases = &app.loaded.scenario.cases;
+    let Some(case) = cases.get(label as usize) else {
+        return "?".to_string();
+    };
+    if wide {
+        case.name
+            .chars()
+            .take(usize::from(CASE_NAME_WIDTH))
+            .collect()
+    } else {
+        (label + 1).to_string()
+    }
+}
+
 /// Column widths; the compact table (80x24) gives the motors every column it can spare: ids
 /// as wide as the longest shown, objectives without units, the weight to one decimal.
-fn widths(wide: bool, id_width: u16) -> Vec<Constraint> {
+fn widths(wide: bool, id_width: u16, case: Option<u16>) -> Vec<Constraint> {
     let (id, numbers) = if wide {
         (ID_WIDTH, [9, 9, 6, 7])
     } else {
@@ -250,11 +294,12 @@ fn widths(wide: bool, id_width: u16) -> Vec<Constraint> {
     };
     let mut w = vec![Constraint::Length(id), Constraint::Length(2)];
     w.extend(numbers.map(Constraint::Length));
+    w.extend(case.map(Constraint::Length));
     w.push(Constraint::Fill(1));
     w
 }
 
-fn header(front: &Front, wide: bool) -> Row<'static> {
+fn header(front: &Front, wide: bool, cases: bool) -> Row<'static> {
     let arrow = |column: Column| match (front.sort.column == column, front.sort.descending) {
         (false, _) => "",
         (true, false) => "▲",
@@ -274,18 +319,29 @@ fn header(front: &Front, wide: bool) -> Row<'static> {
     } else {
         "worst"
     };
-    Row::new(vec![
+    let mut cells = vec![
         format!("id{}", arrow(Column::Id)),
         String::new(),
         objective(0),
         objective(1),
         objective(2),
         format!("{last}{}", arrow(Column::WorstMargin)),
-        "motors".to_string(),
-    ])
+    ];
+    if cases {
+        cells.push(if wide { CASE_HEADER } else { "c" }.to_string());
+    }
+    cells.push("motors".to_string());
+    Row::new(cells)
 }
 
-fn table_row(app: &App, front: &Front, i: usize, wide: bool, full_ids: bool) -> Row<'static> {
+fn table_row(
+    app: &App,
+    front: &Front,
+    i: usize,
+    wide: bool,
+    full_ids: bool,
+    cases: bool,
+) -> Row<'static> {
     let e = &front.entries[i];
     let p = front.picks;
     let mut mark = [p.s1, p.s2, p.knee]
@@ -314,6 +370,9 @@ fn table_row(app: &App, front: &Front, i: usize, wide: bool, full_ids: bool) -> 
         }),
         Cell::from(last),
     ];
+    if cases {
+        cells.push(Cell::from(case_cell(app, e.label, wide)));
+    }
     cells.push(Cell::from(if full_ids {
         motor_ids(app, &e.x)
     } else {
