@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use ratatui::crossterm::event::KeyCode;
 use servopt::design::Design;
+use servopt::moo::GenerationReport;
 use servopt::scenario::Loaded;
 use servopt::tui::app::View;
 use servopt::tui::{worker, App, Effect, Event};
@@ -127,4 +128,84 @@ fn every_case_on_the_torque_speed_plane() {
     );
     insta::assert_snapshot!("cases_design_120x40", view);
     insta::assert_snapshot!("cases_torque_speed_120x40", plane);
+}
+
+/// The paper's scenario with the two load cases appended, in a temporary directory.
+fn with_cases() -> (tempfile::TempDir, Arc<Loaded>) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cases.toml");
+    let text = format!("{}{CASES}", servopt::scenario::DEFAULT_SCENARIO_TOML);
+    std::fs::write(&path, text).unwrap();
+    let loaded = load(&path);
+    (dir, loaded)
+}
+
+/// The compare fixtures' designs, whose worst cases differ: the front the table shows.
+fn case_designs(loaded: &Loaded) -> Vec<Design> {
+    COMPARE_MOTORS
+        .iter()
+        .map(|id| example_with_motor(loaded, id))
+        .collect()
+}
+
+/// Whether `line` is the table row of design `id` (its id cell, selected or not).
+fn table_row_of(line: &str, id: u64) -> bool {
+    let cell = format!("e{id} ");
+    line.contains(&format!("│ {cell}")) || line.contains(&format!("▶{cell}"))
+}
+
+/// The front view of `report` on `loaded`'s scenario.
+fn front_app(loaded: &Arc<Loaded>, report: &GenerationReport, width: u16, height: u16) -> App {
+    let mut app = app_with(loaded.clone(), width, height, true);
+    app.handle(Event::Report {
+        run: 0,
+        report: Box::new(report.clone()),
+    });
+    app
+}
+
+/// The front table names each design's worst load case, as the search's evaluation found it
+/// (the case of its smallest margin among the cases it ran), and the design view agrees.
+#[test]
+fn the_front_table_names_the_worst_case() {
+    let (_dir, loaded) = with_cases();
+    let designs = case_designs(&loaded);
+    let report = real_report(&loaded, &designs, 5);
+    let names: Vec<&str> = loaded
+        .scenario
+        .cases
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    // what the search's (budgeted) evaluation says, case by case, from the outcome itself
+    let mut evaluator = servopt::design::Evaluator::new(&loaded.scenario, &loaded.catalog).unwrap();
+    evaluator.budgeted = true;
+    for (d, design) in report.front.iter().zip(&designs) {
+        let o = evaluator
+            .evaluate(design, servopt::sim::Mode::Fast, None)
+            .unwrap();
+        let worst = servopt::design::cases::worst_case(&o).unwrap();
+        assert_eq!(names[d.label as usize], worst, "design e{}", d.id);
+    }
+    let labels: Vec<u32> = report.front.iter().map(|d| d.label).collect();
+    assert!(labels.contains(&0) && labels.contains(&1), "{labels:?}");
+    let wide = render(&front_app(&loaded, &report, 120, 40));
+    assert!(wide.contains(" case "), "a case column:\n{wide}");
+    for d in &report.front {
+        let row = wide
+            .lines()
+            .find(|l| table_row_of(l, d.id))
+            .expect("a row per design");
+        assert!(row.contains(names[d.label as usize]), "{row}");
+    }
+    let compact = render(&front_app(&loaded, &report, 80, 24));
+    for d in &report.front {
+        let row = compact
+            .lines()
+            .find(|l| table_row_of(l, d.id))
+            .expect("a row per design");
+        assert!(row.contains(&format!(" {} ", d.label + 1)), "{row}");
+    }
+    insta::assert_snapshot!("cases_front_120x40", wide);
+    insta::assert_snapshot!("cases_front_80x24", compact);
 }
