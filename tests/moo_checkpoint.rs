@@ -241,3 +241,73 @@ fn two_writers_of_one_checkpoint_never_collide() {
     assert_eq!(Checkpoint::load(&path).expect("a whole file"), saved);
     assert_eq!(fs::read_dir(dir.path()).expect("list").count(), 1);
 }
+
+/// Tnk with each evaluation labelled by which side of the diagonal x1 = x2 it lies on:
+/// a label the engine must keep with the design without reading it.
+struct Labelled(Tnk);
+
+impl Problem for Labelled {
+    fn variables(&self) -> &[servopt::moo::Variable] {
+        self.0.variables()
+    }
+    fn n_objectives(&self) -> usize {
+        self.0.n_objectives()
+    }
+    fn n_constraints(&self) -> usize {
+        self.0.n_constraints()
+    }
+    fn evaluate(&self, x: &[f64]) -> servopt::moo::Evaluation {
+        servopt::moo::Evaluation {
+            label: 1 + u32::from(x[0] > x[1]),
+            ..self.0.evaluate(x)
+        }
+    }
+}
+
+fn labels(c: &Checkpoint) -> Vec<u32> {
+    c.population.iter().map(|i| i.design().label).collect()
+}
+
+/// Labels travel with the designs into the checkpoint and the report; a checkpoint written
+/// before labels existed (none in its JSON, sealed without them) still loads and resumes, its
+/// members' labels taken from the re-evaluation, and the run goes on as the uninterrupted one.
+#[test]
+fn labels_are_kept_and_a_checkpoint_without_them_resumes() {
+    let problem = Labelled(Tnk::default());
+    let mut engine = Nsga2::new(&problem, config(1)).expect("setup");
+    steps(&mut engine, 5);
+    let saved = engine.checkpoint();
+    let expected = labels(&saved);
+    assert!(
+        expected.contains(&1) && expected.contains(&2),
+        "{expected:?}"
+    );
+    for (i, l) in saved.population.iter().zip(&expected) {
+        assert_eq!(problem.evaluate(&i.design().x).label, *l);
+    }
+    assert!(engine.report().front.iter().all(|d| d.label > 0));
+
+    let mut json = serde_json::to_value(&saved).expect("json");
+    for member in json["population"].as_array_mut().expect("population") {
+        member["design"]
+            .as_object_mut()
+            .expect("a design")
+            .remove("label")
+            .expect("a label");
+    }
+    let old: Checkpoint = serde_json::from_value(json).expect("an older checkpoint");
+    assert!(labels(&old).iter().all(|&l| l == 0));
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("run.json");
+    old.save(&path).expect("save");
+    assert!(!fs::read_to_string(&path).unwrap().contains("label"));
+    let old = Checkpoint::load(&path).expect("an older checkpoint loads");
+    let mut resumed = Nsga2::resume(&problem, config(2), old).expect("and resumes");
+    assert_eq!(labels(&resumed.checkpoint()), expected);
+    steps(&mut resumed, 5);
+    steps(&mut engine, 5);
+    assert_eq!(
+        resumed.checkpoint().population,
+        engine.checkpoint().population
+    );
+}
