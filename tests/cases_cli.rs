@@ -103,3 +103,64 @@ fn csv_is_written_per_case() {
         assert!(text.starts_with("t_s,"), "{name}");
     }
 }
+
+/// `report` on a run of the pick-and-place example names each load case with its weight and
+/// its task, the moves timed by their limits counted in the cycle's time (as every other
+/// command counts them), and shows each case's figures.
+#[test]
+fn report_names_each_case_and_its_resolved_cycle() {
+    use servopt::report::markdown::num;
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/nachi-pick-place.toml"
+    );
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = dir.path().join("run");
+    let out = dir.path().join("report");
+    let (run_s, out_s) = (run.to_str().unwrap(), out.to_str().unwrap());
+    let o = servopt(&[
+        "optimize",
+        scenario,
+        "--seed",
+        "1",
+        "--population",
+        "4",
+        "--generations",
+        "1",
+        "--out",
+        run_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = servopt(&["report", scenario, "--front", run_s, "--out", out_s]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+
+    let loaded = servopt::scenario::load(Some(std::path::Path::new(scenario)), None).unwrap();
+    let s = &loaded.scenario;
+    let fixed = s.task.duration();
+    let ev = servopt::design::Evaluator::new(s, &loaded.catalog).expect("evaluator");
+    // both cases' cycles have the same moves, and the same limits
+    let resolved = ev.cycle().duration;
+    assert_eq!(ev.longest_duration(), resolved);
+    assert!(resolved > fixed + 1.8, "{resolved} vs {fixed}");
+    for (name, weight) in [("max-payload", 0.2), ("nominal", 0.8)] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| case {name} |")))
+            .unwrap_or_else(|| panic!("no row for case {name}:\n{md}"));
+        let cycle = num(resolved);
+        assert!(
+            row.contains(&format!("weight {}", num(weight)))
+                && row.contains("2 moves, 4 dwells, 3 payload events")
+                && row.contains(&format!("a {cycle} s cycle run once ({cycle} s)")),
+            "{row}"
+        );
+        assert!(
+            md.contains(&format!("| {name} | {} |", num(weight))),
+            "the load-case table's row of {name}"
+        );
+    }
+    // the first case's figures are the chosen design's; the second's have their own
+    assert!(md.contains("(case-nominal-joint-errors.svg)"), "{md}");
+    assert!(out.join("case-nominal-joint-errors.svg").exists());
+}

@@ -34,7 +34,9 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let loaded = scenario::load(args.scenario.as_deref(), None)?;
+    let mut loaded = scenario::load(args.scenario.as_deref(), None)?;
+    // the moves timed by their limits get their time, as in the other commands
+    crate::design::cases::time_tasks(&mut loaded.scenario);
     let request = Request {
         front: &args.front,
         design: args.design.as_deref(),

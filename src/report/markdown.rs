@@ -5,7 +5,7 @@ use super::front::{vector, Picks, Run};
 use super::{Chosen, Detail};
 use crate::design::file::DesignFile;
 use crate::design::Outcome;
-use crate::scenario::{Catalog, Scenario};
+use crate::scenario::{Catalog, Scenario, Segment, Task};
 use crate::sim::RunEnd;
 
 pub struct Parts<'a> {
@@ -46,6 +46,9 @@ fn run_section(p: &Parts) -> String {
     for (k, v) in rows {
         s += &format!("| {k} | {v} |\n");
     }
+    for (k, v) in task_rows(p.scenario) {
+        s += &format!("| {k} | {v} |\n");
+    }
     if r.scenario_hash != p.scenario.hash {
         s += &format!(
             "\n**Warning:** the run's scenario hash differs from the scenario reported on \
@@ -54,6 +57,51 @@ fn run_section(p: &Parts) -> String {
         );
     }
     s + "\n"
+}
+
+/// The task, or each load case's task with the case's weight: what the designs were sized for.
+fn task_rows(scenario: &Scenario) -> Vec<(String, String)> {
+    if scenario.cases.is_empty() {
+        return vec![("task".into(), task_summary(&scenario.task))];
+    }
+    let total: f64 = scenario.cases.iter().map(|c| c.weight).sum();
+    scenario
+        .cases
+        .iter()
+        .map(|c| {
+            (
+                format!("case {}", c.name),
+                format!(
+                    "weight {}; {}",
+                    num(c.weight / total),
+                    task_summary(&c.task)
+                ),
+            )
+        })
+        .collect()
+}
+
+/// A task in one line: its segments by kind and its length, moves timed by their limits
+/// included once the scenario's tasks are timed (`design::cases::time_tasks`).
+pub fn task_summary(task: &Task) -> String {
+    let count = |kind: fn(&Segment) -> bool| task.segments.iter().filter(|s| kind(s)).count();
+    let moves = count(|s| matches!(s, Segment::Move(_)));
+    let dwells = count(|s| matches!(s, Segment::Dwell(_)));
+    let events = count(|s| matches!(s, Segment::Payload { .. }));
+    let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    let total = task.duration();
+    format!(
+        "{}, {}, {}; a {} s cycle run {} ({} s)",
+        plural(moves, "move"),
+        plural(dwells, "dwell"),
+        plural(events, "payload event"),
+        num(total / task.repeat.max(1) as f64),
+        match task.repeat {
+            1 => "once".to_string(),
+            n => format!("{n} times"),
+        },
+        num(total)
+    )
 }
 
 fn front_section(p: &Parts) -> String {
