@@ -39,15 +39,28 @@ pub fn views(s: &Scenario) -> Vec<CaseView> {
             scenario: bare(s),
         }];
     }
-    let total: f64 = s.cases.iter().map(|c| c.weight).sum();
+    let weights = normalised(s.cases.iter().map(|c| c.weight).collect());
     s.cases
         .iter()
-        .map(|c| CaseView {
+        .zip(weights)
+        .map(|(c, weight)| CaseView {
             name: c.name.clone(),
-            weight: c.weight / total,
+            weight,
             scenario: view(s, c),
         })
         .collect()
+}
+
+/// Positive finite weights scaled to sum 1. Weights whose sum overflows (each finite, as
+/// loading requires) are first scaled by the largest, so that none becomes 0.
+fn normalised(mut w: Vec<f64>) -> Vec<f64> {
+    let mut total: f64 = w.iter().sum();
+    if total == f64::INFINITY {
+        let top = w.iter().copied().fold(0.0, f64::max);
+        w.iter_mut().for_each(|x| *x /= top);
+        total = w.iter().sum();
+    }
+    w.into_iter().map(|x| x / total).collect()
 }
 
 fn bare(s: &Scenario) -> Scenario {
@@ -242,6 +255,10 @@ mod tests {
             v.iter().map(|c| c.weight).collect::<Vec<_>>(),
             vec![0.75, 0.25]
         );
+        s.cases[0].weight = f64::MAX;
+        s.cases[1].weight = f64::MAX / 4.0;
+        let huge: Vec<f64> = views(&s).iter().map(|c| c.weight).collect();
+        assert_eq!(huge, vec![0.8, 0.2], "weights whose sum overflows");
         let el = |i: usize| v[i].scenario.electrical;
         assert_eq!(el(1).max_voltage_per_bus, 0.5 * el(0).max_voltage_per_bus);
         assert_eq!(
