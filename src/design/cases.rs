@@ -39,7 +39,7 @@ pub fn views(s: &Scenario) -> Vec<CaseView> {
             scenario: bare(s),
         }];
     }
-    let weights = normalised(s.cases.iter().map(|c| c.weight).collect());
+    let weights = weights(s);
     s.cases
         .iter()
         .zip(weights)
@@ -49,6 +49,11 @@ pub fn views(s: &Scenario) -> Vec<CaseView> {
             scenario: view(s, c),
         })
         .collect()
+}
+
+/// The normalised weights of the scenario's `[[cases]]`, in file order.
+pub fn weights(s: &Scenario) -> Vec<f64> {
+    normalised(s.cases.iter().map(|c| c.weight).collect())
 }
 
 /// Positive finite weights scaled to sum 1. Weights whose sum overflows (each finite, as

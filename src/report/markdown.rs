@@ -64,18 +64,14 @@ fn task_rows(scenario: &Scenario) -> Vec<(String, String)> {
     if scenario.cases.is_empty() {
         return vec![("task".into(), task_summary(&scenario.task))];
     }
-    let total: f64 = scenario.cases.iter().map(|c| c.weight).sum();
     scenario
         .cases
         .iter()
-        .map(|c| {
+        .zip(crate::design::cases::weights(scenario))
+        .map(|(c, weight)| {
             (
                 format!("case {}", c.name),
-                format!(
-                    "weight {}; {}",
-                    num(c.weight / total),
-                    task_summary(&c.task)
-                ),
+                format!("weight {}; {}", num(weight), task_summary(&c.task)),
             )
         })
         .collect()
