@@ -11,6 +11,11 @@
 //! re-evaluates the population and refuses any stored evaluation that differs bit for bit
 //! (a deliberate edit with a recomputed digest; evaluation is deterministic, so an honest
 //! checkpoint always matches). The second check costs one generation's evaluations.
+//!
+//! Fields added to a design after checkpoints were first written (its problem label) are left
+//! out of the file while they hold their default, so that an older checkpoint, which lacks
+//! them, still matches its digest and resumes; the resumed run takes the labels from the
+//! re-evaluation.
 
 use std::fs;
 use std::path::Path;
