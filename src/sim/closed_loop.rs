@@ -253,6 +253,9 @@ struct Workspace {
     /// paper's 1/(n_r eta), and dT_in/dqdot, at the output torque the controller asks for.
     command_scale: Vec<f64>,
     command_dw: Vec<f64>,
+    /// Power-flow reducer only ([`flow_solve`]): T_in per joint at the solution, which with
+    /// `flow_dt` and `flow_dw` the loss and its slopes reuse ([`ClosedLoop::plant_input`]).
+    flow_t_in: Vec<f64>,
 }
 
 impl Workspace {
@@ -312,6 +315,7 @@ fn flow_solve(
             let r = tm[i] - accel - viscous - t_in;
             let size = tm[i].abs() + accel.abs() + viscous.abs() + t_in.abs() + f64::MIN_POSITIVE;
             ws.flow_tau[i] = tau;
+            ws.flow_t_in[i] = t_in;
             ws.flow_dt[i] = dt;
             ws.flow_dw[i] = dw;
             ws.flow_r[i] = r;
@@ -371,11 +375,13 @@ fn flow_command(
 }
 
 /// The reducer's loss, W, at output torque tau and joint speed dq (`energy_rates`):
-/// (n_r T_in - tau) qdot, written for eq. (6) as tau qdot (1/eta - 1).
-fn reducer_loss(p: &Powertrain, tau: f64, dq: f64) -> f64 {
+/// (n_r T_in - tau) qdot, written for eq. (6) as tau qdot (1/eta - 1). `at` is
+/// [`Powertrain::input_torque`] at (tau, dq) ([`ClosedLoop::plant_input`]), read only by the
+/// power-flow reducer, here and in the two slopes below.
+fn reducer_loss(p: &Powertrain, tau: f64, dq: f64, at: (f64, f64, f64)) -> f64 {
     match p.power_flow {
         None => tau * dq * (1.0 / p.efficiency - 1.0),
-        Some(_) => (p.ratio * p.input_torque(tau, dq).0 - tau) * dq,
+        Some(_) => (p.ratio * at.0 - tau) * dq,
     }
 }
 
@@ -384,14 +390,14 @@ fn reducer_loss(p: &Powertrain, tau: f64, dq: f64) -> f64 {
 /// T_in,tau). With L = (n_r T_in - tau) qdot: dL/dT_in = qdot (n_r - 1/T_in,tau) and
 /// dL/dqdot = n_r T_in - tau + qdot T_in,qdot / T_in,tau; under eq. (6), T_in = tau/(n_r eta),
 /// these are (1/eta - 1) qdot n_r eta and (1/eta - 1) tau.
-fn reducer_loss_slopes(p: &Powertrain, tau: f64, dq: f64) -> (f64, f64) {
+fn reducer_loss_slopes(p: &Powertrain, tau: f64, dq: f64, at: (f64, f64, f64)) -> (f64, f64) {
     match p.power_flow {
         None => {
             let a = 1.0 / p.efficiency - 1.0;
             (a * dq * p.ratio * p.efficiency, a * tau)
         }
         Some(_) => {
-            let (t_in, dt, dw) = p.input_torque(tau, dq);
+            let (t_in, dt, dw) = at;
             (
                 dq * (p.ratio - 1.0 / dt),
                 p.ratio * t_in - tau + dq * dw / dt,
@@ -403,11 +409,11 @@ fn reducer_loss_slopes(p: &Powertrain, tau: f64, dq: f64) -> (f64, f64) {
 /// How the output torque tau moves with the reducer's input torque T_in at fixed qdot, and
 /// with qdot at fixed T_in: n_r eta and 0 under eq. (6); 1/T_in,tau and -T_in,qdot/T_in,tau
 /// under the power-flow map (its inverse).
-fn output_torque_slopes(p: &Powertrain, tau: f64, dq: f64) -> (f64, f64) {
+fn output_torque_slopes(p: &Powertrain, at: (f64, f64, f64)) -> (f64, f64) {
     match p.power_flow {
         None => (p.ratio * p.efficiency, 0.0),
         Some(_) => {
-            let (_, dt, dw) = p.input_torque(tau, dq);
+            let (_, dt, dw) = at;
             (1.0 / dt, -dw / dt)
         }
     }
@@ -525,6 +531,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 scaled_inv: z(n * n),
                 command_scale: z(n),
                 command_dw: z(n),
+                flow_t_in: z(n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
@@ -931,6 +938,15 @@ impl<M: Mechanics> ClosedLoop<M> {
 }
 
 impl<M: Mechanics> ClosedLoop<M> {
+    /// The power-flow reducer's T_in, dT_in/dtau and dT_in/dqdot of joint k at the last
+    /// evaluation, as [`flow_solve`] left them, for the loss and its slopes: each new one would
+    /// be a tanh and a cosh, and the Jacobian's loss rows wanted some 4 n_a^2 of them per call.
+    /// Only a joint whose plant has that reducer reads them, and then `flow_solve` has run.
+    fn plant_input(&self, k: usize) -> (f64, f64, f64) {
+        let ws = &self.ws;
+        (ws.flow_t_in[k], ws.flow_dt[k], ws.flow_dw[k])
+    }
+
     /// The integrands of the energy quadratures, from the signals just computed. The drives
     /// share one DC bus, as a robot cabinet's do: what one axis regenerates another may draw,
     /// so "drawn" and "returned" split the sum of the drives' electrical powers
@@ -949,7 +965,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             bus += 1.5 * (sig.vq[k] * iq + sig.vd[k] * id);
             copper += 1.5 * d.motor.resistance * (iq * iq + id * id);
             friction += d.plant.friction * sig.motor_speed[k] * sig.motor_speed[k];
-            reducer += reducer_loss(&d.plant, sig.tau[k], x[l.w(k)]);
+            reducer += reducer_loss(&d.plant, sig.tau[k], x[l.w(k)], self.plant_input(k));
         }
         let e = l.energy_quadratures();
         dx[e] = bus.max(0.0);
@@ -1200,7 +1216,10 @@ impl<M: Mechanics> ClosedLoop<M> {
         };
         // per joint k the reducer loss moves with T_in = T_m - J n qdd - b n qdot by
         // `coef`, and with qdot at fixed T_in by `own` (`reducer_loss_slopes`)
-        let coef = |k: usize| reducer_loss_slopes(&self.drives[k].plant, sig.tau[k], x[l.w(k)]).0;
+        let coef = |k: usize| {
+            let p = &self.drives[k].plant;
+            reducer_loss_slopes(p, sig.tau[k], x[l.w(k)], self.plant_input(k)).0
+        };
         let torque_per_i = |j: usize| {
             let m = self.drives[j].motor;
             let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
@@ -1221,16 +1240,17 @@ impl<M: Mechanics> ClosedLoop<M> {
                 bus_q += 1.5 * iqk * kp * c(k) * sl.torque_ref_dq[k * n + j];
                 bus_w += 1.5 * iqk * kp * c(k) * sl.torque_ref_dw[k * n + j];
                 let jn = dk.plant.inertia * dk.plant.ratio;
-                red_q -= coef(k) * jn * sl.accel_dq[k * n + j];
-                red_w -= coef(k) * jn * sl.accel_dw[k * n + j];
-                red_iq -= coef(k) * jn * h_inv[k * n + j] * tq_j;
-                red_id -= coef(k) * jn * h_inv[k * n + j] * td_j;
+                let coef_k = coef(k);
+                red_q -= coef_k * jn * sl.accel_dq[k * n + j];
+                red_w -= coef_k * jn * sl.accel_dw[k * n + j];
+                red_iq -= coef_k * jn * h_inv[k * n + j] * tq_j;
+                red_id -= coef_k * jn * h_inv[k * n + j] * td_j;
             }
             let p = d.plant;
-            let own = reducer_loss_slopes(&p, sig.tau[j], x[l.w(j)]).1;
-            red_w += own - coef(j) * p.friction * p.ratio;
-            red_iq += coef(j) * tq_j;
-            red_id += coef(j) * td_j;
+            let (coef_j, own) = reducer_loss_slopes(&p, sig.tau[j], x[l.w(j)], self.plant_input(j));
+            red_w += own - coef_j * p.friction * p.ratio;
+            red_iq += coef_j * tq_j;
+            red_id += coef_j * td_j;
             both(l.q(j), bus_q, red_q);
             both(l.w(j), bus_w, red_w);
             both(l.iq(j), 1.5 * (sig.vq[j] - g.kp_q * iq), red_iq);
@@ -1253,7 +1273,7 @@ impl<M: Mechanics> ClosedLoop<M> {
         for k in 0..n {
             let p = self.drives[k].plant;
             let tau = sig.tau[k];
-            let (per_t_in, per_w) = output_torque_slopes(&p, tau, x[l.w(k)]);
+            let (per_t_in, per_w) = output_torque_slopes(&p, self.plant_input(k));
             let c = 2.0 * tau * per_t_in;
             let jn = p.inertia * p.ratio;
             let row = l.load_torque_sq(k);
