@@ -44,3 +44,25 @@ fn evaluate_the_six_axis_bench_designs_budgeted() {
     }
     eprintln!("{total} steps");
 }
+
+/// Writes the same 32 designs as design files into `SIX_AXIS_DESIGN_DIR` (`d00.design.toml`
+/// ...), so that two builds can `servopt simulate --json` them and their results be compared
+/// number by number (how a change that moves the last bits is judged). Ignored like the rest.
+#[test]
+#[ignore = "writes the bench designs for a comparison, not a check"]
+fn write_the_six_axis_bench_designs() {
+    let Some(dir) = std::env::var_os("SIX_AXIS_DESIGN_DIR") else {
+        return;
+    };
+    let loaded = servopt::scenario::load(Some(Path::new("scenarios/ur10.toml")), None)
+        .expect("the six-axis example loads");
+    let (s, catalog) = (&loaded.scenario, &loaded.catalog);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let prov = servopt::design::file::Provenance::default();
+    for i in 0..32 {
+        let d = Design::random(s, catalog, &mut rng);
+        let file = servopt::design::file::DesignFile::new(&d, s, catalog, None, &prov);
+        let path = Path::new(&dir).join(format!("d{i:02}.design.toml"));
+        std::fs::write(path, file.to_toml()).expect("writes");
+    }
+}
