@@ -52,17 +52,13 @@ impl PowerFlow {
     /// (T_in = eta_b tau / n_r), g(0) = 0, and g has the sign of P everywhere (as 0 <= b and
     /// |tanh x| >= 1 - sech x): the loss P g(x) is never negative, inside the band too. At
     /// |P| = 3 P_0 the factor is within 10 % of its limit, at 5 P_0 within 1.4 %.
-    ///
-    /// tanh, sech and 1 - sech come from one `expm1` (see [`tanh_sech`]): the plant's Newton
-    /// solve evaluates this a few times per joint in every right-hand side, and `tanh` and
-    /// `cosh` each cost an exponential (with `cosh` overflowing beyond |x| = 710).
     pub fn factor(&self, output_power: f64) -> (f64, f64) {
         let a = 1.0 / self.efficiency - 1.0;
         let b = 1.0 - self.backdrive_efficiency;
         let (c, d) = (0.5 * (a + b), 0.5 * (a - b));
         let x = output_power / self.band;
-        let (t, sech, one_minus_sech) = tanh_sech(x);
-        let g = c * t + d * one_minus_sech;
+        let (t, sech) = (x.tanh(), 1.0 / x.cosh());
+        let g = c * t + d * (1.0 - sech);
         let dg = sech * (c * sech + d * t);
         (1.0 + g, dg)
     }
@@ -79,27 +75,6 @@ impl PowerFlow {
             tau * tau * dg / (self.band * n),
         )
     }
-}
-
-/// (tanh x, sech x, 1 - sech x) from one exponential u = exp(-|x|):
-/// tanh |x| = (1 - u^2) / D, sech x = 2 u / D and 1 - sech x = (1 - u)^2 / D, D = 1 + u^2.
-/// Near x = 0, 1 - u comes from `expm1` so that nothing cancels (as 1 - 1/cosh x would, or
-/// 1 - u from `exp`); beyond |x| = 1/2 it is at least 0.39 and `exp` keeps u's own relative
-/// accuracy (which 1 + expm1 loses once u is small). For large |x|, u underflows to 0 and the
-/// three go to their limits (1, 0, 1) with nothing overflowing (`cosh` does beyond 710). They
-/// agree with `tanh` and `1 / cosh` to a few units in the last place.
-fn tanh_sech(x: f64) -> (f64, f64, f64) {
-    let ax = x.abs();
-    let (u, one_minus_u) = if ax < 0.5 {
-        let e = (-ax).exp_m1();
-        (1.0 + e, -e)
-    } else {
-        let u = (-ax).exp();
-        (u, 1.0 - u)
-    };
-    let r = 1.0 / (1.0 + u * u);
-    let t = one_minus_u * (1.0 + u) * r;
-    (t.copysign(x), 2.0 * u * r, one_minus_u * one_minus_u * r)
 }
 
 impl Powertrain {
@@ -208,26 +183,6 @@ mod tests {
             let loss = t_in * n * dq - tau * dq;
             assert!(loss >= -1e-12, "loss {loss} at qdot {dq}");
         }
-    }
-
-    /// The one-exponential forms against libm's, over the band and far out of it.
-    #[test]
-    fn tanh_and_sech_from_one_exponential() {
-        for i in -4000..=4000 {
-            let x = f64::from(i) * 2e-3 + f64::from(i).powi(3) * 1e-9;
-            let (t, sech, one_minus) = tanh_sech(x);
-            assert!((t - x.tanh()).abs() <= 1e-15 * x.tanh().abs(), "tanh {x}");
-            let s = 1.0 / x.cosh();
-            assert!((sech - s).abs() <= 1e-15 * s, "sech {x}: {sech} {s}");
-            assert!((one_minus - (1.0 - s)).abs() <= 1e-15, "1 - sech {x}");
-        }
-        // near 0, 1 - sech x = x^2/2 - 5 x^4/24 + 61 x^6/720 - .., which 1 - 1/cosh x loses
-        for x in [2e-3_f64, -3e-5, 1e-8, 2e-150] {
-            let series = x * x / 2.0 - 5.0 * x.powi(4) / 24.0 + 61.0 * x.powi(6) / 720.0;
-            assert!((tanh_sech(x).2 - series).abs() <= 1e-15 * series, "{x}");
-        }
-        assert_eq!(tanh_sech(1e6), (1.0, 0.0, 1.0));
-        assert_eq!(tanh_sech(-1e6), (-1.0, 0.0, 1.0));
     }
 
     #[test]
