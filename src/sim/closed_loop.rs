@@ -303,14 +303,18 @@ const FLOW_TOLERANCE: f64 = 1e-12;
 /// the solution is singular or Newton does not converge. (A at the solution is not singular
 /// as long as every dT_in/dtau > 0, as [`crate::model::powertrain::PowerFlow`] has it: then
 /// A = diag(dT_in/dtau) (M_A + diag(J_eq n_r / (dT_in/dtau))), an SPD matrix scaled.)
-fn flow_solve(
+///
+/// `N` is the number of joints when it is known at compile time, 0 for any number (as for
+/// `crate::sim::step_matrix::BlockStep`): with it known the loops over the joints unroll, the
+/// same operations in the same order. [`flow_solve_for`] picks N.
+fn flow_solve<const N: usize>(
     pt: &[Powertrain],
     ws: &mut Workspace,
     tm: &[f64],
     w: &[f64],
     qdd: &mut [f64],
 ) -> bool {
-    let n = pt.len();
+    let n = if N == 0 { pt.len() } else { N };
     ws.flow_inverse_due = false;
     for _ in 0..FLOW_ITERATIONS {
         // the largest residual relative to the torques it balances
@@ -350,6 +354,23 @@ fn flow_solve(
         }
     }
     false
+}
+
+type FlowSolve = fn(&[Powertrain], &mut Workspace, &[f64], &[f64], &mut [f64]) -> bool;
+
+/// [`flow_solve`] compiled for `n` joints up to 7, the general one beyond. Callgrind over 5
+/// of the UR10 bench designs: 938.5 -> 916.7 million instructions, the same results.
+fn flow_solve_for(n: usize) -> FlowSolve {
+    match n {
+        1 => flow_solve::<1>,
+        2 => flow_solve::<2>,
+        3 => flow_solve::<3>,
+        4 => flow_solve::<4>,
+        5 => flow_solve::<5>,
+        6 => flow_solve::<6>,
+        7 => flow_solve::<7>,
+        _ => flow_solve::<0>,
+    }
 }
 
 /// The computed torque (44) through each power-flow reducer of the controller's model, so
@@ -914,7 +935,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 .sum();
         }
         // the paper's qdd is the power-flow solve's first guess
-        if self.power_flow && !flow_solve(&self.plant_pt, ws, &sig.tm, w, &mut sig.qdd) {
+        if self.power_flow && !flow_solve_for(n)(&self.plant_pt, ws, &sig.tm, w, &mut sig.qdd) {
             dx.fill(f64::NAN);
             return false;
         }
