@@ -76,7 +76,11 @@ fn closed_loop(
 }
 
 /// Integrates the cycle, with the peak search after each step or without; returns the steps.
-fn integrate(cl: &mut ClosedLoop<ActuatedModel>, rtol: f64, t_f: f64, search: bool) -> usize {
+/// One function per `SEARCH`, so that callgrind counts the two apart (`valgrind
+/// --tool=callgrind target/release/deps/peak_search-* --bench --profile-time 2`, then
+/// `callgrind_annotate --inclusive=yes`: instructions per call of `integrate::<true>` and
+/// `integrate::<false>`), where wall times on a busy machine cannot tell them apart.
+fn integrate<const SEARCH: bool>(cl: &mut ClosedLoop<ActuatedModel>, rtol: f64, t_f: f64) -> usize {
     let l = cl.layout();
     cl.enter(0);
     let x0 = cl.initial_state();
@@ -95,7 +99,7 @@ fn integrate(cl: &mut ClosedLoop<ActuatedModel>, rtol: f64, t_f: f64, search: bo
     let mut dense = Dense::new(cl.current_loop_rates(), 0.0, &run.x, &run.fx);
     let mut observe = |sys: &mut ClosedLoop<ActuatedModel>, v: &StepView| {
         dense.push(false, v.t1, v.x1, v.f1);
-        if search {
+        if SEARCH {
             peak_search.after_step(sys, &dense, v.x1, &mut peaks, true, 0.0);
         }
         Flow::Continue
@@ -123,15 +127,16 @@ fn bench(c: &mut Criterion) {
     let rtol = s.simulation.rtol;
     for (name, d) in &designs {
         let mut cl = closed_loop(&ev, s, d, &cycle);
-        let with = integrate(&mut cl, rtol, cycle.duration, true);
-        let without = integrate(&mut cl, rtol, cycle.duration, false);
+        let with = integrate::<true>(&mut cl, rtol, cycle.duration);
+        let without = integrate::<false>(&mut cl, rtol, cycle.duration);
         assert_eq!(with, without, "the search changed the steps");
         eprintln!("{name}: {with} steps");
-        for (label, search) in [("with", true), ("without", false)] {
-            c.bench_function(&format!("peak_search {name} {label}"), |b| {
-                b.iter(|| integrate(&mut cl, rtol, cycle.duration, search))
-            });
-        }
+        c.bench_function(&format!("peak_search {name} with"), |b| {
+            b.iter(|| integrate::<true>(&mut cl, rtol, cycle.duration))
+        });
+        c.bench_function(&format!("peak_search {name} without"), |b| {
+            b.iter(|| integrate::<false>(&mut cl, rtol, cycle.duration))
+        });
     }
 }
 
