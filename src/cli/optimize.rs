@@ -336,12 +336,17 @@ mod on_cluster {
             .enumerate()
             .map(|(rank, l)| {
                 format!(
-                    "rank {rank} {} designs in {} chunks, {:.1} s busy",
-                    l.designs, l.chunks, l.busy_s
+                    "rank {rank} {} designs in {} chunks, {:.1} s busy, {:.1} s waiting at \
+                     batch ends",
+                    l.designs, l.chunks, l.busy_s, l.tail_s
                 )
             })
             .collect();
-        eprintln!("ranks' work: {}", loads.join("; "));
+        eprintln!(
+            "ranks' work: {}; {:.1} s between batches (rank 0's engine and run files)",
+            loads.join("; "),
+            leader.between_batches_s()
+        );
     }
 
     fn stop_job(e: &anyhow::Error, cluster: &Cluster) -> ! {

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use mpi::point_to_point::MatchedReceiveVec;
 use mpi::traits::{Communicator, Destination, Source};
 
-use super::wire::{decode_work, encode_done};
+use super::wire::{decode_work, encode_answer, encode_done};
 use super::{Cluster, Hello, DONE, HELLO, STOP, WORK};
 use crate::moo::{Local, Problem};
 
@@ -60,9 +60,13 @@ pub fn serve<P: Problem + ?Sized>(
         let evaluate = |x: &[f64]| problem.evaluate(x);
         let never = std::sync::atomic::AtomicBool::new(false);
         let started = Instant::now();
-        let evaluations = local.evaluate(&xs, &evaluate, &never).unwrap_or_default();
+        let timed = local
+            .evaluate_timed(&xs, &evaluate, &never)
+            .unwrap_or_default();
         let busy_ns = started.elapsed().as_nanos() as u64;
-        let answer = encode_done(work.batch, work.start, busy_ns, &evaluations);
+        let (evaluations, costs): (Vec<_>, Vec<_>) = timed.into_iter().unzip();
+        let done = encode_done(work.batch, work.start, busy_ns, &evaluations);
+        let answer = encode_answer(&costs, &done);
         leader.send_with_tag(&answer[..], DONE);
         // the next chunk usually follows at once
         last = Some(Instant::now());

@@ -11,9 +11,9 @@ use mpi::point_to_point::MatchedReceiveVec;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, Destination, Source};
 
-use super::wire::{decode_done, encode_work};
+use super::wire::{decode_answer, encode_work};
 use super::{Cluster, Hello, DONE, HELLO, STOP, WORK};
-use crate::moo::{EvaluateFn, Evaluation, Executor, Local, MooError, Problem};
+use crate::moo::{Costed, EvaluateFn, Evaluation, Executor, Local, MooError, Problem};
 
 /// How long a rank sleeps between looks for a message: short against an evaluation, long
 /// enough that looking costs the evaluation threads nothing (an MPI blocking receive would
@@ -82,6 +82,18 @@ struct State {
     loads: Vec<RankLoad>,
     /// Of the batch under way: thread-seconds spent evaluating, and designs evaluated.
     batch_work: (f64, usize),
+    /// Of the batch under way, per rank (rank 0's first): when it last answered (or, on rank
+    /// 0, ended its last chunk), for the time it then waited for the others.
+    finished: Vec<Option<Instant>>,
+    /// When the last batch ended, and the time between batches so far: rank 0 breeding,
+    /// ranking and writing the run files while the other ranks wait.
+    last_end: Option<Instant>,
+    between: Duration,
+    /// `SERVOPT_RANK_TRACE`: a file that gets one line per batch, per chunk and per design,
+    /// and the chunk lines of the batch under way.
+    trace: Option<std::fs::File>,
+    chunk_lines: Vec<String>,
+    batch_started: Option<Instant>,
 }
 
 /// What one rank evaluated over the run.
@@ -91,6 +103,9 @@ pub struct RankLoad {
     pub chunks: usize,
     /// Seconds spent evaluating (on all of the rank's threads at once).
     pub busy_s: f64,
+    /// Seconds from the rank's last answer in a batch to the batch's end, summed: the time
+    /// it waited for the others to finish (the tail of each batch).
+    pub tail_s: f64,
 }
 
 impl RankLoad {
@@ -99,6 +114,14 @@ impl RankLoad {
         self.chunks += 1;
         self.busy_s += busy.as_secs_f64();
     }
+}
+
+/// A worker's evaluations of the designs `range` of a batch (in its dispatch order), with
+/// what each cost.
+struct Answer {
+    range: (usize, usize),
+    evaluations: Vec<Evaluation>,
+    costs: Vec<f64>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -134,6 +157,8 @@ impl Leader {
             state: RefCell::new(State {
                 busy: vec![None; n - 1],
                 loads: vec![RankLoad::default(); n],
+                finished: vec![None; n],
+                trace: open_trace(),
                 ..State::default()
             }),
             local,
@@ -194,6 +219,14 @@ impl Leader {
         self.state.borrow().loads.clone()
     }
 
+    /// Seconds so far between batches (and since the last one): the time rank 0 spent in
+    /// the engine and on the run files, while the other ranks had nothing to do.
+    pub fn between_batches_s(&self) -> f64 {
+        let state = self.state.borrow();
+        let since = state.last_end.map_or(Duration::ZERO, |t| t.elapsed());
+        (state.between + since).as_secs_f64()
+    }
+
     /// Ranks in the job, rank 0 included.
     pub fn ranks(&self) -> usize {
         self.workers.len() + 1
@@ -235,6 +268,7 @@ impl Leader {
     /// Hands out the first chunks, then takes answers and hands out the rest until every
     /// chunk is answered: `Ok(true)`. `Ok(false)` as soon as `cancel` is seen; the chunks
     /// still out are then answered into a later batch's gather, which drops them.
+    #[allow(clippy::too_many_arguments)]
     fn gather(
         &self,
         state: &mut State,
@@ -242,6 +276,7 @@ impl Leader {
         xs: &[&[f64]],
         queue: &Mutex<Queue>,
         results: &mut [Option<Evaluation>],
+        costs: &mut [f64],
         cancel: &AtomicBool,
     ) -> Result<bool, MooError> {
         self.send_first(state, batch, xs, queue);
@@ -253,10 +288,12 @@ impl Leader {
             if !due && lock(queue).is_empty() {
                 return Ok(true);
             }
-            if let Some((w, (range, evaluations))) = self.receive(state, Some(batch.0))? {
-                for (slot, e) in results[range.0..range.1].iter_mut().zip(evaluations) {
+            if let Some((w, answer)) = self.receive(state, Some(batch.0))? {
+                let (start, end) = answer.range;
+                for (slot, e) in results[start..end].iter_mut().zip(answer.evaluations) {
                     *slot = Some(e);
                 }
+                costs[start..end].copy_from_slice(&answer.costs);
                 self.send_next(state, w, batch, xs, queue);
             }
         }
@@ -288,12 +325,11 @@ impl Leader {
     /// One answer, if one arrived within [`POLL`]: the worker it came from, and the answered
     /// range with its evaluations (empty when it is not of batch `current`). Refuses a rank
     /// that is overdue.
-    #[allow(clippy::type_complexity)]
     fn receive(
         &self,
         state: &mut State,
         current: Option<u64>,
-    ) -> Result<Option<(usize, ((usize, usize), Vec<Evaluation>))>, MooError> {
+    ) -> Result<Option<(usize, Answer)>, MooError> {
         let Some(probed) = self
             .world
             .any_process()
@@ -312,7 +348,7 @@ impl Leader {
             .and_then(|w| state.busy.get_mut(w))
             .and_then(Option::take)
             .ok_or_else(|| fault("answered work it was not given".into()))?;
-        let done = decode_done(&words).map_err(|e| fault(e.to_string()))?;
+        let (costs, done) = decode_answer(&words).map_err(|e| fault(e.to_string()))?;
         let (start, end) = sent.range;
         if done.batch != sent.batch || done.start != start || done.evaluations.len() != end - start
         {
@@ -320,14 +356,34 @@ impl Leader {
         }
         let busy = Duration::from_nanos(done.busy_ns);
         state.loads[rank].add(end - start, busy);
+        if let (Some(_), Some(t0)) = (&state.trace, state.batch_started) {
+            let line = format!(
+                "chunk rank {rank} {start}-{end} sent {:.4} answered {:.4} busy {:.4}",
+                (sent.at - t0).as_secs_f64(),
+                t0.elapsed().as_secs_f64(),
+                busy.as_secs_f64()
+            );
+            state.chunk_lines.push(line);
+        }
         if current != Some(done.batch) {
             // the answer to an abandoned batch: the rank is free again, its answer not needed
-            return Ok(Some((rank - 1, ((start, start), Vec::new()))));
+            let nothing = Answer {
+                range: (start, start),
+                evaluations: Vec::new(),
+                costs: Vec::new(),
+            };
+            return Ok(Some((rank - 1, nothing)));
         }
         let threads = self.workers[rank - 1] as f64;
         state.batch_work.0 += busy.as_secs_f64() * threads;
         state.batch_work.1 += end - start;
-        Ok(Some((rank - 1, (sent.range, done.evaluations))))
+        state.finished[rank] = state.last_answer;
+        let answer = Answer {
+            range: sent.range,
+            evaluations: done.evaluations,
+            costs,
+        };
+        Ok(Some((rank - 1, answer)))
     }
 
     fn check_deadlines(&self, state: &mut State) -> Result<(), MooError> {
@@ -401,35 +457,65 @@ impl Executor for Leader {
         evaluate: EvaluateFn<'_>,
         cancel: &AtomicBool,
     ) -> Result<Option<Vec<Evaluation>>, MooError> {
+        let unknown = vec![f64::NAN; xs.len()];
+        let costed = self.evaluate_costed(generation, xs, &unknown, evaluate, cancel)?;
+        Ok(costed.map(|c| c.evaluations))
+    }
+
+    /// The batch dealt costliest first by `predicted` (see [`dispatch_order`]), and put back
+    /// in the order of `xs`.
+    fn evaluate_costed(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        predicted: &[f64],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Costed>, MooError> {
         let mut state = self.state.borrow_mut();
         if state.lost {
             return Err(MooError::Executor("a rank was lost earlier".into()));
         }
+        let started = Instant::now();
         let batch = state.next_batch;
         state.next_batch += 1;
         self.reserve_buffer(&mut state, xs.len(), xs.first().map_or(0, |x| x.len()));
+        let (order, weights) = dispatch_order(predicted, xs.len());
+        let xs: Vec<&[f64]> = order.iter().map(|&i| xs[i]).collect();
+        let xs = xs.as_slice();
         let all_threads = self.local.threads() + self.workers.iter().sum::<usize>();
-        let queue = Mutex::new(Queue::new(xs.len(), all_threads, state.cost));
+        let queue = Mutex::new(Queue::new(xs.len(), all_threads, state.cost, weights));
         state.batch_work = (0.0, 0);
+        let before = state.loads.clone();
+        state.batch_started = Some(started);
+        state.finished.iter_mut().for_each(|f| *f = None);
         // the first answers come within a chunk's time of the sends: look often at first
-        state.last_answer = Some(Instant::now());
+        state.last_answer = Some(started);
         let mut results: Vec<Option<Evaluation>> = vec![None; xs.len()];
+        let mut costs = vec![f64::NAN; xs.len()];
         let abandon = AtomicBool::new(false);
         let local = &self.local;
         let gen = (batch, generation);
+        let here = || {
+            let mine = evaluate_here(local, &queue, xs, evaluate, &abandon);
+            (mine, Instant::now())
+        };
         let (remote, mine) = if self.is_cheap(&state, xs.len(), all_threads) {
             // rank 0's share takes less than a chunk's worth: evaluated on this thread after
             // the sends, it spares the start of a thread, longer than the share itself
             self.send_first(&mut state, gen, xs, &queue);
-            let Some(mine) = evaluate_here(local, &queue, xs, evaluate, cancel) else {
-                return Ok(None);
+            let mine = match evaluate_here(local, &queue, xs, evaluate, cancel) {
+                Some(mine) => (Some(mine), Instant::now()),
+                None => return Ok(None),
             };
-            let remote = self.gather(&mut state, gen, xs, &queue, &mut results, cancel);
-            (remote, Some(mine))
+            let gathered = &mut results;
+            let remote = self.gather(&mut state, gen, xs, &queue, gathered, &mut costs, cancel);
+            (remote, mine)
         } else {
             std::thread::scope(|s| {
-                let mine = s.spawn(|| evaluate_here(local, &queue, xs, evaluate, &abandon));
-                let remote = self.gather(&mut state, gen, xs, &queue, &mut results, cancel);
+                let mine = s.spawn(here);
+                let gathered = &mut results;
+                let remote = self.gather(&mut state, gen, xs, &queue, gathered, &mut costs, cancel);
                 if !matches!(remote, Ok(true)) {
                     abandon.store(true, Ordering::Relaxed);
                 }
@@ -440,23 +526,89 @@ impl Executor for Leader {
         if !remote? {
             return Ok(None);
         }
-        let Some(mine) = mine else {
+        let (Some(mine), finished) = mine else {
             return Ok(None);
         };
+        state.finished[0] = Some(finished);
         self.account(&mut state, &mine);
-        for (start, evaluations, _) in mine {
-            for (slot, e) in results[start..].iter_mut().zip(evaluations) {
-                *slot = Some(e);
+        for (start, timed, _) in mine {
+            for (k, (e, cost)) in timed.into_iter().enumerate() {
+                results[start + k] = Some(e);
+                costs[start + k] = cost;
             }
         }
-        Ok(results.into_iter().collect())
+        let mut evaluations: Vec<Option<Evaluation>> = vec![None; xs.len()];
+        let mut measured = vec![f64::NAN; xs.len()];
+        for (k, &i) in order.iter().enumerate() {
+            evaluations[i] = results[k].take();
+            measured[i] = costs[k];
+        }
+        self.end_batch(
+            &mut state,
+            (generation, started),
+            &before,
+            &order,
+            (predicted, &measured),
+        );
+        let evaluations: Option<Vec<Evaluation>> = evaluations.into_iter().collect();
+        Ok(evaluations.map(|evaluations| Costed {
+            evaluations,
+            costs: measured,
+        }))
     }
 }
 
 impl Leader {
+    /// Ends the accounting of a batch: each rank's tail, the time since the last batch and,
+    /// with `SERVOPT_RANK_TRACE`, the batch's line and its designs' predicted and measured
+    /// costs (in the batch's order).
+    fn end_batch(
+        &self,
+        state: &mut State,
+        (generation, started): (usize, Instant),
+        before: &[RankLoad],
+        order: &[usize],
+        (predicted, measured): (&[f64], &[f64]),
+    ) {
+        use std::io::Write;
+        let end = Instant::now();
+        let gap = state.last_end.map_or(Duration::ZERO, |t| started - t);
+        state.between += gap;
+        state.last_end = Some(end);
+        let mut line = format!(
+            "batch {generation} designs {} wall {:.4} gap {:.4}",
+            measured.len(),
+            (end - started).as_secs_f64(),
+            gap.as_secs_f64()
+        );
+        for rank in 0..state.loads.len() {
+            let tail = state.finished[rank].map_or(end - started, |f| end - f);
+            state.loads[rank].tail_s += tail.as_secs_f64();
+            let (now, then) = (&state.loads[rank], &before[rank]);
+            line += &format!(
+                " | rank {rank} designs {} chunks {} busy {:.4} tail {:.4}",
+                now.designs - then.designs,
+                now.chunks - then.chunks,
+                now.busy_s - then.busy_s,
+                tail.as_secs_f64()
+            );
+        }
+        let Some(trace) = state.trace.as_mut() else {
+            return;
+        };
+        let _ = writeln!(trace, "{line}");
+        for chunk in state.chunk_lines.drain(..) {
+            let _ = writeln!(trace, "{chunk}");
+        }
+        for (k, &i) in order.iter().enumerate() {
+            let (p, m) = (predicted[i], measured[i]);
+            let _ = writeln!(trace, "design {generation} {k} {i} {p:.6} {m:.6}");
+        }
+    }
+
     /// Adds rank 0's chunks of a completed batch to its load, and measures the cost of one
     /// design from the whole batch, for the next one's chunks.
-    fn account(&self, state: &mut State, mine: &[(usize, Vec<Evaluation>, Duration)]) {
+    fn account(&self, state: &mut State, mine: &[Chunk]) {
         let threads = self.local.threads() as f64;
         for (_, evaluations, busy) in mine {
             state.loads[0].add(evaluations.len(), *busy);
@@ -470,22 +622,74 @@ impl Leader {
     }
 }
 
-/// Rank 0's own share: chunks taken from the queue and evaluated on its threads, with where
-/// each starts and how long it took. `None` once `abandon` is set.
+/// A chunk rank 0 evaluated: where it starts in the batch, each design's evaluation and
+/// cost, and how long the chunk took.
+type Chunk = (usize, Vec<(Evaluation, f64)>, Duration);
+
+/// Rank 0's own share: chunks taken from the queue and evaluated on its threads. `None` once
+/// `abandon` is set.
 fn evaluate_here(
     local: &Local,
     queue: &Mutex<Queue>,
     xs: &[&[f64]],
     evaluate: EvaluateFn<'_>,
     abandon: &AtomicBool,
-) -> Option<Vec<(usize, Vec<Evaluation>, Duration)>> {
+) -> Option<Vec<Chunk>> {
     let mut done = Vec::new();
-    while let Some(range) = lock(queue).take(local.threads()) {
+    loop {
+        // the lock is released before the evaluations (a `while let` would hold it through
+        // them, and keep rank 0's main thread from dealing chunks to the other ranks)
+        let next = lock(queue).take(local.threads());
+        let Some(range) = next else {
+            return Some(done);
+        };
         let started = Instant::now();
-        let evaluations = local.evaluate(&xs[range.clone()], evaluate, abandon)?;
-        done.push((range.start, evaluations, started.elapsed()));
+        let timed = local.evaluate_timed(&xs[range.clone()], evaluate, abandon)?;
+        done.push((range.start, timed, started.elapsed()));
     }
-    Some(done)
+}
+
+/// The order in which a batch is dealt, costliest first by `predicted` (ties, and a batch
+/// with no prediction, in the batch's order), and each design's predicted cost in that
+/// order (`None` when nothing is predicted). A design without a prediction counts as an
+/// average one. A synchronous generation ends with its last evaluation: started first, the
+/// long ones overlap the rest, and the batch ends with short ones on every rank, instead
+/// of one rank finishing a long design alone while the others wait.
+fn dispatch_order(predicted: &[f64], len: usize) -> (Vec<usize>, Option<Vec<f64>>) {
+    let known: Vec<f64> = predicted
+        .iter()
+        .copied()
+        .filter(|c| c.is_finite())
+        .collect();
+    let mut order: Vec<usize> = (0..len).collect();
+    if known.is_empty() || predicted.len() != len || plain_dispatch() {
+        return (order, None);
+    }
+    let mean = known.iter().sum::<f64>() / known.len() as f64;
+    let cost = |i: usize| {
+        let c = predicted[i];
+        if c.is_finite() {
+            c.max(0.0)
+        } else {
+            mean
+        }
+    };
+    // stable: equal predictions keep the batch's order
+    order.sort_by(|&a, &b| cost(b).total_cmp(&cost(a)));
+    let weights = order.iter().map(|&i| cost(i)).collect();
+    (order, Some(weights))
+}
+
+/// `SERVOPT_DISPATCH=plain`: deal in the batch's order, ignoring predictions (to measure
+/// what the cost-aware order gains).
+fn plain_dispatch() -> bool {
+    std::env::var("SERVOPT_DISPATCH").is_ok_and(|v| v == "plain")
+}
+
+/// The file `SERVOPT_RANK_TRACE` names, if any: see [`Leader::end_batch`].
+fn open_trace() -> Option<std::fs::File> {
+    let path = std::env::var_os("SERVOPT_RANK_TRACE")?;
+    std::fs::File::create(path).ok()
 }
 
 fn lock(queue: &Mutex<Queue>) -> std::sync::MutexGuard<'_, Queue> {
@@ -499,27 +703,47 @@ fn lock(queue: &Mutex<Queue>) -> std::sync::MutexGuard<'_, Queue> {
 ///
 /// When one design's cost is known (measured on the last batch), a chunk also holds at
 /// least [`CHUNK_COST`] of work per thread, but never more than the rank's fair share
-/// `t / T` of the batch: cheap batches go out in one chunk per rank.
+/// `t / T` of the batch: cheap batches go out in one chunk per rank. When it is not known
+/// (the first batch of a run), every chunk holds one design per thread: a large first chunk
+/// of costly designs would end the batch alone.
+///
+/// When each design's cost is predicted (the queue then holds the costliest first), "what
+/// remains" and the shares are counted in predicted seconds rather than in designs: a
+/// design predicted to cost a quarter of the batch goes out alone, and a run of cheap ones
+/// together.
 #[derive(Debug)]
 pub struct Queue {
     next: usize,
     len: usize,
     all_threads: usize,
-    /// Designs per thread that make a chunk worth [`CHUNK_COST`].
-    per_thread: usize,
+    /// Designs per thread that make a chunk worth [`CHUNK_COST`]; `None` when the cost of
+    /// a design is not known yet.
+    per_thread: Option<usize>,
+    /// Predicted seconds of each design, in the queue's order, and their sum from `next` on.
+    weights: Option<(Vec<f64>, f64)>,
 }
 
 impl Queue {
-    pub fn new(len: usize, all_threads: usize, cost: Option<Duration>) -> Self {
-        let per_thread = cost.map_or(1, |c| {
+    pub fn new(
+        len: usize,
+        all_threads: usize,
+        cost: Option<Duration>,
+        weights: Option<Vec<f64>>,
+    ) -> Self {
+        let per_thread = cost.map(|c| {
             let n = CHUNK_COST.as_secs_f64() / c.as_secs_f64().max(1e-9);
             n.ceil().clamp(1.0, len.max(1) as f64) as usize
+        });
+        let weights = weights.filter(|w| w.len() == len).map(|w| {
+            let sum = w.iter().sum();
+            (w, sum)
         });
         Self {
             next: 0,
             len,
             all_threads: all_threads.max(1),
             per_thread,
+            weights,
         }
     }
 
@@ -532,12 +756,38 @@ impl Queue {
         if remaining == 0 {
             return None;
         }
-        let guided = (remaining * threads).div_ceil(2 * self.all_threads);
-        let fair = (self.len * threads).div_ceil(self.all_threads);
-        let worth = (threads * self.per_thread).min(fair);
-        let size = guided.max(worth).max(threads).clamp(1, remaining);
+        let size = match (&self.weights, self.per_thread) {
+            (None, None) => threads,
+            (None, Some(per_thread)) => {
+                let guided = (remaining * threads).div_ceil(2 * self.all_threads);
+                let fair = (self.len * threads).div_ceil(self.all_threads);
+                let worth = (threads * per_thread).min(fair);
+                guided.max(worth).max(threads)
+            }
+            (Some((weights, left)), _) => {
+                let share = threads as f64 / self.all_threads as f64;
+                let total: f64 = weights.iter().sum();
+                let guided = 0.5 * left * share;
+                let worth = (threads as f64 * CHUNK_COST.as_secs_f64()).min(total * share);
+                let target = guided.max(worth);
+                let mut size = 0;
+                let mut sum = 0.0;
+                for &w in &weights[self.next..] {
+                    if size >= threads && sum + w > target {
+                        break;
+                    }
+                    sum += w;
+                    size += 1;
+                }
+                size
+            }
+        };
+        let size = size.clamp(1, remaining);
         let start = self.next;
         self.next += size;
+        if let Some((weights, left)) = &mut self.weights {
+            *left -= weights[start..self.next].iter().sum::<f64>();
+        }
         Some(start..self.next)
     }
 }
@@ -548,7 +798,7 @@ mod tests {
 
     #[test]
     fn guided_chunks_cover_the_batch_once_and_shrink() {
-        let mut queue = Queue::new(100, 2, None);
+        let mut queue = Queue::new(100, 2, Some(Duration::from_millis(20)), None);
         let mut sizes = Vec::new();
         let mut next = 0;
         while let Some(r) = queue.take(1) {
@@ -564,7 +814,7 @@ mod tests {
 
     #[test]
     fn a_rank_gets_at_least_one_design_per_thread() {
-        let mut queue = Queue::new(10, 16, Some(Duration::from_secs(1)));
+        let mut queue = Queue::new(10, 16, Some(Duration::from_secs(1)), None);
         assert_eq!(queue.take(8), Some(0..8));
         assert_eq!(queue.take(8), Some(8..10));
         assert_eq!(queue.take(8), None);
@@ -573,11 +823,11 @@ mod tests {
     #[test]
     fn cheap_designs_go_in_one_chunk_per_rank_and_dear_ones_one_per_thread() {
         // 1 µs a design: the batch is worth less than a chunk, so each rank gets its share
-        let mut cheap = Queue::new(100, 3, Some(Duration::from_micros(1)));
+        let mut cheap = Queue::new(100, 3, Some(Duration::from_micros(1)), None);
         assert_eq!(cheap.take(1), Some(0..34));
         assert_eq!(cheap.take(2), Some(34..100));
         // 1 ms a design: two designs a thread make a chunk worth 2 ms
-        let mut middling = Queue::new(100, 4, Some(Duration::from_millis(1)));
+        let mut middling = Queue::new(100, 4, Some(Duration::from_millis(1)), None);
         let mut sizes = Vec::new();
         while let Some(r) = middling.take(2) {
             sizes.push(r.len());
@@ -586,11 +836,42 @@ mod tests {
         assert_eq!(sizes.iter().sum::<usize>(), 100);
         assert!(sizes.iter().rev().skip(1).all(|&s| s >= 4), "{sizes:?}");
         assert!(sizes.len() < 20, "{sizes:?}");
-        // 20 ms a design: the guided chunks down to one design per thread, as without a cost
-        let mut dear = Queue::new(100, 2, Some(Duration::from_millis(20)));
-        let mut plain = Queue::new(100, 2, None);
+        // 20 ms a design: the guided chunks down to one design per thread
+        let mut dear = Queue::new(100, 2, Some(Duration::from_millis(20)), None);
+        let mut sizes = Vec::new();
         while let Some(r) = dear.take(1) {
-            assert_eq!(Some(r), plain.take(1));
+            sizes.push(r.len());
         }
+        assert_eq!(sizes[..4], [25, 19, 14, 11]);
+        assert_eq!(*sizes.last().unwrap(), 1);
+        // unknown: one design per thread
+        let mut unknown = Queue::new(10, 4, None, None);
+        assert_eq!(unknown.take(3), Some(0..3));
+        assert_eq!(unknown.take(1), Some(3..4));
+    }
+
+    #[test]
+    fn predicted_costs_cut_the_chunks_costliest_first() {
+        let (order, weights) = dispatch_order(&[1.0, f64::NAN, 5.0, 1.0, 3.0], 5);
+        // the unknown design counts as an average one (2.5); ties keep the batch's order
+        assert_eq!(order, [2, 4, 1, 0, 3]);
+        let weights = weights.unwrap();
+        assert_eq!(weights, [5.0, 3.0, 2.5, 1.0, 1.0]);
+        // two ranks of one thread: the first chunk is the costliest design alone (a quarter
+        // of the predicted 12.5 s is less than it), the last ones one design each
+        let mut queue = Queue::new(5, 2, Some(Duration::from_secs(2)), Some(weights));
+        assert_eq!(queue.take(1), Some(0..1));
+        assert_eq!(queue.take(1), Some(1..2));
+        assert_eq!(queue.take(1), Some(2..3));
+        assert_eq!(queue.take(1), Some(3..4));
+        assert_eq!(queue.take(1), Some(4..5));
+        assert_eq!(queue.take(1), None);
+        // many cheap designs, predicted: a chunk is worth about CHUNK_COST a thread
+        let cheap = vec![1e-4; 1000];
+        let mut queue = Queue::new(1000, 2, Some(Duration::from_micros(100)), Some(cheap));
+        let first = queue.take(1).unwrap();
+        assert_eq!(first.len(), 250);
+        let (order, none) = dispatch_order(&[f64::NAN; 3], 3);
+        assert_eq!((order, none), (vec![0, 1, 2], None));
     }
 }

@@ -112,6 +112,31 @@ pub fn decode_done(words: &[u64]) -> Result<Done, Malformed> {
     })
 }
 
+/// A rank's whole answer: what each design of the chunk cost (seconds of one thread), then
+/// the [`Done`] words: `[count, cost...,` then the done words`]`. The costs are a part of
+/// their own, so that the done encoding stays as it is.
+pub fn encode_answer(costs: &[f64], done: &[u64]) -> Vec<u64> {
+    let mut words = Vec::with_capacity(1 + costs.len() + done.len());
+    words.push(costs.len() as u64);
+    words.extend(costs.iter().map(|c| c.to_bits()));
+    words.extend_from_slice(done);
+    words
+}
+
+/// The costs and the [`Done`] of an answer; refused unless there is one cost per design.
+pub fn decode_answer(words: &[u64]) -> Result<(Vec<f64>, Done), Malformed> {
+    let bad = || Malformed("answer");
+    let [count, rest @ ..] = words else {
+        return Err(bad());
+    };
+    let count = size(*count).filter(|&n| n <= rest.len()).ok_or_else(bad)?;
+    let done = decode_done(&rest[count..])?;
+    if done.evaluations.len() != count {
+        return Err(bad());
+    }
+    Ok((floats(&rest[..count]), done))
+}
+
 fn size(word: u64) -> Option<usize> {
     usize::try_from(word).ok()
 }
@@ -153,6 +178,22 @@ mod tests {
         assert_eq!(done.evaluations[0], evaluations[0]);
         assert_eq!(done.evaluations[1].objectives, evaluations[1].objectives);
         assert!(done.evaluations[1].constraints[2].is_nan());
+    }
+
+    #[test]
+    fn an_answer_carries_one_cost_per_design() {
+        let e = Evaluation {
+            objectives: vec![1.0],
+            constraints: vec![],
+        };
+        let done = encode_done(2, 4, 99, &[e.clone(), e.clone()]);
+        let (costs, back) = decode_answer(&encode_answer(&[0.25, f64::NAN], &done)).unwrap();
+        assert_eq!(costs[0], 0.25);
+        assert!(costs[1].is_nan());
+        assert_eq!((back.start, back.evaluations.len()), (4, 2));
+        assert!(decode_answer(&encode_answer(&[0.25], &done)).is_err());
+        assert!(decode_answer(&[5, 1, 2]).is_err());
+        assert!(decode_answer(&[]).is_err());
     }
 
     #[test]

@@ -18,7 +18,7 @@ use super::config::Bounds;
 use super::config::Config;
 use super::encoding::Codec;
 use super::error::MooError;
-use super::executor::{Executor, Local};
+use super::executor::{Costed, Executor, Local};
 use super::fingerprint::{key, same_bits, KeySet};
 use super::hypervolume::{front_bounds, normalized_volume};
 use super::operators::{mutate, mutate_one, sbx};
@@ -155,6 +155,12 @@ pub struct Nsga2<'a, P: Problem + ?Sized, E: Executor = Local> {
     executor: E,
     rng: ChaCha8Rng,
     population: Vec<Individual>,
+    /// What each member of `population` cost to evaluate, in its order (seconds of one
+    /// thread, NaN when the executor did not measure it): the children's predicted costs are
+    /// their parents' (see [`predicted_cost`]), which an executor spreading a batch over
+    /// workers uses to start the costly designs first. Scheduling only: not in checkpoints
+    /// (a resumed run measures them again when it re-evaluates its population).
+    costs: Vec<f64>,
     /// Ranks and crowding of `population`, for the tournament and the report.
     ranking: Ranking,
     generation: usize,
@@ -222,6 +228,7 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
         let n = engine.config.population;
         // a population no memory can hold is an error, not a capacity-overflow panic
         let mut children: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        let unknown = vec![f64::NAN; n];
         children
             .try_reserve_exact(n)
             .map_err(|_| MooError::Config(format!("population {n} is too large to allocate")))?;
@@ -234,10 +241,11 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             });
             children.push(child);
         }
-        let Some(population) = engine.evaluate(children, cancel)? else {
+        let Some((population, costs)) = engine.evaluate(children, &unknown, cancel)? else {
             return Ok(None);
         };
         engine.population = population;
+        engine.costs = costs;
         engine.refresh_ranking();
         engine.freeze_bounds();
         engine.engine_seconds = start.elapsed().as_secs_f64() - engine.eval_seconds;
@@ -262,7 +270,7 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             });
         }
         engine.check_saved(&checkpoint.population)?;
-        engine.verify_saved(&checkpoint.population, checkpoint.generation)?;
+        engine.costs = engine.verify_saved(&checkpoint.population, checkpoint.generation)?;
         engine.population = checkpoint.population;
         engine.generation = checkpoint.generation;
         engine.evaluations = checkpoint.evaluations;
@@ -293,6 +301,7 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             executor,
             rng,
             population: Vec::new(),
+            costs: Vec::new(),
             ranking: Ranking::default(),
             generation: 0,
             evaluations: 0,
@@ -323,8 +332,8 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
     ) -> Result<Option<GenerationReport>, MooError> {
         let start = Instant::now();
         let rng = self.rng.clone();
-        let children = self.breed();
-        let offspring = match self.evaluate(children, cancel) {
+        let (children, predicted) = self.breed();
+        let offspring = match self.evaluate(children, &predicted, cancel) {
             Ok(Some(offspring)) => offspring,
             // as if the generation had not started, so that a checkpoint still resumes the run
             other => {
@@ -489,31 +498,37 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
 
     /// Up to N children by crowded tournament, SBX and mutation. A child that duplicates a
     /// member or an earlier child and cannot be made unique is dropped, so that the
-    /// population never holds two copies of a design once it has none.
-    fn breed(&mut self) -> Vec<(Vec<f64>, Vec<f64>)> {
+    /// population never holds two copies of a design once it has none. With each child, its
+    /// predicted cost.
+    fn breed(&mut self) -> (Vec<(Vec<f64>, Vec<f64>)>, Vec<f64>) {
         let n = self.config.population;
         let mut seen: KeySet = self.population.iter().map(|i| key(&i.design.x)).collect();
         let mut contestants = Contestants::new(n);
         let mut children = Vec::with_capacity(n);
+        let mut predicted = Vec::with_capacity(n);
         let rate = self.config.mutation_rate(self.codec.len());
         for pair in 0..n.div_ceil(2) {
             let a = self.tournament(&mut contestants);
             let b = self.tournament(&mut contestants);
             let (pa, pb) = (&self.population[a].genome, &self.population[b].genome);
-            let (c1, c2) = if self.rng.random::<f64>() < self.config.crossover_probability {
-                sbx(
+            let (ca, cb) = (self.cost(a), self.cost(b));
+            let ((c1, c2), costs) = if self.rng.random::<f64>() < self.config.crossover_probability
+            {
+                let both = predicted_cost(ca, cb);
+                let children = sbx(
                     pa,
                     pb,
                     self.codec.intervals(),
                     self.config.eta_c,
                     &mut self.rng,
-                )
+                );
+                (children, [both, both])
             } else {
-                (pa.to_vec(), pb.to_vec())
+                ((pa.to_vec(), pb.to_vec()), [ca, cb])
             };
             // With an odd N the last pair has room for one child.
             let room = (n - 2 * pair).min(2);
-            for mut child in [c1, c2].into_iter().take(room) {
+            for (mut child, cost) in [c1, c2].into_iter().zip(costs).take(room) {
                 mutate(
                     &mut child,
                     self.codec.intervals(),
@@ -521,10 +536,18 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
                     self.config.eta_m,
                     &mut self.rng,
                 );
-                children.extend(self.unique(child, &mut seen));
+                if let Some(child) = self.unique(child, &mut seen) {
+                    children.push(child);
+                    predicted.push(cost);
+                }
             }
         }
-        children
+        (children, predicted)
+    }
+
+    /// What member `i` cost to evaluate; NaN when unknown.
+    fn cost(&self, i: usize) -> f64 {
+        self.costs.get(i).copied().unwrap_or(f64::NAN)
     }
 
     /// Binary tournament under the crowded-comparison operator with constrained domination
@@ -575,20 +598,22 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
     }
 
     /// Evaluates in parallel, in order, then checks and sanitizes the results and numbers
-    /// them on from the evaluation counter. `None`, with nothing changed, once `cancel` is
-    /// seen set before an evaluation.
+    /// them on from the evaluation counter; with what each cost. `None`, with nothing
+    /// changed, once `cancel` is seen set before an evaluation.
+    #[allow(clippy::type_complexity)]
     fn evaluate(
         &mut self,
         children: Vec<(Vec<f64>, Vec<f64>)>,
+        predicted: &[f64],
         cancel: &AtomicBool,
-    ) -> Result<Option<Vec<Individual>>, MooError> {
+    ) -> Result<Option<(Vec<Individual>, Vec<f64>)>, MooError> {
         let start = Instant::now();
         let xs: Vec<&[f64]> = children.iter().map(|(_, x)| x.as_slice()).collect();
         // the batch belongs to the next generation, or is the initial population's
         let generation = self.generation + usize::from(!self.population.is_empty());
-        let evaluations = self.evaluate_all(generation, &xs, cancel);
+        let evaluations = self.evaluate_all(generation, &xs, predicted, cancel);
         self.eval_seconds = start.elapsed().as_secs_f64();
-        let Some(evaluations) = evaluations? else {
+        let Some(Costed { evaluations, costs }) = evaluations? else {
             return Ok(None);
         };
         let first = self.evaluations as u64 + 1;
@@ -602,28 +627,32 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             })
             .collect::<Result<_, MooError>>()?;
         self.evaluations += evaluated.len();
-        Ok(Some(evaluated))
+        Ok(Some((evaluated, costs)))
     }
 
-    /// The problem's evaluations of `xs`, in order, by the executor; `None` when `cancel`
-    /// was raised before every design was evaluated.
+    /// The problem's evaluations of `xs`, in order, by the executor, with what each cost;
+    /// `None` when `cancel` was raised before every design was evaluated.
     fn evaluate_all(
         &self,
         generation: usize,
         xs: &[&[f64]],
+        predicted: &[f64],
         cancel: &AtomicBool,
-    ) -> Result<Option<Vec<Evaluation>>, MooError> {
+    ) -> Result<Option<Costed>, MooError> {
         let problem = self.problem;
         let evaluate = |x: &[f64]| problem.evaluate(x);
         let evaluations = self
             .executor
-            .evaluate_batch(generation, xs, &evaluate, cancel)?;
+            .evaluate_costed(generation, xs, predicted, &evaluate, cancel)?;
         match evaluations {
-            Some(e) if e.len() != xs.len() => Err(MooError::Executor(format!(
-                "the executor returned {} evaluations for {} designs",
-                e.len(),
-                xs.len()
-            ))),
+            Some(c) if c.evaluations.len() != xs.len() || c.costs.len() != xs.len() => {
+                Err(MooError::Executor(format!(
+                    "the executor returned {} evaluations and {} costs for {} designs",
+                    c.evaluations.len(),
+                    c.costs.len(),
+                    xs.len()
+                )))
+            }
             other => Ok(other),
         }
     }
@@ -676,9 +705,12 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
     }
 
     /// Keeps the best N of parents and offspring (Deb et al. 2002, Fig. 2).
-    fn survive(&mut self, offspring: Vec<Individual>) {
+    fn survive(&mut self, (offspring, costs): (Vec<Individual>, Vec<f64>)) {
         let mut merged = std::mem::take(&mut self.population);
         merged.extend(offspring);
+        let mut merged_costs = std::mem::take(&mut self.costs);
+        merged_costs.resize(merged.len() - costs.len(), f64::NAN);
+        merged_costs.extend(costs);
         let (objectives, violation) = flatten(&merged, self.problem.n_objectives());
         let keep = survivors(
             &objectives,
@@ -691,6 +723,7 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
             .iter()
             .map(|&i| std::mem::take(&mut merged[i]))
             .collect();
+        self.costs = keep.iter().map(|&i| merged_costs[i]).collect();
     }
 
     fn refresh_ranking(&mut self) {
@@ -730,14 +763,21 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
     /// Re-evaluates a saved population and refuses the first member whose stored evaluation
     /// differs bit for bit from the problem's. Evaluation is a pure function of `x`, so an
     /// honest checkpoint always matches; a mismatch means an edit (or a problem changed
-    /// behind an unchanged identity).
-    fn verify_saved(&self, population: &[Individual], generation: usize) -> Result<(), MooError> {
+    /// behind an unchanged identity). What each member cost.
+    fn verify_saved(
+        &self,
+        population: &[Individual],
+        generation: usize,
+    ) -> Result<Vec<f64>, MooError> {
         let xs: Vec<&[f64]> = population.iter().map(|m| m.design.x.as_slice()).collect();
         let never = AtomicBool::new(false);
-        let fresh_all = self
-            .evaluate_all(generation, &xs, &never)?
-            .unwrap_or_default();
-        for (k, (member, e)) in population.iter().zip(fresh_all).enumerate() {
+        let unknown = vec![f64::NAN; xs.len()];
+        let Some(Costed { evaluations, costs }) =
+            self.evaluate_all(generation, &xs, &unknown, &never)?
+        else {
+            return Ok(unknown);
+        };
+        for (k, (member, e)) in population.iter().zip(evaluations).enumerate() {
             let fresh = self.design(member.design.x.clone(), e, member.design.id)?;
             if let Some(what) = first_difference(&member.design, &fresh) {
                 return Err(MooError::CheckpointCorrupt(format!(
@@ -748,7 +788,19 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
                 )));
             }
         }
-        Ok(())
+        Ok(costs)
+    }
+}
+
+/// A child's predicted evaluation cost from its two parents' measured costs (NaN when
+/// neither is known): the mean. Children lie near their parents, and a design's cost
+/// follows from where it is (a design that runs to the end of its task costs more than one
+/// stopped early).
+fn predicted_cost(a: f64, b: f64) -> f64 {
+    match (a.is_nan(), b.is_nan()) {
+        (false, false) => 0.5 * (a + b),
+        (false, true) => a,
+        _ => b,
     }
 }
 

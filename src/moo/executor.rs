@@ -7,6 +7,7 @@
 //! (evaluation being a pure function of `x`).
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -29,6 +30,38 @@ pub trait Executor {
         evaluate: EvaluateFn<'_>,
         cancel: &AtomicBool,
     ) -> Result<Option<Vec<Evaluation>>, MooError>;
+
+    /// [`evaluate_batch`](Executor::evaluate_batch) told what each design is predicted to
+    /// cost (`predicted[i]` for `xs[i]`, in seconds of one thread; NaN when unknown), so that
+    /// an executor spreading the batch over workers can start the costly designs first and
+    /// end the batch with cheap ones. It also returns what each design cost (NaN where it
+    /// did not measure), from which the engine predicts the next batch. Predictions may
+    /// change who evaluates what and when, never the evaluations or their order. The
+    /// default ignores them and measures nothing.
+    fn evaluate_costed(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        predicted: &[f64],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Costed>, MooError> {
+        let _ = predicted;
+        let evaluations = self.evaluate_batch(generation, xs, evaluate, cancel)?;
+        Ok(evaluations.map(|evaluations| Costed {
+            costs: vec![f64::NAN; evaluations.len()],
+            evaluations,
+        }))
+    }
+}
+
+/// A batch's evaluations with what each one cost (seconds of one thread; NaN when not
+/// measured). The costs steer only the scheduling of later batches: they are kept in
+/// neither the results nor the checkpoint, so a resumed run finds the same front.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Costed {
+    pub evaluations: Vec<Evaluation>,
+    pub costs: Vec<f64>,
 }
 
 /// An executor lent to the engine, so that its owner keeps it for after the search (the MPI
@@ -42,6 +75,17 @@ impl<E: Executor + ?Sized> Executor for &E {
         cancel: &AtomicBool,
     ) -> Result<Option<Vec<Evaluation>>, MooError> {
         (**self).evaluate_batch(generation, xs, evaluate, cancel)
+    }
+
+    fn evaluate_costed(
+        &self,
+        generation: usize,
+        xs: &[&[f64]],
+        predicted: &[f64],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Costed>, MooError> {
+        (**self).evaluate_costed(generation, xs, predicted, evaluate, cancel)
     }
 }
 
@@ -81,6 +125,27 @@ impl Local {
         cancel: &AtomicBool,
     ) -> Option<Vec<Evaluation>> {
         let one = |x: &&[f64]| (!cancel.load(Ordering::Relaxed)).then(|| evaluate(x));
+        match &self.pool {
+            Some(pool) => pool.install(|| xs.par_iter().map(one).collect()),
+            None => xs.iter().map(one).collect(),
+        }
+    }
+
+    /// [`Local::evaluate`], with the wall time of each evaluation in seconds (an executor
+    /// that spreads batches over processes reports it; plain local runs do not need it).
+    pub fn evaluate_timed(
+        &self,
+        xs: &[&[f64]],
+        evaluate: EvaluateFn<'_>,
+        cancel: &AtomicBool,
+    ) -> Option<Vec<(Evaluation, f64)>> {
+        let one = |x: &&[f64]| {
+            (!cancel.load(Ordering::Relaxed)).then(|| {
+                let started = Instant::now();
+                let e = evaluate(x);
+                (e, started.elapsed().as_secs_f64())
+            })
+        };
         match &self.pool {
             Some(pool) => pool.install(|| xs.par_iter().map(one).collect()),
             None => xs.iter().map(one).collect(),

@@ -42,6 +42,6 @@ pub use engine::{
     NON_FINITE_PENALTY,
 };
 pub use error::MooError;
-pub use executor::{EvaluateFn, Executor, Local};
+pub use executor::{Costed, EvaluateFn, Executor, Local};
 pub use hypervolume::{front_bounds, hypervolume, normalized_hypervolume, REFERENCE};
 pub use problem::{Evaluation, Problem, VarKind, Variable};
