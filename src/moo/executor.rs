@@ -7,7 +7,6 @@
 //! (evaluation being a pure function of `x`).
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -131,8 +130,10 @@ impl Local {
         }
     }
 
-    /// [`Local::evaluate`], with the wall time of each evaluation in seconds (an executor
-    /// that spreads batches over processes reports it; plain local runs do not need it).
+    /// [`Local::evaluate`], with what each evaluation cost in seconds of its thread's CPU
+    /// time (an executor that spreads batches over processes reports it; plain local runs do
+    /// not need it). CPU time rather than wall time, so that a rank that shares its core
+    /// with other work measures the same cost for the same design.
     pub fn evaluate_timed(
         &self,
         xs: &[&[f64]],
@@ -141,9 +142,9 @@ impl Local {
     ) -> Option<Vec<(Evaluation, f64)>> {
         let one = |x: &&[f64]| {
             (!cancel.load(Ordering::Relaxed)).then(|| {
-                let started = Instant::now();
+                let started = thread_seconds();
                 let e = evaluate(x);
-                (e, started.elapsed().as_secs_f64())
+                (e, thread_seconds() - started)
             })
         };
         match &self.pool {
@@ -163,4 +164,29 @@ impl Executor for Local {
     ) -> Result<Option<Vec<Evaluation>>, MooError> {
         Ok(self.evaluate(xs, evaluate, cancel))
     }
+}
+
+/// CPU seconds the calling thread has used.
+#[cfg(unix)]
+fn thread_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid timespec to write to; the clock exists on every Unix servopt
+    // builds on (POSIX.1-2008).
+    let failed = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } != 0;
+    if failed {
+        return f64::NAN;
+    }
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
+}
+
+/// Wall seconds since the first call, where there is no thread CPU clock.
+#[cfg(not(unix))]
+fn thread_seconds() -> f64 {
+    use std::sync::OnceLock;
+    use std::time::Instant;
+    static START: OnceLock<Instant> = OnceLock::new();
+    START.get_or_init(Instant::now).elapsed().as_secs_f64()
 }
