@@ -6,7 +6,9 @@
 //! runs the batch, as long as it returns every evaluation of `xs` in the order of `xs`
 //! (evaluation being a pure function of `x`).
 
+use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -130,23 +132,16 @@ impl Local {
         }
     }
 
-    /// [`Local::evaluate`], with what each evaluation cost in seconds of its thread's CPU
-    /// time (an executor that spreads batches over processes reports it; plain local runs do
-    /// not need it). CPU time rather than wall time, so that a rank that shares its core
-    /// with other work measures the same cost for the same design.
+    /// [`Local::evaluate`], with what each evaluation cost in seconds (an executor that
+    /// spreads batches over processes reports it; plain local runs do not need it): see
+    /// [`timed`].
     pub fn evaluate_timed(
         &self,
         xs: &[&[f64]],
         evaluate: EvaluateFn<'_>,
         cancel: &AtomicBool,
     ) -> Option<Vec<(Evaluation, f64)>> {
-        let one = |x: &&[f64]| {
-            (!cancel.load(Ordering::Relaxed)).then(|| {
-                let started = thread_seconds();
-                let e = evaluate(x);
-                (e, thread_seconds() - started)
-            })
-        };
+        let one = |x: &&[f64]| (!cancel.load(Ordering::Relaxed)).then(|| timed(evaluate, x));
         match &self.pool {
             Some(pool) => pool.install(|| xs.par_iter().map(one).collect()),
             None => xs.iter().map(one).collect(),
@@ -164,6 +159,32 @@ impl Executor for Local {
     ) -> Result<Option<Vec<Evaluation>>, MooError> {
         Ok(self.evaluate(xs, evaluate, cancel))
     }
+}
+
+/// Designs at least this long (wall time) are timed in CPU time: reading the thread's CPU
+/// clock is a system call (about 3 µs on a virtual machine), too dear for designs of
+/// microseconds, which travel in large chunks anyway.
+const CPU_CLOCK_FROM: Duration = Duration::from_millis(1);
+
+thread_local! {
+    /// Whether the last design this thread evaluated lasted [`CPU_CLOCK_FROM`] or more.
+    static DEAR: Cell<bool> = const { Cell::new(false) };
+}
+
+/// `evaluate(x)` and its cost in seconds: the thread's CPU time when the thread's last
+/// design was dear (see [`CPU_CLOCK_FROM`]), so that a rank sharing its core with other
+/// work measures the same cost for the same design; wall time otherwise.
+fn timed(evaluate: EvaluateFn<'_>, x: &[f64]) -> (Evaluation, f64) {
+    let cpu = DEAR.get().then(thread_seconds);
+    let started = Instant::now();
+    let e = evaluate(x);
+    let wall = started.elapsed();
+    DEAR.set(wall >= CPU_CLOCK_FROM);
+    let cost = match cpu {
+        Some(before) => thread_seconds() - before,
+        None => wall.as_secs_f64(),
+    };
+    (e, cost)
 }
 
 /// CPU seconds the calling thread has used.
@@ -186,7 +207,6 @@ fn thread_seconds() -> f64 {
 #[cfg(not(unix))]
 fn thread_seconds() -> f64 {
     use std::sync::OnceLock;
-    use std::time::Instant;
     static START: OnceLock<Instant> = OnceLock::new();
     START.get_or_init(Instant::now).elapsed().as_secs_f64()
 }
