@@ -49,6 +49,10 @@ pub(super) fn pause(last: Option<Instant>, spin: Duration) {
     }
 }
 
+/// The lowest speed a rank is given (see `State::speeds`), so that one badly starved batch
+/// does not shut a rank out of the next.
+const MIN_SPEED: f64 = 0.1;
+
 /// Bytes MPI adds to each buffered message (`MPI_BSEND_OVERHEAD` is about 100 in OpenMPI
 /// and MPICH), rounded up.
 const BSEND_OVERHEAD: usize = 1024;
@@ -89,6 +93,13 @@ struct State {
     /// ranking and writing the run files while the other ranks wait.
     last_end: Option<Instant>,
     between: Duration,
+    /// Each rank's speed (rank 0's first): the share of its threads' wall time it spent on
+    /// the CPU while evaluating the last batch, 1 when unknown. A rank that shares its cores
+    /// with other work (or a node running something else) gets chunks in proportion, so
+    /// that it does not end a batch late with a chunk sized for a full core.
+    speeds: Vec<f64>,
+    /// Of the batch under way, per rank: CPU seconds its designs cost.
+    batch_cpu: Vec<f64>,
     /// `SERVOPT_RANK_TRACE`: a file that gets one line per batch, per chunk and per design,
     /// and the chunk lines of the batch under way.
     trace: Option<std::fs::File>,
@@ -158,6 +169,8 @@ impl Leader {
                 busy: vec![None; n - 1],
                 loads: vec![RankLoad::default(); n],
                 finished: vec![None; n],
+                speeds: vec![1.0; n],
+                batch_cpu: vec![0.0; n],
                 trace: open_trace(),
                 ..State::default()
             }),
@@ -378,6 +391,7 @@ impl Leader {
         state.batch_work.0 += busy.as_secs_f64() * threads;
         state.batch_work.1 += end - start;
         state.finished[rank] = state.last_answer;
+        state.batch_cpu[rank] += costs.iter().filter(|c| c.is_finite()).sum::<f64>();
         let answer = Answer {
             range: sent.range,
             evaluations: done.evaluations,
@@ -415,7 +429,7 @@ impl Leader {
         xs: &[&[f64]],
         queue: &Mutex<Queue>,
     ) {
-        let Some(range) = lock(queue).take(self.workers[w]) else {
+        let Some(range) = lock(queue).take(self.workers[w], state.speeds[w + 1]) else {
             return;
         };
         let words = encode_work(batch.0, range.start, &xs[range.clone()]);
@@ -484,7 +498,12 @@ impl Executor for Leader {
         let xs: Vec<&[f64]> = order.iter().map(|&i| xs[i]).collect();
         let xs = xs.as_slice();
         let all_threads = self.local.threads() + self.workers.iter().sum::<usize>();
-        let queue = Mutex::new(Queue::new(xs.len(), all_threads, state.cost, weights));
+        let threads = std::iter::once(self.local.threads()).chain(self.workers.iter().copied());
+        let capacity = threads.zip(&state.speeds).map(|(t, s)| t as f64 * s).sum();
+        let queue = Queue::new(xs.len(), capacity, state.cost, weights);
+        let queue = Mutex::new(queue);
+        let speed = state.speeds[0];
+        state.batch_cpu.iter_mut().for_each(|c| *c = 0.0);
         state.batch_work = (0.0, 0);
         let before = state.loads.clone();
         state.batch_started = Some(started);
@@ -497,14 +516,14 @@ impl Executor for Leader {
         let local = &self.local;
         let gen = (batch, generation);
         let here = || {
-            let mine = evaluate_here(local, &queue, xs, evaluate, &abandon);
+            let mine = evaluate_here(local, (&queue, speed), xs, evaluate, &abandon);
             (mine, Instant::now())
         };
         let (remote, mine) = if self.is_cheap(&state, xs.len(), all_threads) {
             // rank 0's share takes less than a chunk's worth: evaluated on this thread after
             // the sends, it spares the start of a thread, longer than the share itself
             self.send_first(&mut state, gen, xs, &queue);
-            let mine = match evaluate_here(local, &queue, xs, evaluate, cancel) {
+            let mine = match evaluate_here(local, (&queue, speed), xs, evaluate, cancel) {
                 Some(mine) => (Some(mine), Instant::now()),
                 None => return Ok(None),
             };
@@ -582,15 +601,26 @@ impl Leader {
             gap.as_secs_f64()
         );
         for rank in 0..state.loads.len() {
+            let threads = if rank == 0 {
+                self.local.threads()
+            } else {
+                self.workers[rank - 1]
+            };
+            let busy = state.loads[rank].busy_s - before[rank].busy_s;
+            if busy > 0.0 && state.batch_cpu[rank] > 0.0 {
+                let speed = state.batch_cpu[rank] / (busy * threads as f64);
+                state.speeds[rank] = speed.clamp(MIN_SPEED, 1.0);
+            }
             let tail = state.finished[rank].map_or(end - started, |f| end - f);
             state.loads[rank].tail_s += tail.as_secs_f64();
             let (now, then) = (&state.loads[rank], &before[rank]);
             line += &format!(
-                " | rank {rank} designs {} chunks {} busy {:.4} tail {:.4}",
+                " | rank {rank} designs {} chunks {} busy {:.4} tail {:.4} speed {:.2}",
                 now.designs - then.designs,
                 now.chunks - then.chunks,
                 now.busy_s - then.busy_s,
-                tail.as_secs_f64()
+                tail.as_secs_f64(),
+                state.speeds[rank]
             );
         }
         let Some(trace) = state.trace.as_mut() else {
@@ -612,6 +642,8 @@ impl Leader {
         let threads = self.local.threads() as f64;
         for (_, evaluations, busy) in mine {
             state.loads[0].add(evaluations.len(), *busy);
+            let cpu = evaluations.iter().map(|(_, c)| c).filter(|c| c.is_finite());
+            state.batch_cpu[0] += cpu.sum::<f64>();
             state.batch_work.0 += busy.as_secs_f64() * threads;
             state.batch_work.1 += evaluations.len();
         }
@@ -630,7 +662,7 @@ type Chunk = (usize, Vec<(Evaluation, f64)>, Duration);
 /// `abandon` is set.
 fn evaluate_here(
     local: &Local,
-    queue: &Mutex<Queue>,
+    (queue, speed): (&Mutex<Queue>, f64),
     xs: &[&[f64]],
     evaluate: EvaluateFn<'_>,
     abandon: &AtomicBool,
@@ -639,7 +671,7 @@ fn evaluate_here(
     loop {
         // the lock is released before the evaluations (a `while let` would hold it through
         // them, and keep rank 0's main thread from dealing chunks to the other ranks)
-        let next = lock(queue).take(local.threads());
+        let next = lock(queue).take(local.threads(), speed);
         let Some(range) = next else {
             return Some(done);
         };
@@ -698,7 +730,8 @@ fn lock(queue: &Mutex<Queue>) -> std::sync::MutexGuard<'_, Queue> {
 
 /// The designs of a batch not yet handed out, dealt in guided chunks: a rank with `t`
 /// threads takes `t / T` of half of what remains (`T` all ranks' threads), and never less
-/// than one design per thread. Early chunks are large (few messages), late ones small, so
+/// than one design per thread. Threads are counted at their rank's speed (a rank getting
+/// half of its cores counts half). Early chunks are large (few messages), late ones small, so
 /// that ranks finish together however evaluation times vary.
 ///
 /// When one design's cost is known (measured on the last batch), a chunk also holds at
@@ -715,7 +748,8 @@ fn lock(queue: &Mutex<Queue>) -> std::sync::MutexGuard<'_, Queue> {
 pub struct Queue {
     next: usize,
     len: usize,
-    all_threads: usize,
+    /// All ranks' threads, each counted at its rank's speed.
+    capacity: f64,
     /// Designs per thread that make a chunk worth [`CHUNK_COST`]; `None` when the cost of
     /// a design is not known yet.
     per_thread: Option<usize>,
@@ -726,7 +760,7 @@ pub struct Queue {
 impl Queue {
     pub fn new(
         len: usize,
-        all_threads: usize,
+        capacity: f64,
         cost: Option<Duration>,
         weights: Option<Vec<f64>>,
     ) -> Self {
@@ -741,7 +775,7 @@ impl Queue {
         Self {
             next: 0,
             len,
-            all_threads: all_threads.max(1),
+            capacity: capacity.max(MIN_SPEED),
             per_thread,
             weights,
         }
@@ -751,21 +785,23 @@ impl Queue {
         self.next == self.len
     }
 
-    pub fn take(&mut self, threads: usize) -> Option<Range<usize>> {
+    /// The next chunk for a rank of `threads` threads at `speed` (1 for a rank that has its
+    /// cores to itself).
+    pub fn take(&mut self, threads: usize, speed: f64) -> Option<Range<usize>> {
         let remaining = self.len - self.next;
         if remaining == 0 {
             return None;
         }
+        let share = (threads as f64 * speed / self.capacity).min(1.0);
         let size = match (&self.weights, self.per_thread) {
             (None, None) => threads,
             (None, Some(per_thread)) => {
-                let guided = (remaining * threads).div_ceil(2 * self.all_threads);
-                let fair = (self.len * threads).div_ceil(self.all_threads);
+                let guided = (0.5 * remaining as f64 * share).ceil() as usize;
+                let fair = (self.len as f64 * share).ceil() as usize;
                 let worth = (threads * per_thread).min(fair);
                 guided.max(worth).max(threads)
             }
             (Some((weights, left)), _) => {
-                let share = threads as f64 / self.all_threads as f64;
                 let total: f64 = weights.iter().sum();
                 let guided = 0.5 * left * share;
                 let worth = (threads as f64 * CHUNK_COST.as_secs_f64()).min(total * share);
@@ -798,10 +834,10 @@ mod tests {
 
     #[test]
     fn guided_chunks_cover_the_batch_once_and_shrink() {
-        let mut queue = Queue::new(100, 2, Some(Duration::from_millis(20)), None);
+        let mut queue = Queue::new(100, 2.0, Some(Duration::from_millis(20)), None);
         let mut sizes = Vec::new();
         let mut next = 0;
-        while let Some(r) = queue.take(1) {
+        while let Some(r) = queue.take(1, 1.0) {
             assert_eq!(r.start, next);
             next = r.end;
             sizes.push(r.len());
@@ -814,22 +850,22 @@ mod tests {
 
     #[test]
     fn a_rank_gets_at_least_one_design_per_thread() {
-        let mut queue = Queue::new(10, 16, Some(Duration::from_secs(1)), None);
-        assert_eq!(queue.take(8), Some(0..8));
-        assert_eq!(queue.take(8), Some(8..10));
-        assert_eq!(queue.take(8), None);
+        let mut queue = Queue::new(10, 16.0, Some(Duration::from_secs(1)), None);
+        assert_eq!(queue.take(8, 1.0), Some(0..8));
+        assert_eq!(queue.take(8, 1.0), Some(8..10));
+        assert_eq!(queue.take(8, 1.0), None);
     }
 
     #[test]
     fn cheap_designs_go_in_one_chunk_per_rank_and_dear_ones_one_per_thread() {
         // 1 µs a design: the batch is worth less than a chunk, so each rank gets its share
-        let mut cheap = Queue::new(100, 3, Some(Duration::from_micros(1)), None);
-        assert_eq!(cheap.take(1), Some(0..34));
-        assert_eq!(cheap.take(2), Some(34..100));
+        let mut cheap = Queue::new(100, 3.0, Some(Duration::from_micros(1)), None);
+        assert_eq!(cheap.take(1, 1.0), Some(0..34));
+        assert_eq!(cheap.take(2, 1.0), Some(34..100));
         // 1 ms a design: two designs a thread make a chunk worth 2 ms
-        let mut middling = Queue::new(100, 4, Some(Duration::from_millis(1)), None);
+        let mut middling = Queue::new(100, 4.0, Some(Duration::from_millis(1)), None);
         let mut sizes = Vec::new();
-        while let Some(r) = middling.take(2) {
+        while let Some(r) = middling.take(2, 1.0) {
             sizes.push(r.len());
         }
         assert_eq!(sizes[0], 25);
@@ -837,17 +873,17 @@ mod tests {
         assert!(sizes.iter().rev().skip(1).all(|&s| s >= 4), "{sizes:?}");
         assert!(sizes.len() < 20, "{sizes:?}");
         // 20 ms a design: the guided chunks down to one design per thread
-        let mut dear = Queue::new(100, 2, Some(Duration::from_millis(20)), None);
+        let mut dear = Queue::new(100, 2.0, Some(Duration::from_millis(20)), None);
         let mut sizes = Vec::new();
-        while let Some(r) = dear.take(1) {
+        while let Some(r) = dear.take(1, 1.0) {
             sizes.push(r.len());
         }
         assert_eq!(sizes[..4], [25, 19, 14, 11]);
         assert_eq!(*sizes.last().unwrap(), 1);
         // unknown: one design per thread
-        let mut unknown = Queue::new(10, 4, None, None);
-        assert_eq!(unknown.take(3), Some(0..3));
-        assert_eq!(unknown.take(1), Some(3..4));
+        let mut unknown = Queue::new(10, 4.0, None, None);
+        assert_eq!(unknown.take(3, 1.0), Some(0..3));
+        assert_eq!(unknown.take(1, 1.0), Some(3..4));
     }
 
     #[test]
@@ -859,19 +895,30 @@ mod tests {
         assert_eq!(weights, [5.0, 3.0, 2.5, 1.0, 1.0]);
         // two ranks of one thread: the first chunk is the costliest design alone (a quarter
         // of the predicted 12.5 s is less than it), the last ones one design each
-        let mut queue = Queue::new(5, 2, Some(Duration::from_secs(2)), Some(weights));
-        assert_eq!(queue.take(1), Some(0..1));
-        assert_eq!(queue.take(1), Some(1..2));
-        assert_eq!(queue.take(1), Some(2..3));
-        assert_eq!(queue.take(1), Some(3..4));
-        assert_eq!(queue.take(1), Some(4..5));
-        assert_eq!(queue.take(1), None);
+        let mut queue = Queue::new(5, 2.0, Some(Duration::from_secs(2)), Some(weights));
+        assert_eq!(queue.take(1, 1.0), Some(0..1));
+        assert_eq!(queue.take(1, 1.0), Some(1..2));
+        assert_eq!(queue.take(1, 1.0), Some(2..3));
+        assert_eq!(queue.take(1, 1.0), Some(3..4));
+        assert_eq!(queue.take(1, 1.0), Some(4..5));
+        assert_eq!(queue.take(1, 1.0), None);
         // many cheap designs, predicted: a chunk is worth about CHUNK_COST a thread
         let cheap = vec![1e-4; 1000];
-        let mut queue = Queue::new(1000, 2, Some(Duration::from_micros(100)), Some(cheap));
-        let first = queue.take(1).unwrap();
+        let mut queue = Queue::new(1000, 2.0, Some(Duration::from_micros(100)), Some(cheap));
+        let first = queue.take(1, 1.0).unwrap();
         assert_eq!(first.len(), 250);
         let (order, none) = dispatch_order(&[f64::NAN; 3], 3);
         assert_eq!((order, none), (vec![0, 1, 2], None));
+    }
+
+    #[test]
+    fn a_slow_rank_gets_chunks_in_proportion_to_its_speed() {
+        // rank 0 at full speed, rank 1 at a quarter: 1.25 threads' worth in all
+        let mut queue = Queue::new(100, 1.25, Some(Duration::from_millis(20)), None);
+        assert_eq!(queue.take(1, 0.25).map(|r| r.len()), Some(10));
+        assert_eq!(queue.take(1, 1.0).map(|r| r.len()), Some(36));
+        let mut weighted = Queue::new(4, 1.25, None, Some(vec![1.0; 4]));
+        assert_eq!(weighted.take(1, 0.25), Some(0..1));
+        assert_eq!(weighted.take(1, 1.0), Some(1..2));
     }
 }
