@@ -631,7 +631,8 @@ impl Leader {
             let _ = writeln!(trace, "{chunk}");
         }
         for (k, &i) in order.iter().enumerate() {
-            let (p, m) = (predicted[i], measured[i]);
+            let p = predicted.get(i).copied().unwrap_or(f64::NAN);
+            let m = measured[i];
             let _ = writeln!(trace, "design {generation} {k} {i} {p:.6} {m:.6}");
         }
     }
