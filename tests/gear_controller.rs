@@ -165,6 +165,7 @@ fn settings() -> RunSettings {
         speed_limit: vec![1e5],
         max_steps: 1_000_000,
         initial_state: InitialState::Holding,
+        method: Default::default(),
     }
 }
 

@@ -49,6 +49,7 @@ fn settings(mode: Mode, n: usize) -> RunSettings {
         speed_limit: vec![1e5; n],
         max_steps: 1_000_000,
         initial_state: InitialState::Unpowered,
+        method: Default::default(),
     }
 }
 

@@ -4,6 +4,7 @@
 //! optimizer pays). Ignored in the normal suite:
 //! `valgrind --tool=callgrind target/release/deps/sim_instructions-* --ignored <name>`.
 //! Each prints its designs' step counts, to compare two builds' step sequences.
+//! `SIM_METHOD=rodasp` runs them with that fast method.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -11,8 +12,19 @@ use servopt::design::decision::Design;
 use servopt::design::Evaluator;
 use servopt::sim::Mode;
 
+/// The fast method of these workloads: the scenario's, or `SIM_METHOD` ("ros34pw2" |
+/// "rodasp", as `simulation.method` takes it), to compare the two.
+fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
+    if let Ok(name) = std::env::var("SIM_METHOD") {
+        loaded.scenario.simulation.method = toml::Value::String(name)
+            .try_into()
+            .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
+    }
+    loaded
+}
+
 fn workload(budgeted: bool) {
-    let loaded = servopt::scenario::load_default().expect("embedded scenario");
+    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     ev.budgeted = budgeted;
     let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -43,7 +55,7 @@ fn evaluate_a_front_budgeted() {
     let Some(path) = std::env::var_os("SIM_FRONT_CSV") else {
         return;
     };
-    let loaded = servopt::scenario::load_default().expect("embedded scenario");
+    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     ev.budgeted = true;
     let text = std::fs::read_to_string(path).expect("front.csv");

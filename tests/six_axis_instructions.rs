@@ -5,6 +5,7 @@
 //! run). Ignored in the normal suite:
 //! `valgrind --tool=callgrind target/release/deps/six_axis_instructions-* --ignored`.
 //! Prints each design's steps and end, to compare two builds' step sequences.
+//! `SIM_METHOD=rodasp` runs them with that fast method.
 
 use std::path::Path;
 
@@ -14,11 +15,23 @@ use servopt::design::decision::Design;
 use servopt::design::Evaluator;
 use servopt::sim::Mode;
 
+/// The fast method of these workloads: the scenario's, or `SIM_METHOD` ("ros34pw2" |
+/// "rodasp", as `simulation.method` takes it), to compare the two.
+fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
+    if let Ok(name) = std::env::var("SIM_METHOD") {
+        loaded.scenario.simulation.method = toml::Value::String(name)
+            .try_into()
+            .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
+    }
+    loaded
+}
+
 #[test]
 #[ignore = "a workload for callgrind, not a check"]
 fn evaluate_the_six_axis_bench_designs_budgeted() {
     let loaded = servopt::scenario::load(Some(Path::new("scenarios/ur10.toml")), None)
         .expect("the six-axis example loads");
+    let loaded = with_method(loaded);
     let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     ev.budgeted = true;
     let count = std::env::var("SIX_AXIS_DESIGNS")

@@ -467,6 +467,7 @@ impl<'a> Evaluator<'a> {
                 UNBUDGETED_STEPS
             },
             initial_state: s.simulation.initial_state,
+            method: s.simulation.method,
         }
     }
 }

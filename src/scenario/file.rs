@@ -440,6 +440,9 @@ pub struct SimulationFile {
     /// Absent: "holding".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_state: Option<InitialStateFile>,
+    /// The fast integrator, "ros34pw2" | "rodasp"; absent: "ros34pw2".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<crate::scenario::types::FastMethod>,
 }
 
 /// `simulation.initial_state`: "holding" or "unpowered".

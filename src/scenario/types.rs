@@ -460,6 +460,19 @@ pub struct SimulationSettings {
     pub output_interval: f64,
     /// How the drives stand at t = 0.
     pub initial_state: InitialState,
+    /// The fast integrator (`simulation.method`).
+    pub method: FastMethod,
+}
+
+/// The fast mode's integrator (`simulation.method`): see `crate::sim::rodasp`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FastMethod {
+    /// ROS34PW2, order 3(2), a W-method (`crate::sim::rosenbrock`).
+    #[default]
+    Ros34pw2,
+    /// RODASP, order 4(3) (`crate::sim::rodasp`).
+    Rodasp,
 }
 
 /// The drives' state at t = 0 (`simulation.initial_state`).

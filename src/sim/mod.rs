@@ -9,6 +9,7 @@ pub mod metrics;
 pub mod motion;
 pub mod peak_search;
 pub mod quadrature;
+pub mod rodasp;
 pub mod rosenbrock;
 pub mod slopes;
 pub mod step_matrix;
@@ -21,12 +22,14 @@ use metrics::{Metrics, Peaks};
 use peak_search::PeakSearch;
 use trace::Trace;
 
+use crate::scenario::types::FastMethod;
 use crate::scenario::InitialState;
 
 /// Which integrator to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Mode {
-    /// ROS34PW2 at the scenario's rtol: what the optimizer uses.
+    /// The scenario's fast method (ROS34PW2 unless `simulation.method` says otherwise) at
+    /// its rtol: what the optimizer uses.
     #[default]
     Fast,
     /// Dormand-Prince 5(4) at the scenario's tight reference rtol.
@@ -48,6 +51,8 @@ pub struct RunSettings {
     pub max_steps: usize,
     /// How the drives stand at t = 0.
     pub initial_state: InitialState,
+    /// The fast mode's integrator.
+    pub method: FastMethod,
 }
 
 /// How a run ended.
@@ -106,8 +111,16 @@ pub fn run<M: Mechanics>(
                 h_min: 1e-13,
                 max_steps: s.max_steps,
             };
-            let mut st = rosenbrock::Rosenbrock::new(cl);
-            drive(cl, &mut st, &ctl, s, trace, early)
+            match s.method {
+                FastMethod::Ros34pw2 => {
+                    let mut st = rosenbrock::Rosenbrock::new(cl);
+                    drive(cl, &mut st, &ctl, s, trace, early)
+                }
+                FastMethod::Rodasp => {
+                    let mut st = rodasp::Rodasp::new(cl);
+                    drive(cl, &mut st, &ctl, s, trace, early)
+                }
+            }
         }
         Mode::Reference => {
             let ctl = Control {

@@ -73,6 +73,8 @@ pub fn scenario_to_file(s: &Scenario) -> ScenarioFile {
                 InitialState::Holding => InitialStateFile::Holding,
                 InitialState::Unpowered => InitialStateFile::Unpowered,
             }),
+            // written only when chosen: files of the default method stay as they were
+            method: (s.simulation.method != Default::default()).then_some(s.simulation.method),
         },
         plant: PlantFile {
             payload_link: s.plant.payload_link.map(link_name),

@@ -610,6 +610,7 @@ fn simulation(f: &SimulationFile, final_time: f64, c: &mut Checker) -> Simulatio
             None | Some(InitialStateFile::Holding) => InitialState::Holding,
             Some(InitialStateFile::Unpowered) => InitialState::Unpowered,
         },
+        method: f.method.unwrap_or_default(),
     }
 }
 

@@ -1,0 +1,575 @@
+//! A selectable fast integrator: RODAS4, the 6-stage Rosenbrock method of order 4 with an
+//! embedded order-3 solution of E. Hairer and G. Wanner (Solving Ordinary Differential
+//! Equations II, 2nd ed., Springer 1996, §VI.4, and their code `rodas.f`, whose coefficients
+//! for `METH = 1`, subroutine `ROCOE`, are the ones below, digits as published).
+//! `simulation.method = "rodas4"` selects it; ROS34PW2 ([`crate::sim::rosenbrock`]) stays the
+//! default.
+//!
+//! Why this method, and what it asks of the Jacobian:
+//! - like ROS34PW2 it is L-stable and stiffly accurate (the new point is the last stage's),
+//!   so the current loops' fast modes are damped at any step size, and linearly implicit:
+//!   one factorization of (I/(gamma h) - J) per step, by the same block elimination
+//!   ([`crate::sim::step_matrix`]), six solves instead of four;
+//! - its embedded solution is of order 3, so the step size follows err^(1/4): fewer, longer
+//!   steps at the same tolerance, which the peak search between the steps
+//!   ([`crate::sim::peak_search`]) now makes usable (peaks no longer read at the step points
+//!   only);
+//! - but it is not a W-method: its orders 3 and 4 hold only with the exact Jacobian, and its
+//!   order 2 only with the exact df/dt. The closed loop's Jacobian keeps the mechanism's
+//!   terms over several steps ([`crate::sim::slopes`]), which a W-method such as ROS34PW2
+//!   tolerates and RODAS4 does not. The 4-stage order-4 methods that tolerate an approximate
+//!   J better (ROS34PW3, order 3 as a W-method, not L-stable; ROS4) took 1.4-2.8x ROS34PW2's
+//!   steps in an earlier round (README, Speed). So this stepper takes df/dt itself, by a
+//!   forward difference at each new point (one more right-hand side, as `rodas.f` does when
+//!   no df/dt is supplied), and the price of the kept mechanism terms is measured, not
+//!   assumed (README, Speed).
+//!
+//! Implemented in `rodas.f`'s own variables, which are Hairer & Wanner's transformed ones
+//! (§IV.7 (7.24)-(7.25)): (I/(gamma h) - J) u_i = f(t + alpha_i h, x + sum_j a_ij u_j)
+//! + sum_j (c_ij / h) u_j + h d_i df/dt; x_new = x + sum_j a_5j u_j + u_5 + u_6 (the sixth
+//! stage's point plus u_6), and u_6 is the difference to the embedded solution, i.e. the
+//! error estimate.
+//!
+//! The quadratures are treated as ROS34PW2 treats them (see there): their rows of W are
+//! I/(gamma h) - G with G their Jacobian over the core states, so each stage costs
+//! u = gamma h (rhs + G u_core) and no solve, and their values are replaced by the rule on
+//! the accepted points ([`crate::sim::quadrature`]): a Rosenbrock method's stages are as
+//! inaccurate in the stiff components whatever its order.
+
+// The tableau keeps the digits as published.
+#![allow(clippy::excessive_precision)]
+
+use crate::sim::integrate::{StepMatrix, Stepper, StiffSystem};
+
+const S: usize = 6;
+const GAMMA: f64 = 0.25;
+/// alpha_ij (Steinebach 1995; Hairer & Wanner's notation, II §IV.7 (7.4)).
+const ALPHA: [[f64; S]; S] = [
+    [0.0; S],
+    [0.75, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [
+        8.6120400814152190e-2,
+        0.1238795991858478,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        0.7749345355073236,
+        0.1492651549508680,
+        -0.2941996904581916,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        5.308746682646142,
+        1.330892140037269,
+        -5.374137811655562,
+        -0.2655010110278497,
+        0.0,
+        0.0,
+    ],
+    [
+        -1.764437648774483,
+        -0.4747565572063027,
+        2.369691846915802,
+        0.6195023590649829,
+        0.25,
+        0.0,
+    ],
+];
+/// beta_ij = alpha_ij + gamma_ij below the diagonal, as published (gamma_ii = GAMMA).
+const BETA: [[f64; S]; S] = [
+    [0.0; S],
+    [0.0; S],
+    [-0.049392, -0.014112, 0.0, 0.0, 0.0, 0.0],
+    [
+        -0.4820494693877561,
+        -0.1008795555555556,
+        0.9267290249433117,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        -1.764437648774483,
+        -0.4747565572063027,
+        2.369691846915802,
+        0.6195023590649829,
+        0.0,
+        0.0,
+    ],
+    [
+        -8.0368370789113464e-2,
+        -5.6490613592447572e-2,
+        0.4882856300427991,
+        0.5057162114816189,
+        -0.1071428571428569,
+        0.0,
+    ],
+];
+/// b_i: stiffly accurate, b_i = beta_6i and b_6 = gamma.
+const B: [f64; S] = [
+    -8.0368370789113464e-2,
+    -5.6490613592447572e-2,
+    0.4882856300427991,
+    0.5057162114816189,
+    -0.1071428571428569,
+    GAMMA,
+];
+/// The embedded order-3 solution, the sixth stage's point: b^_i = alpha_6i = beta_5i.
+const B_HAT: [f64; S] = [
+    -1.764437648774483,
+    -0.4747565572063027,
+    2.369691846915802,
+    0.6195023590649829,
+    GAMMA,
+    0.0,
+];
+
+/// The tableau in the transformed variables, with Gamma's row sums gamma_i (the factors of
+/// h df/dt) and the error weights m - m^.
+struct Transformed {
+    a: [[f64; S]; S],
+    c: [[f64; S]; S],
+    alpha: [f64; S],
+    gamma: [f64; S],
+    m: [f64; S],
+    e: [f64; S],
+}
+
+/// Gamma with its diagonal: gamma_ij = beta_ij - alpha_ij below it.
+fn gamma_matrix() -> [[f64; S]; S] {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| match j.cmp(&i) {
+            std::cmp::Ordering::Less => BETA[i][j] - ALPHA[i][j],
+            std::cmp::Ordering::Equal => GAMMA,
+            std::cmp::Ordering::Greater => 0.0,
+        })
+    })
+}
+
+// The index form mirrors the matrix formulas of the module docs.
+#[allow(clippy::needless_range_loop)]
+fn transform() -> Transformed {
+    let gam = gamma_matrix();
+    // Gamma is lower triangular: invert by forward substitution
+    let mut inv = [[0.0; S]; S];
+    for col in 0..S {
+        for i in 0..S {
+            let mut s = if i == col { 1.0 } else { 0.0 };
+            for k in 0..i {
+                s -= gam[i][k] * inv[k][col];
+            }
+            inv[i][col] = s / gam[i][i];
+        }
+    }
+    let times_inv = |row: &[f64; S]| -> [f64; S] {
+        std::array::from_fn(|j| (0..S).map(|k| row[k] * inv[k][j]).sum())
+    };
+    let m = times_inv(&B);
+    let m_hat = times_inv(&B_HAT);
+    Transformed {
+        a: std::array::from_fn(|i| times_inv(&ALPHA[i])),
+        c: std::array::from_fn(|i| std::array::from_fn(|j| if j < i { -inv[i][j] } else { 0.0 })),
+        alpha: std::array::from_fn(|i| ALPHA[i].iter().sum()),
+        gamma: std::array::from_fn(|i| gam[i].iter().sum()),
+        m,
+        e: std::array::from_fn(|i| m[i] - m_hat[i]),
+    }
+}
+
+/// RODAS4 with its work buffers.
+pub struct Rodasp<W> {
+    tab: Transformed,
+    jac: Vec<f64>,
+    /// W = I/(gamma h) - J, factored by the system's own solver.
+    w: W,
+    /// The quadratures' rows of J, as [`crate::sim::rosenbrock::Rosenbrock`] keeps them:
+    /// (quadrature, core state, index in J), their values at the current point, and the
+    /// rows compressed to (quadrature, end of its entries) with each entry's core state.
+    quadrature_entries: Vec<(usize, usize, usize)>,
+    quadrature_jac: Vec<f64>,
+    quadrature_rows: Vec<(usize, usize)>,
+    quadrature_cols: Vec<usize>,
+    u: Vec<Vec<f64>>,
+    stage: Vec<f64>,
+    /// df/dt at the current point, by a forward difference.
+    dfdt: Vec<f64>,
+    /// Step size that `w` was factored for (NaN when it must be refactored).
+    h_factored: f64,
+}
+
+impl<W: StepMatrix> Rodasp<W> {
+    pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys) -> Self {
+        let (dim, core) = (sys.dim(), sys.core_dim());
+        let quadrature_entries = sys
+            .jacobian_pattern()
+            .into_iter()
+            .filter(|&(r, _)| r >= core)
+            .map(|(r, c)| (r - core, c, r * core + c))
+            .collect::<Vec<_>>();
+        let mut quadrature_rows: Vec<(usize, usize)> = Vec::new();
+        for (end, &(q, _, _)) in quadrature_entries.iter().enumerate() {
+            match quadrature_rows.last_mut() {
+                Some(row) if row.0 == q => row.1 = end + 1,
+                _ => quadrature_rows.push((q, end + 1)),
+            }
+        }
+        Rodasp {
+            tab: transform(),
+            quadrature_jac: vec![0.0; quadrature_entries.len()],
+            quadrature_rows,
+            quadrature_cols: quadrature_entries.iter().map(|e| e.1).collect(),
+            jac: vec![0.0; dim * core],
+            w: sys.step_matrix(),
+            quadrature_entries,
+            u: vec![vec![0.0; dim]; S],
+            stage: vec![0.0; dim],
+            dfdt: vec![0.0; dim],
+            h_factored: f64::NAN,
+        }
+    }
+
+    /// J and df/dt at a new point (t, x) with f(t, x) = fx. J first: the system may reuse
+    /// its evaluation at the point, which the difference in t then replaces. Returns false
+    /// when f is undefined at t + delta.
+    fn linearize<Sys: StiffSystem<StepMatrix = W>>(
+        &mut self,
+        sys: &mut Sys,
+        t: f64,
+        x: &[f64],
+        fx: &[f64],
+    ) -> bool {
+        sys.jacobian(t, x, &mut self.jac);
+        for (g, &(_, _, k)) in self.quadrature_jac.iter_mut().zip(&self.quadrature_entries) {
+            *g = self.jac[k];
+        }
+        // `rodas.f`'s step: sqrt(unit roundoff * max(1e-5, |t|))
+        let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+        if !sys.rhs(t + delta, x, &mut self.dfdt) {
+            return false;
+        }
+        for (d, f) in self.dfdt.iter_mut().zip(fx) {
+            *d = (*d - f) / delta;
+        }
+        true
+    }
+}
+
+impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
+    fn embedded_order(&self) -> f64 {
+        3.0
+    }
+
+    /// Its stages are first-order in the stiff currents, like ROS34PW2's.
+    fn quadratures_from_points(&self) -> bool {
+        true
+    }
+
+    fn step(
+        &mut self,
+        sys: &mut Sys,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        fx: &[f64],
+        new_point: bool,
+        x_new: &mut [f64],
+        err: &mut [f64],
+    ) -> bool {
+        let nc = sys.core_dim();
+        if new_point {
+            self.h_factored = f64::NAN;
+            if !self.linearize(sys, t, x, fx) {
+                return false;
+            }
+        }
+        if self.h_factored != h {
+            if !self.w.factor(1.0 / (GAMMA * h), &self.jac) {
+                self.h_factored = f64::NAN;
+                return false;
+            }
+            self.h_factored = h;
+        }
+        for i in 0..S {
+            let (done, rest) = self.u.split_at_mut(i);
+            let ui = &mut rest[0];
+            // right-hand side of stage i, its sum_j (c_ij / h) u_j and h d_i df/dt
+            if i == 0 {
+                ui.copy_from_slice(fx);
+            } else {
+                // only the core: f never reads the quadratures (`OdeSystem`)
+                let a = self.tab.a[i];
+                combine(&mut self.stage[..nc], Some(&x[..nc]), &a[..i], done);
+                if !sys.rhs(t + self.tab.alpha[i] * h, &self.stage, ui) {
+                    return false;
+                }
+                let c = self.tab.c[i].map(|c| c / h);
+                combine(ui, None, &c[..i], done);
+            }
+            let hd = h * self.tab.gamma[i];
+            if hd != 0.0 {
+                ui.iter_mut()
+                    .zip(&self.dfdt)
+                    .for_each(|(u, d)| *u += hd * d);
+            }
+            // core: solve with W; quadratures: u = gamma h (rhs + G u_core), as in ROS34PW2
+            let (core, quad) = ui.split_at_mut(nc);
+            self.w.solve(core);
+            let mut start = 0;
+            for &(q, end) in &self.quadrature_rows {
+                let mut sum = quad[q];
+                let cols = &self.quadrature_cols[start..end];
+                for (&c, g) in cols.iter().zip(&self.quadrature_jac[start..end]) {
+                    sum += g * core[c];
+                }
+                quad[q] = sum;
+                start = end;
+            }
+            quad.iter_mut().for_each(|q| *q *= GAMMA * h);
+        }
+        combine(x_new, Some(x), &self.tab.m, &self.u);
+        err.fill(0.0);
+        combine(err, None, &self.tab.e, &self.u);
+        true
+    }
+}
+
+/// out = (base, or out itself) + sum_j coef_j v_j, skipping zero coefficients; the same
+/// sums as ROS34PW2's (two terms per pass over `out`, added in order).
+fn combine(out: &mut [f64], base: Option<&[f64]>, coef: &[f64], v: &[Vec<f64>]) {
+    if let Some(b) = base {
+        out.copy_from_slice(b);
+    }
+    let mut terms = coef.iter().zip(v).filter(|(c, _)| **c != 0.0);
+    while let Some((&a, u)) = terms.next() {
+        match terms.next() {
+            Some((&b, w)) => {
+                for ((o, u), w) in out.iter_mut().zip(u).zip(w) {
+                    *o = *o + a * u + b * w;
+                }
+            }
+            None => out.iter_mut().zip(u).for_each(|(o, u)| *o += a * u),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::integrate::OdeSystem;
+    use crate::sim::linalg::{lu_factor, lu_solve};
+
+    /// A dense step matrix for the small test systems.
+    struct Dense {
+        n: usize,
+        lu: Vec<f64>,
+        piv: Vec<usize>,
+    }
+
+    impl StepMatrix for Dense {
+        fn factor(&mut self, c: f64, jac: &[f64]) -> bool {
+            let n = self.n;
+            for (k, v) in self.lu.iter_mut().enumerate() {
+                *v = -jac[k] + if k / n == k % n { c } else { 0.0 };
+            }
+            lu_factor(&mut self.lu, n, &mut self.piv)
+        }
+
+        fn solve(&mut self, b: &mut [f64]) {
+            lu_solve(&self.lu, self.n, &self.piv, b)
+        }
+    }
+
+    /// x' = A x + g(t), linear with an exact solution: a damped oscillator (omega = 3,
+    /// damping 0.4) driven by cos(2t), and a stiff Prothero-Robinson component
+    /// y' = lambda (y - sin t) + cos t with lambda = -1e4 (solution sin t from y(0) = 0),
+    /// so that df/dt matters; `jac_error` perturbs J (a W-method would not mind).
+    struct Linear {
+        jac_error: f64,
+    }
+
+    const LAMBDA: f64 = -1e4;
+    const OSC: [[f64; 2]; 2] = [[0.0, 1.0], [-9.0, -0.4]];
+
+    impl OdeSystem for Linear {
+        fn dim(&self) -> usize {
+            3
+        }
+        fn core_dim(&self) -> usize {
+            3
+        }
+        fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool {
+            dx[0] = OSC[0][0] * x[0] + OSC[0][1] * x[1];
+            dx[1] = OSC[1][0] * x[0] + OSC[1][1] * x[1] + (2.0 * t).cos();
+            dx[2] = LAMBDA * (x[2] - t.sin()) + t.cos();
+            true
+        }
+        fn scale(&self, _: usize) -> f64 {
+            1.0
+        }
+    }
+
+    impl StiffSystem for Linear {
+        type StepMatrix = Dense;
+        fn jacobian(&mut self, _: f64, _: &[f64], jac: &mut [f64]) {
+            jac.fill(0.0);
+            for i in 0..2 {
+                for k in 0..2 {
+                    jac[i * 3 + k] = OSC[i][k] * (1.0 + self.jac_error);
+                }
+            }
+            jac[8] = LAMBDA;
+        }
+        fn step_matrix(&self) -> Dense {
+            Dense {
+                n: 3,
+                lu: vec![0.0; 9],
+                piv: vec![0; 3],
+            }
+        }
+        fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+            (0..3).flat_map(|i| (0..3).map(move |k| (i, k))).collect()
+        }
+    }
+
+    /// The oscillator's solution from (1, 0) at t = 0, by its exact linear algebra: the
+    /// homogeneous part plus the particular a cos 2t + b sin 2t.
+    fn oscillator(t: f64) -> [f64; 2] {
+        // particular: (9 - 4) a + 0.8 b = 1, (9 - 4) b - 0.8 a = 0
+        let det = 25.0 + 0.64;
+        let (a, b) = (5.0 / det, 0.8 / det);
+        let (sigma, omega) = (-0.2, (9.0f64 - 0.04).sqrt());
+        // homogeneous e^(sigma t) (p cos wt + q sin wt) with x(0) = 1 - a, x'(0) = -2b
+        let p = 1.0 - a;
+        let q = (-2.0 * b - sigma * p) / omega;
+        let (s, c) = (omega * t).sin_cos();
+        let e = (sigma * t).exp();
+        let x = e * (p * c + q * s) + a * (2.0 * t).cos() + b * (2.0 * t).sin();
+        let v = e * ((sigma * p + omega * q) * c + (sigma * q - omega * p) * s)
+            - 2.0 * a * (2.0 * t).sin()
+            + 2.0 * b * (2.0 * t).cos();
+        [x, v]
+    }
+
+    /// The largest error at t = 1 after `n` equal steps, and the largest error estimate.
+    fn run(n: usize, jac_error: f64) -> (f64, f64) {
+        let mut sys = Linear { jac_error };
+        let mut st = Rodasp::new(&sys);
+        let h = 1.0 / n as f64;
+        let mut x = vec![1.0, 0.0, 0.0];
+        let (mut fx, mut x_new, mut err) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+        let mut estimate = 0.0_f64;
+        for k in 0..n {
+            let t = k as f64 * h;
+            sys.rhs(t, &x, &mut fx);
+            assert!(st.step(&mut sys, t, h, &x, &fx, true, &mut x_new, &mut err));
+            estimate = estimate.max(err.iter().fold(0.0, |m, e| m.max(e.abs())));
+            std::mem::swap(&mut x, &mut x_new);
+        }
+        let want = oscillator(1.0);
+        eprintln!(
+            "n={n} osc {:.3e} {:.3e} stiff {:.3e}",
+            x[0] - want[0],
+            x[1] - want[1],
+            x[2] - 1.0f64.sin()
+        );
+        let e = (x[0] - want[0])
+            .abs()
+            .max((x[1] - want[1]).abs())
+            .max((x[2] - 1.0f64.sin()).abs());
+        (e, estimate)
+    }
+
+    /// The observed orders between successive halvings of h.
+    fn orders(jac_error: f64) -> Vec<f64> {
+        let errors: Vec<f64> = [10, 20, 40, 80]
+            .iter()
+            .map(|&n| run(n, jac_error).0)
+            .collect();
+        errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+    }
+
+    #[test]
+    fn converges_at_order_four_with_the_exact_jacobian() {
+        let p = orders(0.0);
+        eprintln!("observed orders {p:?}");
+        assert!(p.iter().all(|p| (3.7..4.5).contains(p)), "orders {p:?}");
+    }
+
+    /// ... and the embedded solution's difference, the error estimate, is O(h^4) locally.
+    #[test]
+    fn the_error_estimate_falls_as_h_to_the_fourth() {
+        let (e20, e40) = (run(20, 0.0).1, run(40, 0.0).1);
+        let p = (e20 / e40).log2();
+        assert!((3.5..4.6).contains(&p), "estimate order {p}");
+    }
+
+    /// Not a W-method: with J off by 10 % in the slow block the order falls (to about 2),
+    /// which is why the closed loop's kept mechanism terms cost it steps.
+    #[test]
+    fn an_approximate_jacobian_costs_it_order() {
+        let p = orders(0.1);
+        eprintln!("observed orders with J off by 10 %: {p:?}");
+        assert!(p.iter().all(|p| *p < 3.0), "orders {p:?}");
+    }
+
+    /// The order conditions of Hairer & Wanner II, Table IV.7.1 (in alpha_ij, beta_ij =
+    /// alpha_ij + gamma_ij and gamma) up to order 4 for the solution and 3 for the embedded
+    /// one; a mistyped digit breaks them. And the transformed tableau gives the new point as
+    /// the sixth stage's point plus u_6 (stiff accuracy).
+    #[test]
+    fn the_tableau_meets_the_order_conditions() {
+        let alpha = ALPHA;
+        let (b, b_hat) = (B, B_HAT);
+        let t = transform();
+        for j in 0..S {
+            assert!((t.m[j] - t.a[S - 1][j] - if j == S - 1 { 1.0 } else { 0.0 }).abs() < 1e-12);
+        }
+        let beta = |i: usize, j: usize| BETA[i][j];
+        let a_sum = |i: usize| -> f64 { alpha[i].iter().sum() };
+        let b_sum = |i: usize| -> f64 { (0..S).map(|j| beta(i, j)).sum() };
+        let sum = |f: &dyn Fn(usize) -> f64| -> f64 { (0..S).map(f).sum() };
+        let g = GAMMA;
+        let conditions = |w: &[f64; S], order: usize| {
+            let mut c = vec![
+                (sum(&|j| w[j]), 1.0),
+                (sum(&|j| w[j] * b_sum(j)), 0.5 - g),
+                (sum(&|j| w[j] * a_sum(j).powi(2)), 1.0 / 3.0),
+                (
+                    sum(&|j| w[j] * sum(&|k| beta(j, k) * b_sum(k))),
+                    1.0 / 6.0 - g + g * g,
+                ),
+            ];
+            if order == 4 {
+                let bbb = |j: usize| sum(&|k| beta(j, k) * sum(&|l| beta(k, l) * b_sum(l)));
+                c.extend([
+                    (sum(&|j| w[j] * a_sum(j).powi(3)), 0.25),
+                    (
+                        sum(&|j| w[j] * a_sum(j) * sum(&|k| alpha[j][k] * b_sum(k))),
+                        1.0 / 8.0 - g / 3.0,
+                    ),
+                    (
+                        sum(&|j| w[j] * sum(&|k| beta(j, k) * a_sum(k).powi(2))),
+                        1.0 / 12.0 - g / 3.0,
+                    ),
+                    (
+                        sum(&|j| w[j] * bbb(j)),
+                        1.0 / 24.0 - g / 2.0 + 1.5 * g * g - g * g * g,
+                    ),
+                ]);
+            }
+            for (k, (got, want)) in c.into_iter().enumerate() {
+                assert!(
+                    (got - want).abs() < 1e-10,
+                    "order {order} condition {k}: {got} vs {want}"
+                );
+            }
+        };
+        conditions(&b, 4);
+        conditions(&b_hat, 3);
+    }
+}
