@@ -598,6 +598,12 @@ impl<M: Mechanics> ClosedLoop<M> {
         &self.motion
     }
 
+    /// Takes the mechanism's slopes again after `fraction` of the usual moves
+    /// ([`Slopes::refresh_after`]).
+    pub fn refresh_slopes_after(&mut self, fraction: f64) {
+        self.ws.slopes.refresh_after(fraction);
+    }
+
     /// The current loops' rates (K_p + R)/L, 1/s, by state index of i_q and i_d: how stiff
     /// they are (`crate::sim::dense`).
     pub fn current_loop_rates(&self) -> Vec<(usize, f64)> {

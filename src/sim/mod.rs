@@ -117,7 +117,8 @@ pub fn run<M: Mechanics>(
                     drive(cl, &mut st, &ctl, s, trace, early)
                 }
                 FastMethod::Rodasp => {
-                    let mut st = rodasp::Rodasp::new(cl);
+                    cl.refresh_slopes_after(rodasp::SLOPE_REFRESH);
+                    let mut st = rodasp::Rodasp::new(cl, !cl.motion().holds_within_pieces());
                     drive(cl, &mut st, &ctl, s, trace, early)
                 }
             }

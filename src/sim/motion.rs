@@ -306,6 +306,13 @@ pub enum CycleError {
 }
 
 impl Cycle {
+    /// Whether the reference stands still within every piece (a step reference, or dwells):
+    /// then f depends on t only through the breakpoints, and df/dt is zero between them.
+    pub fn holds_within_pieces(&self) -> bool {
+        let still = |p: &Piece| p.from == p.to || p.shapes.iter().all(|s| *s == Shape::Step);
+        self.pieces.iter().all(still)
+    }
+
     /// Resolves `task`: `solve(waypoint, previous)` gives a waypoint's joint coordinates
     /// (inverse kinematics seeded by `previous` unless the waypoint has its own seed).
     pub fn resolve(

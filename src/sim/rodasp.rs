@@ -41,6 +41,10 @@
 
 use crate::sim::integrate::{StepMatrix, Stepper, StiffSystem};
 
+/// The closed loop's mechanism terms are taken again after this fraction of the moves that
+/// ROS34PW2 keeps them over ([`crate::sim::slopes`]): see the module docs.
+pub const SLOPE_REFRESH: f64 = 0.2;
+
 const S: usize = 6;
 const GAMMA: f64 = 0.25;
 /// alpha_ij (Steinebach 1995; Hairer & Wanner's notation, II §IV.7 (7.4)).
@@ -196,14 +200,16 @@ pub struct Rodasp<W> {
     quadrature_cols: Vec<usize>,
     u: Vec<Vec<f64>>,
     stage: Vec<f64>,
-    /// df/dt at the current point, by a forward difference.
-    dfdt: Vec<f64>,
+    /// df/dt at the current point, by a forward difference; `None` when f does not depend
+    /// on t between the breakpoints (then the difference would be zero to the bit).
+    dfdt: Option<Vec<f64>>,
     /// Step size that `w` was factored for (NaN when it must be refactored).
     h_factored: f64,
 }
 
 impl<W: StepMatrix> Rodasp<W> {
-    pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys) -> Self {
+    /// `time_dependent`: whether f depends on t between breakpoints, so that df/dt is needed.
+    pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys, time_dependent: bool) -> Self {
         let (dim, core) = (sys.dim(), sys.core_dim());
         let quadrature_entries = sys
             .jacobian_pattern()
@@ -228,7 +234,7 @@ impl<W: StepMatrix> Rodasp<W> {
             quadrature_entries,
             u: vec![vec![0.0; dim]; S],
             stage: vec![0.0; dim],
-            dfdt: vec![0.0; dim],
+            dfdt: time_dependent.then(|| vec![0.0; dim]),
             h_factored: f64::NAN,
         }
     }
@@ -247,12 +253,15 @@ impl<W: StepMatrix> Rodasp<W> {
         for (g, &(_, _, k)) in self.quadrature_jac.iter_mut().zip(&self.quadrature_entries) {
             *g = self.jac[k];
         }
+        let Some(dfdt) = self.dfdt.as_mut() else {
+            return true;
+        };
         // `rodas.f`'s step: sqrt(unit roundoff * max(1e-5, |t|))
         let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
-        if !sys.rhs(t + delta, x, &mut self.dfdt) {
+        if !sys.rhs(t + delta, x, dfdt) {
             return false;
         }
-        for (d, f) in self.dfdt.iter_mut().zip(fx) {
+        for (d, f) in dfdt.iter_mut().zip(fx) {
             *d = (*d - f) / delta;
         }
         true
@@ -311,10 +320,8 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
                 combine(ui, None, &c[..i], done);
             }
             let hd = h * self.tab.gamma[i];
-            if hd != 0.0 {
-                ui.iter_mut()
-                    .zip(&self.dfdt)
-                    .for_each(|(u, d)| *u += hd * d);
+            if let (Some(dfdt), true) = (&self.dfdt, hd != 0.0) {
+                ui.iter_mut().zip(dfdt).for_each(|(u, d)| *u += hd * d);
             }
             // core: solve with W; quadratures: u = gamma h (rhs + G u_core), as in ROS34PW2
             let (core, quad) = ui.split_at_mut(nc);
@@ -458,7 +465,7 @@ mod tests {
     /// The largest error at t = 1 after `n` equal steps, and the largest error estimate.
     fn run(n: usize, jac_error: f64) -> (f64, f64) {
         let mut sys = Linear { jac_error };
-        let mut st = Rodasp::new(&sys);
+        let mut st = Rodasp::new(&sys, true);
         let h = 1.0 / n as f64;
         let mut x = vec![1.0, 0.0, 0.0];
         let (mut fx, mut x_new, mut err) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);

@@ -86,6 +86,9 @@ pub struct Slopes {
     accel_ref: Vec<f64>,
     pull: Vec<f64>,
     q: Vec<f64>,
+    /// The moves after which the differences are taken again, as a fraction of `REFRESH`
+    /// and `REFRESH_BY_SPEED` ([`Slopes::refresh_after`]).
+    refresh: f64,
 }
 
 impl Slopes {
@@ -114,12 +117,20 @@ impl Slopes {
             accel_ref: z(n),
             pull: z(n),
             q: z(n),
+            refresh: 1.0,
         }
     }
 
     /// Whether the differences must be taken (again) at (q, w).
     pub fn stale(&self, q: &[f64], w: &[f64]) -> bool {
-        !self.taken || moved(q, &self.at[0], REFRESH) || moved(w, &self.at[1], REFRESH_BY_SPEED)
+        let (by_q, by_w) = (self.refresh * REFRESH, self.refresh * REFRESH_BY_SPEED);
+        !self.taken || moved(q, &self.at[0], by_q) || moved(w, &self.at[1], by_w)
+    }
+
+    /// Takes the differences again after `fraction` of the usual moves: for a method that
+    /// is not a W-method and so needs a fresher Jacobian (`crate::sim::rodasp`).
+    pub fn refresh_after(&mut self, fraction: f64) {
+        self.refresh = fraction;
     }
 
     /// Keeps what the mechanism evaluated to at the point to differentiate at (and to
