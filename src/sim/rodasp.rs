@@ -1,40 +1,52 @@
-//! A selectable fast integrator: RODAS4, the 6-stage Rosenbrock method of order 4 with an
-//! embedded order-3 solution of E. Hairer and G. Wanner (Solving Ordinary Differential
-//! Equations II, 2nd ed., Springer 1996, §VI.4, and their code `rodas.f`, whose coefficients
-//! for `METH = 1`, subroutine `ROCOE`, are the ones below, digits as published).
-//! `simulation.method = "rodas4"` selects it; ROS34PW2 ([`crate::sim::rosenbrock`]) stays the
-//! default.
+//! A selectable fast integrator: RODASP, a 6-stage Rosenbrock method of order 4 with an
+//! embedded order-3 solution (G. Steinebach, "Order-reduction of ROW-methods for DAEs and
+//! method of lines applications", Preprint 1741, FB Mathematik, TH Darmstadt, 1995). It has
+//! the structure and gamma = 1/4 of Hairer & Wanner's RODAS4 (Solving Ordinary Differential
+//! Equations II, 2nd ed., Springer 1996, §VI.4, and their code `rodas.f`), with coefficients
+//! chosen so that the Prothero-Robinson problem y' = lambda (y - phi(t)) + phi'(t) is solved
+//! without order reduction for any h lambda; the digits below are as published, in Hairer &
+//! Wanner's alpha_ij and beta_ij = alpha_ij + gamma_ij. `simulation.method = "rodasp"`
+//! selects it; ROS34PW2 ([`crate::sim::rosenbrock`]) stays the default.
 //!
-//! Why this method, and what it asks of the Jacobian:
-//! - like ROS34PW2 it is L-stable and stiffly accurate (the new point is the last stage's),
-//!   so the current loops' fast modes are damped at any step size, and linearly implicit:
-//!   one factorization of (I/(gamma h) - J) per step, by the same block elimination
-//!   ([`crate::sim::step_matrix`]), six solves instead of four;
+//! Why this method:
+//! - like ROS34PW2 it is L-stable and stiffly accurate, so the current loops' fast modes are
+//!   damped at any step size, and linearly implicit: one factorization of (I/(gamma h) - J)
+//!   per step by the same block elimination ([`crate::sim::step_matrix`]), six solves
+//!   instead of four, five new right-hand sides instead of three;
 //! - its embedded solution is of order 3, so the step size follows err^(1/4): fewer, longer
 //!   steps at the same tolerance, which the peak search between the steps
-//!   ([`crate::sim::peak_search`]) now makes usable (peaks no longer read at the step points
-//!   only);
-//! - but it is not a W-method: its orders 3 and 4 hold only with the exact Jacobian, and its
-//!   order 2 only with the exact df/dt. The closed loop's Jacobian keeps the mechanism's
-//!   terms over several steps ([`crate::sim::slopes`]), which a W-method such as ROS34PW2
-//!   tolerates and RODAS4 does not. The 4-stage order-4 methods that tolerate an approximate
-//!   J better (ROS34PW3, order 3 as a W-method, not L-stable; ROS4) took 1.4-2.8x ROS34PW2's
-//!   steps in an earlier round (README, Speed). So this stepper takes df/dt itself, by a
-//!   forward difference at each new point (one more right-hand side, as `rodas.f` does when
-//!   no df/dt is supplied), and the price of the kept mechanism terms is measured, not
-//!   assumed (README, Speed).
+//!   ([`crate::sim::peak_search`]) makes usable;
+//! - a current loop tracking its reference is a Prothero-Robinson problem with lambda =
+//!   -(K_p + R)/L. RODAS4 itself is order-reduced there: on the unit test's stiff component
+//!   (lambda = -1e4) its error fell only as h (2e-7 to 2e-8 from h = 0.1 to 0.0125), RODASP's
+//!   as h^3 or faster (2e-10 to 3e-13);
+//! - but neither is a W-method: orders 2 and up hold only with the exact Jacobian and df/dt
+//!   (the unit test: order 1 with J off by 10 %). The 4-stage methods that tolerate an
+//!   approximate J (ROS34PW3, order 3 as a W-method and not L-stable; ROS4) took 1.4-2.8x
+//!   ROS34PW2's steps in an earlier round (README, Speed). So the closed loop takes the
+//!   mechanism's terms of J again after a fifth of the moves that ROS34PW2 keeps them over
+//!   ([`SLOPE_REFRESH`]): with the usual moves two ringing designs of `benches/simulate.rs`'s
+//!   32 took 2.5x ROS34PW2's steps (4,346 and 4,362 against 1,737 and 1,652), with a fifth
+//!   986 and 977; all 32 took 14,631 and 6,412 steps against ROS34PW2's 12,379 (a
+//!   twenty-fifth: 6,369). And it takes df/dt by a forward difference at each new point (one
+//!   more right-hand side, as `rodas.f` does when none is supplied), except where the
+//!   reference stands still within every piece (the paper's step reference), where it is
+//!   zero to the bit.
 //!
-//! Implemented in `rodas.f`'s own variables, which are Hairer & Wanner's transformed ones
-//! (§IV.7 (7.24)-(7.25)): (I/(gamma h) - J) u_i = f(t + alpha_i h, x + sum_j a_ij u_j)
-//! + sum_j (c_ij / h) u_j + h d_i df/dt; x_new = x + sum_j a_5j u_j + u_5 + u_6 (the sixth
-//! stage's point plus u_6), and u_6 is the difference to the embedded solution, i.e. the
-//! error estimate.
+//! Implemented in the transformed variables u_i = sum_j gamma_ij k_j of Hairer & Wanner II,
+//! §IV.7 (7.24)-(7.25), as ROS34PW2 is: (I/(gamma h) - J) u_i = f(t + alpha_i h, x +
+//! sum_j a'_ij u_j) + sum_j (c'_ij / h) u_j + gamma_i h df/dt, x_new = x + sum_i m_i u_i,
+//! with A' = A Gamma^-1, C' = -Gamma^-1 (below the diagonal), m = b Gamma^-1 and gamma_i
+//! Gamma's row sums.
 //!
 //! The quadratures are treated as ROS34PW2 treats them (see there): their rows of W are
 //! I/(gamma h) - G with G their Jacobian over the core states, so each stage costs
 //! u = gamma h (rhs + G u_core) and no solve, and their values are replaced by the rule on
 //! the accepted points ([`crate::sim::quadrature`]): a Rosenbrock method's stages are as
 //! inaccurate in the stiff components whatever its order.
+//!
+//! RODASP also has a dense output of order 3 (Steinebach's coefficients); it is not used:
+//! both methods share the interpolant of [`crate::sim::dense`].
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
@@ -185,7 +197,7 @@ fn transform() -> Transformed {
     }
 }
 
-/// RODAS4 with its work buffers.
+/// RODASP with its work buffers.
 pub struct Rodasp<W> {
     tab: Transformed,
     jac: Vec<f64>,
