@@ -46,7 +46,12 @@
 //! inaccurate in the stiff components whatever its order.
 //!
 //! RODASP also has a dense output of order 3 (Steinebach's coefficients); it is not used:
-//! both methods share the interpolant of [`crate::sim::dense`].
+//! both methods share the interpolant of [`crate::sim::dense`], and that is where this
+//! method falls short today: at the scenario's rtol `tests/sim_accuracy.rs` (with
+//! `SIM_METHOD=rodasp`) passes on its 27 designs, but one peak of the 48 more is 4.1e-3 off
+//! (tolerance 4e-3) and a sampled i_q 2.1 % of its peak (tolerance 0.5 %), at t = 0.106 s,
+//! on a step that the cubic through the last accepted points does not follow. Hence an
+//! option, not the default.
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
