@@ -143,6 +143,16 @@ impl Dense {
         } else {
             e
         };
+        let h = p1.t - p0.t;
+        // a neighbour much closer to the step's end than the step is long would make the
+        // cubic through the values ill-conditioned (it fits a slope over a sliver): leave it
+        let apart = |i: usize| self.points[i + 1].t - self.points[i].t >= 0.2 * h;
+        let lo = (lo..e - 1)
+            .rev()
+            .take_while(|&i| apart(i))
+            .last()
+            .unwrap_or(e - 1);
+        let hi = if hi > e && !apart(e) { e } else { hi };
         let mut nodes = [0.0; 4];
         let mut weights = [0.0; 4];
         let span = (lo.max(hi.saturating_sub(3)))..=hi;
@@ -151,7 +161,6 @@ impl Dense {
             *n = self.points[i].t;
         }
         lagrange(t, &nodes[..count], &mut weights[..count]);
-        let h = p1.t - p0.t;
         for &(c, _) in self.stiff.iter().filter(|(_, rate)| h * rate > 1.0) {
             out[c] = span
                 .clone()

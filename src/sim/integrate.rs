@@ -68,8 +68,9 @@ pub trait Stepper<S: OdeSystem> {
     fn embedded_order(&self) -> f64;
     /// Whether the quadratures (the states past `core_dim`) are to be summed from the
     /// accepted points ([`crate::sim::quadrature`]) rather than taken from the step: a
-    /// method whose stages are inaccurate in the stiff components says so. The step's own
-    /// quadrature error estimate still takes part in the step-size control (see there).
+    /// method whose stages are inaccurate in the stiff components says so. Such a method's
+    /// quadrature error estimate is as inaccurate; its [`Control::measure`] leaves the
+    /// quadratures out.
     fn quadratures_from_points(&self) -> bool {
         false
     }
@@ -90,13 +91,28 @@ pub trait Stepper<S: OdeSystem> {
 }
 
 /// Step-size control settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Control {
     pub rtol: f64,
     pub h_init: f64,
     pub h_max: f64,
     pub h_min: f64,
     pub max_steps: usize,
+    /// How a step's error is measured; `None`: against [`OdeSystem::scale`] and the state's
+    /// current magnitude, over [`OdeSystem::controlled_dim`] states (the reference's way).
+    pub measure: Option<Measure>,
+}
+
+/// Error measured against the run's own magnitudes: the error on state i must stay under
+/// rtol * (floor_i + own_i * the largest |x_i| of the run so far), over the first
+/// `controlled` states (RMS over them). A state is then resolved by how large it has been in
+/// this run, not by a limit it may never come near (`crate::sim::fast_measure`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measure {
+    pub floor: Vec<f64>,
+    /// 1 where the run's own magnitude counts, 0 where the floor alone is the scale.
+    pub own: Vec<f64>,
+    pub controlled: usize,
 }
 
 /// One accepted step, with the derivatives at both ends (for its interpolation,
@@ -150,6 +166,8 @@ pub struct Integration {
     err: Vec<f64>,
     /// The quadratures summed from the accepted points, for a stepper that asks for it.
     points: Option<PointQuadrature>,
+    /// The largest |x_i| at the accepted points so far ([`Measure`]).
+    largest: Vec<f64>,
 }
 
 impl Integration {
@@ -162,7 +180,6 @@ impl Integration {
         }
         Some(Integration {
             t,
-            x,
             fx,
             h,
             stats: Stats::default(),
@@ -170,6 +187,8 @@ impl Integration {
             f_new: vec![0.0; dim],
             err: vec![0.0; dim],
             points: None,
+            largest: x.iter().map(|v| v.abs()).collect(),
+            x,
         })
     }
 
@@ -202,11 +221,18 @@ impl Integration {
             if self.stats.accepted + self.stats.rejected >= ctl.max_steps {
                 return Ending::TooManySteps;
             }
-            let last = t_end - self.t <= self.h * (1.0 + 1e-9);
+            let h_next = self.h.min(ctl.h_max);
+            let left = t_end - self.t;
+            let last = left <= h_next * (1.0 + 1e-9);
             let h = if last {
-                t_end - self.t
+                left
+            } else if left < 2.0 * h_next {
+                // two equal steps rather than a full one and a sliver: a sliver's end sits
+                // next to the point before it, where an interpolant through the points (the
+                // stiff currents', `crate::sim::dense`) is ill-conditioned
+                0.5 * left
             } else {
-                self.h.min(ctl.h_max)
+                h_next
             };
             let ok = stepper.step(
                 sys,
@@ -219,16 +245,22 @@ impl Integration {
                 &mut self.err,
             );
             new_point = false;
-            let e = if ok {
-                error_norm(sys, &self.x, &self.x_new, &self.err, ctl.rtol)
-            } else {
+            let e = if !ok {
                 f64::INFINITY
+            } else if let Some(m) = &ctl.measure {
+                measured_norm(m, &self.largest, &self.x_new, &self.err, ctl.rtol)
+            } else {
+                error_norm(sys, &self.x, &self.x_new, &self.err, ctl.rtol)
             };
+            let e = if ok { e } else { f64::INFINITY };
             let t1 = if last { t_end } else { self.t + h };
             if e <= 1.0 && sys.rhs(t1, &self.x_new, &mut self.f_new) {
                 self.stats.accepted += 1;
                 if let Some(points) = self.points.as_mut() {
                     points.step(&self.x, t1, &self.f_new, &mut self.x_new);
+                }
+                for (m, v) in self.largest.iter_mut().zip(&self.x_new) {
+                    *m = m.max(v.abs());
                 }
                 let view = StepView {
                     t0: self.t,
@@ -275,6 +307,23 @@ fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol
     let mut sum = 0.0;
     for i in 0..nc {
         let sc = rtol * (sys.scale(i) + x[i].abs().max(x_new[i].abs()));
+        let r = err[i] / sc;
+        sum += r * r;
+    }
+    let e = (sum / nc as f64).sqrt();
+    if e.is_finite() {
+        e
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// RMS of err_i / (rtol (floor_i + max(largest_i, |x_new_i|))) ([`Measure`]).
+fn measured_norm(m: &Measure, largest: &[f64], x_new: &[f64], err: &[f64], rtol: f64) -> f64 {
+    let nc = m.controlled;
+    let mut sum = 0.0;
+    for i in 0..nc {
+        let sc = rtol * (m.floor[i] + m.own[i] * largest[i].max(x_new[i].abs()));
         let r = err[i] / sc;
         sum += r * r;
     }

@@ -100,11 +100,12 @@ pub fn run<M: Mechanics>(
     match s.mode {
         Mode::Fast => {
             let ctl = Control {
-                rtol: s.rtol,
+                rtol: s.rtol * RTOL_FACTOR,
                 h_init: 1e-6,
                 h_max: 0.5,
                 h_min: 1e-13,
                 max_steps: s.max_steps,
+                measure: Some(fast_measure(cl)),
             };
             let mut st = rosenbrock::Rosenbrock::new(cl);
             drive(cl, &mut st, &ctl, s, trace, early)
@@ -116,10 +117,46 @@ pub fn run<M: Mechanics>(
                 h_max: 0.01,
                 h_min: 1e-15,
                 max_steps: 100_000_000,
+                measure: None,
             };
             let mut st = dopri::DormandPrince::new(l.dim());
             drive(cl, &mut st, &ctl, s, trace, early)
         }
+    }
+}
+
+/// The fast mode's error floors, as a fraction of each state's limit-based scale
+/// ([`OdeSystem::scale`]: the motor's current and speed, the move's travel).
+///
+/// Why not the limits themselves: a lightly loaded joint (a UR10 wrist draws a few per cent
+/// of its motor's current) was then resolved to a few per cent of its own signals, and its
+/// peaks came out up to 4 % off; a heavily loaded one is measured against its own size anyway.
+const FLOOR: f64 = 0.01;
+
+/// The fast mode measures the core states at this fraction of the scenario's rtol: with the
+/// quadratures out of the control, f2 (the integral of the square of a small tracking error,
+/// sensitive to the positions' global error) of the shipped UR10 design came out 0.53 % off
+/// the reference at the scenario's rtol, against the 0.5 % that margins and objectives must
+/// hold; at 0.7 of it, 0.36 %.
+const RTOL_FACTOR: f64 = 0.7;
+
+/// How the fast mode measures a step's error ([`integrate::Measure`]):
+/// - the core states only. The quadratures are summed from the accepted points
+///   ([`quadrature`]); the stages' estimate of their error is as wrong as the stages' values
+///   of their stiff integrands, and on the shipped UR10 design the base joint's ∫|v_dq|^2 set
+///   98 % of the error norm on 18,600 of its 19,200 steps, while the states' own error was
+///   10^4 times under the tolerance;
+/// - every state against the largest magnitude it has had in the run, with a floor of
+///   [`FLOOR`] of its limit-based scale;
+/// - positions against their floor alone (their magnitude is where the arm stands, not how
+///   much it moves).
+fn fast_measure<M: Mechanics>(cl: &ClosedLoop<M>) -> integrate::Measure {
+    let l = cl.layout();
+    let core = l.core();
+    integrate::Measure {
+        floor: (0..core).map(|i| FLOOR * cl.scale(i)).collect(),
+        own: (0..core).map(|i| if i < l.n { 0.0 } else { 1.0 }).collect(),
+        controlled: core,
     }
 }
 
@@ -257,7 +294,16 @@ fn breakpoints<M: Mechanics>(cl: &ClosedLoop<M>, s: &RunSettings) -> Vec<f64> {
     b.push(s.final_time);
     b.retain(|t| *t > 0.0 && *t <= s.final_time);
     b.sort_by(f64::total_cmp);
-    b.dedup();
+    // stops that coincide up to rounding (an s-curve without a constant-acceleration or a
+    // cruise phase) would leave a sliver of a step: keep the later one
+    let close = 1e-12 * s.final_time.max(1.0);
+    b.dedup_by(|later, earlier| {
+        let same = *later - *earlier <= close;
+        if same {
+            *earlier = *later;
+        }
+        same
+    });
     b
 }
 
