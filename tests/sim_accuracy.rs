@@ -102,16 +102,18 @@ fn compare(k: usize, fast: &Outcome, reference: &Outcome, failures: &mut Vec<Str
 }
 
 /// Fast-mode peaks (53)-(56), (64) agree with the reference's to this fraction of the
-/// reference's peak. Measured over the 27 designs here and the 48 of
-/// [`peaks_agree_on_more_random_designs`], from the holding start: at most 1.2e-3 and 3.3e-3.
-/// From the unpowered start: 2.4e-3 and 2.6e-3, against 3.5e-3 and 5.8e-3 with the peaks read
-/// at the step points only (before `servopt::sim::peak_search`). What is left is the
-/// integrator's own error at the peak, not sampling: it shrinks with rtol (at 3e-6 instead of
-/// the scenario's 3e-5, to 3e-4 on all but two of the 48, with the first version of the
-/// interpolant, whose Hermite currents overshot on those two). With the quadratures summed
-/// from the accepted points (`servopt::sim::quadrature`), which moves the steps a little:
-/// at most 2.4e-3 and 2.6e-3, medians 1e-6 to 3e-5 per quantity (the tests print them).
-const PEAK_TOLERANCE: f64 = 4e-3;
+/// reference's peak on the paper's case (issue #20's goal: 5e-4). Measured over the 27 designs
+/// here and the 48 of [`peaks_agree_on_more_random_designs`]: at most 1.3e-4 and 3.0e-4, with
+/// the fast mode's error measured against each state's own magnitude in the run
+/// (`servopt::sim`'s `fast_measure`). Before that (errors against the motors' limits, the
+/// quadratures' stage estimates in the control): 2.4e-3 and 2.6e-3. What is left is the
+/// integrator's own error at the peak, not sampling (`servopt::sim::peak_search`).
+const PEAK_TOLERANCE: f64 = 5e-4;
+
+/// The same on the UR10 designs: the shipped one at most 6.3e-4 (the wrist's load torque,
+/// 1 % of its gear's rating), the six random ones 1.4e-3 (a wrist's load torque; the other
+/// peaks at most 4.8e-4).
+const SIX_AXIS_PEAK_TOLERANCE: f64 = 2e-3;
 
 /// The relative peak differences seen: the largest, with where it was, and all of them by
 /// kind of quantity, for their distribution.
@@ -151,12 +153,13 @@ impl PeakLog {
 }
 
 /// Every relative peak difference of a completed run noted in `log`, and every peak that
-/// breaks [`PEAK_TOLERANCE`] pushed to `failures`.
+/// breaks `tolerance` pushed to `failures`.
 fn compare_peaks(
     k: usize,
     fast: &Outcome,
     reference: &Outcome,
     log: &mut PeakLog,
+    tolerance: f64,
     failures: &mut Vec<String>,
 ) {
     let done = |o: &Outcome| matches!(o.end, RunEnd::Completed);
@@ -183,7 +186,7 @@ fn compare_peaks(
                 j + 1
             );
             log.note(what, rel, &here);
-            if rel > PEAK_TOLERANCE {
+            if rel > tolerance {
                 failures.push(here);
             }
         }
@@ -227,7 +230,7 @@ fn fast_mode_agrees_with_the_reference_on_random_designs() {
             (false, false) => diverged += 1,
         }
         compare(k, f, r, &mut failures);
-        compare_peaks(k, f, r, &mut log, &mut failures);
+        compare_peaks(k, f, r, &mut log, PEAK_TOLERANCE, &mut failures);
     }
     eprintln!("{feasible} feasible, {infeasible} infeasible, {diverged} diverged");
     log.print();
@@ -252,7 +255,7 @@ fn peaks_agree_on_more_random_designs() {
     let mut completed = 0;
     for (k, (f, r)) in evaluate_both(&ev, &designs).iter().enumerate() {
         completed += usize::from(matches!(r.end, RunEnd::Completed));
-        compare_peaks(k, f, r, &mut log, &mut failures);
+        compare_peaks(k, f, r, &mut log, PEAK_TOLERANCE, &mut failures);
     }
     eprintln!("{completed} of 48 completed");
     log.print();
@@ -396,7 +399,7 @@ fn six_axis_agrees(designs: impl Fn(&Evaluator) -> Vec<Design>) {
             r.objectives.tracking
         );
         compare(k, f, r, &mut failures);
-        compare_peaks(k, f, r, &mut log, &mut failures);
+        compare_peaks(k, f, r, &mut log, SIX_AXIS_PEAK_TOLERANCE, &mut failures);
     }
     log.print();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -414,11 +417,10 @@ fn six_axis_shipped_design_agrees_with_the_reference() {
 /// Random UR10 designs, drawn as `random_design` draws the paper's (seed 10). Slow (each
 /// reference run takes up to minutes): `cargo test --release --test sim_accuracy -- --ignored`.
 ///
-/// It fails today, and not on the quadratures: f1 and f2 of all six agree within 0.05 %, but
-/// the peaks of lightly loaded wrist joints (a fraction of a per cent of their motor's limits,
-/// which set the step control's scales) are off by up to 0.65 % (design 0 joint 4 torque and
-/// current) and 4.3 % (design 2 joint 5 load torque, 0.0107 N m at a 54 N m gear), and design
-/// 2's joint-5 settling margin is 0.9965 against 0.9809.
+/// It passes since the fast mode measures each state against its own magnitude in the run:
+/// f1 and f2 within 0.04 %, every margin within 0.05 % of its scale, peaks within 1.4e-3
+/// (a wrist's load torque). Before, with errors against the motors' limits, design 2's
+/// joint-5 settling margin was 0.9965 against 0.9809 and its load-torque peak 4.3 % off.
 #[test]
 #[ignore = "minutes of reference runs"]
 fn six_axis_random_designs_agree_with_the_reference() {

@@ -184,7 +184,8 @@ fn metrics_so_far_only_grow_so_an_early_stop_is_sound() {
     assert!(seen.len() > 10, "{} checks", seen.len());
     seen.push(plain.metrics);
     for pair in seen.windows(2) {
-        assert!(pair[0].t_end < pair[1].t_end);
+        // (the last check may fall on the run's last step)
+        assert!(pair[0].t_end <= pair[1].t_end);
         for (a, b) in pair[0].joints.iter().zip(&pair[1].joints) {
             let grow = [
                 (a.rms_torque, b.rms_torque),

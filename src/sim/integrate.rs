@@ -112,6 +112,9 @@ pub struct Measure {
     pub floor: Vec<f64>,
     /// 1 where the run's own magnitude counts, 0 where the floor alone is the scale.
     pub own: Vec<f64>,
+    /// The state whose magnitude state i shares (the other axis of one vector, so that a
+    /// component held at zero is measured against the vector's size), or i itself.
+    pub partner: Vec<usize>,
     pub controlled: usize,
 }
 
@@ -318,12 +321,18 @@ fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol
     }
 }
 
-/// RMS of err_i / (rtol (floor_i + max(largest_i, |x_new_i|))) ([`Measure`]).
+/// RMS of err_i / (rtol (floor_i + own_i max(largest_i, |x_new_i|, the same of its
+/// partner))) ([`Measure`]).
 fn measured_norm(m: &Measure, largest: &[f64], x_new: &[f64], err: &[f64], rtol: f64) -> f64 {
     let nc = m.controlled;
     let mut sum = 0.0;
     for i in 0..nc {
-        let sc = rtol * (m.floor[i] + m.own[i] * largest[i].max(x_new[i].abs()));
+        let p = m.partner[i];
+        let size = largest[i]
+            .max(largest[p])
+            .max(x_new[i].abs())
+            .max(x_new[p].abs());
+        let sc = rtol * (m.floor[i] + m.own[i] * size);
         let r = err[i] / sc;
         sum += r * r;
     }

@@ -149,13 +149,27 @@ const RTOL_FACTOR: f64 = 0.7;
 /// - every state against the largest magnitude it has had in the run, with a floor of
 ///   [`FLOOR`] of its limit-based scale;
 /// - positions against their floor alone (their magnitude is where the arm stands, not how
-///   much it moves).
+///   much it moves);
+/// - i_d and i_q against the larger of the two, z_d and z_q too: i_d is held near zero, and
+///   measured against its own size alone it set the steps of the UR10 example.
 fn fast_measure<M: Mechanics>(cl: &ClosedLoop<M>) -> integrate::Measure {
     let l = cl.layout();
     let core = l.core();
     integrate::Measure {
         floor: (0..core).map(|i| FLOOR * cl.scale(i)).collect(),
         own: (0..core).map(|i| if i < l.n { 0.0 } else { 1.0 }).collect(),
+        partner: (0..core)
+            .map(|i| {
+                let k = i % l.n;
+                match i / l.n {
+                    2 => l.id(k),
+                    3 => l.iq(k),
+                    4 => l.zd(k),
+                    5 => l.zq(k),
+                    _ => i,
+                }
+            })
+            .collect(),
         controlled: core,
     }
 }
