@@ -100,6 +100,7 @@ pub struct Control {
     pub max_steps: usize,
     /// How a step's error is measured; `None`: against [`OdeSystem::scale`] and the state's
     /// current magnitude, over [`OdeSystem::controlled_dim`] states (the reference's way).
+    /// With a measure, a step that would leave a sliver before `t_end` is split in two.
     pub measure: Option<Measure>,
 }
 
@@ -229,10 +230,10 @@ impl Integration {
             let last = left <= h_next * (1.0 + 1e-9);
             let h = if last {
                 left
-            } else if left < 2.0 * h_next {
-                // two equal steps rather than a full one and a sliver: a sliver's end sits
-                // next to the point before it, where an interpolant through the points (the
-                // stiff currents', `crate::sim::dense`) is ill-conditioned
+            } else if ctl.measure.is_some() && left < 2.0 * h_next {
+                // (fast mode) two equal steps rather than a full one and a sliver: a
+                // sliver's end sits next to the point before it, where an interpolant through
+                // the points (the stiff currents', `crate::sim::dense`) is ill-conditioned
                 0.5 * left
             } else {
                 h_next
