@@ -417,10 +417,9 @@ fn six_axis_shipped_design_agrees_with_the_reference() {
 /// Random UR10 designs, drawn as `random_design` draws the paper's (seed 10). Slow (each
 /// reference run takes up to minutes): `cargo test --release --test sim_accuracy -- --ignored`.
 ///
-/// It passes since the fast mode measures each state against its own magnitude in the run
-/// (measured before i_d was paired with i_q, which changed the steps a little): f1 and f2
-/// within 0.04 %, every margin within 0.05 % of its scale, peaks within 1.4e-3 (a wrist's
-/// load torque). Kept out of CI for its reference runs (minutes each). Before, with errors against the motors' limits, design 2's
+/// It passes since the fast mode measures each state against its own magnitude in the run:
+/// f1 and f2 within 0.05 %, peaks within 8.8e-4 (a wrist's load torque; the others 5.8e-4),
+/// 13,647 fast steps over the six (47,915 before). Kept out of CI: 205 s, its reference runs. Before, with errors against the motors' limits, design 2's
 /// joint-5 settling margin was 0.9965 against 0.9809 and its load-torque peak 4.3 % off.
 #[test]
 #[ignore = "minutes of reference runs"]
