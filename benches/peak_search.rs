@@ -26,12 +26,12 @@ use servopt::model::{motor_inertial, ActuatedModel};
 use servopt::scenario::Scenario;
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Scale};
 use servopt::sim::dense::Dense;
-use servopt::sim::integrate::{Control, Flow, Integration, StepView};
+use servopt::sim::integrate::{Flow, Integration, StepView};
 use servopt::sim::metrics::Peaks;
 use servopt::sim::motion::Cycle;
 use servopt::sim::peak_search::PeakSearch;
 use servopt::sim::rosenbrock::Rosenbrock;
-use servopt::sim::Mode;
+use servopt::sim::{fast_control, Mode};
 
 /// The design's closed loop on the paper's scenario (eq. (6) reducers, no plant mismatch).
 fn closed_loop(
@@ -86,13 +86,7 @@ fn integrate<const SEARCH: bool>(cl: &mut ClosedLoop<ActuatedModel>, rtol: f64, 
     let x0 = cl.initial_state();
     let mut run = Integration::start(cl, 0.0, x0, 1e-6).expect("starts");
     let mut stepper = Rosenbrock::new(cl);
-    let ctl = Control {
-        rtol,
-        h_init: 1e-6,
-        h_max: 0.5,
-        h_min: 1e-13,
-        max_steps: 1_000_000,
-    };
+    let ctl = fast_control(cl, rtol, 1_000_000);
     let mut peaks = Peaks::new(l.n);
     peaks.record(cl.signals(), &run.x, l, true);
     let mut peak_search = PeakSearch::new(cl, &run.x);

@@ -11,11 +11,8 @@ fn with_method(value: &str) -> (String, usize) {
         .find(KEY_LINE)
         .expect("the [simulation] key is shipped");
     let line = DEFAULT_SCENARIO_TOML[..at].matches('\n').count() + 2;
-    let text = DEFAULT_SCENARIO_TOML.replacen(
-        KEY_LINE,
-        &format!("{KEY_LINE}\nmethod = \"{value}\""),
-        1,
-    );
+    let text =
+        DEFAULT_SCENARIO_TOML.replacen(KEY_LINE, &format!("{KEY_LINE}\nmethod = \"{value}\""), 1);
     (text, line)
 }
 
@@ -29,7 +26,10 @@ fn a_bad_method_is_refused_at_its_line() {
         .find(|i| i.key == "simulation.method")
         .unwrap_or_else(|| panic!("{:?}", err.issues()));
     assert_eq!(issue.line, line, "{issue}");
-    assert!(issue.message.contains("unknown variant `rodas9`"), "{issue}");
+    assert!(
+        issue.message.contains("unknown variant `rodas9`"),
+        "{issue}"
+    );
     assert!(
         issue.message.contains("ros34pw2") && issue.message.contains("rodasp"),
         "{issue}"

@@ -104,14 +104,7 @@ pub fn run<M: Mechanics>(
     let l = cl.layout();
     match s.mode {
         Mode::Fast => {
-            let ctl = Control {
-                rtol: s.rtol * RTOL_FACTOR,
-                h_init: 1e-6,
-                h_max: 0.5,
-                h_min: 1e-13,
-                max_steps: s.max_steps,
-                measure: Some(fast_measure(cl)),
-            };
+            let ctl = fast_control(cl, s.rtol, s.max_steps);
             match s.method {
                 FastMethod::Ros34pw2 => {
                     let mut st = rosenbrock::Rosenbrock::new(cl);
@@ -166,6 +159,18 @@ const RTOL_FACTOR: f64 = 0.7;
 ///   much it moves);
 /// - i_d and i_q against the larger of the two, z_d and z_q too: i_d is held near zero, and
 ///   measured against its own size alone it set the steps of the UR10 example.
+/// The fast mode's step control at the scenario's `rtol`, within `max_steps` attempts.
+pub fn fast_control<M: Mechanics>(cl: &ClosedLoop<M>, rtol: f64, max_steps: usize) -> Control {
+    Control {
+        rtol: rtol * RTOL_FACTOR,
+        h_init: 1e-6,
+        h_max: 0.5,
+        h_min: 1e-13,
+        max_steps,
+        measure: Some(fast_measure(cl)),
+    }
+}
+
 fn fast_measure<M: Mechanics>(cl: &ClosedLoop<M>) -> integrate::Measure {
     let l = cl.layout();
     let core = l.core();
