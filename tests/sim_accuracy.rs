@@ -2,6 +2,8 @@
 //! scenario, feasible and infeasible alike (issue: within 0.5 % on f1, f2 and every margin),
 //! and on six-axis designs of the UR10 example.
 
+mod sim_common;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -9,18 +11,6 @@ use servopt::design::decision::Design;
 use servopt::design::{Evaluator, Outcome};
 use servopt::model::control::JointGains;
 use servopt::sim::{Mode, RunEnd};
-
-/// The scenario's fast method, or `SIM_METHOD` ("ros34pw2" | "rodasp", as
-/// `simulation.method` takes it): `SIM_METHOD=rodasp cargo test --release --test
-/// sim_accuracy` holds the other method to the same tolerances.
-fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
-    if let Ok(name) = std::env::var("SIM_METHOD") {
-        loaded.scenario.simulation.method = toml::Value::String(name)
-            .try_into()
-            .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
-    }
-    loaded
-}
 
 fn random_design(rng: &mut ChaCha8Rng, ev: &Evaluator) -> Design {
     Design::random(ev.scenario, ev.catalog, rng)
@@ -220,7 +210,8 @@ fn evaluate_both(ev: &Evaluator, designs: &[Design]) -> Vec<(Outcome, Outcome)> 
 
 #[test]
 fn fast_mode_agrees_with_the_reference_on_random_designs() {
-    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
+    let loaded =
+        sim_common::with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK of P1 and P2");
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut designs: Vec<Design> = (0..12).map(|_| random_design(&mut rng, &ev)).collect();
@@ -257,7 +248,8 @@ fn fast_mode_agrees_with_the_reference_on_random_designs() {
 /// tolerance was measured on, besides the designs above.
 #[test]
 fn peaks_agree_on_more_random_designs() {
-    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
+    let loaded =
+        sim_common::with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK of P1 and P2");
     let mut rng = ChaCha8Rng::seed_from_u64(8);
     let mut designs: Vec<Design> = (0..24).map(|_| random_design(&mut rng, &ev)).collect();
@@ -292,7 +284,8 @@ const START_TOLERANCE: f64 = 1.3e-2;
 #[test]
 fn sampled_signals_agree_with_the_reference() {
     use servopt::sim::trace::{JointSeries, Trace};
-    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
+    let loaded =
+        sim_common::with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK of P1 and P2");
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let mut designs = feasible_designs();
@@ -383,7 +376,7 @@ fn sampled_signals_agree_with_the_reference() {
 fn six_axis() -> (servopt::scenario::Loaded, Design) {
     let path = std::path::Path::new("scenarios/ur10.toml");
     let loaded = servopt::scenario::load(Some(path), None).expect("the UR10 example loads");
-    let loaded = with_method(loaded);
+    let loaded = sim_common::with_method(loaded);
     let (design, _) = servopt::design::file::load_design(
         std::path::Path::new("scenarios/ur10.design.toml"),
         &loaded.scenario,

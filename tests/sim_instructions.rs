@@ -6,25 +6,17 @@
 //! Each prints its designs' step counts, to compare two builds' step sequences.
 //! `SIM_METHOD=rodasp` runs them with that fast method.
 
+mod sim_common;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use servopt::design::decision::Design;
 use servopt::design::Evaluator;
 use servopt::sim::Mode;
 
-/// The fast method of these workloads: the scenario's, or `SIM_METHOD` ("ros34pw2" |
-/// "rodasp", as `simulation.method` takes it), to compare the two.
-fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
-    if let Ok(name) = std::env::var("SIM_METHOD") {
-        loaded.scenario.simulation.method = toml::Value::String(name)
-            .try_into()
-            .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
-    }
-    loaded
-}
-
 fn workload(budgeted: bool) {
-    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
+    let loaded =
+        sim_common::with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     ev.budgeted = budgeted;
     let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -55,7 +47,8 @@ fn evaluate_a_front_budgeted() {
     let Some(path) = std::env::var_os("SIM_FRONT_CSV") else {
         return;
     };
-    let loaded = with_method(servopt::scenario::load_default().expect("embedded scenario"));
+    let loaded =
+        sim_common::with_method(servopt::scenario::load_default().expect("embedded scenario"));
     let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     ev.budgeted = true;
     let text = std::fs::read_to_string(path).expect("front.csv");

@@ -7,6 +7,8 @@
 //! Prints each design's steps and end, to compare two builds' step sequences.
 //! `SIM_METHOD=rodasp` runs them with that fast method.
 
+mod sim_common;
+
 use std::path::Path;
 
 use rand::SeedableRng;
@@ -15,23 +17,12 @@ use servopt::design::decision::Design;
 use servopt::design::Evaluator;
 use servopt::sim::Mode;
 
-/// The fast method of these workloads: the scenario's, or `SIM_METHOD` ("ros34pw2" |
-/// "rodasp", as `simulation.method` takes it), to compare the two.
-fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
-    if let Ok(name) = std::env::var("SIM_METHOD") {
-        loaded.scenario.simulation.method = toml::Value::String(name)
-            .try_into()
-            .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
-    }
-    loaded
-}
-
 #[test]
 #[ignore = "a workload for callgrind, not a check"]
 fn evaluate_the_six_axis_bench_designs_budgeted() {
     let loaded = servopt::scenario::load(Some(Path::new("scenarios/ur10.toml")), None)
         .expect("the six-axis example loads");
-    let loaded = with_method(loaded);
+    let loaded = sim_common::with_method(loaded);
     let mut ev = Evaluator::new(&loaded.scenario, &loaded.catalog).expect("IK");
     ev.budgeted = true;
     let count = std::env::var("SIX_AXIS_DESIGNS")

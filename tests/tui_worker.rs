@@ -124,9 +124,11 @@ fn a_quit_run_resumes_with_its_front_and_pins() {
         run: 0,
         report: Box::new(report.clone()),
     });
-    // Pin the knee and S1, as a user would, and save the pins as the shell does.
+    // Pin S1 and the row below it, as a user would, and save the pins as the shell does
+    // (not S1 and the knee: early in a run they can be the same design, and a second `b`
+    // on it unpins it).
     let mut saved_pins = None;
-    for key in ['n', 'b', 's', 'b'] {
+    for key in ['s', 'b', 'j', 'b'] {
         for effect in app.handle(tui_common::ch(key)) {
             if let servopt::tui::Effect::SavePins(text) = effect {
                 saved_pins = Some(text);

@@ -233,10 +233,10 @@ impl<'a, P: Problem + ?Sized, E: Executor> Nsga2<'a, P, E> {
         let n = engine.config.population;
         // a population no memory can hold is an error, not a capacity-overflow panic
         let mut children: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-        let unknown = vec![f64::NAN; n];
         children
             .try_reserve_exact(n)
             .map_err(|_| MooError::Config(format!("population {n} is too large to allocate")))?;
+        let unknown = vec![f64::NAN; n];
         for _ in 0..n {
             let genome = engine.codec.random_genome(&mut engine.rng);
             // A space smaller than the population forces duplicates.

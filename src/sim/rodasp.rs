@@ -57,6 +57,7 @@
 #![allow(clippy::excessive_precision)]
 
 use crate::sim::integrate::{StepMatrix, Stepper, StiffSystem};
+use crate::sim::rosenbrock::combine;
 
 /// The closed loop's mechanism terms are taken again after this fraction of the moves that
 /// ROS34PW2 keeps them over ([`crate::sim::slopes`]): see the module docs.
@@ -359,25 +360,6 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
         err.fill(0.0);
         combine(err, None, &self.tab.e, &self.u);
         true
-    }
-}
-
-/// out = (base, or out itself) + sum_j coef_j v_j, skipping zero coefficients; the same
-/// sums as ROS34PW2's (two terms per pass over `out`, added in order).
-fn combine(out: &mut [f64], base: Option<&[f64]>, coef: &[f64], v: &[Vec<f64>]) {
-    if let Some(b) = base {
-        out.copy_from_slice(b);
-    }
-    let mut terms = coef.iter().zip(v).filter(|(c, _)| **c != 0.0);
-    while let Some((&a, u)) = terms.next() {
-        match terms.next() {
-            Some((&b, w)) => {
-                for ((o, u), w) in out.iter_mut().zip(u).zip(w) {
-                    *o = *o + a * u + b * w;
-                }
-            }
-            None => out.iter_mut().zip(u).for_each(|(o, u)| *o += a * u),
-        }
     }
 }
 

@@ -248,8 +248,9 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
 }
 
 /// out = (base, or out itself) + sum_j coef_j v_j, skipping zero coefficients. Two terms per
-/// pass over `out`, added in order, so the sums are those of one pass per term.
-fn combine(out: &mut [f64], base: Option<&[f64]>, coef: &[f64], v: &[Vec<f64>]) {
+/// pass over `out`, added in order, so the sums are those of one pass per term. RODASP's
+/// stages and solution are formed by the same sums ([`crate::sim::rodasp`]).
+pub(crate) fn combine(out: &mut [f64], base: Option<&[f64]>, coef: &[f64], v: &[Vec<f64>]) {
     if let Some(b) = base {
         out.copy_from_slice(b);
     }

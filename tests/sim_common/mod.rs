@@ -97,3 +97,15 @@ pub fn assert_jacobian_matches_differences<S: StiffSystem>(
     }
     pattern
 }
+
+/// The fast method of a test's workload: the scenario's, or `SIM_METHOD` ("ros34pw2" |
+/// "rodasp", as `simulation.method` takes it), so that `SIM_METHOD=rodasp cargo test
+/// --release --test sim_accuracy` holds the other method to the same tolerances.
+pub fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
+    if let Ok(name) = std::env::var("SIM_METHOD") {
+        loaded.scenario.simulation.method = toml::Value::String(name)
+            .try_into()
+            .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
+    }
+    loaded
+}
