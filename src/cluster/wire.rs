@@ -187,10 +187,7 @@ mod tests {
 
     #[test]
     fn an_answer_carries_one_cost_per_design() {
-        let e = Evaluation {
-            objectives: vec![1.0],
-            constraints: vec![],
-        };
+        let e = Evaluation::new(vec![1.0], vec![]);
         let done = encode_done(2, 4, 99, &[e.clone(), e.clone()]);
         let (costs, back) = decode_answer(&encode_answer(&[0.25, f64::NAN], &done)).unwrap();
         assert_eq!(costs[0], 0.25);
