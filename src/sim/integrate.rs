@@ -256,7 +256,6 @@ impl Integration {
             } else {
                 error_norm(sys, &self.x, &self.x_new, &self.err, ctl.rtol)
             };
-            let e = if ok { e } else { f64::INFINITY };
             let t1 = if last { t_end } else { self.t + h };
             if e <= 1.0 && sys.rhs(t1, &self.x_new, &mut self.f_new) {
                 self.stats.accepted += 1;
@@ -314,12 +313,7 @@ fn error_norm<S: OdeSystem>(sys: &S, x: &[f64], x_new: &[f64], err: &[f64], rtol
         let r = err[i] / sc;
         sum += r * r;
     }
-    let e = (sum / nc as f64).sqrt();
-    if e.is_finite() {
-        e
-    } else {
-        f64::INFINITY
-    }
+    rms(sum, nc)
 }
 
 /// RMS of err_i / (rtol (floor_i + own_i max(largest_i, |x_new_i|, the same of its
@@ -337,7 +331,12 @@ fn measured_norm(m: &Measure, largest: &[f64], x_new: &[f64], err: &[f64], rtol:
         let r = err[i] / sc;
         sum += r * r;
     }
-    let e = (sum / nc as f64).sqrt();
+    rms(sum, nc)
+}
+
+/// sqrt(sum / n), or infinity where that is not finite (a NaN error rejects the step).
+fn rms(sum: f64, n: usize) -> f64 {
+    let e = (sum / n as f64).sqrt();
     if e.is_finite() {
         e
     } else {

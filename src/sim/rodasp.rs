@@ -57,7 +57,7 @@
 #![allow(clippy::excessive_precision)]
 
 use crate::sim::integrate::{StepMatrix, Stepper, StiffSystem};
-use crate::sim::rosenbrock::combine;
+use crate::sim::rosenbrock::{combine, Linearized};
 
 /// The closed loop's mechanism terms are taken again after this fraction of the moves that
 /// ROS34PW2 keeps them over ([`crate::sim::slopes`]): see the module docs.
@@ -206,54 +206,24 @@ fn transform() -> Transformed {
 /// RODASP with its work buffers.
 pub struct Rodasp<W> {
     tab: Transformed,
-    jac: Vec<f64>,
-    /// W = I/(gamma h) - J, factored by the system's own solver.
-    w: W,
-    /// The quadratures' rows of J, as [`crate::sim::rosenbrock::Rosenbrock`] keeps them:
-    /// (quadrature, core state, index in J), their values at the current point, and the
-    /// rows compressed to (quadrature, end of its entries) with each entry's core state.
-    quadrature_entries: Vec<(usize, usize, usize)>,
-    quadrature_jac: Vec<f64>,
-    quadrature_rows: Vec<(usize, usize)>,
-    quadrature_cols: Vec<usize>,
+    lin: Linearized<W>,
     u: Vec<Vec<f64>>,
     stage: Vec<f64>,
     /// df/dt at the current point, by a forward difference; `None` when f does not depend
     /// on t between the breakpoints (then the difference would be zero to the bit).
     dfdt: Option<Vec<f64>>,
-    /// Step size that `w` was factored for (NaN when it must be refactored).
-    h_factored: f64,
 }
 
 impl<W: StepMatrix> Rodasp<W> {
     /// `time_dependent`: whether f depends on t between breakpoints, so that df/dt is needed.
     pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys, time_dependent: bool) -> Self {
-        let (dim, core) = (sys.dim(), sys.core_dim());
-        let quadrature_entries = sys
-            .jacobian_pattern()
-            .into_iter()
-            .filter(|&(r, _)| r >= core)
-            .map(|(r, c)| (r - core, c, r * core + c))
-            .collect::<Vec<_>>();
-        let mut quadrature_rows: Vec<(usize, usize)> = Vec::new();
-        for (end, &(q, _, _)) in quadrature_entries.iter().enumerate() {
-            match quadrature_rows.last_mut() {
-                Some(row) if row.0 == q => row.1 = end + 1,
-                _ => quadrature_rows.push((q, end + 1)),
-            }
-        }
+        let dim = sys.dim();
         Rodasp {
             tab: transform(),
-            quadrature_jac: vec![0.0; quadrature_entries.len()],
-            quadrature_rows,
-            quadrature_cols: quadrature_entries.iter().map(|e| e.1).collect(),
-            jac: vec![0.0; dim * core],
-            w: sys.step_matrix(),
-            quadrature_entries,
+            lin: Linearized::new(sys),
             u: vec![vec![0.0; dim]; S],
             stage: vec![0.0; dim],
             dfdt: time_dependent.then(|| vec![0.0; dim]),
-            h_factored: f64::NAN,
         }
     }
 
@@ -267,10 +237,7 @@ impl<W: StepMatrix> Rodasp<W> {
         x: &[f64],
         fx: &[f64],
     ) -> bool {
-        sys.jacobian(t, x, &mut self.jac);
-        for (g, &(_, _, k)) in self.quadrature_jac.iter_mut().zip(&self.quadrature_entries) {
-            *g = self.jac[k];
-        }
+        self.lin.jacobian(sys, t, x);
         let Some(dfdt) = self.dfdt.as_mut() else {
             return true;
         };
@@ -308,18 +275,11 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
         err: &mut [f64],
     ) -> bool {
         let nc = sys.core_dim();
-        if new_point {
-            self.h_factored = f64::NAN;
-            if !self.linearize(sys, t, x, fx) {
-                return false;
-            }
+        if new_point && !self.linearize(sys, t, x, fx) {
+            return false;
         }
-        if self.h_factored != h {
-            if !self.w.factor(1.0 / (GAMMA * h), &self.jac) {
-                self.h_factored = f64::NAN;
-                return false;
-            }
-            self.h_factored = h;
+        if !self.lin.factor(h, GAMMA) {
+            return false;
         }
         for i in 0..S {
             let (done, rest) = self.u.split_at_mut(i);
@@ -341,20 +301,7 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
             if let (Some(dfdt), true) = (&self.dfdt, hd != 0.0) {
                 ui.iter_mut().zip(dfdt).for_each(|(u, d)| *u += hd * d);
             }
-            // core: solve with W; quadratures: u = gamma h (rhs + G u_core), as in ROS34PW2
-            let (core, quad) = ui.split_at_mut(nc);
-            self.w.solve(core);
-            let mut start = 0;
-            for &(q, end) in &self.quadrature_rows {
-                let mut sum = quad[q];
-                let cols = &self.quadrature_cols[start..end];
-                for (&c, g) in cols.iter().zip(&self.quadrature_jac[start..end]) {
-                    sum += g * core[c];
-                }
-                quad[q] = sum;
-                start = end;
-            }
-            quad.iter_mut().for_each(|q| *q *= GAMMA * h);
+            self.lin.solve_stage(ui, nc, GAMMA * h);
         }
         combine(x_new, Some(x), &self.tab.m, &self.u);
         err.fill(0.0);

@@ -121,11 +121,32 @@ fn transform() -> Transformed {
 /// ROS34PW2 with its work buffers.
 pub struct Rosenbrock<W> {
     tab: Transformed,
+    lin: Linearized<W>,
+    u: Vec<Vec<f64>>,
+    stage: Vec<f64>,
+}
+
+impl<W: StepMatrix> Rosenbrock<W> {
+    pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys) -> Self {
+        let dim = sys.dim();
+        Rosenbrock {
+            tab: transform(),
+            lin: Linearized::new(sys),
+            u: vec![vec![0.0; dim]; S],
+            stage: vec![0.0; dim],
+        }
+    }
+}
+
+/// The linear algebra a Rosenbrock step shares between its stages, whatever its tableau
+/// (ROS34PW2 here, RODASP in [`crate::sim::rodasp`]): J at the step's point, the factored
+/// W = I/(gamma h) - J, and the quadratures' rows of J.
+pub(crate) struct Linearized<W> {
     jac: Vec<f64>,
     /// W = I/(gamma h) - J, factored by the system's own solver.
     w: W,
     /// The quadratures' rows of J: (quadrature, core state, index in J), row by row, and
-    /// their values at the current point, gathered once for the four stages.
+    /// their values at the current point, gathered once for all the stages.
     quadrature_entries: Vec<(usize, usize, usize)>,
     quadrature_jac: Vec<f64>,
     /// The same rows compressed: (quadrature, end of its entries), and each entry's core
@@ -133,13 +154,11 @@ pub struct Rosenbrock<W> {
     /// (same terms, same order) cut the stages' quadrature work by half.
     quadrature_rows: Vec<(usize, usize)>,
     quadrature_cols: Vec<usize>,
-    u: Vec<Vec<f64>>,
-    stage: Vec<f64>,
     /// Step size that `w` was factored for (NaN when it must be refactored).
     h_factored: f64,
 }
 
-impl<W: StepMatrix> Rosenbrock<W> {
+impl<W: StepMatrix> Linearized<W> {
     pub fn new<Sys: StiffSystem<StepMatrix = W>>(sys: &Sys) -> Self {
         let (dim, core) = (sys.dim(), sys.core_dim());
         let quadrature_entries = sys
@@ -155,18 +174,57 @@ impl<W: StepMatrix> Rosenbrock<W> {
                 _ => quadrature_rows.push((q, end + 1)),
             }
         }
-        Rosenbrock {
+        Linearized {
             quadrature_jac: vec![0.0; quadrature_entries.len()],
             quadrature_rows,
             quadrature_cols: quadrature_entries.iter().map(|e| e.1).collect(),
-            tab: transform(),
             jac: vec![0.0; dim * core],
             w: sys.step_matrix(),
             quadrature_entries,
-            u: vec![vec![0.0; dim]; S],
-            stage: vec![0.0; dim],
             h_factored: f64::NAN,
         }
+    }
+
+    /// J at a new point; W must then be factored again.
+    pub fn jacobian<Sys: StiffSystem<StepMatrix = W>>(&mut self, sys: &mut Sys, t: f64, x: &[f64]) {
+        sys.jacobian(t, x, &mut self.jac);
+        for (g, &(_, _, k)) in self.quadrature_jac.iter_mut().zip(&self.quadrature_entries) {
+            *g = self.jac[k];
+        }
+        self.h_factored = f64::NAN;
+    }
+
+    /// W factored for step h with diagonal coefficient `gamma`, unless it already is.
+    /// False when W is singular.
+    pub fn factor(&mut self, h: f64, gamma: f64) -> bool {
+        if self.h_factored != h {
+            if !self.w.factor(1.0 / (gamma * h), &self.jac) {
+                self.h_factored = f64::NAN;
+                return false;
+            }
+            self.h_factored = h;
+        }
+        true
+    }
+
+    /// A stage's solve, in place on its right-hand side `ui` (its first `core` entries the
+    /// core states): the core with W; the quadratures, whose rows of W are I/(gamma h) - G
+    /// with G their Jacobian over the core, and on which nothing depends, by
+    /// u = gamma h (rhs + G u_core).
+    pub fn solve_stage(&mut self, ui: &mut [f64], core: usize, gamma_h: f64) {
+        let (core, quad) = ui.split_at_mut(core);
+        self.w.solve(core);
+        let mut start = 0;
+        for &(q, end) in &self.quadrature_rows {
+            let mut sum = quad[q];
+            let cols = &self.quadrature_cols[start..end];
+            for (&c, g) in cols.iter().zip(&self.quadrature_jac[start..end]) {
+                sum += g * core[c];
+            }
+            quad[q] = sum;
+            start = end;
+        }
+        quad.iter_mut().for_each(|q| *q *= gamma_h);
     }
 }
 
@@ -193,18 +251,10 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
     ) -> bool {
         let nc = sys.core_dim();
         if new_point {
-            sys.jacobian(t, x, &mut self.jac);
-            for (g, &(_, _, k)) in self.quadrature_jac.iter_mut().zip(&self.quadrature_entries) {
-                *g = self.jac[k];
-            }
-            self.h_factored = f64::NAN;
+            self.lin.jacobian(sys, t, x);
         }
-        if self.h_factored != h {
-            if !self.w.factor(1.0 / (GAMMA * h), &self.jac) {
-                self.h_factored = f64::NAN;
-                return false;
-            }
-            self.h_factored = h;
+        if !self.lin.factor(h, GAMMA) {
+            return false;
         }
         for i in 0..S {
             let (done, rest) = self.u.split_at_mut(i);
@@ -222,22 +272,7 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
                 let c = self.tab.c[i].map(|c| c / h);
                 combine(ui, None, &c[..i], done);
             }
-            // core: solve with W. Quadratures: their rows of W are I/(gamma h) - G with G
-            // their Jacobian over the core, and nothing depends on them, so
-            // u = gamma h (rhs + G u_core).
-            let (core, quad) = ui.split_at_mut(nc);
-            self.w.solve(core);
-            let mut start = 0;
-            for &(q, end) in &self.quadrature_rows {
-                let mut sum = quad[q];
-                let cols = &self.quadrature_cols[start..end];
-                for (&c, g) in cols.iter().zip(&self.quadrature_jac[start..end]) {
-                    sum += g * core[c];
-                }
-                quad[q] = sum;
-                start = end;
-            }
-            quad.iter_mut().for_each(|q| *q *= GAMMA * h);
+            self.lin.solve_stage(ui, nc, GAMMA * h);
         }
         combine(x_new, Some(x), &self.tab.m, &self.u);
         let diff: [f64; S] = std::array::from_fn(|i| self.tab.m[i] - self.tab.m_hat[i]);
