@@ -7,7 +7,7 @@ use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 use ratatui::Frame;
 
 use super::plot::y_axis;
-use super::{num, pane, signed, status, style, tick};
+use super::{num, num_within, pane, signed, status, style, tick};
 use crate::design::front::id_label;
 use crate::scenario::Motor;
 use crate::tui::app::App;
@@ -27,6 +27,9 @@ const ID_WIDTH: u16 = 7;
 /// The wide table's width besides its motors column: borders, highlight symbol, id, mark,
 /// the four numbers and the spaces between the seven columns.
 const WIDE_FIXED_WIDTH: u16 = 2 + 1 + ID_WIDTH + 2 + (9 + 9 + 6 + 7) + 6;
+/// The widths of f1, f2, f3 and the worst margin (or violation): wide and compact table.
+const WIDE_NUMBERS: [u16; 4] = [9, 9, 6, 7];
+const COMPACT_NUMBERS: [u16; 4] = [7, 5, 5, 6];
 
 /// The worst-case column's header in the wide table, and its widest name there.
 const CASE_HEADER: &str = "case";
@@ -287,16 +290,20 @@ fn case_cell(app: &App, label: u32, wide: bool) -> String {
 /// Column widths; the compact table (80x24) gives the motors every column it can spare: ids
 /// as wide as the longest shown, objectives without units, the weight to one decimal.
 fn widths(wide: bool, id_width: u16, case: Option<u16>) -> Vec<Constraint> {
-    let (id, numbers) = if wide {
-        (ID_WIDTH, [9, 9, 6, 7])
-    } else {
-        (id_width, [7, 5, 5, 6])
-    };
+    let id = if wide { ID_WIDTH } else { id_width };
     let mut w = vec![Constraint::Length(id), Constraint::Length(2)];
-    w.extend(numbers.map(Constraint::Length));
+    w.extend(number_widths(wide).map(Constraint::Length));
     w.extend(case.map(Constraint::Length));
     w.push(Constraint::Fill(1));
     w
+}
+
+fn number_widths(wide: bool) -> [u16; 4] {
+    if wide {
+        WIDE_NUMBERS
+    } else {
+        COMPACT_NUMBERS
+    }
 }
 
 fn header(front: &Front, wide: bool, cases: bool) -> Row<'static> {
@@ -353,16 +360,17 @@ fn table_row(
     if app.is_pinned(e.id) {
         mark.insert_str(0, PIN_MARK);
     }
+    let w = number_widths(wide).map(usize::from);
     let last = if e.feasible {
         signed(e.worst_margin)
     } else {
-        num(e.violation)
+        num_within(e.violation, w[3])
     };
     let mut cells = vec![
         Cell::from(id_label(e.id)),
         Cell::from(Span::styled(mark, style(app, Role::Pick))),
-        Cell::from(num(e.objectives[0])),
-        Cell::from(num(e.objectives[1])),
+        Cell::from(num_within(e.objectives[0], w[0])),
+        Cell::from(num_within(e.objectives[1], w[1])),
         Cell::from(if wide {
             format!("{:.2}", e.objectives[2])
         } else {

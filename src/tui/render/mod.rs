@@ -93,6 +93,16 @@ pub fn num(v: f64) -> String {
     significant(v, 4, 1e-3..1e5)
 }
 
+/// [`num`] with fewer digits where it would not fit `width` characters, so that a table
+/// column never cuts a number (`1.000e30` would read `1.000e3` in seven).
+pub fn num_within(v: f64, width: usize) -> String {
+    (1..=4)
+        .rev()
+        .map(|digits| significant(v, digits, 1e-3..1e5))
+        .find(|s| s.chars().count() <= width)
+        .unwrap_or_else(|| significant(v, 1, 1e-3..1e5))
+}
+
 /// A short axis label: two significant digits, scientific outside 0.01..10000.
 pub fn tick(v: f64) -> String {
     significant(v, 2, 1e-2..1e4)
@@ -130,6 +140,15 @@ fn significant(v: f64, digits: i32, plain: std::ops::Range<f64>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_shed_digits_to_fit_their_column() {
+        assert_eq!(num_within(1e30, 7), "1.00e30");
+        assert_eq!(num_within(1e30, 5), "1e30");
+        assert_eq!(num_within(3.659e6, 7), "3.659e6");
+        assert_eq!(num_within(5.306, 5), "5.306");
+        assert_eq!(num_within(-1.25e-12, 6), "-1e-12");
+    }
 
     #[test]
     fn numbers_keep_four_significant_digits() {
