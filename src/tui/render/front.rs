@@ -7,7 +7,7 @@ use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 use ratatui::Frame;
 
 use super::plot::y_axis;
-use super::{num, num_within, pane, signed, status, style, tick};
+use super::{num_within, pane, signed, status, style, tick};
 use crate::design::front::id_label;
 use crate::scenario::Motor;
 use crate::tui::app::App;
