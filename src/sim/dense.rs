@@ -48,6 +48,15 @@ pub fn hermite(
     }
 }
 
+/// The continuous extension x(t0 + s h) = (1 - s) x0 + s (x1 + (1 - s) (K1 + s K2)) at s,
+/// over the components of `k1` (the rest of `out` is left as it is).
+pub fn extension(s: f64, x0: &[f64], x1: &[f64], k1: &[f64], k2: &[f64], out: &mut [f64]) {
+    let r = 1.0 - s;
+    for ((((o, a), b), c), d) in out.iter_mut().zip(x0).zip(x1).zip(k1).zip(k2) {
+        *o = r * a + s * (b + r * (c + s * d));
+    }
+}
+
 /// The Lagrange basis weights at t of distinct nodes (at most four).
 pub fn lagrange(t: f64, nodes: &[f64], weights: &mut [f64]) {
     for (i, w) in weights.iter_mut().enumerate().take(nodes.len()) {
@@ -68,6 +77,9 @@ struct Point {
     f: Vec<f64>,
     /// Which stretch between breakpoints the step that ended here belongs to.
     segment: usize,
+    /// The stepper's continuous extension of the step that ended here, if it gave one.
+    terms: [Vec<f64>; 2],
+    has_terms: bool,
 }
 
 /// The last four accepted points and the interpolant over the last two steps.
@@ -91,6 +103,8 @@ impl Dense {
             x: x0.to_vec(),
             f: f0.to_vec(),
             segment: 0,
+            terms: [Vec::new(), Vec::new()],
+            has_terms: false,
         };
         let mut points = vec![p; 4];
         points.rotate_right(1);
@@ -113,7 +127,19 @@ impl Dense {
         p.x.copy_from_slice(x1);
         p.f.copy_from_slice(f1);
         p.segment = self.segment;
+        p.has_terms = false;
         self.len = (self.len + 1).min(4);
+    }
+
+    /// The stepper's continuous extension (K1, K2 over the core states) of the step just
+    /// pushed: that step is then interpolated by it.
+    pub fn attach(&mut self, terms: [&[f64]; 2]) {
+        let p = &mut self.points[3];
+        for (own, k) in p.terms.iter_mut().zip(terms) {
+            own.clear();
+            own.extend_from_slice(k);
+        }
+        p.has_terms = true;
     }
 
     /// Time of the i-th point back from the newest (0 = the newest); `None` before the start.
@@ -132,6 +158,13 @@ impl Dense {
         };
         let (p0, p1) = (&self.points[e - 1], &self.points[e]);
         hermite(t, p0.t, &p0.x, &p0.f, p1.t, &p1.x, &p1.f, out);
+        if p1.has_terms {
+            let h = p1.t - p0.t;
+            let s = if h > 0.0 { (t - p0.t) / h } else { 1.0 };
+            let [k1, k2] = &p1.terms;
+            extension(s, &p0.x, &p1.x, k1, k2, out);
+            return;
+        }
         // stencil: points of this step's stretch only, the step's ends and its neighbours
         let segment = p1.segment;
         let mut lo = e - 1;

@@ -88,6 +88,12 @@ pub trait Stepper<S: OdeSystem> {
         x_new: &mut [f64],
         err: &mut [f64],
     ) -> bool;
+    /// The method's own continuous extension of the step just accepted, if it has one: the
+    /// two coefficient vectors (K1, K2) over the core states of
+    /// x(t0 + s h) = (1 - s) x0 + s (x1 + (1 - s) (K1 + s K2)) ([`crate::sim::dense`]).
+    fn dense_terms(&mut self) -> Option<[&[f64]; 2]> {
+        None
+    }
 }
 
 /// Step-size control settings.
@@ -130,6 +136,8 @@ pub struct StepView<'a> {
     pub f1: &'a [f64],
     /// Attempts so far, accepted and rejected, this step's included: what the run has cost.
     pub attempts: usize,
+    /// The stepper's own interpolant of this step ([`Stepper::dense_terms`]).
+    pub terms: Option<[&'a [f64]; 2]>,
 }
 
 /// What the observer wants after a step.
@@ -273,6 +281,7 @@ impl Integration {
                     x1: &self.x_new,
                     f1: &self.f_new,
                     attempts: self.stats.accepted + self.stats.rejected,
+                    terms: stepper.dense_terms(),
                 };
                 let flow = observe(sys, &view);
                 std::mem::swap(&mut self.x, &mut self.x_new);

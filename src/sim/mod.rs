@@ -235,6 +235,9 @@ fn drive<M: Mechanics, St: Stepper<ClosedLoop<M>>>(
         let (band_start, band) = &bands[interval.get()];
         peaks.enter_window(band);
         dense.push(stops.contains(&v.t0), v.t1, v.x1, v.f1);
+        if let Some(terms) = v.terms {
+            dense.attach(terms);
+        }
         let in_band = v.t1 >= band_start * (1.0 - 1e-12);
         search.after_step(sys, &dense, v.x1, &mut peaks, in_band, *band_start);
         runaway = (0..l.n).any(|k| {

@@ -151,6 +151,30 @@ const B_HAT: [f64; S] = [
     0.0,
 ];
 
+/// The continuous extension of order 3 (Steinebach 1995), in the transformed variables u_i:
+/// K1 = sum_i H[0][i] u_i, K2 = sum_i H[1][i] u_i, and on the step
+/// x(t0 + s h) = (1 - s) x0 + s (x1 + (1 - s) (K1 + s K2)). Digits as in `Rodas4PTableau`
+/// of OrdinaryDiffEq.jl (lib/OrdinaryDiffEqRosenbrock/src/rosenbrock_tableaus.jl, its `H`),
+/// whose A and C are this tableau's a'_ij and c'_ij (checked in the tests).
+const H: [[f64; S]; 2] = [
+    [
+        25.09876703708589,
+        11.62013104361867,
+        28.49148307714626,
+        -5.664021568594133,
+        0.0,
+        0.0,
+    ],
+    [
+        1.638054557396973,
+        -0.7373619806678748,
+        8.477918219238990,
+        15.99253148779520,
+        -1.882352941176471,
+        0.0,
+    ],
+];
+
 /// The tableau in the transformed variables, with Gamma's row sums gamma_i (the factors of
 /// h df/dt) and the error weights m - m^.
 struct Transformed {
@@ -212,6 +236,8 @@ pub struct Rodasp<W> {
     /// df/dt at the current point, by a forward difference; `None` when f does not depend
     /// on t between the breakpoints (then the difference would be zero to the bit).
     dfdt: Option<Vec<f64>>,
+    /// The continuous extension's K1 and K2 of the last step, over the core states.
+    terms: [Vec<f64>; 2],
 }
 
 impl<W: StepMatrix> Rodasp<W> {
@@ -224,6 +250,7 @@ impl<W: StepMatrix> Rodasp<W> {
             u: vec![vec![0.0; dim]; S],
             stage: vec![0.0; dim],
             dfdt: time_dependent.then(|| vec![0.0; dim]),
+            terms: std::array::from_fn(|_| vec![0.0; sys.core_dim()]),
         }
     }
 
@@ -307,6 +334,15 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
         err.fill(0.0);
         combine(err, None, &self.tab.e, &self.u);
         true
+    }
+
+    /// Formed on accepted steps only, from the stages the step leaves behind.
+    fn dense_terms(&mut self) -> Option<[&[f64]; 2]> {
+        for (k, h) in self.terms.iter_mut().zip(&H) {
+            k.fill(0.0);
+            combine(k, None, h, &self.u);
+        }
+        Some([&self.terms[0], &self.terms[1]])
     }
 }
 
@@ -468,6 +504,149 @@ mod tests {
         let p = orders(0.1);
         eprintln!("observed orders with J off by 10 %: {p:?}");
         assert!(p.iter().all(|p| *p < 3.0), "orders {p:?}");
+    }
+
+    /// The tableau is OrdinaryDiffEq.jl's `Rodas4PTableau` (the source of [`H`]): its A and C
+    /// (transformed variables, as here) and its c and d (our alpha_i and gamma_i).
+    #[test]
+    fn the_tableau_is_the_one_the_dense_output_was_built_for() {
+        let a: [[f64; 5]; 5] = [
+            [3.0, 0.0, 0.0, 0.0, 0.0],
+            [1.831036793486759, 0.4955183967433795, 0.0, 0.0, 0.0],
+            [
+                2.304376582692669,
+                -0.05249275245743001,
+                -1.176798761832782,
+                0.0,
+                0.0,
+            ],
+            [
+                -7.170454962423024,
+                -4.741636671481785,
+                -16.31002631330971,
+                -1.062004044111401,
+                0.0,
+            ],
+            [
+                -7.170454962423024,
+                -4.741636671481785,
+                -16.31002631330971,
+                -1.062004044111401,
+                1.0,
+            ],
+        ];
+        let c: [[f64; 5]; 5] = [
+            [-12.0, 0.0, 0.0, 0.0, 0.0],
+            [-8.791795173947035, -2.207865586973518, 0.0, 0.0, 0.0],
+            [
+                10.81793056857153,
+                6.780270611428266,
+                19.53485944642410,
+                0.0,
+                0.0,
+            ],
+            [
+                34.19095006749676,
+                15.49671153725963,
+                54.74760875964130,
+                14.16005392148534,
+                0.0,
+            ],
+            [
+                34.62605830930532,
+                15.30084976114473,
+                56.99955578662667,
+                18.40807009793095,
+                -5.714285714285717,
+            ],
+        ];
+        let t = transform();
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-10 * (1.0 + y.abs());
+        for i in 1..S {
+            for j in 0..i {
+                assert!(
+                    close(t.a[i][j], a[i - 1][j]),
+                    "a'[{i}][{j}] = {}",
+                    t.a[i][j]
+                );
+                assert!(
+                    close(t.c[i][j], c[i - 1][j]),
+                    "c'[{i}][{j}] = {}",
+                    t.c[i][j]
+                );
+            }
+        }
+        let (alpha, gamma) = (
+            [0.0, 0.75, 0.21, 0.63, 1.0, 1.0],
+            [0.25, -0.5, -0.023504, -0.0362, 0.0, 0.0],
+        );
+        for i in 0..S {
+            assert!(
+                close(t.alpha[i], alpha[i]) && close(t.gamma[i], gamma[i]),
+                "row {i}"
+            );
+        }
+    }
+
+    /// One step of size h from the exact state at t0; the continuous extension's largest
+    /// error at s = 0.3 and 0.7 in the oscillator and in the stiff component, and the values at
+    /// both ends against the step's own.
+    fn one_step_dense(t0: f64, h: f64) -> ([f64; 2], [f64; 2]) {
+        let mut sys = Linear { jac_error: 0.0 };
+        let mut st = Rodasp::new(&sys, true);
+        let o = oscillator(t0);
+        let x = vec![o[0], o[1], t0.sin()];
+        let (mut fx, mut x1, mut err) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+        sys.rhs(t0, &x, &mut fx);
+        assert!(st.step(&mut sys, t0, h, &x, &fx, true, &mut x1, &mut err));
+        let [k1, k2] = Stepper::<Linear>::dense_terms(&mut st).expect("RODASP has a dense output");
+        let mut out = [0.0; 3];
+        let ends = [(0.0, &x), (1.0, &x1)].map(|(s, want)| {
+            crate::sim::dense::extension(s, &x, &x1, k1, k2, &mut out);
+            out.iter()
+                .zip(want.iter())
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()))
+        });
+        let mut worst = [0.0_f64; 2];
+        for s in [0.3, 0.7] {
+            crate::sim::dense::extension(s, &x, &x1, k1, k2, &mut out);
+            let t = t0 + s * h;
+            let o = oscillator(t);
+            worst[0] = worst[0]
+                .max((out[0] - o[0]).abs())
+                .max((out[1] - o[1]).abs());
+            worst[1] = worst[1].max((out[2] - t.sin()).abs());
+        }
+        (worst, ends)
+    }
+
+    /// The extension meets the step's ends exactly; inside, its error on one step falls as
+    /// h^4 (order 3) in the smooth oscillator, and in the stiff Prothero-Robinson component
+    /// (h lambda from -2000 to -125) it falls as fast and stays far under the smooth one's.
+    #[test]
+    fn the_dense_output_is_of_order_three_and_stiffly_accurate() {
+        let hs = [0.2, 0.1, 0.05, 0.025, 0.0125];
+        let runs: Vec<_> = hs.iter().map(|&h| one_step_dense(0.3, h)).collect();
+        for (h, (worst, ends)) in hs.iter().zip(&runs) {
+            eprintln!(
+                "h={h} dense error smooth {:.3e} stiff {:.3e}",
+                worst[0], worst[1]
+            );
+            assert!(ends[0] == 0.0 && ends[1] == 0.0, "ends off by {ends:?}");
+        }
+        let order = |c: usize| -> Vec<f64> {
+            runs.windows(2)
+                .map(|w| (w[0].0[c] / w[1].0[c]).log2())
+                .collect()
+        };
+        let (smooth, stiff) = (order(0), order(1));
+        eprintln!("observed local orders: smooth {smooth:?}, stiff {stiff:?}");
+        assert!(
+            smooth.iter().all(|p| (3.5..4.6).contains(p)),
+            "smooth {smooth:?}"
+        );
+        assert!(stiff.iter().all(|p| *p > 3.5), "stiff {stiff:?}");
+        assert!(runs.iter().all(|(w, _)| w[1] < w[0]), "stiff above smooth");
     }
 
     /// The order conditions of Hairer & Wanner II, Table IV.7.1 (in alpha_ij, beta_ij =
