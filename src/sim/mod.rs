@@ -111,6 +111,10 @@ pub fn run<M: Mechanics>(
                     drive(cl, &mut st, &ctl, s, trace, early)
                 }
                 FastMethod::Rodasp => {
+                    let ctl = Control {
+                        rtol: ctl.rtol * rodasp::RTOL_SCALE,
+                        ..ctl
+                    };
                     cl.refresh_slopes_after(rodasp::SLOPE_REFRESH);
                     let mut st = rodasp::Rodasp::new(cl, !cl.motion().holds_within_pieces());
                     drive(cl, &mut st, &ctl, s, trace, early)

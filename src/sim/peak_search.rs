@@ -9,8 +9,9 @@
 //! quantities themselves; it evaluates the closed loop ([`OdeSystem::rhs`]) at interpolated
 //! states and reads every signal there, as the model defines them.
 //!
-//! The interpolant is [`crate::sim::dense`]'s: Hermite cubics for the slow states, the
-//! cubic through the last accepted values for the stiff currents.
+//! The interpolant is [`crate::sim::dense`]'s: on a ROS34PW2 step Hermite cubics for the slow
+//! states and the cubic through the last accepted values for the stiff currents, on a RODASP
+//! step that method's own continuous extension.
 //!
 //! Bracket and refine: a quantity whose value at a step point b is at least its value at the
 //! point a before and above its value at the point c after has a maximum in [a, c]. The

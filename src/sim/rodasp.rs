@@ -45,13 +45,12 @@
 //! the accepted points ([`crate::sim::quadrature`]): a Rosenbrock method's stages are as
 //! inaccurate in the stiff components whatever its order.
 //!
-//! RODASP also has a dense output of order 3 (Steinebach's coefficients); it is not used:
-//! both methods share the interpolant of [`crate::sim::dense`], and that is where this
-//! method falls short today: at the scenario's rtol `tests/sim_accuracy.rs` (with
-//! `SIM_METHOD=rodasp`) passes on its 27 designs, but one peak of the 48 more is 4.1e-3 off
-//! (tolerance 4e-3) and a sampled i_q 2.1 % of its peak (tolerance 0.5 %), at t = 0.106 s,
-//! on a step that the cubic through the last accepted points does not follow. Hence an
-//! option, not the default.
+//! RODASP has a dense output of order 3 (Steinebach's coefficients, [`H`]), built from the
+//! stages, which the peak search and the sampled signals read on its steps
+//! ([`crate::sim::dense`]). Before it, both methods shared ROS34PW2's interpolant (a Hermite
+//! cubic, and a cubic through the last accepted values for the stiff currents), which does not
+//! follow this method's long steps: a sampled i_q was 2.1 % of its peak off the reference
+//! (tolerance 0.5 %), at t = 0.106 s. With its own, 0.19 % at most.
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
@@ -62,6 +61,14 @@ use crate::sim::rosenbrock::{combine, Linearized};
 /// The closed loop's mechanism terms are taken again after this fraction of the moves that
 /// ROS34PW2 keeps them over ([`crate::sim::slopes`]): see the module docs.
 pub const SLOPE_REFRESH: f64 = 0.2;
+
+/// RODASP measures its steps at this fraction of the fast mode's tolerance. At the same one
+/// as ROS34PW2 the wrist's reducer torque peak of the shipped UR10 design (0.0114 N m, 2e-4
+/// of its rating) came out 2.6e-3 off the reference, against the 2e-3 that
+/// `tests/sim_accuracy.rs` holds the six-axis peaks to; the error is the step points' own
+/// (it falls with the tolerance: 1.3e-3 at 2/3 of it, 1.0e-3 at 1/2, 2e-5 at 1/10), not the
+/// interpolant's. At 1/2 the UR10 design takes 895 steps instead of 745 (ROS34PW2: 6,078).
+pub const RTOL_SCALE: f64 = 0.5;
 
 const S: usize = 6;
 const GAMMA: f64 = 0.25;

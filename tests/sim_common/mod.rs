@@ -100,12 +100,17 @@ pub fn assert_jacobian_matches_differences<S: StiffSystem>(
 
 /// The fast method of a test's workload: the scenario's, or `SIM_METHOD` ("ros34pw2" |
 /// "rodasp", as `simulation.method` takes it), so that `SIM_METHOD=rodasp cargo test
-/// --release --test sim_accuracy` holds the other method to the same tolerances.
+/// --release --test sim_accuracy` holds the other method to the same tolerances; and
+/// `SIM_RTOL_SCALE` multiplies the scenario's `simulation.rtol` (how a method's tolerance is
+/// chosen: the accuracy test and the instruction counts at other tolerances, one build).
 pub fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::Loaded {
     if let Ok(name) = std::env::var("SIM_METHOD") {
         loaded.scenario.simulation.method = toml::Value::String(name)
             .try_into()
             .expect("SIM_METHOD: \"ros34pw2\" or \"rodasp\"");
+    }
+    if let Ok(f) = std::env::var("SIM_RTOL_SCALE") {
+        loaded.scenario.simulation.rtol *= f.parse::<f64>().expect("SIM_RTOL_SCALE");
     }
     loaded
 }
