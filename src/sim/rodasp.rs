@@ -51,6 +51,12 @@
 //! cubic, and a cubic through the last accepted values for the stiff currents), which does not
 //! follow this method's long steps: a sampled i_q was 2.1 % of its peak off the reference
 //! (tolerance 0.5 %), at t = 0.106 s. With its own, 0.19 % at most.
+//!
+//! With it (and [`RTOL_SCALE`]) the method passes `tests/sim_accuracy.rs` and takes a third
+//! fewer instructions on random designs, but 59 % more on the feasible designs of a search's
+//! front (callgrind, `tests/sim_instructions.rs`'s `evaluate_a_front_budgeted`: 32,189 steps
+//! against ROS34PW2's 36,570, each about 1.8 times as costly), where the search spends its
+//! later generations. Hence still an option, not the default.
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
