@@ -140,6 +140,19 @@ pub fn run<M: Mechanics>(
 /// peaks came out up to 4 % off; a heavily loaded one is measured against its own size anyway.
 const FLOOR: f64 = 0.01;
 
+/// The floor of the positions, as a fraction of the move's travel: ten times [`FLOOR`].
+/// Positions are measured against their floor alone (see [`fast_measure`]), so this floor is
+/// their whole scale, and at 1 % it set the step on most of the paper run's steps: on the
+/// feasible designs of `optimize --seed 1 --population 100 --generations 200`, 76 % of the
+/// accepted steps had a position as the largest term of the error norm, through the whole
+/// hold after the move. At 10 % the 100 designs of that run's front take 29,245 steps
+/// instead of 43,952 (2.09 against 3.06 G instructions), and tests/sim_accuracy.rs still
+/// holds: its worst peak goes from 1.59e-4 to 1.71e-4 of the reference's, the UR10's f2 (the
+/// quantity most sensitive to the positions) does not move in its first four digits.
+/// Measuring positions against their own magnitude as well (the arm's pose) broke the
+/// settling margin and the peaks there.
+const POSITION_FLOOR: f64 = 0.1;
+
 /// The fast mode measures the core states at this fraction of the scenario's rtol: with the
 /// quadratures out of the control, f2 (the integral of the square of a small tracking error,
 /// sensitive to the positions' global error) of the shipped UR10 design came out 0.53 % off
@@ -155,8 +168,8 @@ const RTOL_FACTOR: f64 = 0.7;
 ///   10^4 times under the tolerance;
 /// - every state against the largest magnitude it has had in the run, with a floor of
 ///   [`FLOOR`] of its limit-based scale;
-/// - positions against their floor alone (their magnitude is where the arm stands, not how
-///   much it moves);
+/// - positions against their floor alone ([`POSITION_FLOOR`] of the travel: their magnitude
+///   is where the arm stands, not how much it moves);
 /// - i_d and i_q against the larger of the two, z_d and z_q too: i_d is held near zero, and
 ///   measured against its own size alone it set the steps of the UR10 example.
 /// The fast mode's step control at the scenario's `rtol`, within `max_steps` attempts.
@@ -175,7 +188,9 @@ fn fast_measure<M: Mechanics>(cl: &ClosedLoop<M>) -> integrate::Measure {
     let l = cl.layout();
     let core = l.core();
     integrate::Measure {
-        floor: (0..core).map(|i| FLOOR * cl.scale(i)).collect(),
+        floor: (0..core)
+            .map(|i| if i < l.n { POSITION_FLOOR } else { FLOOR } * cl.scale(i))
+            .collect(),
         own: (0..core).map(|i| if i < l.n { 0.0 } else { 1.0 }).collect(),
         partner: (0..core)
             .map(|i| {
