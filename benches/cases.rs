@@ -7,15 +7,21 @@
 //! cycle (pick at P1, place at P2, back; again: 4 s-curve moves, 8 payload events, 14.8 s);
 //! the cases are its two (max-payload, nominal) and the nominal one on a bus sagged to 90 %.
 //! The one move carries the plate from P1 to P2 on the file's first s-curve, then holds P2
-//! until the cycle's length. The design is the shipped one, feasible in every case, so the
-//! search's early stop changes nothing. Compare `cases/cycle_3_cases` / (3 x
-//! `cases/one_move`); the step counts are printed.
+//! until the cycle's length. The design is `benches/cases.design.toml`, feasible in all four
+//! runs (the shipped design is not: see that file), and every run goes to its end: the
+//! evaluator is not the search's (no step budget, no early stop), and the bench refuses to
+//! start unless each run completed feasible. Compare `cases/cycle_3_cases` / (3 x
+//! `cases/one_move`); the steps of each run are printed.
+//!
+//! What the ratio measures (docs/duty-cycles.md, "What a cycle's steps cost"): the cost
+//! follows the time the arm moves, not the simulated time: a move costs about 300 steps a
+//! second, a dwell 5 to 40, and the cycle moves 8.8 s of its 14.8 against the one move's 1.9.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use servopt::design::file::parse_design;
 use servopt::design::Evaluator;
 use servopt::scenario::{self, Case, Scenario, Segment, Task};
-use servopt::sim::Mode;
+use servopt::sim::{Mode, RunEnd};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -76,8 +82,8 @@ fn bench(c: &mut Criterion) {
     let one_ev = Evaluator::new(&one, catalog).expect("IK");
     assert!((one_ev.longest_duration() - length).abs() < 1e-9);
     let (design, _) = parse_design(
-        include_str!("../scenarios/nachi-pick-place.design.toml"),
-        "scenarios/nachi-pick-place.design.toml",
+        include_str!("cases.design.toml"),
+        "benches/cases.design.toml",
         s,
         catalog,
     )
@@ -85,19 +91,28 @@ fn bench(c: &mut Criterion) {
     let o = three_ev
         .evaluate(&design, Mode::Fast, None)
         .expect("evaluates");
-    let steps: Vec<(String, usize, bool)> = o
-        .cases
-        .iter()
-        .map(|k| (k.name.clone(), k.outcome.steps, k.outcome.feasible()))
-        .collect();
     let single = one_ev
         .evaluate(&design, Mode::Fast, None)
         .expect("evaluates");
-    eprintln!(
-        "cycle of {length:.3} s: steps and feasibility per case {steps:?}; one move: {} steps, feasible {}",
-        single.steps,
-        single.feasible()
-    );
+    let runs = o
+        .cases
+        .iter()
+        .map(|k| (k.name.as_str(), &k.outcome))
+        .chain([("one move", &single)]);
+    for (name, run) in runs {
+        let completed = run.end == RunEnd::Completed;
+        eprintln!(
+            "{name}: {} steps, completed {completed}, feasible {} (worst margin {:.4})",
+            run.steps,
+            run.feasible(),
+            run.worst_margin()
+        );
+        assert!(
+            completed && run.feasible(),
+            "{name}: the bench needs a full feasible run"
+        );
+    }
+    eprintln!("cycle of {length:.3} s, one move of {move_time:.3} s held to the same length");
     c.bench_function("cases/one_move", |b| {
         b.iter(|| one_ev.evaluate(black_box(&design), Mode::Fast, None))
     });
