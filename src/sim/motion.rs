@@ -93,6 +93,31 @@ impl Shape {
         }
     }
 
+    /// The inner times, from the path's start, where a phased path's highest continuous
+    /// derivative jumps: a trapezoid's acceleration at its two corners, an s-curve's jerk
+    /// at its six phase boundaries. The reference is continuous there but not smooth, and so
+    /// is the closed loop's right-hand side (the computed torque feeds the acceleration
+    /// forward): a step across such a time has an error of a lower order than the method's,
+    /// and is rejected down to the kink's scale. Landing on them costs about one step each.
+    fn corners(&self) -> Vec<f64> {
+        let Shape::Phased {
+            duration,
+            accel,
+            jerk,
+        } = *self
+        else {
+            return Vec::new();
+        };
+        if jerk == 0.0 {
+            return vec![accel, duration - accel];
+        }
+        let half = [jerk, accel - jerk, accel];
+        half.iter()
+            .copied()
+            .chain(half.iter().map(|u| duration - u))
+            .collect()
+    }
+
     /// The same path over `duration` (>= its own): time stretched.
     fn stretched(self, duration: f64) -> Shape {
         match self {
@@ -506,18 +531,11 @@ impl Cycle {
     /// Times the run must stop at: every piece's end, every window's start and end.
     pub fn stops(&self) -> Vec<f64> {
         let mut out: Vec<f64> = self.pieces.iter().map(|p| p.t1).collect();
-        // where a profile ends, and where a trapezoid's acceleration jumps
+        // where a profile ends, and where a phased path's acceleration or jerk jumps
         for p in &self.pieces {
             for s in &p.shapes {
                 out.push(p.t0 + s.duration());
-                if let Shape::Phased {
-                    duration,
-                    accel,
-                    jerk: 0.0,
-                } = *s
-                {
-                    out.extend([p.t0 + accel, p.t0 + duration - accel]);
-                }
+                out.extend(s.corners().into_iter().map(|t| p.t0 + t));
             }
         }
         out.extend(self.windows.iter().flat_map(|w| [w.start, w.end]));
@@ -659,5 +677,46 @@ mod tests {
             assert!((0.0..=1.0).contains(&s));
         }
         assert_eq!(quintic(5.0, 4.0), (1.0, 0.0, 0.0));
+    }
+
+    /// The corners of a phased path are exactly where its jerk (an s-curve) or its
+    /// acceleration (a trapezoid) jumps: constant between two of them, different across each.
+    #[test]
+    fn corners_are_where_the_phased_paths_jump() {
+        let s_curve = Shape::Phased {
+            duration: 2.5,
+            accel: 0.8,
+            jerk: 0.2,
+        };
+        let trapezoid = Shape::Phased {
+            duration: 2.5,
+            accel: 0.8,
+            jerk: 0.0,
+        };
+        let jerk = |t: f64| s_curve.jerk_at(t);
+        let accel = |t: f64| trapezoid.at(t).2;
+        for (shape, jumping) in [(s_curve, &jerk as &dyn Fn(f64) -> f64), (trapezoid, &accel)] {
+            let mut times = vec![0.0];
+            times.extend(shape.corners());
+            times.push(shape.duration());
+            assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+            for w in times.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                let inside: Vec<f64> = (1..10)
+                    .map(|i| jumping(a + (b - a) * i as f64 / 10.0))
+                    .collect();
+                assert!(
+                    inside.iter().all(|v| (v - inside[0]).abs() < 1e-9),
+                    "[{a}, {b}]: {inside:?}"
+                );
+            }
+            for &c in &times[1..times.len() - 1] {
+                let (before, after) = (jumping(c - 1e-6), jumping(c + 1e-6));
+                assert!(
+                    (before - after).abs() > 1e-3,
+                    "no jump at {c}: {before} {after}"
+                );
+            }
+        }
     }
 }
