@@ -94,11 +94,12 @@ impl Shape {
     }
 
     /// The inner times, from the path's start, where a phased path's highest continuous
-    /// derivative jumps: a trapezoid's acceleration at its two corners, an s-curve's jerk
-    /// at its six phase boundaries. The reference is continuous there but not smooth, and so
-    /// is the closed loop's right-hand side (the computed torque feeds the acceleration
-    /// forward): a step across such a time has an error of a lower order than the method's,
-    /// and is rejected down to the kink's scale. Landing on them costs about one step each.
+    /// derivative jumps, in time order: a trapezoid's acceleration at its two corners, an
+    /// s-curve's jerk at its six phase boundaries. The reference is continuous there but not
+    /// smooth, and so is the closed loop's right-hand side (the computed torque feeds the
+    /// acceleration forward): a step across one is rejected down to the kink's scale. Landing
+    /// on them took 10 % fewer steps with RODASP on the pick-and-place cycle, as many with
+    /// ROS34PW2 (docs/load-cases.md, "What a cycle's steps cost").
     fn corners(&self) -> Vec<f64> {
         let Shape::Phased {
             duration,
@@ -111,10 +112,11 @@ impl Shape {
         if jerk == 0.0 {
             return vec![accel, duration - accel];
         }
+        // in time order: the acceleration phase's, then their mirror images
         let half = [jerk, accel - jerk, accel];
         half.iter()
             .copied()
-            .chain(half.iter().map(|u| duration - u))
+            .chain(half.iter().rev().map(|u| duration - u))
             .collect()
     }
 
