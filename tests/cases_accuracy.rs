@@ -17,9 +17,9 @@ use servopt::sim::trace::Trace;
 use servopt::sim::{Mode, RunEnd};
 use std::path::Path;
 
-/// The paper case's peak tolerance (sim_accuracy.rs, 5e-4) doubled. Measured on this cycle:
-/// at most 2.0e-4 under ROS34PW2 and 2.3e-4 under RODASP (the currents and voltages right
-/// after the payload events).
+/// The paper case's peak tolerance (sim_accuracy.rs, 5e-4) doubled. Measured on this cycle
+/// (session 11): at most 2.7e-4 under ROS34PW2 and 1.8e-4 under RODASP
+/// (`SIM_METHOD=rodasp`).
 const PEAK_TOLERANCE: f64 = 1e-3;
 
 /// The 0.5 % for margins and objectives, which the RMS constraints are.
