@@ -52,13 +52,23 @@ impl PowerFlow {
     /// (T_in = eta_b tau / n_r), g(0) = 0, and g has the sign of P everywhere (as 0 <= b and
     /// |tanh x| >= 1 - sech x): the loss P g(x) is never negative, inside the band too. At
     /// |P| = 3 P_0 the factor is within 10 % of its limit, at 5 P_0 within 1.4 %.
+    ///
+    /// tanh x and sech x come from one `expm1`: with e = exp(-|x|) = 1 + u,
+    /// tanh |x| = (1 - e^2) / (1 + e^2) = -u (2 + u) / (1 + e^2), sech x = 2 e / (1 + e^2) and
+    /// 1 - sech x = u^2 / (1 + e^2), each without cancellation (u is exact to rounding near
+    /// x = 0, and e cannot overflow). The simulator evaluates this a few times per joint in
+    /// every right-hand side; libm's tanh and cosh cost twice the instructions of one expm1.
     pub fn factor(&self, output_power: f64) -> (f64, f64) {
         let a = 1.0 / self.efficiency - 1.0;
         let b = 1.0 - self.backdrive_efficiency;
         let (c, d) = (0.5 * (a + b), 0.5 * (a - b));
         let x = output_power / self.band;
-        let (t, sech) = (x.tanh(), 1.0 / x.cosh());
-        let g = c * t + d * (1.0 - sech);
+        let u = (-x.abs()).exp_m1();
+        let e = 1.0 + u;
+        let den = 1.0 + e * e;
+        let t = (-u * (2.0 + u) / den).copysign(x);
+        let sech = 2.0 * e / den;
+        let g = c * t + d * (u * u / den);
         let dg = sech * (c * sech + d * t);
         (1.0 + g, dg)
     }
@@ -183,6 +193,28 @@ mod tests {
             let loss = t_in * n * dq - tau * dq;
             assert!(loss >= -1e-12, "loss {loss} at qdot {dq}");
         }
+    }
+
+    #[test]
+    fn power_flow_factor_is_the_tanh_and_sech_formula() {
+        let f = flow();
+        let (a, b) = (1.0 / 0.8 - 1.0, 1.0 - 0.6);
+        let (c, d) = (0.5 * (a + b), 0.5 * (a - b));
+        for i in -3000..=3000 {
+            // x = P / P_0 from -750 to 750, densest near 0
+            let x = f64::from(i).powi(3) * 2.8e-8;
+            let (phi, dg) = f.factor(x * f.band);
+            let (t, sech) = (x.tanh(), 1.0 / x.cosh());
+            let g = c * t + d * (1.0 - sech);
+            assert!((phi - (1.0 + g)).abs() < 4e-16, "phi at x = {x}");
+            let want = sech * (c * sech + d * t);
+            assert!((dg - want).abs() < 1e-15, "dphi/dx at x = {x}");
+            // the loss P g(x) keeps the sign of P in the band: g itself, not just 1 + g
+            assert!((phi - 1.0) * x >= 0.0, "g = {} at x = {x}", phi - 1.0);
+        }
+        assert_eq!(f.factor(0.0), (1.0, c));
+        assert_eq!(f.factor(f64::INFINITY).0, 1.0 + a);
+        assert!(f.factor(f64::NAN).0.is_nan());
     }
 
     #[test]

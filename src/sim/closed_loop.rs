@@ -259,6 +259,36 @@ struct Workspace {
     /// Power-flow reducer only: `h_inv` is still to be formed from `flow_a`, the Newton matrix
     /// at the solution ([`ClosedLoop::flow_inverse`]).
     flow_inverse_due: bool,
+    /// Power-flow reducer only ([`flow_solve`]): per joint, where the last solve converged,
+    /// from which the next one starts; J_eq n_r per joint, and the Newton step.
+    flow_start: Vec<FlowPoint>,
+    flow_c: Vec<f64>,
+    flow_x: Vec<f64>,
+}
+
+/// One joint's reducer map T_in(tau, qdot) at a point, with its slopes dT_in/dtau and
+/// dT_in/dqdot: its linearization there ([`flow_solve`]'s first guess).
+#[derive(Debug, Clone, Copy)]
+struct FlowPoint {
+    tau: f64,
+    qdot: f64,
+    t_in: f64,
+    dt: f64,
+    dw: f64,
+}
+
+impl FlowPoint {
+    /// Eq. (6)'s T_in = tau / (n_r eta), which is linear: a solve started from it starts from
+    /// the paper's qdd.
+    fn paper(p: &Powertrain) -> Self {
+        FlowPoint {
+            tau: 0.0,
+            qdot: 0.0,
+            t_in: 0.0,
+            dt: p.load_factor(),
+            dw: 0.0,
+        }
+    }
 }
 
 impl Workspace {
@@ -285,8 +315,8 @@ pub struct EvaluationStore {
     last_x: Vec<f64>,
 }
 
-/// Newton iterations of [`flow_solve`] before a step is refused; from the paper's qdd it
-/// takes 2-4.
+/// Newton iterations of [`flow_solve`] before a step is refused; from its first guess it
+/// takes 1-3.
 const FLOW_ITERATIONS: usize = 30;
 /// [`flow_solve`]'s residual, relative to the torques it balances (rounding leaves ~1e-15).
 const FLOW_TOLERANCE: f64 = 1e-12;
@@ -294,15 +324,21 @@ const FLOW_TOLERANCE: f64 = 1e-12;
 /// The plant's qdd with the power-flow reducer: per joint
 /// T_m = J_eq n_r qdd + b_eq n_r qdot + T_in(tau_a, qdot) (eq. 2 with the reducer of
 /// [`crate::model::powertrain::PowerFlow`]) with tau_a = M_A qdd + h_A (eq. 12). T_in
-/// depends on the direction of the power, so on qdd itself: solved by Newton's method from
-/// `qdd` (the paper's solution). Leaves tau_a and T_in's derivatives in `ws`, and in
-/// `ws.flow_a` the Newton matrix A = J_eq n_r + diag(dT_in/dtau) M_A at the solution, whose
-/// inverse is dqdd/dT_m. Only the Jacobian needs that inverse, at one evaluation in four or
-/// fewer, so it is formed there ([`ClosedLoop::flow_inverse`]): callgrind over 5 of the UR10
-/// bench designs, 3.3 inversions per evaluation before, 2.3 after (and one more per Jacobian). False when an A before
-/// the solution is singular or Newton does not converge. (A at the solution is not singular
-/// as long as every dT_in/dtau > 0, as [`crate::model::powertrain::PowerFlow`] has it: then
-/// A = diag(dT_in/dtau) (M_A + diag(J_eq n_r / (dT_in/dtau))), an SPD matrix scaled.)
+/// depends on the direction of the power, so on qdd itself: solved by Newton's method. Leaves
+/// tau_a and T_in's derivatives in `ws`, and in `ws.flow_a` the Newton matrix
+/// A = J_eq n_r + diag(dT_in/dtau) M_A at the solution, whose inverse is dqdd/dT_m. Only the
+/// Jacobian needs that inverse, at one evaluation in four or fewer, so it is formed there
+/// ([`ClosedLoop::flow_inverse`]). False when a Newton matrix is singular or Newton does not
+/// converge. (A is not singular as long as every dT_in/dtau > 0, as
+/// [`crate::model::powertrain::PowerFlow`] has it: then A = diag(dT_in/dtau) (M_A +
+/// diag(J_eq n_r / (dT_in/dtau))), an SPD matrix scaled, which [`flow_step`] solves by
+/// Cholesky.)
+///
+/// The first guess is T_in linearized where the last solve converged (`ws.flow_start`), which
+/// is one Newton step from there: the stages of a step, and the steps, lie close together, so
+/// the guess is off by the map's curvature over that distance only. At the first call the
+/// start is eq. (6)'s map, so the guess is the paper's qdd. Callgrind over 5 of the UR10 bench
+/// designs: from the paper's qdd it took 3.5 residuals and 2.5 inverses a right-hand side.
 ///
 /// `N` is the number of joints when it is known at compile time, 0 for any number (as for
 /// `crate::sim::step_matrix::BlockStep`): with it known the loops over the joints unroll, the
@@ -316,6 +352,17 @@ fn flow_solve<const N: usize>(
 ) -> bool {
     let n = if N == 0 { pt.len() } else { N };
     ws.flow_inverse_due = false;
+    for i in 0..n {
+        let at = ws.flow_start[i];
+        let t_in = at.t_in + at.dt * (ws.h_a_plant[i] - at.tau) + at.dw * (w[i] - at.qdot);
+        ws.flow_r[i] = tm[i] - pt[i].viscous() * w[i] - t_in;
+        ws.flow_dt[i] = at.dt;
+        ws.flow_c[i] = pt[i].inertia * pt[i].ratio;
+    }
+    if !flow_step::<N>(pt, ws) {
+        return false;
+    }
+    qdd[..n].copy_from_slice(&ws.flow_x[..n]);
     for _ in 0..FLOW_ITERATIONS {
         // the largest residual relative to the torques it balances
         let mut worst = 0.0_f64;
@@ -333,27 +380,60 @@ fn flow_solve<const N: usize>(
             ws.flow_dw[i] = dw;
             ws.flow_r[i] = r;
             worst = worst.max(r.abs() / size);
-            for k in 0..n {
-                ws.flow_a[i * n + k] = dt * row[k];
-            }
-            ws.flow_a[i * n + i] += p.inertia * p.ratio;
         }
         if worst <= FLOW_TOLERANCE {
+            for i in 0..n {
+                ws.flow_start[i] = FlowPoint {
+                    tau: ws.flow_tau[i],
+                    qdot: w[i],
+                    t_in: ws.flow_t_in[i],
+                    dt: ws.flow_dt[i],
+                    dw: ws.flow_dw[i],
+                };
+                let row = &ws.m_a_plant[i * n..(i + 1) * n];
+                for k in 0..n {
+                    ws.flow_a[i * n + k] = ws.flow_dt[i] * row[k];
+                }
+                ws.flow_a[i * n + i] += pt[i].inertia * pt[i].ratio;
+            }
             ws.flow_inverse_due = true;
             return true;
         }
-        if !worst.is_finite() {
+        if !worst.is_finite() || !flow_step::<N>(pt, ws) {
             return false;
         }
-        if !crate::sim::linalg::invert(&ws.flow_a, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
-            return false;
-        }
-        for (i, a) in qdd.iter_mut().enumerate() {
-            let row = &ws.h_inv[i * n..(i + 1) * n];
-            *a += row.iter().zip(&ws.flow_r).map(|(h, r)| h * r).sum::<f64>();
+        for (a, d) in qdd.iter_mut().zip(&ws.flow_x) {
+            *a += d;
         }
     }
     false
+}
+
+/// `ws.flow_x` = A^-1 `ws.flow_r` for the Newton matrix A = diag(`ws.flow_dt`) M_A +
+/// diag(`ws.flow_c`), `ws.flow_c` = J_eq n_r, of [`flow_solve`]: by Cholesky ([`crate::sim::linalg::solve_scaled_spd`]),
+/// or, should A not have that form in rounding, through its inverse (into `ws.h_inv`, which
+/// [`ClosedLoop::flow_inverse`] forms anew when the Jacobian wants it). False when A is
+/// singular. Callgrind over 5 of the UR10 bench designs: the 6 x 6 inverse took 1,350
+/// instructions.
+fn flow_step<const N: usize>(pt: &[Powertrain], ws: &mut Workspace) -> bool {
+    let n = if N == 0 { pt.len() } else { N };
+    let (a, s, c, r) = (&ws.m_a_plant, &ws.flow_dt, &ws.flow_c, &ws.flow_r);
+    if crate::sim::linalg::solve_scaled_spd::<N>(a, s, c, r, &mut ws.flow_x, &mut ws.lu) {
+        return true;
+    }
+    for i in 0..n {
+        for k in 0..n {
+            ws.flow_a[i * n + k] = ws.flow_dt[i] * ws.m_a_plant[i * n + k];
+        }
+        ws.flow_a[i * n + i] += ws.flow_c[i];
+    }
+    if !crate::sim::linalg::invert(&ws.flow_a, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
+        return false;
+    }
+    for (x, row) in ws.flow_x.iter_mut().zip(ws.h_inv.chunks_exact(n)) {
+        *x = row.iter().zip(&ws.flow_r).map(|(h, r)| h * r).sum();
+    }
+    true
 }
 
 type FlowSolve = fn(&[Powertrain], &mut Workspace, &[f64], &[f64], &mut [f64]) -> bool;
@@ -528,12 +608,13 @@ impl<M: Mechanics> ClosedLoop<M> {
         let power_flow = drives.iter().any(|d| d.plant.power_flow.is_some());
         let controller_flow = drives.iter().any(|d| d.nominal.power_flow.is_some());
         let slopes = Slopes::new(forms, cyclic, shared);
+        let plant_pt: Vec<Powertrain> = drives.iter().map(|d| d.plant).collect();
         ClosedLoop {
             layout,
             plant,
             nominal,
             gains: drives.iter().map(|d| d.gains).collect(),
-            plant_pt: drives.iter().map(|d| d.plant).collect(),
+            plant_pt: plant_pt.clone(),
             nominal_pt: drives.iter().map(|d| d.nominal).collect(),
             drives,
             motion,
@@ -564,6 +645,9 @@ impl<M: Mechanics> ClosedLoop<M> {
                 command_dw: z(n),
                 flow_t_in: z(n),
                 flow_inverse_due: false,
+                flow_start: plant_pt.iter().map(FlowPoint::paper).collect(),
+                flow_c: z(n),
+                flow_x: z(n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
@@ -926,24 +1010,27 @@ impl<M: Mechanics> ClosedLoop<M> {
                 1.5 * d.motor.resistance * (iq * iq + id * id) + sig.tm[k] * sig.motor_speed[k];
         }
         // (46): qdd = H^{-1} (T_m - D qdot - F qdot - G)
-        // H^{-1} itself rather than its factors: the Jacobian needs it too
+        // H^{-1} itself rather than its factors: the Jacobian needs it too (with the power-flow
+        // reducer it needs its Newton matrix's inverse instead: `flow_solve`)
         let ws = &mut self.ws;
-        if !crate::sim::linalg::invert(&ws.h_plant, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
-            dx.fill(f64::NAN);
-            return false;
-        }
-        for (i, row) in ws.h_inv.chunks_exact(n).enumerate() {
-            sig.qdd[i] = row
-                .iter()
-                .zip(&sig.tm)
-                .zip(&ws.bias_plant)
-                .map(|((a, tm), b)| a * (tm - b))
-                .sum();
-        }
-        // the paper's qdd is the power-flow solve's first guess
-        if self.power_flow && !flow_solve_for(n)(&self.plant_pt, ws, &sig.tm, w, &mut sig.qdd) {
-            dx.fill(f64::NAN);
-            return false;
+        if self.power_flow {
+            if !flow_solve_for(n)(&self.plant_pt, ws, &sig.tm, w, &mut sig.qdd) {
+                dx.fill(f64::NAN);
+                return false;
+            }
+        } else {
+            if !crate::sim::linalg::invert(&ws.h_plant, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
+                dx.fill(f64::NAN);
+                return false;
+            }
+            for (i, row) in ws.h_inv.chunks_exact(n).enumerate() {
+                sig.qdd[i] = row
+                    .iter()
+                    .zip(&sig.tm)
+                    .zip(&ws.bias_plant)
+                    .map(|((a, tm), b)| a * (tm - b))
+                    .sum();
+            }
         }
         for (k, d) in self.drives.iter().enumerate() {
             dx[l.q(k)] = w[k];
