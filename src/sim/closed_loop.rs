@@ -316,7 +316,7 @@ pub struct EvaluationStore {
 }
 
 /// Newton iterations of [`flow_solve`] before a step is refused; from its first guess it
-/// takes 1-3.
+/// takes 1.3 on average (see there).
 const FLOW_ITERATIONS: usize = 30;
 /// [`flow_solve`]'s residual, relative to the torques it balances (rounding leaves ~1e-15).
 const FLOW_TOLERANCE: f64 = 1e-12;
@@ -338,7 +338,8 @@ const FLOW_TOLERANCE: f64 = 1e-12;
 /// is one Newton step from there: the stages of a step, and the steps, lie close together, so
 /// the guess is off by the map's curvature over that distance only. At the first call the
 /// start is eq. (6)'s map, so the guess is the paper's qdd. Callgrind over 5 of the UR10 bench
-/// designs: from the paper's qdd it took 3.5 residuals and 2.5 inverses a right-hand side.
+/// designs: from the paper's qdd it took 3.54 residuals and 2.54 inverses (plus H's, for the
+/// guess) a right-hand side; from this guess 2.26 residuals and as many Cholesky solves.
 ///
 /// `N` is the number of joints when it is known at compile time, 0 for any number (as for
 /// `crate::sim::step_matrix::BlockStep`): with it known the loops over the joints unroll, the

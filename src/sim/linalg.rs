@@ -208,8 +208,8 @@ pub fn solve_scaled_spd<const N: usize>(
 }
 
 /// [`solve_scaled_spd`] with the factor L (row-major n x n) in `l`: a stack array when n is
-/// known at compile time (Callgrind over 5 of the UR10 bench designs: 1,650 instructions a
-/// 6 x 6 solve on a heap slice, ... on a stack array), a slice otherwise.
+/// known at compile time (callgrind over 5 of the UR10 bench designs: 1,160 instructions a
+/// 6 x 6 solve on a heap slice, 910 on a stack array), a slice otherwise.
 #[inline(always)]
 fn scaled_cholesky(
     n: usize,
