@@ -13,6 +13,11 @@
 //! start unless each run completed feasible. Compare `cases/cycle_3_cases` / (3 x
 //! `cases/one_move`); the steps of each run are printed.
 //!
+//! "One move of the same simulated length" also reads as a move that lasts the whole cycle:
+//! `cases/long_move` carries the plate from P1 to P2 on the same s-curve stretched to the
+//! cycle's length (the profile's duration form). It only has to complete (the bench's
+//! evaluator never stops a run early); its feasibility is printed.
+//!
 //! What the ratio measures (docs/duty-cycles.md, "What a cycle's steps cost"): the cost
 //! follows the time the arm moves, not the simulated time: a move costs about 300 steps a
 //! second, a dwell 5 to 40, and the cycle moves 8.8 s of its 14.8 against the one move's 1.9.
@@ -66,6 +71,21 @@ fn one_move(s: &Scenario, length: f64, move_time: f64) -> Scenario {
     one
 }
 
+/// The plate carried from P1 to P2 on the file's first move, stretched to `length` s.
+fn long_move(s: &Scenario, length: f64) -> Scenario {
+    let mut long = one_move(s, length, length);
+    long.task
+        .segments
+        .retain(|g| !matches!(g, Segment::Dwell(_)));
+    for g in &mut long.task.segments {
+        if let Segment::Move(m) = g {
+            m.duration = Some(length);
+            m.limits = None;
+        }
+    }
+    long
+}
+
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let loaded = scenario::load(Some(&root.join("scenarios/nachi-pick-place.toml")), None)
@@ -94,6 +114,20 @@ fn bench(c: &mut Criterion) {
     let single = one_ev
         .evaluate(&design, Mode::Fast, None)
         .expect("evaluates");
+    let long = long_move(s, length);
+    let long_ev = Evaluator::new(&long, catalog).expect("IK");
+    assert!((long_ev.longest_duration() - length).abs() < 1e-9);
+    let stretched = long_ev
+        .evaluate(&design, Mode::Fast, None)
+        .expect("evaluates");
+    eprintln!(
+        "long move: {} steps, completed {}, feasible {} (worst margin {:.4})",
+        stretched.steps,
+        stretched.end == RunEnd::Completed,
+        stretched.feasible(),
+        stretched.worst_margin()
+    );
+    assert!(stretched.end == RunEnd::Completed, "long move: a full run");
     let runs = o
         .cases
         .iter()
@@ -115,6 +149,9 @@ fn bench(c: &mut Criterion) {
     eprintln!("cycle of {length:.3} s, one move of {move_time:.3} s held to the same length");
     c.bench_function("cases/one_move", |b| {
         b.iter(|| one_ev.evaluate(black_box(&design), Mode::Fast, None))
+    });
+    c.bench_function("cases/long_move", |b| {
+        b.iter(|| long_ev.evaluate(black_box(&design), Mode::Fast, None))
     });
     c.bench_function("cases/cycle_3_cases", |b| {
         b.iter(|| three_ev.evaluate(black_box(&design), Mode::Fast, None))

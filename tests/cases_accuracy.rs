@@ -49,17 +49,7 @@ fn compare_outcomes(case: &str, fast: &Outcome, reference: &Outcome, failures: &
             failures.push(format!("{case} {what}: fast {f:.6e} vs reference {r:.6e}"));
         }
     }
-    for (f, r) in fast.margins.iter().zip(&reference.margins) {
-        if (f.margin - r.margin).abs() > 5e-3 * (1.0 - r.margin).abs().max(1.0) {
-            failures.push(format!(
-                "{case} {} joint {}: margin fast {:.6} vs reference {:.6}",
-                f.constraint.key(),
-                f.joint + 1,
-                f.margin,
-                r.margin
-            ));
-        }
-    }
+    failures.extend(sim_common::margins_disagree(case, fast, reference));
 }
 
 /// Peaks and RMS values per joint; returns the largest relative peak difference.

@@ -89,18 +89,11 @@ fn compare(k: usize, fast: &Outcome, reference: &Outcome, failures: &mut Vec<Str
         reference.objectives.tracking,
         failures,
     );
-    for (f, r) in fast.margins.iter().zip(&reference.margins) {
-        // margin = 1 - value/limit: agree within 0.5 % of the larger of value and limit
-        if (f.margin - r.margin).abs() > 5e-3 * (1.0 - r.margin).abs().max(1.0) {
-            failures.push(format!(
-                "design {k} {} joint {}: margin fast {:.6} vs reference {:.6}",
-                f.constraint.key(),
-                f.joint + 1,
-                f.margin,
-                r.margin
-            ));
-        }
-    }
+    failures.extend(sim_common::margins_disagree(
+        &format!("design {k}"),
+        fast,
+        reference,
+    ));
 }
 
 /// Fast-mode peaks (53)-(56), (64) agree with the reference's to this fraction of the

@@ -114,3 +114,26 @@ pub fn with_method(mut loaded: servopt::scenario::Loaded) -> servopt::scenario::
     }
     loaded
 }
+
+/// The accuracy tests' rule for margins (1 - value/limit): the fast and the reference run
+/// agree within 0.5 % of the larger of value and limit. One line per margin that does not.
+pub fn margins_disagree(
+    label: &str,
+    fast: &servopt::design::Outcome,
+    reference: &servopt::design::Outcome,
+) -> Vec<String> {
+    fast.margins
+        .iter()
+        .zip(&reference.margins)
+        .filter(|(f, r)| (f.margin - r.margin).abs() > 5e-3 * (1.0 - r.margin).abs().max(1.0))
+        .map(|(f, r)| {
+            format!(
+                "{label} {} joint {}: margin fast {:.6} vs reference {:.6}",
+                f.constraint.key(),
+                f.joint + 1,
+                f.margin,
+                r.margin
+            )
+        })
+        .collect()
+}
