@@ -52,7 +52,9 @@
 //! follow this method's long steps: a sampled i_q was 2.1 % of its peak off the reference
 //! (tolerance 0.5 %), at t = 0.106 s. With its own, 0.19 % at most.
 //!
-//! With it (and [`RTOL_SCALE`]) the method passes `tests/sim_accuracy.rs` and takes a third
+//! With it (and [`RTOL_SCALE`]) the method passed `tests/sim_accuracy.rs`. Under the fast
+//! mode's later 10 % position floor (`crate::sim::fast_measure`) it misses the ignored test on
+//! six random UR10 designs: a peak voltage 3.5e-3 off, against 2e-3. It takes a third
 //! fewer instructions on random designs, but 59 % more on the feasible designs of a search's
 //! front (callgrind, `tests/sim_instructions.rs`'s `evaluate_a_front_budgeted`: 32,189 steps
 //! against ROS34PW2's 36,570, each about 1.8 times as costly), where the search spends its
