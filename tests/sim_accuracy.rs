@@ -98,16 +98,17 @@ fn compare(k: usize, fast: &Outcome, reference: &Outcome, failures: &mut Vec<Str
 
 /// Fast-mode peaks (53)-(56), (64) agree with the reference's to this fraction of the
 /// reference's peak on the paper's case (issue #20's goal: 5e-4). Measured over the 27 designs
-/// here and the 48 of [`peaks_agree_on_more_random_designs`]: at most 1.3e-4 and 3.0e-4, with
-/// the fast mode's error measured against each state's own magnitude in the run
-/// (`servopt::sim`'s `fast_measure`). Before that (errors against the motors' limits, the
-/// quadratures' stage estimates in the control): 2.4e-3 and 2.6e-3. What is left is the
-/// integrator's own error at the peak, not sampling (`servopt::sim::peak_search`).
+/// here and the 48 of [`peaks_agree_on_more_random_designs`]: at most 2.6e-4 and 3.7e-4 (design
+/// 9's joint-2 load torque) with the 20 % position floor (`servopt::sim`'s `POSITION_FLOOR`;
+/// 1.7e-4 and 3.0e-4 at 10 %, 5.8e-4 at 50 %), the fast mode's error measured against each
+/// state's own magnitude in the run (`fast_measure`). Before that (errors against the motors'
+/// limits, the quadratures' stage estimates in the control): 2.4e-3 and 2.6e-3. What is left
+/// is the integrator's own error at the peak, not sampling (`servopt::sim::peak_search`).
 const PEAK_TOLERANCE: f64 = 5e-4;
 
-/// The same on the UR10 designs: the shipped one at most 6.3e-4 (the wrist's load torque,
-/// 1 % of its gear's rating), the six random ones 1.4e-3 (a wrist's load torque; the other
-/// peaks at most 4.8e-4).
+/// The same on the UR10 designs: the shipped one at most 7.3e-4 (the wrist's load torque,
+/// 1 % of its gear's rating), the six random ones 1.5e-3 (a wrist's load torque; the other
+/// peaks at most 5.8e-4). With `FLOOR` at 3 % instead of 1 %, 2.0e-3.
 const SIX_AXIS_PEAK_TOLERANCE: f64 = 2e-3;
 
 /// The relative peak differences seen: the largest, with where it was, and all of them by
@@ -417,8 +418,8 @@ fn six_axis_shipped_design_agrees_with_the_reference() {
 /// reference run takes up to minutes): `cargo test --release --test sim_accuracy -- --ignored`.
 ///
 /// It passes since the fast mode measures each state against its own magnitude in the run:
-/// f1 and f2 within 0.05 %, peaks within 8.8e-4 (a wrist's load torque; the others 5.8e-4),
-/// 13,647 fast steps over the six (47,915 before). Kept out of CI: 205 s, its reference runs. Before, with errors against the motors' limits, design 2's
+/// f1 and f2 within 0.051 %, peaks within 1.5e-3 (a wrist's load torque; the others 5.8e-4),
+/// 13,506 fast steps over the six (47,915 before). Kept out of CI: 205 s, its reference runs. Before, with errors against the motors' limits, design 2's
 /// joint-5 settling margin was 0.9965 against 0.9809 and its load-torque peak 4.3 % off.
 #[test]
 #[ignore = "minutes of reference runs"]

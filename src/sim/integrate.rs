@@ -270,8 +270,11 @@ impl Integration {
                 if let Some(points) = self.points.as_mut() {
                     points.step(&self.x, t1, &self.f_new, &mut self.x_new);
                 }
-                for (m, v) in self.largest.iter_mut().zip(&self.x_new) {
-                    *m = m.max(v.abs());
+                if ctl.measure.is_some() {
+                    // the magnitudes only the measure reads
+                    for (m, v) in self.largest.iter_mut().zip(&self.x_new) {
+                        *m = m.max(v.abs());
+                    }
                 }
                 let view = StepView {
                     t0: self.t,
@@ -377,6 +380,11 @@ fn retry_step(h: f64, err: f64, previous: Option<(f64, f64)>, order: f64) -> f64
 }
 
 /// The classical controller h_new = h * 0.9 * err^(-1/(q+1)), limited to [0.2, 5] h.
+/// In the fast mode (ROS34PW2 under its error measure, session 12): a safety factor of 0.95
+/// took 4.4 % fewer steps on a search's front and passed tests/sim_accuracy.rs, but put the
+/// shipped UR10 design's f2 at 0.90 of its tolerance (0.78 at 0.9); 0.8 took 12 % more
+/// steps (10 % position floor). Growth limits of 3 and 10 moved the steps by under 0.2 %,
+/// and a cap on the first step after each breakpoint (1e-3 or 1e-4 s) added 1.0-1.5 %.
 fn next_step(h: f64, err: f64, order: f64, h_max: f64) -> f64 {
     let fac = if err > 0.0 {
         0.9 * err.powf(-1.0 / (order + 1.0))

@@ -142,26 +142,43 @@ pub fn run<M: Mechanics>(
 /// Why not the limits themselves: a lightly loaded joint (a UR10 wrist draws a few per cent
 /// of its motor's current) was then resolved to a few per cent of its own signals, and its
 /// peaks came out up to 4 % off; a heavily loaded one is measured against its own size anyway.
+/// At 2 % or 3 % (with the 20 % position floor) a search's front took 0.7 % or 1.4 % fewer
+/// steps, and the UR10's currents and PI integrators were resolved less (the speeds alone at
+/// 3 % left steps and errors where they were): in tests/sim_accuracy.rs the shipped design's
+/// f2 came to 0.90 and 1.04 of its tolerance, a random design's wrist load-torque peak to 0.91
+/// and 0.99.
 const FLOOR: f64 = 0.01;
 
-/// The floor of the positions, as a fraction of the move's travel: ten times [`FLOOR`].
+/// The floor of the positions, as a fraction of the move's travel: twenty times [`FLOOR`].
 /// Positions are measured against their floor alone (see [`fast_measure`]), so this floor is
 /// their whole scale, and at 1 % it set the step on most of the paper run's steps: on the
 /// feasible designs of `optimize --seed 1 --population 100 --generations 200`, 76 % of the
 /// accepted steps had a position as the largest term of the error norm, through the whole
-/// hold after the move. At 10 % the 100 designs of that run's front take 29,245 steps
-/// instead of 43,952 (2.09 against 3.06 G instructions), and tests/sim_accuracy.rs still
-/// holds: its worst peak goes from 1.59e-4 to 1.71e-4 of the reference's, the UR10's f2 (the
-/// quantity most sensitive to the positions) does not move in its first four digits.
-/// Measuring positions against their own magnitude as well (the arm's pose) broke the
-/// settling margin and the peaks there.
-const POSITION_FLOOR: f64 = 0.1;
+/// hold after the move. At 10 % the 100 designs of that run's front took 29,245 steps
+/// instead of 43,952 (2.09 against 3.06 G instructions).
+///
+/// At 20 % (it was 10 %) the 100 designs of that run's front (this build's run) take 26,489
+/// steps instead of 29,998 and 1.905 G instructions instead of 2.156 G (-11.6 %, callgrind,
+/// `evaluate_a_front_budgeted`); the bench's 32 random designs, budgeted, 9,577 steps instead
+/// of 9,967; the UR10's steps stay where they were (its currents set them). In
+/// tests/sim_accuracy.rs the largest error over the tolerance is 0.775 (the shipped UR10
+/// design's f2, a property of the rtol: 0.772 at 10 %); what the floor moves is the peaks,
+/// worst on the 48 designs at 0.74 of their tolerance (design 9's joint-2 load torque,
+/// 3.7e-4), from 0.59, and the sampled signals, 0.29 of theirs from 0.17. At 30 % the front
+/// took 25,087 steps but that peak came to 0.86 of its tolerance, at 50 % 1.16 (it fails),
+/// at 100 % also design 7's settling margin (1.23). Measuring positions against their own
+/// magnitude as well (the arm's pose) broke the settling margin and the peaks there.
+const POSITION_FLOOR: f64 = 0.2;
 
 /// The fast mode measures the core states at this fraction of the scenario's rtol: with the
 /// quadratures out of the control, f2 (the integral of the square of a small tracking error,
 /// sensitive to the positions' global error) of the shipped UR10 design came out 0.53 % off
 /// the reference at the scenario's rtol, against the 0.5 % that margins and objectives must
-/// hold; at 0.7 of it, 0.36 %.
+/// hold; at 0.7 of it, 0.36 %. Checked again with the 20 % position floor: at 0.85 every check
+/// of tests/sim_accuracy.rs passes, but that f2 takes 0.96 of its tolerance and a peak 0.90
+/// (the front -6 % steps); at 1 that f2 fails (0.57 % off), and so do paper design 4's
+/// continuous-torque margin (1.01 of its tolerance) and a peak (1.07). The f2 and the margin
+/// grow about in proportion to the rtol; the position floor does not move them.
 const RTOL_FACTOR: f64 = 0.7;
 
 /// How the fast mode measures a step's error ([`integrate::Measure`]):
