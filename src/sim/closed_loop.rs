@@ -13,6 +13,7 @@ use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StepMatrix, StiffSystem};
 use crate::sim::motion::Cycle;
+use crate::sim::rodasp::TimeDependent;
 use crate::sim::slopes::{Evaluated, MotorSide, Slopes};
 
 /// What the simulator needs of the mechanism: eq. (12) in the actuated coordinates.
@@ -1177,6 +1178,54 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
         // `jacobian` writes each entry rather than adding to it
         assert_eq!(pattern.len(), emitted, "a Jacobian entry emitted twice");
         pattern
+    }
+}
+
+impl<M: Mechanics> TimeDependent for ClosedLoop<M> {
+    /// f depends on t through the reference alone, and the reference reaches f through the
+    /// computed torque (44) only: a* = qdd* + K_1 e + K_2 edot moves at
+    /// a*' = qddd* + K_1 qdot* + K_2 qdd* with x held, T_m*' = H a*' (the power-flow command's
+    /// T_m* = J n_r a* + c qdot + T_in(tau_d, qdot) at J n_r a*' + s (H a*' - J n_r a*'),
+    /// [`flow_command`]'s s), and i_q* = T_m* / (1.5 n_P lambda) (40) moves z_q' = i_q* - i_q
+    /// and, through v_q (38) and (29), i_q' = K_p,q i_q*' / L_q. Only qddd* is a difference: of the
+    /// reference's acceleration, forward, so that at a phased path's corner (a breakpoint,
+    /// where steps start) it is the jerk of the phase ahead.
+    fn time_derivative(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> bool {
+        let (l, n) = (self.layout, self.layout.n);
+        if !(self.last_t == t && self.last_x[..l.core()] == x[..l.core()]) {
+            let mut dx = std::mem::take(&mut self.scratch);
+            let ok = self.evaluate(t, x, &mut dx);
+            self.scratch = dx;
+            if !ok {
+                return false;
+            }
+        }
+        // `rodas.f`'s step for its difference in t: sqrt(unit roundoff * max(1e-5, |t|))
+        let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+        let mut ahead = std::mem::take(&mut self.scratch);
+        let (rate, rest) = ahead.split_at_mut(n);
+        let (dq, ddq) = rest.split_at_mut(n);
+        self.motion
+            .at(self.piece, t + delta, rate, dq, &mut ddq[..n]);
+        let ws = &self.ws;
+        for (k, (r, g)) in rate.iter_mut().zip(&self.gains).enumerate() {
+            *r = (ddq[k] - ws.ddqref[k]) / delta + g.k1 * ws.dqref[k] + g.k2 * ws.ddqref[k];
+        }
+        out.fill(0.0);
+        for (k, d) in self.drives.iter().enumerate() {
+            let row = &ws.h_nom[k * n..(k + 1) * n];
+            let mut torque: f64 = row.iter().zip(rate.iter()).map(|(h, a)| h * a).sum();
+            let p = &self.nominal_pt[k];
+            if p.power_flow.is_some() {
+                let direct = p.inertia * p.ratio * rate[k];
+                torque = direct + ws.command_scale[k] * (torque - direct);
+            }
+            let current = d.motor.iq_for_torque(torque);
+            out[l.iq(k)] = d.gains.kp_q * current / d.motor.lq;
+            out[l.zq(k)] = current;
+        }
+        self.scratch = ahead;
+        true
     }
 }
 

@@ -242,6 +242,15 @@ fn transform() -> Transformed {
     }
 }
 
+/// A system that gives its partial derivative in t, which RODASP's order needs (it is not a
+/// W-method, see the module docs).
+pub trait TimeDependent: StiffSystem {
+    /// Writes df/dt at (t, x) into `out` (the core states; the quadratures' entries may be
+    /// left at zero: they are summed from the points). Called right after
+    /// [`StiffSystem::jacobian`] at the same point. Returns false when f is undefined there.
+    fn time_derivative(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> bool;
+}
+
 /// RODASP with its work buffers.
 pub struct Rodasp<W> {
     tab: Transformed,
