@@ -28,10 +28,14 @@
 //!   ([`SLOPE_REFRESH`]): with the usual moves two ringing designs of `benches/simulate.rs`'s
 //!   32 took 2.5x ROS34PW2's steps (4,346 and 4,362 against 1,737 and 1,652), with a fifth
 //!   986 and 977; all 32 took 14,631 and 6,412 steps against ROS34PW2's 12,379 (a
-//!   twenty-fifth: 6,369). And it takes df/dt by a forward difference at each new point (one
-//!   more right-hand side, as `rodas.f` does when none is supplied), except where the
-//!   reference stands still within every piece (the paper's step reference), where it is
-//!   zero to the bit.
+//!   twenty-fifth: 6,369). It now takes them again after a twentieth, for its interpolant (see
+//!   below). And it needs df/dt at each new point: f depends on t through the reference
+//!   alone, and the closed loop gives that derivative in closed form ([`TimeDependent`]),
+//!   except where the reference stands still within every piece (the paper's step
+//!   reference), where it is zero. A forward difference of f there, as `rodas.f` takes when
+//!   none is supplied, cost one more right-hand side a step: on the first five designs of
+//!   `tests/six_axis_instructions.rs` 709.0 M instructions against 669.1 M (-5.6 %, 2,271
+//!   and 2,261 steps, callgrind).
 //!
 //! Implemented in the transformed variables u_i = sum_j gamma_ij k_j of Hairer & Wanner II,
 //! §IV.7 (7.24)-(7.25), as ROS34PW2 is: (I/(gamma h) - J) u_i = f(t + alpha_i h, x +
@@ -52,13 +56,32 @@
 //! follow this method's long steps: a sampled i_q was 2.1 % of its peak off the reference
 //! (tolerance 0.5 %), at t = 0.106 s. With its own, 0.19 % at most.
 //!
-//! With it (and [`RTOL_SCALE`]) the method passed `tests/sim_accuracy.rs`. Under the fast
-//! mode's later 10 % position floor (`crate::sim::fast_measure`) it misses the ignored test on
-//! six random UR10 designs: a peak voltage 3.5e-3 off, against 2e-3. It takes a third
-//! fewer instructions on random designs, but 59 % more on the feasible designs of a search's
-//! front (callgrind, `tests/sim_instructions.rs`'s `evaluate_a_front_budgeted`: 32,189 steps
-//! against ROS34PW2's 36,570, each about 1.8 times as costly), where the search spends its
-//! later generations. Hence still an option, not the default.
+//! That interpolant is what the peak search reads, and its error between the step points is
+//! not controlled: under the fast mode's 10 % position floor (`crate::sim::fast_measure`),
+//! with a fifth of the moves and [`RTOL_SCALE`] 0.5, the ignored test's random UR10 design 2
+//! had its joint-2 peak |v_dq| (3.8275 V, at t = 0.68 s in the move) 3.5e-3 high, against
+//! 2e-3. Against the reference the fast |v_dq| was right at every step point and bulged up
+//! to 0.017 V in the middle of each 22 ms step: v = K_p (i* - i) + K_I z is a small
+//! difference of large terms, and K_p multiplies the interpolant's error in i_q (3e-4 A of
+//! 9.5 A, three times the step's tolerance) against i*. With steps capped at 10 ms the bulges
+//! alternated, 0.013 V on every other step and 0.001 V between: the steps whose mechanism
+//! terms of J were kept. RODASP is not a W-method, and its continuous extension, built from
+//! the stages, loses its order with a stale J as the step does, but no error estimate sees
+//! it. With those terms fresh at every step the large bulges went, and what is left is the
+//! extension's own O(h^4) error, which the tolerance sets. Hence [`SLOPE_REFRESH`] 0.05 and
+//! [`RTOL_SCALE`] 0.3 (against the reference runs of the ignored test's six designs and
+//! `tests/sim_accuracy.rs`'s 27 and 48 paper designs: worst peaks 1.29e-3, 2.4e-5 and
+//! 3.5e-4, tolerances 2e-3, 5e-4, 5e-4; the whole of it passes). A RODASP-only position floor was no cure (1 %:
+//! 1.7e-3; 3 %: 8.9e-4; 5 %: 3.4e-3), and neither tolerance nor refresh alone held with a
+//! margin: the error moves with where the step points fall (refresh 0.05 passes the UR10
+//! designs at 0.4 and 0.3 of the tolerance, 2.1e-3 at 0.35; at 0.4 a paper design's RMS
+//! current margin broke, 6.2e-3 against 5e-3).
+//!
+//! What it costs against ROS34PW2 (callgrind, budgeted as the search evaluates; README, Fast
+//! mode): 21 % fewer instructions on eight UR10 bench designs (1,541.9 M against 1,962.3 M),
+//! 74 % fewer on the shipped UR10 design, 2.7 % fewer on the paper's search front (17,818
+//! steps against 29,998, each 1.64 times as costly), 6.4 % more on ur10-pick-place's design
+//! and 4.9 % more on the paper's random designs. The paper keeps ROS34PW2.
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
@@ -67,16 +90,20 @@ use crate::sim::integrate::{StepMatrix, Stepper, StiffSystem};
 use crate::sim::rosenbrock::{combine, Linearized};
 
 /// The closed loop's mechanism terms are taken again after this fraction of the moves that
-/// ROS34PW2 keeps them over ([`crate::sim::slopes`]): see the module docs.
-pub const SLOPE_REFRESH: f64 = 0.2;
+/// ROS34PW2 keeps them over ([`crate::sim::slopes`]): a fifth was enough for the steps, a
+/// twentieth keeps the continuous extension accurate too (module docs).
+pub const SLOPE_REFRESH: f64 = 0.05;
 
 /// RODASP measures its steps at this fraction of the fast mode's tolerance. At the same one
 /// as ROS34PW2 the wrist's reducer torque peak of the shipped UR10 design (0.0114 N m, 2e-4
 /// of its rating) came out 2.6e-3 off the reference, against the 2e-3 that
 /// `tests/sim_accuracy.rs` holds the six-axis peaks to; the error is the step points' own
 /// (it falls with the tolerance: 1.3e-3 at 2/3 of it, 1.0e-3 at 1/2, 2e-5 at 1/10), not the
-/// interpolant's. At 1/2 the UR10 design takes 895 steps instead of 745 (ROS34PW2: 6,078).
-pub const RTOL_SCALE: f64 = 0.5;
+/// interpolant's. At 1/2 the UR10 design took 895 steps instead of 745 (ROS34PW2: 6,078).
+/// Under the 10 % position floor the interpolant's error between the step points wants 3/10
+/// with [`SLOPE_REFRESH`]'s twentieth (module docs): the shipped design then takes 1,018
+/// steps (ROS34PW2: 6,084), its worst peak 1.1e-3 off.
+pub const RTOL_SCALE: f64 = 0.3;
 
 const S: usize = 6;
 const GAMMA: f64 = 0.25;
@@ -257,8 +284,8 @@ pub struct Rodasp<W> {
     lin: Linearized<W>,
     u: Vec<Vec<f64>>,
     stage: Vec<f64>,
-    /// df/dt at the current point, by a forward difference; `None` when f does not depend
-    /// on t between the breakpoints (then the difference would be zero to the bit).
+    /// df/dt at the current point ([`TimeDependent`]); `None` when f does not depend on t
+    /// between the breakpoints.
     dfdt: Option<Vec<f64>>,
     /// The continuous extension's K1 and K2 of the last step, over the core states.
     terms: [Vec<f64>; 2],
@@ -278,33 +305,23 @@ impl<W: StepMatrix> Rodasp<W> {
         }
     }
 
-    /// J and df/dt at a new point (t, x) with f(t, x) = fx. J first: the system may reuse
-    /// its evaluation at the point, which the difference in t then replaces. Returns false
-    /// when f is undefined at t + delta.
-    fn linearize<Sys: StiffSystem<StepMatrix = W>>(
+    /// J and df/dt at a new point (t, x). J first: df/dt reads the evaluation it leaves.
+    /// Returns false when f is undefined at the point.
+    fn linearize<Sys: TimeDependent<StepMatrix = W>>(
         &mut self,
         sys: &mut Sys,
         t: f64,
         x: &[f64],
-        fx: &[f64],
     ) -> bool {
         self.lin.jacobian(sys, t, x);
-        let Some(dfdt) = self.dfdt.as_mut() else {
-            return true;
-        };
-        // `rodas.f`'s step: sqrt(unit roundoff * max(1e-5, |t|))
-        let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
-        if !sys.rhs(t + delta, x, dfdt) {
-            return false;
+        match self.dfdt.as_mut() {
+            Some(dfdt) => sys.time_derivative(t, x, dfdt),
+            None => true,
         }
-        for (d, f) in dfdt.iter_mut().zip(fx) {
-            *d = (*d - f) / delta;
-        }
-        true
     }
 }
 
-impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
+impl<Sys: TimeDependent> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
     fn embedded_order(&self) -> f64 {
         3.0
     }
@@ -326,7 +343,7 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rodasp<Sys::StepMatrix> {
         err: &mut [f64],
     ) -> bool {
         let nc = sys.core_dim();
-        if new_point && !self.linearize(sys, t, x, fx) {
+        if new_point && !self.linearize(sys, t, x) {
             return false;
         }
         if !self.lin.factor(h, GAMMA) {
@@ -446,6 +463,15 @@ mod tests {
         }
         fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
             (0..3).flat_map(|i| (0..3).map(move |k| (i, k))).collect()
+        }
+    }
+
+    impl TimeDependent for Linear {
+        fn time_derivative(&mut self, t: f64, _: &[f64], out: &mut [f64]) -> bool {
+            out[0] = 0.0;
+            out[1] = -2.0 * (2.0 * t).sin();
+            out[2] = -LAMBDA * t.cos() - t.sin();
+            true
         }
     }
 
