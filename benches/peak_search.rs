@@ -23,7 +23,7 @@ use servopt::design::Evaluator;
 use servopt::model::pmsm::Pmsm;
 use servopt::model::powertrain::Powertrain;
 use servopt::model::{motor_inertial, ActuatedModel};
-use servopt::scenario::Scenario;
+use servopt::scenario::{FastMethod, Scenario};
 use servopt::sim::closed_loop::{ClosedLoop, Drive, Scale};
 use servopt::sim::dense::Dense;
 use servopt::sim::integrate::{Flow, Integration, StepView};
@@ -86,7 +86,7 @@ fn integrate<const SEARCH: bool>(cl: &mut ClosedLoop<ActuatedModel>, rtol: f64, 
     let x0 = cl.initial_state();
     let mut run = Integration::start(cl, 0.0, x0, 1e-6).expect("starts");
     let mut stepper = Rosenbrock::new(cl);
-    let ctl = fast_control(cl, rtol, 1_000_000);
+    let ctl = fast_control(cl, FastMethod::Ros34pw2, rtol, 1_000_000);
     let mut peaks = Peaks::new(l.n);
     peaks.record(cl.signals(), &run.x, l, true);
     let mut peak_search = PeakSearch::new(cl, &run.x);

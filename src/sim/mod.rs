@@ -104,17 +104,13 @@ pub fn run<M: Mechanics>(
     let l = cl.layout();
     match s.mode {
         Mode::Fast => {
-            let ctl = fast_control(cl, s.rtol, s.max_steps);
+            let ctl = fast_control(cl, s.method, s.rtol, s.max_steps);
             match s.method {
                 FastMethod::Ros34pw2 => {
                     let mut st = rosenbrock::Rosenbrock::new(cl);
                     drive(cl, &mut st, &ctl, s, trace, early)
                 }
                 FastMethod::Rodasp => {
-                    let ctl = Control {
-                        rtol: ctl.rtol * rodasp::RTOL_SCALE,
-                        ..ctl
-                    };
                     cl.refresh_slopes_after(rodasp::SLOPE_REFRESH);
                     let mut st = rodasp::Rodasp::new(cl, !cl.motion().holds_within_pieces());
                     drive(cl, &mut st, &ctl, s, trace, early)
@@ -193,24 +189,35 @@ const RTOL_FACTOR: f64 = 0.7;
 ///   is where the arm stands, not how much it moves);
 /// - i_d and i_q against the larger of the two, z_d and z_q too: i_d is held near zero, and
 ///   measured against its own size alone it set the steps of the UR10 example.
-/// The fast mode's step control at the scenario's `rtol`, within `max_steps` attempts.
-pub fn fast_control<M: Mechanics>(cl: &ClosedLoop<M>, rtol: f64, max_steps: usize) -> Control {
+/// The fast mode's step control for `method` at the scenario's `rtol`, within `max_steps`
+/// attempts. RODASP takes its own tolerance and position floor ([`rodasp::RTOL_SCALE`],
+/// [`rodasp::POSITION_FLOOR`]).
+pub fn fast_control<M: Mechanics>(
+    cl: &ClosedLoop<M>,
+    method: FastMethod,
+    rtol: f64,
+    max_steps: usize,
+) -> Control {
+    let (scale, position_floor) = match method {
+        FastMethod::Ros34pw2 => (1.0, POSITION_FLOOR),
+        FastMethod::Rodasp => (rodasp::RTOL_SCALE, rodasp::POSITION_FLOOR),
+    };
     Control {
-        rtol: rtol * RTOL_FACTOR,
+        rtol: rtol * RTOL_FACTOR * scale,
         h_init: 1e-6,
         h_max: 0.5,
         h_min: 1e-13,
         max_steps,
-        measure: Some(fast_measure(cl)),
+        measure: Some(fast_measure(cl, position_floor)),
     }
 }
 
-fn fast_measure<M: Mechanics>(cl: &ClosedLoop<M>) -> integrate::Measure {
+fn fast_measure<M: Mechanics>(cl: &ClosedLoop<M>, position_floor: f64) -> integrate::Measure {
     let l = cl.layout();
     let core = l.core();
     integrate::Measure {
         floor: (0..core)
-            .map(|i| if i < l.n { POSITION_FLOOR } else { FLOOR } * cl.scale(i))
+            .map(|i| if i < l.n { position_floor } else { FLOOR } * cl.scale(i))
             .collect(),
         own: (0..core).map(|i| if i < l.n { 0.0 } else { 1.0 }).collect(),
         partner: (0..core)

@@ -94,6 +94,12 @@ use crate::sim::rosenbrock::{combine, Linearized};
 /// twentieth keeps the continuous extension accurate too (module docs).
 pub const SLOPE_REFRESH: f64 = 0.05;
 
+/// RODASP keeps the position floor it was checked under, 10 % of the travel: at ROS34PW2's
+/// 20 % ([`crate::sim`]'s `POSITION_FLOOR`) a paper design's settling margin (design 0 of
+/// `tests/sim_accuracy.rs`'s 27, joint 1: -5.715 against the reference's -5.749) came out
+/// 0.59 % off, against the 0.5 % allowed.
+pub const POSITION_FLOOR: f64 = 0.1;
+
 /// RODASP measures its steps at this fraction of the fast mode's tolerance. At the same one
 /// as ROS34PW2 the wrist's reducer torque peak of the shipped UR10 design (0.0114 N m, 2e-4
 /// of its rating) came out 2.6e-3 off the reference, against the 2e-3 that
