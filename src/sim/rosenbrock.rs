@@ -20,16 +20,19 @@
 //! x_new = x + sum_i m_i u_i, with A' = A Gamma^-1, C' = -Gamma^-1 (below the diagonal) and
 //! m = b Gamma^-1.
 //!
-//! The quadratures (integrands g(x) that nothing depends on) are stepped as rows of the
-//! same system with Jacobian G = dg/dx: their rows of W are I/(gamma h) - G, so each stage
-//! costs u = gamma h (rhs + G u_core) and no solve. Without G they would be plain
-//! Runge-Kutta sums of g at the stage points, whose stiff components a Rosenbrock method
-//! does not make accurate; on the paper's case that made the RMS voltage's error estimate
-//! bind: a feasible design took 274 steps, and 111 with G (at rtol 2e-5, before the Jacobian
-//! had the mechanism's terms). G makes the linear part of g exact, not the square of a stiff
-//! stage error, so the values the step leaves in the quadratures are replaced by a rule on
-//! the accepted points ([`crate::sim::quadrature`]); their error estimate from the stages
-//! still takes part in the step-size control, which keeps the steps where they were.
+//! The quadratures (integrands g(x) that nothing depends on) are not stepped: their stages
+//! are first-order in the stiff currents, so the integration sums them from the accepted
+//! points instead ([`crate::sim::quadrature`]), and the fast mode's error measure leaves them
+//! out (`crate::sim::fast_measure`). The stages, the solution and the error estimate are
+//! formed over the core states alone; x_new keeps the quadratures of x (the point rule then
+//! overwrites them) and their error is zero. They were once stepped as rows of the same
+//! system with Jacobian G = dg/dx (rows I/(gamma h) - G of W, u = gamma h (rhs + G u_core)),
+//! which made their stage values accurate to first order; once the point rule replaced those
+//! values and the measure left them out, that work fed nothing. Leaving it out kept every
+//! result bit for bit and cut the instructions (callgrind, `tests/six_axis_instructions.rs`
+//! with `SIX_AXIS_DESIGNS=5` and `tests/sim_instructions.rs`'s `..._budgeted`) by 8.0 % on
+//! the UR10 and 8.8 % on the paper's case. RODASP still steps them
+//! ([`Linearized::solve_stage`]).
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
@@ -207,6 +210,12 @@ impl<W: StepMatrix> Linearized<W> {
         true
     }
 
+    /// A stage's solve over the core states alone, in place on their right-hand side: for a
+    /// stepper whose quadratures nothing reads ([`Rosenbrock`]'s).
+    pub fn solve_core(&mut self, core: &mut [f64]) {
+        self.w.solve(core);
+    }
+
     /// A stage's solve, in place on its right-hand side `ui` (its first `core` entries the
     /// core states): the core with W; the quadratures, whose rows of W are I/(gamma h) - G
     /// with G their Jacobian over the core, and on which nothing depends, by
@@ -259,25 +268,29 @@ impl<Sys: StiffSystem> Stepper<Sys> for Rosenbrock<Sys::StepMatrix> {
         for i in 0..S {
             let (done, rest) = self.u.split_at_mut(i);
             let ui = &mut rest[0];
-            // right-hand side of stage i, then its sum_j (c'_ij / h) u_j
+            // right-hand side of stage i, then its sum_j (c'_ij / h) u_j, over the core only
             if i == 0 {
-                ui.copy_from_slice(fx);
+                ui[..nc].copy_from_slice(&fx[..nc]);
             } else {
-                // only the core: f never reads the quadratures (`OdeSystem`)
+                // f never reads the quadratures (`OdeSystem`)
                 let a = self.tab.a[i];
                 combine(&mut self.stage[..nc], Some(&x[..nc]), &a[..i], done);
                 if !sys.rhs(t + self.tab.alpha[i] * h, &self.stage, ui) {
                     return false;
                 }
                 let c = self.tab.c[i].map(|c| c / h);
-                combine(ui, None, &c[..i], done);
+                combine(&mut ui[..nc], None, &c[..i], done);
             }
-            self.lin.solve_stage(ui, nc, GAMMA * h);
+            self.lin.solve_core(&mut ui[..nc]);
         }
-        combine(x_new, Some(x), &self.tab.m, &self.u);
+        // The quadratures are not stepped (`quadratures_from_points`): the integration sums
+        // them from the accepted points and its measure leaves them out, so x_new keeps x's
+        // and their error is zero.
+        x_new[nc..].copy_from_slice(&x[nc..]);
+        combine(&mut x_new[..nc], Some(&x[..nc]), &self.tab.m, &self.u);
         let diff: [f64; S] = std::array::from_fn(|i| self.tab.m[i] - self.tab.m_hat[i]);
         err.fill(0.0);
-        combine(err, None, &diff, &self.u);
+        combine(&mut err[..nc], None, &diff, &self.u);
         true
     }
 }
