@@ -32,26 +32,33 @@ impl JointGains {
     }
 }
 
-/// Desired motor torques, eq. (44) with the correction K_2 P -> K_2 edot (docs/model.md section 3):
-/// T_m* = H (qdd* + K_1 e + K_2 edot) + D qdot + F_R qdot + G, where `bias` holds the last three.
-/// Under T_m = T_m* the closed loop is (45): edd = -K_1 e - K_2 edot.
-pub fn computed_torque(
-    h: &[f64],
-    bias: &[f64],
+/// The acceleration (44) asks of the model, a* = qdd* + K_1 e + K_2 edot (with the correction
+/// K_2 P -> K_2 edot, docs/model.md section 3), per joint into `out`.
+pub fn reference_acceleration(
     ddq_ref: &[f64],
     e: &[f64],
     de: &[f64],
     gains: &[JointGains],
     out: &mut [f64],
 ) {
-    let n = gains.len();
-    for i in 0..n {
-        let mut t = bias[i];
-        for j in 0..n {
-            let a = ddq_ref[j] + gains[j].k1 * e[j] + gains[j].k2 * de[j];
-            t += h[i * n + j] * a;
+    for (j, (a, g)) in out.iter_mut().zip(gains).enumerate() {
+        *a = ddq_ref[j] + g.k1 * e[j] + g.k2 * de[j];
+    }
+}
+
+/// Desired motor torques, eq. (44): T_m* = H a* + D qdot + F_R qdot + G with a* from
+/// [`reference_acceleration`], where `bias` holds the last three. Under T_m = T_m* the closed
+/// loop is (45): edd = -K_1 e - K_2 edot. a* was once formed inside the product, n times per
+/// joint; formed once, the same sums took callgrind's count over 5 of the UR10 bench designs
+/// (`tests/six_axis_instructions.rs`) from 650.3 to 639.7 M instructions.
+pub fn computed_torque(h: &[f64], bias: &[f64], accel: &[f64], out: &mut [f64]) {
+    let n = accel.len();
+    for ((o, b), row) in out.iter_mut().zip(bias).zip(h.chunks_exact(n)) {
+        let mut t = *b;
+        for (hij, a) in row.iter().zip(accel) {
+            t += hij * a;
         }
-        out[i] = t;
+        *o = t;
     }
 }
 

@@ -8,7 +8,7 @@
 //! stiff integrator gets their Jacobian rows too (how each integrand moves with the currents,
 //! voltages and speeds), which is what makes its quadratures as accurate as its states.
 
-use crate::model::control::{computed_torque, pi_voltage, JointGains};
+use crate::model::control::{computed_torque, pi_voltage, reference_acceleration, JointGains};
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StepMatrix, StiffSystem};
@@ -183,6 +183,8 @@ pub struct Signals {
     /// edot, eq. (43)
     pub de: Vec<f64>,
     pub qdd: Vec<f64>,
+    /// a* = qdd* + K_1 e + K_2 edot, the acceleration (44) asks of the controller's model
+    pub accel_ref: Vec<f64>,
     /// I_q*, eq. (40)
     pub iq_ref: Vec<f64>,
     pub vq: Vec<f64>,
@@ -208,6 +210,7 @@ impl Signals {
             e: z.clone(),
             de: z.clone(),
             qdd: z.clone(),
+            accel_ref: z.clone(),
             iq_ref: z.clone(),
             vq: z.clone(),
             vd: z.clone(),
@@ -875,16 +878,9 @@ impl<M: Mechanics> ClosedLoop<M> {
             .zip(q)
             .map(|(s, q)| s - q)
             .collect();
-        let mut tm_ref = vec![0.0; n];
-        computed_torque(
-            &self.ws.h_nom,
-            &self.ws.bias_nom,
-            &rest,
-            &e,
-            &rest,
-            &self.gains,
-            &mut tm_ref,
-        );
+        let (mut accel_ref, mut tm_ref) = (vec![0.0; n], vec![0.0; n]);
+        reference_acceleration(&rest, &e, &rest, &self.gains, &mut accel_ref);
+        computed_torque(&self.ws.h_nom, &self.ws.bias_nom, &accel_ref, &mut tm_ref);
         let (mut scale, mut speed) = (vec![0.0; n], vec![0.0; n]);
         let accel = |k: usize| self.gains[k].k1 * e[k];
         flow_command(
@@ -967,18 +963,12 @@ impl<M: Mechanics> ClosedLoop<M> {
             sig.e[k] = self.ws.qref[k] - q[k];
             sig.de[k] = self.ws.dqref[k] - w[k];
         }
-        computed_torque(
-            &self.ws.h_nom,
-            &self.ws.bias_nom,
-            &self.ws.ddqref,
-            &sig.e,
-            &sig.de,
-            &self.gains,
-            &mut sig.tm_ref,
-        );
+        let ws = &mut self.ws;
+        reference_acceleration(&ws.ddqref, &sig.e, &sig.de, &self.gains, &mut sig.accel_ref);
+        computed_torque(&ws.h_nom, &ws.bias_nom, &sig.accel_ref, &mut sig.tm_ref);
         if self.controller_flow {
-            let (ws, g) = (&mut self.ws, &self.gains);
-            let accel = |k: usize| ws.ddqref[k] + g[k].k1 * sig.e[k] + g[k].k2 * sig.de[k];
+            let accel_ref = &sig.accel_ref;
+            let accel = |k: usize| accel_ref[k];
             flow_command(
                 &self.nominal_pt,
                 accel,
@@ -1213,10 +1203,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 to.copy_from_slice(from);
             }
         }
-        for (k, a) in sl.accel_ref_mut().iter_mut().enumerate() {
-            let g = self.gains[k];
-            *a = self.ws.ddqref[k] + g.k1 * self.sig.e[k] + g.k2 * self.sig.de[k];
-        }
+        sl.accel_ref_mut().copy_from_slice(&self.sig.accel_ref);
         if self.power_flow {
             self.flow_slopes(&mut sl, w);
         } else {
