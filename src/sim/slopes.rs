@@ -225,40 +225,77 @@ impl Slopes {
         if moved(w, &self.at[2], REFRESH) {
             self.speed_columns(w);
         }
-        let n = self.n;
+        match self.n {
+            1 => self.products::<1>(h_nom, h_inv, qdd, gains),
+            2 => self.products::<2>(h_nom, h_inv, qdd, gains),
+            3 => self.products::<3>(h_nom, h_inv, qdd, gains),
+            4 => self.products::<4>(h_nom, h_inv, qdd, gains),
+            5 => self.products::<5>(h_nom, h_inv, qdd, gains),
+            6 => self.products::<6>(h_nom, h_inv, qdd, gains),
+            7 => self.products::<7>(h_nom, h_inv, qdd, gains),
+            _ => self.products::<0>(h_nom, h_inv, qdd, gains),
+        }
+    }
+
+    /// [`Slopes::combine`]'s products, for `N` joints known at compile time (0: any number, as
+    /// `crate::sim::step_matrix::BlockStep` has it): every slice cut to its length first, so
+    /// that the unrolled loops index without checks. The same sums in the same order as by
+    /// index over `self.n`: callgrind over 5 of the UR10 bench designs, 11,800 instructions a
+    /// call (speed columns included) by index, 3,000 this way.
+    fn products<const N: usize>(
+        &mut self,
+        h_nom: &[f64],
+        h_inv: &[f64],
+        qdd: &[f64],
+        gains: &[JointGains],
+    ) {
+        let n = if N == 0 { self.n } else { N };
+        let nn = n * n;
         const PLANT: usize = 0;
         let nominal = self.models - 1;
-        let along = |model: usize, j: usize, i: usize, a: &[f64]| -> f64 {
-            let dh = &self.dh_dq[model][j * n * n + i * n..j * n * n + (i + 1) * n];
-            dh.iter().zip(a).map(|(d, a)| d * a).sum()
+        let (h_nom, h_inv, qdd, gains) = (&h_nom[..nn], &h_inv[..nn], &qdd[..n], &gains[..n]);
+        // dH_ik/dq_j . a over k
+        let along = |dh: &[f64], j: usize, i: usize, a: &[f64]| -> f64 {
+            let row = &dh[j * nn + i * n..j * nn + (i + 1) * n];
+            row.iter().zip(a).map(|(d, a)| d * a).sum()
         };
+        let (dh, db_dq, db_dw) = (
+            &self.dh_dq[nominal][..nn * n],
+            &self.db_dq[nominal][..nn],
+            &self.db_dw[nominal][..nn],
+        );
+        let accel_ref = &self.accel_ref[..n];
+        let (tq, tw) = (&mut self.torque_ref_dq[..nn], &mut self.torque_ref_dw[..nn]);
         for i in 0..n {
             for j in 0..n {
-                let h = h_nom[i * n + j];
-                self.torque_ref_dq[i * n + j] = along(nominal, j, i, &self.accel_ref)
-                    + self.db_dq[nominal][i * n + j]
-                    - h * gains[j].k1;
-                self.torque_ref_dw[i * n + j] = self.db_dw[nominal][i * n + j] - h * gains[j].k2;
+                let (ij, h) = (i * n + j, h_nom[i * n + j]);
+                tq[ij] = along(dh, j, i, accel_ref) + db_dq[ij] - h * gains[j].k1;
+                tw[ij] = db_dw[ij] - h * gains[j].k2;
             }
         }
         // dqdd/dx_j = -H^-1 (dH/dx_j qdd + db/dx_j), the bracket formed once per column
-        let mut pull = std::mem::take(&mut self.pull);
+        let (dh, db_dq, db_dw) = (
+            &self.dh_dq[PLANT][..nn * n],
+            &self.db_dq[PLANT][..nn],
+            &self.db_dw[PLANT][..nn],
+        );
+        let pull = &mut self.pull[..n];
+        let (aq, aw) = (&mut self.accel_dq[..nn], &mut self.accel_dw[..nn]);
         for j in 0..n {
             for (k, p) in pull.iter_mut().enumerate() {
-                *p = along(PLANT, j, k, qdd) + self.db_dq[PLANT][k * n + j];
+                *p = along(dh, j, k, qdd) + db_dq[k * n + j];
             }
             for i in 0..n {
                 let (mut dq, mut dw) = (0.0, 0.0);
                 for k in 0..n {
                     let inv = h_inv[i * n + k];
                     dq += inv * pull[k];
-                    dw += inv * self.db_dw[PLANT][k * n + j];
+                    dw += inv * db_dw[k * n + j];
                 }
-                self.accel_dq[i * n + j] = -dq;
-                self.accel_dw[i * n + j] = -dw;
+                aq[i * n + j] = -dq;
+                aw[i * n + j] = -dw;
             }
         }
-        self.pull = pull;
     }
 }
 
