@@ -1042,7 +1042,9 @@ impl<M: Mechanics> ClosedLoop<M> {
         dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
         dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
         self.energy_rates(x, dx);
-        let ok = dx.iter().all(|v| v.is_finite());
+        // without the early exit the test vectorizes: -0.4 % of the instructions of the
+        // UR10 and the paper's workloads (callgrind, `tests/*_instructions.rs`)
+        let ok = dx.iter().fold(true, |ok, v| ok & v.is_finite());
         if ok {
             self.last_t = t;
             self.last_x.copy_from_slice(x);
