@@ -32,7 +32,7 @@
 //! result bit for bit and cut the instructions (callgrind, `tests/six_axis_instructions.rs`
 //! with `SIX_AXIS_DESIGNS=5` and `tests/sim_instructions.rs`'s `..._budgeted`) by 8.0 % on
 //! the UR10 and 8.8 % on the paper's case. RODASP still steps them
-//! ([`Linearized::solve_stage`]).
+//! (`Linearized::solve_stage`).
 
 // The tableau keeps the digits as published.
 #![allow(clippy::excessive_precision)]
