@@ -391,8 +391,8 @@ fn flow_solve<const N: usize>(
             worst = worst.max(r.abs() / size);
         }
         if worst <= FLOW_TOLERANCE {
-            for i in 0..n {
-                ws.flow_start[i] = FlowPoint {
+            for (i, start) in ws.flow_start[..n].iter_mut().enumerate() {
+                *start = FlowPoint {
                     tau: ws.flow_tau[i],
                     qdot: w[i],
                     t_in: ws.flow_t_in[i],
@@ -1186,8 +1186,8 @@ impl<M: Mechanics> ClosedLoop<M> {
             let n = self.layout.n;
             for (i, p) in self.plant_pt.iter().enumerate() {
                 let row = &ws.m_a_plant[i * n..(i + 1) * n];
-                for k in 0..n {
-                    ws.flow_a[i * n + k] = ws.flow_dt[i] * row[k];
+                for (a, m) in ws.flow_a[i * n..(i + 1) * n].iter_mut().zip(row) {
+                    *a = ws.flow_dt[i] * m;
                 }
                 ws.flow_a[i * n + i] += p.inertia * p.ratio;
             }
