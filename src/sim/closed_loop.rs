@@ -5,8 +5,10 @@
 //! (38)-(39). The quadratures are running integrals of what the objectives and the RMS
 //! constraints need (50)-(52), (57), (60), (62), (76), (77); they ride along as ODE states so
 //! that both integrators integrate them to their own order, and they never feed back. The
-//! stiff integrator gets their Jacobian rows too (how each integrand moves with the currents,
-//! voltages and speeds), which is what makes its quadratures as accurate as its states.
+//! Jacobian has their rows too (how each integrand moves with the currents, voltages and
+//! speeds), for a stiff stepper that steps them (RODASP's stages); ROS34PW2 steps the core
+//! states only, and the fast mode sums the quadratures from the accepted points
+//! (`crate::sim::quadrature`).
 
 use crate::model::control::{computed_torque, pi_voltage, reference_acceleration, JointGains};
 use crate::model::pmsm::Pmsm;
