@@ -5,10 +5,12 @@
 //! (38)-(39). The quadratures are running integrals of what the objectives and the RMS
 //! constraints need (50)-(52), (57), (60), (62), (76), (77); they ride along as ODE states so
 //! that both integrators integrate them to their own order, and they never feed back. The
-//! stiff integrator gets their Jacobian rows too (how each integrand moves with the currents,
-//! voltages and speeds), which is what makes its quadratures as accurate as its states.
+//! Jacobian has their rows too (how each integrand moves with the currents, voltages and
+//! speeds), for a stiff stepper that steps them (RODASP's stages); ROS34PW2 steps the core
+//! states only, and the fast mode sums the quadratures from the accepted points
+//! (`crate::sim::quadrature`).
 
-use crate::model::control::{computed_torque, pi_voltage, JointGains};
+use crate::model::control::{computed_torque, pi_voltage, reference_acceleration, JointGains};
 use crate::model::pmsm::Pmsm;
 use crate::model::powertrain::{motor_side, Powertrain};
 use crate::sim::integrate::{OdeSystem, StepMatrix, StiffSystem};
@@ -184,6 +186,8 @@ pub struct Signals {
     /// edot, eq. (43)
     pub de: Vec<f64>,
     pub qdd: Vec<f64>,
+    /// a* = qdd* + K_1 e + K_2 edot, the acceleration (44) asks of the controller's model
+    pub accel_ref: Vec<f64>,
     /// I_q*, eq. (40)
     pub iq_ref: Vec<f64>,
     pub vq: Vec<f64>,
@@ -209,6 +213,7 @@ impl Signals {
             e: z.clone(),
             de: z.clone(),
             qdd: z.clone(),
+            accel_ref: z.clone(),
             iq_ref: z.clone(),
             vq: z.clone(),
             vd: z.clone(),
@@ -257,14 +262,19 @@ struct Workspace {
     /// Power-flow reducer only ([`flow_solve`]): T_in per joint at the solution, which with
     /// `flow_dt` and `flow_dw` the loss and its slopes reuse ([`ClosedLoop::plant_input`]).
     flow_t_in: Vec<f64>,
-    /// Power-flow reducer only: `h_inv` is still to be formed from `flow_a`, the Newton matrix
-    /// at the solution ([`ClosedLoop::flow_inverse`]).
+    /// Power-flow reducer only: `flow_a`, the Newton matrix at the solution, and `h_inv`, its
+    /// inverse, are still to be formed ([`ClosedLoop::flow_inverse`]).
     flow_inverse_due: bool,
     /// Power-flow reducer only ([`flow_solve`]): per joint, where the last solve converged,
     /// from which the next one starts; J_eq n_r per joint, and the Newton step.
     flow_start: Vec<FlowPoint>,
     flow_c: Vec<f64>,
     flow_x: Vec<f64>,
+    /// Per joint k, the factors [`ClosedLoop::energy_entries`] multiplies joint k's slopes by,
+    /// formed once per Jacobian ([`ClosedLoop::energy_factors`]): the bus power's
+    /// 1.5 i_q,k K_p,q,k / k_t,k, and the reducer loss's dL_k/dT_in J_eq,k n_r,k.
+    bus_factor: Vec<f64>,
+    loss_factor: Vec<f64>,
 }
 
 /// One joint's reducer map T_in(tau, qdot) at a point, with its slopes dT_in/dtau and
@@ -326,10 +336,10 @@ const FLOW_TOLERANCE: f64 = 1e-12;
 /// T_m = J_eq n_r qdd + b_eq n_r qdot + T_in(tau_a, qdot) (eq. 2 with the reducer of
 /// [`crate::model::powertrain::PowerFlow`]) with tau_a = M_A qdd + h_A (eq. 12). T_in
 /// depends on the direction of the power, so on qdd itself: solved by Newton's method. Leaves
-/// tau_a and T_in's derivatives in `ws`, and in `ws.flow_a` the Newton matrix
-/// A = J_eq n_r + diag(dT_in/dtau) M_A at the solution, whose inverse is dqdd/dT_m. Only the
-/// Jacobian needs that inverse, at one evaluation in four or fewer, so it is formed there
-/// ([`ClosedLoop::flow_inverse`]). False when a Newton matrix is singular or Newton does not
+/// tau_a and T_in's derivatives in `ws`, from which the Newton matrix
+/// A = J_eq n_r + diag(dT_in/dtau) M_A at the solution follows, whose inverse is dqdd/dT_m.
+/// Only the Jacobian needs A and its inverse, at one evaluation in four or fewer, so they are
+/// formed there ([`ClosedLoop::flow_inverse`]). False when a Newton matrix is singular or Newton does not
 /// converge. (A is not singular as long as every dT_in/dtau > 0, as
 /// [`crate::model::powertrain::PowerFlow`] has it: then A = diag(dT_in/dtau) (M_A +
 /// diag(J_eq n_r / (dT_in/dtau))), an SPD matrix scaled, which [`flow_step`] solves by
@@ -384,19 +394,14 @@ fn flow_solve<const N: usize>(
             worst = worst.max(r.abs() / size);
         }
         if worst <= FLOW_TOLERANCE {
-            for i in 0..n {
-                ws.flow_start[i] = FlowPoint {
+            for (i, start) in ws.flow_start[..n].iter_mut().enumerate() {
+                *start = FlowPoint {
                     tau: ws.flow_tau[i],
                     qdot: w[i],
                     t_in: ws.flow_t_in[i],
                     dt: ws.flow_dt[i],
                     dw: ws.flow_dw[i],
                 };
-                let row = &ws.m_a_plant[i * n..(i + 1) * n];
-                for k in 0..n {
-                    ws.flow_a[i * n + k] = ws.flow_dt[i] * row[k];
-                }
-                ws.flow_a[i * n + i] += pt[i].inertia * pt[i].ratio;
             }
             ws.flow_inverse_due = true;
             return true;
@@ -650,6 +655,8 @@ impl<M: Mechanics> ClosedLoop<M> {
                 flow_start: plant_pt.iter().map(FlowPoint::paper).collect(),
                 flow_c: z(n),
                 flow_x: z(n),
+                bus_factor: z(n),
+                loss_factor: z(n),
             },
             last_t: f64::NAN,
             last_x: z(layout.dim()),
@@ -876,16 +883,9 @@ impl<M: Mechanics> ClosedLoop<M> {
             .zip(q)
             .map(|(s, q)| s - q)
             .collect();
-        let mut tm_ref = vec![0.0; n];
-        computed_torque(
-            &self.ws.h_nom,
-            &self.ws.bias_nom,
-            &rest,
-            &e,
-            &rest,
-            &self.gains,
-            &mut tm_ref,
-        );
+        let (mut accel_ref, mut tm_ref) = (vec![0.0; n], vec![0.0; n]);
+        reference_acceleration(&rest, &e, &rest, &self.gains, &mut accel_ref);
+        computed_torque(&self.ws.h_nom, &self.ws.bias_nom, &accel_ref, &mut tm_ref);
         let (mut scale, mut speed) = (vec![0.0; n], vec![0.0; n]);
         let accel = |k: usize| self.gains[k].k1 * e[k];
         flow_command(
@@ -968,18 +968,12 @@ impl<M: Mechanics> ClosedLoop<M> {
             sig.e[k] = self.ws.qref[k] - q[k];
             sig.de[k] = self.ws.dqref[k] - w[k];
         }
-        computed_torque(
-            &self.ws.h_nom,
-            &self.ws.bias_nom,
-            &self.ws.ddqref,
-            &sig.e,
-            &sig.de,
-            &self.gains,
-            &mut sig.tm_ref,
-        );
+        let ws = &mut self.ws;
+        reference_acceleration(&ws.ddqref, &sig.e, &sig.de, &self.gains, &mut sig.accel_ref);
+        computed_torque(&ws.h_nom, &ws.bias_nom, &sig.accel_ref, &mut sig.tm_ref);
         if self.controller_flow {
-            let (ws, g) = (&mut self.ws, &self.gains);
-            let accel = |k: usize| ws.ddqref[k] + g[k].k1 * sig.e[k] + g[k].k2 * sig.de[k];
+            let accel_ref = &sig.accel_ref;
+            let accel = |k: usize| accel_ref[k];
             flow_command(
                 &self.nominal_pt,
                 accel,
@@ -1053,7 +1047,9 @@ impl<M: Mechanics> ClosedLoop<M> {
         dx[l.energy()] = sig.power.iter().map(|p| p * p).sum();
         dx[l.tracking()] = sig.e.iter().map(|e| e * e).sum();
         self.energy_rates(x, dx);
-        let ok = dx.iter().all(|v| v.is_finite());
+        // without the early exit the test vectorizes: -0.4 % of the instructions of the
+        // UR10 and the paper's workloads (callgrind, `tests/*_instructions.rs`)
+        let ok = dx.iter().fold(true, |ok, v| ok & v.is_finite());
         if ok {
             self.last_t = t;
             self.last_x.copy_from_slice(x);
@@ -1163,6 +1159,7 @@ impl<M: Mechanics> StiffSystem for ClosedLoop<M> {
             return;
         }
         self.mechanism_slopes(x);
+        self.energy_factors(x);
         // every entry of the pattern is emitted exactly once, and the rest of J keeps the
         // zeros it started with
         self.jacobian_entries(x, |r, c, v| jac[r * nc + c] = v);
@@ -1231,11 +1228,20 @@ impl<M: Mechanics> TimeDependent for ClosedLoop<M> {
 
 impl<M: Mechanics> ClosedLoop<M> {
     /// Forms `ws.h_inv` of the last evaluation if [`flow_solve`] left it due: the inverse of
-    /// its Newton matrix at the solution. False when that matrix is singular.
+    /// its Newton matrix at the solution, A = diag(dT_in/dtau) M_A + diag(J_eq n_r), formed
+    /// here rather than at every solve (-0.4 % of the UR10 workload's instructions). False
+    /// when A is singular.
     fn flow_inverse(&mut self) -> bool {
         let ws = &mut self.ws;
         if ws.flow_inverse_due {
             let n = self.layout.n;
+            for (i, p) in self.plant_pt.iter().enumerate() {
+                let row = &ws.m_a_plant[i * n..(i + 1) * n];
+                for (a, m) in ws.flow_a[i * n..(i + 1) * n].iter_mut().zip(row) {
+                    *a = ws.flow_dt[i] * m;
+                }
+                ws.flow_a[i * n + i] += p.inertia * p.ratio;
+            }
             let inv = &mut ws.h_inv;
             if !crate::sim::linalg::invert(&ws.flow_a, n, inv, &mut ws.lu, &mut ws.piv) {
                 return false;
@@ -1262,10 +1268,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 to.copy_from_slice(from);
             }
         }
-        for (k, a) in sl.accel_ref_mut().iter_mut().enumerate() {
-            let g = self.gains[k];
-            *a = self.ws.ddqref[k] + g.k1 * self.sig.e[k] + g.k2 * self.sig.de[k];
-        }
+        sl.accel_ref_mut().copy_from_slice(&self.sig.accel_ref);
         if self.power_flow {
             self.flow_slopes(&mut sl, w);
         } else {
@@ -1388,6 +1391,23 @@ impl<M: Mechanics> ClosedLoop<M> {
         self.energy_entries(x, &mut emit);
     }
 
+    /// Fills `ws.bus_factor` and `ws.loss_factor` at x, right after an evaluation there. Per
+    /// joint k the reducer loss moves with T_in = T_m - J n qdd - b n qdot by dL_k/dT_in
+    /// (`reducer_loss_slopes`). Each is the leading product of its terms in
+    /// [`ClosedLoop::energy_entries`], which formed it n times (once per column joint j);
+    /// callgrind over 5 of the UR10 bench designs: -0.6 % of all instructions formed once.
+    fn energy_factors(&mut self, x: &[f64]) {
+        let l = self.layout;
+        for k in 0..l.n {
+            let d = &self.drives[k];
+            let c = 1.0 / d.motor.torque_per_iq(0.0);
+            self.ws.bus_factor[k] = 1.5 * x[l.iq(k)] * d.gains.kp_q * c;
+            let p = &d.plant;
+            let coef = reducer_loss_slopes(p, self.sig.tau[k], x[l.w(k)], self.plant_input(k)).0;
+            self.ws.loss_factor[k] = coef * (p.inertia * p.ratio);
+        }
+    }
+
     /// The rows of the bus-energy and reducer-loss quadratures (`energy_rates`), over every
     /// core state of every joint (emitted whatever their value, so the pattern is fixed).
     /// Drawn and returned take the bus power's slope on their side of its kink.
@@ -1408,12 +1428,7 @@ impl<M: Mechanics> ClosedLoop<M> {
             emit(e + 1, col, -returned * d_bus);
             emit(e + 4, col, d_reducer);
         };
-        // per joint k the reducer loss moves with T_in = T_m - J n qdd - b n qdot by
-        // `coef`, and with qdot at fixed T_in by `own` (`reducer_loss_slopes`)
-        let coef = |k: usize| {
-            let p = &self.drives[k].plant;
-            reducer_loss_slopes(p, sig.tau[k], x[l.w(k)], self.plant_input(k)).0
-        };
+        let (bus_factor, loss_factor) = (&self.ws.bus_factor, &self.ws.loss_factor);
         let torque_per_i = |j: usize| {
             let m = self.drives[j].motor;
             let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
@@ -1423,22 +1438,17 @@ impl<M: Mechanics> ClosedLoop<M> {
             let d = &self.drives[j];
             let g = d.gains;
             let (iq, id) = (x[l.iq(j)], x[l.id(j)]);
-            let c = |k: usize| 1.0 / self.drives[k].motor.torque_per_iq(0.0);
             let (mut bus_q, mut bus_w, mut red_q, mut red_w) = (0.0, 0.0, 0.0, 0.0);
             let (mut red_iq, mut red_id) = (0.0, 0.0);
             let (tq_j, td_j) = torque_per_i(j);
             for k in 0..n {
-                let dk = &self.drives[k];
-                let kp = dk.gains.kp_q;
-                let iqk = x[l.iq(k)];
-                bus_q += 1.5 * iqk * kp * c(k) * sl.torque_ref_dq[k * n + j];
-                bus_w += 1.5 * iqk * kp * c(k) * sl.torque_ref_dw[k * n + j];
-                let jn = dk.plant.inertia * dk.plant.ratio;
-                let coef_k = coef(k);
-                red_q -= coef_k * jn * sl.accel_dq[k * n + j];
-                red_w -= coef_k * jn * sl.accel_dw[k * n + j];
-                red_iq -= coef_k * jn * h_inv[k * n + j] * tq_j;
-                red_id -= coef_k * jn * h_inv[k * n + j] * td_j;
+                let (bus, loss) = (bus_factor[k], loss_factor[k]);
+                bus_q += bus * sl.torque_ref_dq[k * n + j];
+                bus_w += bus * sl.torque_ref_dw[k * n + j];
+                red_q -= loss * sl.accel_dq[k * n + j];
+                red_w -= loss * sl.accel_dw[k * n + j];
+                red_iq -= loss * h_inv[k * n + j] * tq_j;
+                red_id -= loss * h_inv[k * n + j] * td_j;
             }
             let p = d.plant;
             let (coef_j, own) = reducer_loss_slopes(&p, sig.tau[j], x[l.w(j)], self.plant_input(j));
