@@ -11,7 +11,9 @@ use servopt::sim::motion::Motion;
 use servopt::sim::{run, Mode, RunEnd, RunSettings};
 
 mod sim_common;
-use sim_common::{assert_jacobian_matches_differences, salient_drive, scale, Lumped};
+use sim_common::{
+    assert_jacobian_matches_differences, salient_drive, scale, state_away_from_rest, Lumped,
+};
 
 /// A mechanism whose inertia, gravity and velocity terms all vary with the state (smoothness
 /// and the Lagrangian form are what matter); `load` scales it, for a mismatched plant.
@@ -105,16 +107,7 @@ fn swinging_loop(nominal: Option<Swinging>, band: Option<f64>) -> ClosedLoop<Swi
 /// Every core column of the Jacobian against central differences, at a state away from rest
 /// (moving joints, currents of both signs, wound-up integrators).
 fn check_against_differences(mut cl: ClosedLoop<Swinging>) {
-    let (dim, core) = (cl.dim(), cl.core_dim());
-    let x: Vec<f64> = (0..dim)
-        .map(|i| {
-            if i < core {
-                3.0 * ((i as f64) * 1.7).sin() + 1.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let x = state_away_from_rest(cl.dim(), cl.core_dim());
     assert_jacobian_matches_differences(&mut cl, 0.7, &x);
 }
 

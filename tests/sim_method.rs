@@ -10,7 +10,7 @@ use servopt::sim::closed_loop::ClosedLoop;
 use servopt::sim::integrate::{OdeSystem, StiffSystem};
 use servopt::sim::motion::Motion;
 use servopt::sim::rodasp::TimeDependent;
-use sim_common::{salient_drive, scale, Lumped};
+use sim_common::{salient_drive, scale, state_away_from_rest, Lumped};
 
 const KEY_LINE: &str = "initial_state = \"unpowered\"";
 
@@ -57,16 +57,20 @@ fn the_method_defaults_to_ros34pw2_and_reads_both_values() {
     assert_eq!(parse(&with_method("rodasp").0), FastMethod::Rodasp);
 }
 
-/// A three-joint loop on a quintic move, its controller's reducers `nominal`, at a state away
-/// from rest (moving joints, currents of both signs, wound-up integrators).
-fn moving_loop(nominal: impl Fn(usize) -> Powertrain) -> (ClosedLoop<Lumped>, Vec<f64>) {
-    let plant = |k: usize| Powertrain {
+/// Joint k's plant reducer, without power flow.
+fn plant(k: usize) -> Powertrain {
+    Powertrain {
         ratio: 80.0 + 20.0 * k as f64,
         efficiency: 0.8,
         inertia: 4e-4,
         friction: 1e-3,
         power_flow: None,
-    };
+    }
+}
+
+/// A three-joint loop on a quintic move, its controller's reducers `nominal`, at a state away
+/// from rest (moving joints, currents of both signs, wound-up integrators).
+fn moving_loop(nominal: impl Fn(usize) -> Powertrain) -> (ClosedLoop<Lumped>, Vec<f64>) {
     let mechanism = Lumped {
         m: vec![2.0, 0.3, 0.1, 0.3, 1.5, 0.2, 0.1, 0.2, 0.8],
         g: vec![5.0, -3.0, 1.0],
@@ -80,16 +84,7 @@ fn moving_loop(nominal: impl Fn(usize) -> Powertrain) -> (ClosedLoop<Lumped>, Ve
         .map(|k| salient_drive(k, plant(k), nominal(k)))
         .collect();
     let cl = ClosedLoop::new(mechanism, None, drives, motion, &[scale(); 3]);
-    let core = cl.core_dim();
-    let x = (0..cl.dim())
-        .map(|i| {
-            if i < core {
-                3.0 * ((i as f64) * 1.7).sin() + 1.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let x = state_away_from_rest(cl.dim(), cl.core_dim());
     (cl, x)
 }
 
@@ -120,14 +115,7 @@ fn assert_time_derivative_matches_differences(mut cl: ClosedLoop<Lumped>, x: &[f
 
 #[test]
 fn the_closed_loops_time_derivative_matches_differences() {
-    let paper = |k: usize| Powertrain {
-        ratio: 80.0 + 20.0 * k as f64,
-        efficiency: 0.8,
-        inertia: 4e-4,
-        friction: 1e-3,
-        power_flow: None,
-    };
-    let (cl, x) = moving_loop(paper);
+    let (cl, x) = moving_loop(plant);
     assert_time_derivative_matches_differences(cl, &x, 0.7);
 }
 

@@ -137,3 +137,17 @@ pub fn margins_disagree(
         })
         .collect()
 }
+
+/// A state away from rest for checks against differences: moving joints, currents of both
+/// signs, wound-up integrators in the `core` states, zero quadratures.
+pub fn state_away_from_rest(dim: usize, core: usize) -> Vec<f64> {
+    (0..dim)
+        .map(|i| {
+            if i < core {
+                3.0 * ((i as f64) * 1.7).sin() + 1.0
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
