@@ -303,6 +303,25 @@ impl FlowPoint {
 }
 
 impl Workspace {
+    /// Forms [`flow_solve`]'s Newton matrix A = diag(`flow_dt`) M_A + diag(`flow_c`) in
+    /// `flow_a` and its inverse in `h_inv`. False when A is singular.
+    fn invert_newton_matrix(&mut self, n: usize) -> bool {
+        for i in 0..n {
+            let row = &self.m_a_plant[i * n..(i + 1) * n];
+            for (a, m) in self.flow_a[i * n..(i + 1) * n].iter_mut().zip(row) {
+                *a = self.flow_dt[i] * m;
+            }
+            self.flow_a[i * n + i] += self.flow_c[i];
+        }
+        crate::sim::linalg::invert(
+            &self.flow_a,
+            n,
+            &mut self.h_inv,
+            &mut self.lu,
+            &mut self.piv,
+        )
+    }
+
     /// What [`ClosedLoop::mechanics`] fills: plant H and bias, nominal H and bias.
     fn evaluated(&self) -> Evaluated<'_> {
         [&self.h_plant, &self.bias_plant, &self.h_nom, &self.bias_nom]
@@ -369,7 +388,6 @@ fn flow_solve<const N: usize>(
         let t_in = at.t_in + at.dt * (ws.h_a_plant[i] - at.tau) + at.dw * (w[i] - at.qdot);
         ws.flow_r[i] = tm[i] - pt[i].viscous() * w[i] - t_in;
         ws.flow_dt[i] = at.dt;
-        ws.flow_c[i] = pt[i].inertia * pt[i].ratio;
     }
     if !flow_step::<N>(pt, ws) {
         return false;
@@ -428,13 +446,7 @@ fn flow_step<const N: usize>(pt: &[Powertrain], ws: &mut Workspace) -> bool {
     if crate::sim::linalg::solve_scaled_spd::<N>(a, s, c, r, &mut ws.flow_x, &mut ws.lu) {
         return true;
     }
-    for i in 0..n {
-        for k in 0..n {
-            ws.flow_a[i * n + k] = ws.flow_dt[i] * ws.m_a_plant[i * n + k];
-        }
-        ws.flow_a[i * n + i] += ws.flow_c[i];
-    }
-    if !crate::sim::linalg::invert(&ws.flow_a, n, &mut ws.h_inv, &mut ws.lu, &mut ws.piv) {
+    if !ws.invert_newton_matrix(n) {
         return false;
     }
     for (x, row) in ws.flow_x.iter_mut().zip(ws.h_inv.chunks_exact(n)) {
@@ -653,7 +665,7 @@ impl<M: Mechanics> ClosedLoop<M> {
                 flow_t_in: z(n),
                 flow_inverse_due: false,
                 flow_start: plant_pt.iter().map(FlowPoint::paper).collect(),
-                flow_c: z(n),
+                flow_c: plant_pt.iter().map(|p| p.inertia * p.ratio).collect(),
                 flow_x: z(n),
                 bus_factor: z(n),
                 loss_factor: z(n),
@@ -1234,16 +1246,7 @@ impl<M: Mechanics> ClosedLoop<M> {
     fn flow_inverse(&mut self) -> bool {
         let ws = &mut self.ws;
         if ws.flow_inverse_due {
-            let n = self.layout.n;
-            for (i, p) in self.plant_pt.iter().enumerate() {
-                let row = &ws.m_a_plant[i * n..(i + 1) * n];
-                for (a, m) in ws.flow_a[i * n..(i + 1) * n].iter_mut().zip(row) {
-                    *a = ws.flow_dt[i] * m;
-                }
-                ws.flow_a[i * n + i] += p.inertia * p.ratio;
-            }
-            let inv = &mut ws.h_inv;
-            if !crate::sim::linalg::invert(&ws.flow_a, n, inv, &mut ws.lu, &mut ws.piv) {
+            if !ws.invert_newton_matrix(self.layout.n) {
                 return false;
             }
             ws.flow_inverse_due = false;

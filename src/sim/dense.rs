@@ -157,14 +157,18 @@ impl Dense {
             3
         };
         let (p0, p1) = (&self.points[e - 1], &self.points[e]);
-        hermite(t, p0.t, &p0.x, &p0.f, p1.t, &p1.x, &p1.f, out);
         if p1.has_terms {
+            // the method's own extension over the core states, Hermite over the quadratures
+            let [k1, k2] = &p1.terms;
+            let c = k1.len();
+            let (x0, f0, x1, f1) = (&p0.x[c..], &p0.f[c..], &p1.x[c..], &p1.f[c..]);
+            hermite(t, p0.t, x0, f0, p1.t, x1, f1, &mut out[c..]);
             let h = p1.t - p0.t;
             let s = if h > 0.0 { (t - p0.t) / h } else { 1.0 };
-            let [k1, k2] = &p1.terms;
             extension(s, &p0.x, &p1.x, k1, k2, out);
             return;
         }
+        hermite(t, p0.t, &p0.x, &p0.f, p1.t, &p1.x, &p1.f, out);
         // stencil: points of this step's stretch only, the step's ends and its neighbours
         let segment = p1.segment;
         let mut lo = e - 1;
